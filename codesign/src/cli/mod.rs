@@ -1,0 +1,55 @@
+//! Subcommands of the `codesign` binary. Each file parses its arguments (clap `Args`), resolves
+//! them into validated library inputs, runs the library, and prints. Errors that the user can fix
+//! (bad files, bad arguments) are [`CliError::Input`] and exit with code 2.
+
+use std::fmt;
+
+pub mod fit;
+
+/// What a subcommand returns on failure.
+#[derive(Debug)]
+pub enum CliError {
+    /// Bad input the user can fix (file, argument, data): exit code 2, one line on stderr.
+    Input(String),
+    /// Anything else (I/O failure writing outputs, an internal error): exit code 1.
+    Internal(anyhow::Error),
+}
+
+impl CliError {
+    /// A user-input error with the given message.
+    pub fn input(msg: impl Into<String>) -> Self {
+        CliError::Input(msg.into())
+    }
+
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Internal(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::Input(m) => write!(f, "{m}"),
+            CliError::Internal(e) => write!(f, "{e:#}"),
+        }
+    }
+}
+
+impl From<anyhow::Error> for CliError {
+    fn from(e: anyhow::Error) -> Self {
+        CliError::Internal(e)
+    }
+}
+
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> Self {
+        CliError::Internal(e.into())
+    }
+}
+
+/// Result of a subcommand.
+pub type CliResult = Result<(), CliError>;

@@ -1,0 +1,8 @@
+//! # codesign
+//!
+//! Control co-design by phase portraits.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod fit;
+pub mod plant;

@@ -1,0 +1,18 @@
+//! # solvers
+//!
+//! Numerics for `codesign`, with no knowledge of robots:
+//!
+//! - [`riccati`]: continuous- and discrete-time algebraic Riccati equations (LQR design).
+//! - [`ode`]: adaptive Dormand-Prince 5(4) with dense output and stop events, fixed-step RK4,
+//!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
+//! - [`lsq`]: nonlinear least squares (Levenberg-Marquardt, variable projection).
+//! - [`optim`]: bounded scalar minimisation, boundary bracketing and constrained search.
+//!
+//! Matrices in the public API are `nalgebra::DMatrix<f64>`; faer is used inside where it earns
+//! its place (dense eigen-decompositions and factorisations of medium and large matrices).
+#![warn(missing_docs)]
+
+pub mod lsq;
+pub mod ode;
+pub mod optim;
+pub mod riccati;

@@ -1,0 +1,6 @@
+//! End-to-end tests: each runs the real `codesign` binary on files and checks its output and
+//! exit code. Fixtures live in `tests/fixtures/`.
+
+mod common;
+mod fit;
+mod lqr;
