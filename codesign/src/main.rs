@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 use codesign::cli::{self, CliError};
 
 #[derive(Parser)]
-#[command(name = "codesign", version, about = "Control co-design by phase portraits")]
+#[command(
+    name = "codesign",
+    version,
+    about = "Control co-design by phase portraits"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -14,6 +18,16 @@ struct Cli {
 enum Command {
     /// Classify one DoF's trajectory from a CSV file (steps 1-2).
     Fit(cli::fit::FitArgs),
+    /// Design the LQR of a problem file: gain K, Riccati solution X, closed-loop eigenvalues.
+    Lqr(cli::lqr::LqrArgs),
+    /// Run the whole method on a problem file (default: the paper's simulation study).
+    Run(cli::run::RunArgs),
+    /// Validate problem files without simulating.
+    Check(cli::check::CheckArgs),
+    /// Write a commented starter problem file.
+    Init(cli::init::InitArgs),
+    /// Print a bash script that runs a sharded batch as a SLURM job array, then merges it.
+    SlurmScript(cli::slurm_script::SlurmScriptArgs),
 }
 
 fn main() {
@@ -26,6 +40,11 @@ fn main() {
     };
     let result = match &cli.command {
         Command::Fit(a) => cli::fit::run(a),
+        Command::Lqr(a) => cli::lqr::run(a),
+        Command::Run(a) => cli::run::run(a),
+        Command::Check(a) => cli::check::run(a),
+        Command::Init(a) => cli::init::run(a),
+        Command::SlurmScript(a) => cli::slurm_script::run(a),
     };
     if let Err(e) = result {
         let code = e.exit_code();

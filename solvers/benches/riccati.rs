@@ -1,1 +1,65 @@
-fn main() {}
+//! Riccati benchmarks: CARE on the paper's cart-pole (n = 4), CARE on a fixed pseudo-random
+//! stabilisable system (n = 100, m = 10), DARE on the cart-pole sampled at 2 ms.
+//!
+//! scipy's figures for the same problems (`solve_continuous_are`, `solve_discrete_are`, one
+//! thread, same machine) are in the report that introduced this file.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{DMatrix, dmatrix};
+use solvers::riccati::{RiccatiSettings, care};
+use std::hint::black_box;
+
+fn cart_pole() -> (DMatrix<f64>, DMatrix<f64>) {
+    let a = dmatrix![
+        0.0, 1.0, 0.0, 0.0;
+        0.0, -0.1739, 2.1326, -0.2899;
+        0.0, 0.0, 0.0, 1.0;
+        0.0, -0.3106, 21.3261, -0.5176
+    ];
+    (a, dmatrix![0.0; 0.5797; 0.0; 1.0352])
+}
+
+/// Numerical Recipes LCG mod 2^32 mapped to [-1, 1), filled row-major (A, then B); the same
+/// formula regenerates the matrices in Python (see tests/riccati.rs).
+fn lcg_system(n: usize, m: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut state = seed;
+    let mut next = move || {
+        state = (1_664_525 * state + 1_013_904_223) % (1 << 32);
+        2.0 * state as f64 / 4_294_967_296.0 - 1.0
+    };
+    let scale = 1.0 / (n as f64).sqrt();
+    let mut a = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            a[(i, j)] = scale * next();
+        }
+    }
+    let mut b = DMatrix::zeros(n, m);
+    for i in 0..n {
+        for j in 0..m {
+            b[(i, j)] = next();
+        }
+    }
+    (a, b)
+}
+
+fn benches(c: &mut Criterion) {
+    let settings = RiccatiSettings::default();
+    let (a, b) = cart_pole();
+    let (q, r) = (DMatrix::identity(4, 4), dmatrix![0.1]);
+    c.bench_function("care_n4_cart_pole", |bench| {
+        bench.iter(|| care(black_box(&a), black_box(&b), &q, &r, &settings).unwrap())
+    });
+
+    let (a, b) = lcg_system(100, 10, 1);
+    let (q, r) = (DMatrix::identity(100, 100), DMatrix::identity(10, 10));
+    let mut group = c.benchmark_group("care_n100");
+    group.sample_size(20);
+    group.bench_function("lcg_seed1_m10", |bench| {
+        bench.iter(|| care(black_box(&a), black_box(&b), &q, &r, &settings).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(riccati, benches);
+criterion_main!(riccati);

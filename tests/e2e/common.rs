@@ -11,7 +11,10 @@ pub fn bin() -> PathBuf {
 
 /// The repository root (the workspace).
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 /// A fixture under `tests/fixtures/`.

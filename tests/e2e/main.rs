@@ -4,3 +4,4 @@
 mod common;
 mod fit;
 mod lqr;
+mod problems;

@@ -4,7 +4,12 @@
 
 use std::fmt;
 
+pub mod check;
 pub mod fit;
+pub mod init;
+pub mod lqr;
+pub mod run;
+pub mod slurm_script;
 
 /// What a subcommand returns on failure.
 #[derive(Debug)]

@@ -1,1 +1,214 @@
-//! (module under construction)
+//! Plants: the robot models a study runs on.
+//!
+//! Three kinds, one file each, behind one enum ([`Plant`]) so that the simulation loop is
+//! monomorphic:
+//! - [`StateSpace`]: `x' = A x + B u (+ E tau)`, with named states and DoFs;
+//! - [`Mechanical`]: `M qdd + D qd + K q = B_u u + tau`, `n` DoFs -> `2n` states `(q, qd)`;
+//! - [`CartPole`]: the nonlinear cart-pole of the paper's eqs (7)-(8).
+//!
+//! Every plant takes, besides the control input `u`, a *generalised force* `tau_i` per DoF: the
+//! force or torque a component (spring, damper, magnet) or a disturbance pulse applies at that
+//! DoF. It enters the equations of motion as physics says (through the inverse mass matrix for
+//! mechanical plants; through a user-given input vector for a bare state-space plant).
+
+mod cart_pole;
+mod linearise;
+mod mechanical;
+pub(crate) mod state_space;
+
+pub use cart_pole::{CartPole, CartPoleParams};
+pub use linearise::{Linearisation, linearise_fd};
+pub use mechanical::Mechanical;
+pub use state_space::StateSpace;
+
+use nalgebra::DMatrix;
+
+/// A degree of freedom: a name and the indices of its position and velocity in the state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dof {
+    /// Name used in problem files and reports (e.g. `pendulum`).
+    pub name: String,
+    /// Index of the DoF's position `q_i` in the state vector.
+    pub position: usize,
+    /// Index of the DoF's velocity `qdot_i` in the state vector.
+    pub velocity: usize,
+    /// Whether a generalised force can be applied at this DoF (always for mechanical plants;
+    /// for a state-space plant only when the user gave the force's input vector).
+    pub accepts_force: bool,
+    /// Whether the position is an angle (radians): encoder quantisation by counts per
+    /// revolution applies to it.
+    pub angular: bool,
+}
+
+/// Errors building a plant from user-given numbers.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum PlantError {
+    /// A matrix has the wrong shape.
+    #[error("{what}: expected {expected}, got {got}")]
+    Shape {
+        /// Which matrix.
+        what: String,
+        /// Expected shape, in words.
+        expected: String,
+        /// Actual shape, in words.
+        got: String,
+    },
+    /// A number is NaN or infinite.
+    #[error("{what}: contains a non-finite value")]
+    NonFinite {
+        /// Which quantity.
+        what: String,
+    },
+    /// The mass matrix is singular or not positive definite.
+    #[error("{what}: mass matrix must be symmetric positive definite")]
+    MassNotPositiveDefinite {
+        /// Which matrix.
+        what: String,
+    },
+    /// A physical parameter is out of its range.
+    #[error("{what}: {message}")]
+    Parameter {
+        /// Which parameter.
+        what: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A name is unknown or duplicated.
+    #[error("{what}: {message}")]
+    Name {
+        /// Which name list.
+        what: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A plant model of any kind.
+#[derive(Debug, Clone)]
+pub enum Plant {
+    /// Linear state space.
+    StateSpace(StateSpace),
+    /// Linear second-order mechanical.
+    Mechanical(Mechanical),
+    /// Nonlinear cart-pole.
+    CartPole(CartPole),
+}
+
+impl Plant {
+    /// Number of states.
+    pub fn nx(&self) -> usize {
+        match self {
+            Plant::StateSpace(p) => p.nx(),
+            Plant::Mechanical(p) => p.nx(),
+            Plant::CartPole(_) => 4,
+        }
+    }
+
+    /// Number of control inputs.
+    pub fn nu(&self) -> usize {
+        match self {
+            Plant::StateSpace(p) => p.nu(),
+            Plant::Mechanical(p) => p.nu(),
+            Plant::CartPole(_) => 1,
+        }
+    }
+
+    /// State names, in state order.
+    pub fn state_names(&self) -> &[String] {
+        match self {
+            Plant::StateSpace(p) => &p.states,
+            Plant::Mechanical(p) => &p.states,
+            Plant::CartPole(p) => &p.states,
+        }
+    }
+
+    /// The degrees of freedom.
+    pub fn dofs(&self) -> &[Dof] {
+        match self {
+            Plant::StateSpace(p) => &p.dofs,
+            Plant::Mechanical(p) => &p.dofs,
+            Plant::CartPole(p) => &p.dofs,
+        }
+    }
+
+    /// Index of the DoF with this name.
+    pub fn dof_index(&self, name: &str) -> Option<usize> {
+        self.dofs().iter().position(|d| d.name == name)
+    }
+
+    /// Index of the state with this name.
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.state_names().iter().position(|s| s == name)
+    }
+
+    /// Whether the equations of motion are linear in `(x, u, tau)`.
+    pub fn is_linear(&self) -> bool {
+        match self {
+            Plant::StateSpace(_) | Plant::Mechanical(_) => true,
+            Plant::CartPole(_) => false,
+        }
+    }
+
+    /// The kind's name as in problem files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Plant::StateSpace(_) => "state_space",
+            Plant::Mechanical(_) => "mechanical",
+            Plant::CartPole(_) => "cart_pole",
+        }
+    }
+
+    /// Right-hand side `dx = f(x, u, tau)`; `tau` has one entry per DoF.
+    #[inline]
+    pub fn rhs(&self, x: &[f64], u: &[f64], tau: &[f64], dx: &mut [f64]) {
+        match self {
+            Plant::StateSpace(p) => p.rhs(x, u, tau, dx),
+            Plant::Mechanical(p) => p.rhs(x, u, tau, dx),
+            Plant::CartPole(p) => p.rhs(x, u, tau, dx),
+        }
+    }
+
+    /// Linearisation about `(x_eq, u_eq)` with zero generalised forces: analytic for every kind
+    /// (for the cart-pole at its equilibria; elsewhere it falls back to central differences).
+    pub fn linearise(&self, x_eq: &[f64], u_eq: &[f64]) -> Linearisation {
+        match self {
+            Plant::StateSpace(p) => p.linearisation(),
+            Plant::Mechanical(p) => p.linearisation(),
+            Plant::CartPole(p) => p
+                .linearise_analytic(x_eq, u_eq)
+                .unwrap_or_else(|| linearise_fd(self, x_eq, u_eq)),
+        }
+    }
+
+    /// The default equilibrium state (all zeros: the upright pendulum for the cart-pole).
+    pub fn default_equilibrium(&self) -> Vec<f64> {
+        vec![0.0; self.nx()]
+    }
+}
+
+/// Checks that every entry of a matrix is finite.
+pub(crate) fn check_finite(what: &str, m: &DMatrix<f64>) -> Result<(), PlantError> {
+    if m.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(PlantError::NonFinite { what: what.into() })
+    }
+}
+
+/// Checks the shape of a matrix.
+pub(crate) fn check_shape(
+    what: &str,
+    m: &DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), PlantError> {
+    if m.nrows() == rows && m.ncols() == cols {
+        Ok(())
+    } else {
+        Err(PlantError::Shape {
+            what: what.into(),
+            expected: format!("{rows}x{cols}"),
+            got: format!("{}x{}", m.nrows(), m.ncols()),
+        })
+    }
+}

@@ -1,1 +1,15 @@
-//! (module under construction)
+//! Constrained search over a few physical parameters.
+//!
+//! - [`brent`]: bounded scalar minimisation (argmin's Brent, driven with an evaluation budget);
+//! - [`bracket`]: bisection on a predicate, to bracket the boundary where a constraint (class
+//!   invariance, feasibility) is lost, and on a sign change (a stability boundary, a cost level).
+//! - [`trust_qp`]: a trust-region method for several parameters whose convex quadratic
+//!   subproblems clarabel solves.
+
+pub mod bracket;
+pub mod brent;
+pub mod trust_qp;
+
+pub use bracket::{bisect_predicate, bisect_sign};
+pub use brent::{ScalarMin, ScalarStatus, brent_minimise};
+pub use trust_qp::{TrustQp, TrustQpResult, TrustQpSettings};

@@ -1,0 +1,293 @@
+//! `codesign components [--library FILE] [--class CLASS [--angular]] [--json]`: the component
+//! library (step 3), or the components ranked for a portrait class.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use serde_json::{Value, json};
+
+use super::{CliError, CliResult};
+use crate::components::{Component, Library};
+use crate::fit::Family;
+
+/// Arguments of `codesign components`.
+#[derive(Debug, clap::Args)]
+pub struct ComponentsArgs {
+    /// Extra component library (TOML): its components are added to the embedded library or
+    /// replace ones of the same name.
+    #[arg(long, value_name = "FILE")]
+    pub library: Option<PathBuf>,
+    /// Rank the components that can render this portrait class (spiral, centre, star, improper,
+    /// node, saddle).
+    #[arg(long, value_name = "CLASS", value_parser = parse_class)]
+    pub class: Option<Family>,
+    /// With --class: the DoF is angular (rank rotational components first; translational
+    /// otherwise).
+    #[arg(long, requires = "class")]
+    pub angular: bool,
+    /// Print JSON: {"components": [...]} or, with --class, {"class", "angular", "suggestions"}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses a class name (`spiral`, ...), listing the valid ones otherwise.
+fn parse_class(s: &str) -> Result<Family, String> {
+    let t = s.trim().to_ascii_lowercase();
+    Family::ALL
+        .into_iter()
+        .find(|f| f.name() == t)
+        .ok_or_else(|| {
+            let names: Vec<&str> = Family::ALL.iter().map(|f| f.name()).collect();
+            format!("unknown class {s:?}: expected one of {}", names.join(", "))
+        })
+}
+
+/// A number in short form: plain for ordinary magnitudes, scientific for very large or small.
+fn num(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// One parameter as `k = 1 N m/rad in [0, 100]`, with the law mapping when it is not the
+/// identity.
+fn param_text(c: &Component, i: usize) -> String {
+    let p = &c.params()[i];
+    let mut s = format!(
+        "{} = {} {} in [{}, {}]",
+        p.name,
+        num(p.default),
+        p.unit,
+        num(p.bounds.0),
+        num(p.bounds.1)
+    );
+    if p.scale != 1.0 {
+        s.push_str(&format!(" (law {} = {} {})", p.field, num(p.scale), p.name));
+    } else if p.field != p.name {
+        s.push_str(&format!(" (law {})", p.field));
+    }
+    s
+}
+
+fn component_json(c: &Component) -> Value {
+    let fixed: serde_json::Map<String, Value> = c
+        .fixed()
+        .iter()
+        .map(|(k, v)| (k.clone(), json!(v)))
+        .collect();
+    let params: Vec<Value> = c
+        .params()
+        .iter()
+        .map(|p| {
+            json!({
+                "name": p.name,
+                "unit": p.unit,
+                "default": p.default,
+                "bounds": [p.bounds.0, p.bounds.1],
+                "field": p.field,
+                "scale": p.scale,
+            })
+        })
+        .collect();
+    json!({
+        "name": c.name(),
+        "domain": c.domain(),
+        "law": c.law(),
+        "description": c.description(),
+        "energy": c.energy(),
+        "fixed": fixed,
+        "parameters": params,
+        "classes": c.classes(),
+        "default_law": c.default_law(),
+        "source": c.source(),
+    })
+}
+
+/// Writes the output in one piece; a closed pipe (`codesign components | head`) is not an error.
+fn emit(text: &str) -> CliResult {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+fn emit_json(v: &Value) -> CliResult {
+    let mut s = serde_json::to_string_pretty(v).map_err(|e| CliError::Internal(e.into()))?;
+    s.push('\n');
+    emit(&s)
+}
+
+/// Rows as left-aligned columns; a cell may hold several lines (continuation rows).
+fn table(header: &[&str], rows: &[Vec<Vec<String>>]) -> String {
+    let n = header.len();
+    let mut width: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for r in rows {
+        for (j, cell) in r.iter().enumerate() {
+            for line in cell {
+                width[j] = width[j].max(line.chars().count());
+            }
+        }
+    }
+    let mut out = String::new();
+    let mut line = |cells: &[&str]| {
+        let mut s = String::new();
+        for (j, c) in cells.iter().enumerate() {
+            if j + 1 == n {
+                s.push_str(c);
+            } else {
+                s.push_str(&format!("{c:<w$}  ", w = width[j]));
+            }
+        }
+        out.push_str(s.trim_end());
+        out.push('\n');
+    };
+    line(header);
+    for r in rows {
+        let height = r.iter().map(Vec::len).max().unwrap_or(1).max(1);
+        for k in 0..height {
+            let cells: Vec<&str> = r
+                .iter()
+                .map(|c| c.get(k).map_or("", String::as_str))
+                .collect();
+            line(&cells);
+        }
+    }
+    out
+}
+
+/// Runs `codesign components`.
+pub fn run(args: &ComponentsArgs) -> CliResult {
+    let mut lib = Library::embedded();
+    let mut origin = "embedded library".to_string();
+    if let Some(path) = &args.library {
+        let user = Library::load(path).map_err(|e| CliError::Input(e.to_string()))?;
+        let replaced = user.names().iter().filter(|n| lib.get(n).is_some()).count();
+        origin = format!(
+            "embedded library + {} ({} added, {replaced} replaced)",
+            path.display(),
+            user.len() - replaced
+        );
+        lib.extend(user);
+    }
+
+    if let Some(class) = args.class {
+        let suggestions = lib.rank(class, args.angular);
+        let dof = if args.angular {
+            "an angular"
+        } else {
+            "a translational"
+        };
+        if args.json {
+            return emit_json(&json!({
+                "class": class,
+                "angular": args.angular,
+                "suggestions": suggestions,
+            }));
+        }
+        if suggestions.is_empty() {
+            return emit(&format!(
+                "no component in the {origin} renders the {class} class\n"
+            ));
+        }
+        let mut out =
+            format!("Components for the {class} class at {dof} DoF, best first ({origin}):\n");
+        let rows: Vec<Vec<Vec<String>>> = suggestions
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let c = lib
+                    .get(&s.component)
+                    .map(|c| (0..c.params().len()).map(|j| param_text(c, j)).collect());
+                vec![
+                    vec![format!("{}", i + 1)],
+                    vec![s.component.clone()],
+                    vec![format!("{:.3}", s.score)],
+                    c.unwrap_or_default(),
+                    s.reason.split("; ").map(str::to_string).collect(),
+                ]
+            })
+            .collect();
+        out.push_str(&table(
+            &["#", "component", "score", "parameters", "reason"],
+            &rows,
+        ));
+        return emit(&out);
+    }
+
+    if args.json {
+        let comps: Vec<Value> = lib.components().iter().map(component_json).collect();
+        return emit_json(&json!({ "components": comps }));
+    }
+    let rows: Vec<Vec<Vec<String>>> = lib
+        .components()
+        .iter()
+        .map(|c| {
+            let classes: Vec<String> = c.classes().iter().map(|f| f.name().to_string()).collect();
+            vec![
+                vec![c.name().to_string()],
+                vec![c.domain().to_string()],
+                vec![c.law().to_string()],
+                vec![classes.join(", ")],
+                (0..c.params().len()).map(|j| param_text(c, j)).collect(),
+            ]
+        })
+        .collect();
+    let mut out = table(&["name", "domain", "law", "classes", "parameters"], &rows);
+    let _ = writeln!(
+        out,
+        "\n{} components ({origin}); classes are listed primary first.",
+        lib.len()
+    );
+    emit(&out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn class_names_parse_and_unknown_ones_list_the_valid_names() {
+        assert_eq!(parse_class("spiral"), Ok(Family::Spiral));
+        assert_eq!(parse_class(" Saddle"), Ok(Family::Saddle));
+        let e = parse_class("center").unwrap_err();
+        assert!(
+            e.contains("center") && e.contains("centre") && e.contains("improper"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn parameters_print_with_units_bounds_and_their_law_mapping() {
+        let lib = Library::embedded();
+        assert_eq!(
+            param_text(lib.get("torsional_spring").unwrap(), 0),
+            "k = 1 N m/rad in [0, 100]"
+        );
+        assert_eq!(
+            param_text(lib.get("negative_stiffness").unwrap(), 0),
+            "k = 5 N/m in [0, 5000] (law k = -1 k)"
+        );
+        assert_eq!(
+            param_text(lib.get("capacitor").unwrap(), 0),
+            "elastance = 1000 1/F (V/C) in [0, 1e9] (law k)"
+        );
+    }
+
+    #[test]
+    fn json_of_a_component_carries_the_whole_definition() {
+        let lib = Library::embedded();
+        let v = component_json(lib.get("magnet_repelling").unwrap());
+        assert_eq!(v["domain"], "translational");
+        assert_eq!(v["law"], "magnet");
+        assert_eq!(v["fixed"]["polarity"], -1.0);
+        assert_eq!(v["classes"][0], "saddle");
+        assert_eq!(v["parameters"][1]["name"], "d");
+        assert_eq!(v["default_law"]["law"], "magnet");
+        assert_eq!(v["source"], "<embedded>");
+    }
+}

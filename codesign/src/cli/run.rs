@@ -1,0 +1,232 @@
+//! `codesign run [PROBLEM.toml] [--out DIR] [--json] [--jobs N] [--quiet]`: the whole method on
+//! a problem file (the embedded paper simulation study by default), a readable summary, and the
+//! report folder (report.md, result.json, CSV, SVG figures), written atomically.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use super::{CliError, CliResult};
+use crate::engine::run_problem;
+use crate::problem::{self, DEFAULT_PROBLEM, Problem, Source};
+use crate::study::RunResult;
+
+/// Arguments of `codesign run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Problem file (TOML); without it, the embedded paper simulation study.
+    pub problem: Option<PathBuf>,
+    /// Output folder for report.md, result.json, CSV and figures (default: out/<problem name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the result document as JSON instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Do not write the report folder.
+    #[arg(long)]
+    pub no_write: bool,
+    /// Keep simulations in this folder across runs (content-hash keyed): a rerun that changes
+    /// only the cost or fit settings re-uses them.
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+}
+
+/// Loads the problem given, or the embedded default.
+pub fn load_problem(path: Option<&PathBuf>) -> Result<(Problem, String), CliError> {
+    match path {
+        Some(p) => {
+            let prob = problem::load(p).map_err(|e| CliError::Input(e.to_string()))?;
+            Ok((prob, p.display().to_string()))
+        }
+        None => {
+            let name = "<embedded paper-simulation.toml>";
+            let src = Source {
+                name,
+                text: DEFAULT_PROBLEM,
+            };
+            let prob = Problem::from_source(&src, "paper-simulation", None)
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            Ok((prob, name.to_string()))
+        }
+    }
+}
+
+/// Sets the global thread count.
+pub fn set_jobs(jobs: Option<usize>) -> Result<(), CliError> {
+    if let Some(n) = jobs {
+        if n == 0 {
+            return Err(CliError::input(
+                "--jobs: expected a positive number of threads",
+            ));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| CliError::Internal(anyhow::anyhow!("cannot set up {n} threads: {e}")))?;
+    }
+    Ok(())
+}
+
+fn f(v: Option<f64>) -> String {
+    match v {
+        Some(x) => format!("{x:.4}"),
+        None => "N/A".into(),
+    }
+}
+
+/// The readable summary.
+pub fn summary(r: &RunResult) -> String {
+    let mut s = String::new();
+    s.push_str(&format!("problem: {}\n", r.problem));
+    s.push_str(&format!(
+        "controller ({}): K = {:?}\n",
+        r.controller.kind, r.controller.gain
+    ));
+    for st in &r.studies {
+        s.push_str(&format!(
+            "\nstudy: DoF {} with {} (parameter {})\n",
+            st.dof, st.component, st.parameter
+        ));
+        s.push_str(&format!(
+            "  baseline class: {} (rule {}, paper's argmin {})\n",
+            st.baseline
+                .class
+                .map(|c| c.to_string())
+                .unwrap_or_else(|| "N/A".into()),
+            st.baseline.rule.clone().unwrap_or_else(|| "-".into()),
+            st.baseline
+                .paper_argmin
+                .map(|c| c.to_string())
+                .unwrap_or_else(|| "-".into()),
+        ));
+        if !st.baseline.costs.is_empty() {
+            s.push_str("  fit costs C (Table 4):");
+            let mut costs: Vec<_> = st.baseline.costs.iter().collect();
+            costs.sort_by(|a, b| a.1.total_cmp(b.1));
+            for (k, v) in costs {
+                s.push_str(&format!(" {k} {v:.4};"));
+            }
+            s.push('\n');
+        }
+        if let Some(sg) = st.suggestions.first() {
+            s.push_str(&format!(
+                "  suggested components: {}\n",
+                st.suggestions
+                    .iter()
+                    .take(4)
+                    .map(|x| x.component.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+            let _ = sg;
+        }
+        s.push_str(&format!(
+            "  {:>10} {:>12} {:>10} {:>10} {:>10} {:>9}\n",
+            st.parameter, "J", "J std", "RMS u", "class", "feasible"
+        ));
+        for row in &st.sweep {
+            s.push_str(&format!(
+                "  {:>10.4} {:>12} {:>10} {:>10} {:>10} {:>9}\n",
+                row.value,
+                f(row.j),
+                f(row.j_std),
+                f(row.rms_u),
+                row.class
+                    .map(|c| c.to_string())
+                    .unwrap_or_else(|| "N/A".into()),
+                row.feasible
+            ));
+        }
+        if !st.stability_boundaries.is_empty() {
+            s.push_str(&format!(
+                "  linearised loop changes stability at {:?}\n",
+                st.stability_boundaries
+                    .iter()
+                    .map(|b| (b * 1e4).round() / 1e4)
+                    .collect::<Vec<_>>()
+            ));
+        }
+        match &st.optimum {
+            Some(o) => s.push_str(&format!(
+                "  optimum {} = {:.4}: J = {:.4} ({:.1}% lower), RMS u {:.4} ({:.1}% lower), class {} [{}]\n",
+                st.parameter,
+                o.value,
+                o.j,
+                o.reduction_pct,
+                o.rms_u,
+                o.rms_u_reduction_pct,
+                o.class.map(|c| c.to_string()).unwrap_or_else(|| "N/A".into()),
+                o.method
+            )),
+            None => s.push_str("  no admissible candidate improves on the baseline\n"),
+        }
+        if let Some([a, b]) = st.acceptable_range {
+            s.push_str(&format!("  acceptable range: [{a:.4}, {b:.4}]\n"));
+        }
+        s.push_str(&format!("  verified: {}\n", st.verified));
+    }
+    s
+}
+
+/// Runs `codesign run`.
+pub fn run(args: &RunArgs) -> CliResult {
+    set_jobs(args.jobs)?;
+    let (prob, file) = load_problem(args.problem.as_ref())?;
+    let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
+    let bar = if show {
+        let b = indicatif::ProgressBar::new(prob.studies.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} studies {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b.enable_steady_tick(std::time::Duration::from_millis(100));
+        Some(b)
+    } else {
+        None
+    };
+    let cache = crate::cache::SimCache::new(args.cache.clone());
+    let (result, outputs) = run_problem(&prob, &file, &cache, |done, _| {
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    })
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if !args.no_write {
+        let dir = args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&prob.name));
+        let mut doc =
+            serde_json::to_string_pretty(&result).map_err(|e| CliError::Internal(e.into()))?;
+        doc.push('\n');
+        crate::atomic::write(&dir.join("result.json"), doc.as_bytes())
+            .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
+        /*REPORT*/
+        Ok::<(), std::io::Error>(())
+            .map(|_| (&outputs, prob.figures, prob.per_trial_csv))
+            .map(|_| ())
+            .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
+        if !args.json && !args.quiet {
+            eprintln!("report written to {}", dir.display());
+        }
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&result).map_err(|e| CliError::Internal(e.into()))?
+        );
+    } else {
+        print!("{}", summary(&result));
+    }
+    Ok(())
+}

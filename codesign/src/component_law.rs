@@ -1,0 +1,172 @@
+//! Force laws of physical components: the generalised force a component applies at a DoF as a
+//! function of the DoF's position and velocity. The component library (names, units, bounds,
+//! the classes each renders) maps onto these laws.
+
+use serde::{Deserialize, Serialize};
+
+/// A generalised force law `F(q, qd)` at one DoF. `q` is the DoF's position, `qd` its velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ForceLaw {
+    /// Kelvin-Voigt visco-elastic element: `F = -k (q - q0) - c qd` (a spring when `c = 0`, a
+    /// damper when `k = 0`, negative stiffness when `k < 0`).
+    Linear {
+        /// Stiffness (N/m or N m/rad).
+        k: f64,
+        /// Damping (N s/m or N m s/rad).
+        c: f64,
+        /// Rest position.
+        q0: f64,
+    },
+    /// Hardening/softening Duffing spring with damping: `F = -k q - k3 q^3 - c qd`.
+    Duffing {
+        /// Linear stiffness.
+        k: f64,
+        /// Cubic stiffness (`> 0` hardening, `< 0` softening).
+        k3: f64,
+        /// Damping.
+        c: f64,
+    },
+    /// Magnet facing the DoF at `q0`: bounded force
+    /// `F = -polarity * f_max * 2 u / (1 + u^2)`, `u = (q - q0) / d`: peak `f_max` at
+    /// `|q - q0| = d`, stiffness `2 polarity f_max / d` at `q0`, decaying away from it.
+    /// `polarity = +1` attracts (restoring), `-1` repels (negative stiffness).
+    Magnet {
+        /// Peak force (N or N m), `>= 0`.
+        f_max: f64,
+        /// Length scale of the field (m or rad), `> 0`.
+        d: f64,
+        /// Position of the magnet.
+        q0: f64,
+        /// `+1` attracting, `-1` repelling.
+        polarity: f64,
+    },
+}
+
+impl ForceLaw {
+    /// The generalised force.
+    #[inline]
+    pub fn force(&self, q: f64, qd: f64) -> f64 {
+        match *self {
+            ForceLaw::Linear { k, c, q0 } => -k * (q - q0) - c * qd,
+            ForceLaw::Duffing { k, k3, c } => -k * q - k3 * q * q * q - c * qd,
+            ForceLaw::Magnet {
+                f_max,
+                d,
+                q0,
+                polarity,
+            } => {
+                let u = (q - q0) / d;
+                -polarity * f_max * 2.0 * u / (1.0 + u * u)
+            }
+        }
+    }
+
+    /// Whether the law is affine in `(q, qd)`: then `F = f0 - k q - c qd` exactly.
+    pub fn is_linear(&self) -> bool {
+        match *self {
+            ForceLaw::Linear { .. } => true,
+            ForceLaw::Duffing { k3, .. } => k3 == 0.0,
+            ForceLaw::Magnet { f_max, .. } => f_max == 0.0,
+        }
+    }
+
+    /// Linearisation about `q = q_eq, qd = 0`: `(f0, k_eff, c_eff)` with
+    /// `F ~ f0 - k_eff (q - q_eq) - c_eff qd`.
+    pub fn linearise(&self, q_eq: f64) -> (f64, f64, f64) {
+        match *self {
+            ForceLaw::Linear { k, c, .. } => (self.force(q_eq, 0.0), k, c),
+            ForceLaw::Duffing { k, k3, c } => {
+                (self.force(q_eq, 0.0), k + 3.0 * k3 * q_eq * q_eq, c)
+            }
+            ForceLaw::Magnet {
+                f_max,
+                d,
+                q0,
+                polarity,
+            } => {
+                let u = (q_eq - q0) / d;
+                let den = 1.0 + u * u;
+                let dfdu = -polarity * f_max * 2.0 * (1.0 - u * u) / (den * den);
+                (self.force(q_eq, 0.0), -dfdu / d, 0.0)
+            }
+        }
+    }
+}
+
+/// A force law attached to one DoF of a plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AppliedForce {
+    /// DoF index in the plant's DoF list.
+    pub dof: usize,
+    /// State index of the DoF's position.
+    pub position: usize,
+    /// State index of the DoF's velocity.
+    pub velocity: usize,
+    /// The law.
+    pub law: ForceLaw,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linearisations_match_finite_differences() {
+        let laws = [
+            ForceLaw::Linear {
+                k: 3.0,
+                c: 0.5,
+                q0: 0.1,
+            },
+            ForceLaw::Duffing {
+                k: 2.0,
+                k3: 5.0,
+                c: 0.2,
+            },
+            ForceLaw::Magnet {
+                f_max: 1.5,
+                d: 0.05,
+                q0: 0.01,
+                polarity: 1.0,
+            },
+            ForceLaw::Magnet {
+                f_max: 1.5,
+                d: 0.05,
+                q0: 0.0,
+                polarity: -1.0,
+            },
+        ];
+        for law in laws {
+            for q in [0.0, 0.03, -0.2] {
+                let (f0, k, c) = law.linearise(q);
+                let h = 1e-6;
+                let kfd = -(law.force(q + h, 0.0) - law.force(q - h, 0.0)) / (2.0 * h);
+                let cfd = -(law.force(q, h) - law.force(q, -h)) / (2.0 * h);
+                assert!((f0 - law.force(q, 0.0)).abs() < 1e-14);
+                assert!(
+                    (k - kfd).abs() < 1e-5 * kfd.abs().max(1.0),
+                    "{law:?} q={q}: {k} vs {kfd}"
+                );
+                assert!((c - cfd).abs() < 1e-6, "{law:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn magnet_is_bounded_and_peaks_at_d() {
+        let m = ForceLaw::Magnet {
+            f_max: 2.0,
+            d: 0.1,
+            q0: 0.0,
+            polarity: 1.0,
+        };
+        let peak = m.force(0.1, 0.0).abs();
+        assert!((peak - 2.0).abs() < 1e-12);
+        for i in -100..100 {
+            assert!(m.force(i as f64 * 0.013, 0.0).abs() <= 2.0 + 1e-12);
+        }
+        // attracting: restoring force towards q0
+        assert!(m.force(0.05, 0.0) < 0.0);
+    }
+}

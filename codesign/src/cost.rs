@@ -1,0 +1,166 @@
+//! The cost J of eq (6): `J = int_0^T (e^T Gamma e + u^T gamma u) dt + eta * t_settle`,
+//! `e = x - x*`, integrated on the output grid by the trapezoid rule.
+
+use nalgebra::DMatrix;
+
+/// When a trial counts as settled: every listed state's error stays inside its band from
+/// `t_settle` on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettleRule {
+    /// State indices.
+    pub states: Vec<usize>,
+    /// Band half-width (a fraction of each state's peak |error| when `relative`).
+    pub band: f64,
+    /// Whether `band` is relative to the peak.
+    pub relative: bool,
+}
+
+/// The cost's weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cost {
+    /// Gamma (`n x n`).
+    pub gamma_x: DMatrix<f64>,
+    /// gamma (`m x m`).
+    pub gamma_u: DMatrix<f64>,
+    /// eta.
+    pub eta: f64,
+    /// Settling rule; `None` means "the studied DoF's position, 2 % of its peak".
+    pub settle: Option<SettleRule>,
+    /// x*.
+    pub reference: Vec<f64>,
+}
+
+/// Per-trial figures of merit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TrialCost {
+    /// J.
+    pub j: f64,
+    /// State part `int e^T Gamma e dt`.
+    pub j_state: f64,
+    /// Input part `int u^T gamma u dt`.
+    pub j_input: f64,
+    /// RMS of the input (all channels, `sqrt(mean |u|^2)`).
+    pub rms_u: f64,
+    /// Settling time (s); the horizon if never settled.
+    pub t_settle: f64,
+    /// Whether it settled before the horizon.
+    pub settled: bool,
+}
+
+impl Cost {
+    /// Evaluates the cost of a trajectory (`x`: `rows x n`, `u`: `rows x m`, step `dt`), with
+    /// `default_settle` the states used when no rule was given.
+    pub fn evaluate(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        n: usize,
+        m: usize,
+        dt: f64,
+        default_settle: &[usize],
+    ) -> TrialCost {
+        let rows = x.len() / n;
+        let mut e = vec![0.0; n];
+        let gx = &self.gamma_x;
+        let gu = &self.gamma_u;
+        let diag_x = is_diagonal(gx);
+        let diag_u = is_diagonal(gu);
+        let mut js = 0.0;
+        let mut ju = 0.0;
+        let mut usq = 0.0;
+        for k in 0..rows {
+            let w = if k == 0 || k + 1 == rows { 0.5 } else { 1.0 };
+            let xr = &x[k * n..(k + 1) * n];
+            for i in 0..n {
+                e[i] = xr[i] - self.reference[i];
+            }
+            let ur = &u[k * m..(k + 1) * m];
+            js += w * quad(gx, &e, diag_x);
+            ju += w * quad(gu, ur, diag_u);
+            usq += ur.iter().map(|v| v * v).sum::<f64>();
+        }
+        js *= dt;
+        ju *= dt;
+        let rms_u = (usq / rows.max(1) as f64).sqrt();
+        let (states, band, relative) = match &self.settle {
+            Some(r) => (r.states.as_slice(), r.band, r.relative),
+            None => (default_settle, 0.02, true),
+        };
+        let mut last_out = None::<usize>;
+        for &s in states {
+            let peak = (0..rows)
+                .map(|k| (x[k * n + s] - self.reference[s]).abs())
+                .fold(0.0, f64::max);
+            let lim = if relative { band * peak } else { band };
+            for k in (0..rows).rev() {
+                if (x[k * n + s] - self.reference[s]).abs() > lim {
+                    last_out = Some(last_out.map_or(k, |o: usize| o.max(k)));
+                    break;
+                }
+            }
+        }
+        let horizon = (rows.saturating_sub(1)) as f64 * dt;
+        let (t_settle, settled) = match last_out {
+            None => (0.0, true),
+            Some(k) if k + 1 < rows => ((k + 1) as f64 * dt, true),
+            Some(_) => (horizon, false),
+        };
+        TrialCost {
+            j: js + ju + self.eta * t_settle,
+            j_state: js,
+            j_input: ju,
+            rms_u,
+            t_settle,
+            settled,
+        }
+    }
+}
+
+fn is_diagonal(m: &DMatrix<f64>) -> bool {
+    (0..m.nrows()).all(|i| (0..m.ncols()).all(|j| i == j || m[(i, j)] == 0.0))
+}
+
+#[inline]
+fn quad(w: &DMatrix<f64>, v: &[f64], diag: bool) -> f64 {
+    if diag {
+        v.iter().enumerate().map(|(i, x)| w[(i, i)] * x * x).sum()
+    } else {
+        let mut s = 0.0;
+        for i in 0..v.len() {
+            for j in 0..v.len() {
+                s += v[i] * w[(i, j)] * v[j];
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trapezoid_cost_of_an_exponential_matches_the_closed_form() {
+        // x(t) = e^{-t}, u = 0: int_0^T x^2 = (1 - e^{-2T}) / 2
+        let dt = 1e-3;
+        let x: Vec<f64> = (0..=4000).map(|k| (-(k as f64) * dt).exp()).collect();
+        let u = vec![0.0; x.len()];
+        let c = Cost {
+            gamma_x: DMatrix::identity(1, 1),
+            gamma_u: DMatrix::identity(1, 1),
+            eta: 0.0,
+            settle: Some(SettleRule {
+                states: vec![0],
+                band: 0.02,
+                relative: true,
+            }),
+            reference: vec![0.0],
+        };
+        let r = c.evaluate(&x, &u, 1, 1, dt, &[0]);
+        let exact = (1.0 - (-8.0f64).exp()) / 2.0;
+        assert!((r.j - exact).abs() < 1e-6, "{} vs {exact}", r.j);
+        // settles when e^{-t} < 0.02: t = ln 50
+        assert!((r.t_settle - 50f64.ln()).abs() < 2e-3, "{}", r.t_settle);
+        assert!(r.settled);
+    }
+}

@@ -1,0 +1,80 @@
+//! Declarative problem files: parsing (with located errors), validation, and the working model.
+//!
+//! A problem file is TOML. [`spec`] mirrors it (serde, every table `deny_unknown_fields`);
+//! [`Problem::from_source`] validates everything and builds the working model before any work
+//! starts, so a bad file fails fast with `file:line:col: key: what was expected`.
+
+pub mod build_plant;
+pub mod error;
+pub mod matrix;
+mod model;
+mod model_study;
+pub mod spec;
+
+pub use error::{ProblemError, Source};
+pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
+
+use std::path::Path;
+
+/// The embedded default problem: the paper's simulation study (section IV).
+pub const DEFAULT_PROBLEM: &str = include_str!("../../../problems/paper-simulation.toml");
+
+/// Parses TOML text into the file-format structs, mapping syntax and type errors to located
+/// [`ProblemError`]s.
+pub fn parse(src: &Source<'_>) -> Result<spec::ProblemSpec, ProblemError> {
+    if src.text.trim().is_empty() {
+        return Err(src.file(
+            "the file is empty: expected a problem with at least [plant] and [controller] tables",
+        ));
+    }
+    toml::from_str::<spec::ProblemSpec>(src.text).map_err(|e| {
+        let msg = e.message().trim().replace('\n', " ");
+        match e.span() {
+            Some(span) => {
+                let key = src.key_path_at(span.start);
+                ProblemError {
+                    file: src.name.to_string(),
+                    location: Some(src.line_col(span.start)),
+                    key,
+                    message: msg,
+                }
+            }
+            None => src.file(msg),
+        }
+    })
+}
+
+/// Reads a problem file's text: a clear error for a missing file or a file that is not text.
+pub fn read_text(path: &Path) -> Result<String, ProblemError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| ProblemError {
+        file: name.clone(),
+        location: None,
+        key: None,
+        message: format!("cannot read the file: {e}"),
+    })?;
+    String::from_utf8(bytes).map_err(|e| ProblemError {
+        file: name,
+        location: None,
+        key: None,
+        message: format!(
+            "is not a text (UTF-8) TOML file: invalid byte at offset {}",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// Loads and validates a problem file.
+pub fn load(path: &Path) -> Result<Problem, ProblemError> {
+    let text = read_text(path)?;
+    let name = path.display().to_string();
+    let src = Source {
+        name: &name,
+        text: &text,
+    };
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "problem".into());
+    Problem::from_source(&src, &stem, path.parent())
+}

@@ -1,0 +1,340 @@
+//! The problem file format: serde structs mirroring the TOML, kept apart from the working model
+//! (`super::model`). Every table denies unknown keys. Units: SI throughout (s, m, rad, kg, N,
+//! N m); rates in Hz.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+
+/// A matrix as rows, a flat list (meaning a diagonal, or a column/row vector where the context
+/// says so), or a scalar.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MatrixSpec {
+    /// A scalar (a 1x1 matrix, or `s I` where a square matrix is expected).
+    Scalar(f64),
+    /// A flat list.
+    Flat(Vec<f64>),
+    /// Rows.
+    Rows(Vec<Vec<f64>>),
+}
+
+/// The whole problem file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemSpec {
+    /// Problem name (default: the file stem).
+    pub name: Option<String>,
+    /// Free text.
+    pub description: Option<String>,
+    /// Problem seed: every trial's noise derives from (seed, disturbance, trial).
+    pub seed: Option<Spanned<i64>>,
+    /// The plant.
+    pub plant: PlantSpec,
+    /// The controller.
+    pub controller: ControllerSpec,
+    /// Simulation settings.
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    /// Feasibility limits: state name -> `[lo, hi]` or `L` (meaning `[-L, L]`).
+    #[serde(default)]
+    pub limits: BTreeMap<String, Spanned<MatrixSpec>>,
+    /// The disturbance set.
+    #[serde(default, rename = "disturbance")]
+    pub disturbances: Vec<DisturbanceSpec>,
+    /// Sensor noise per state name.
+    #[serde(default)]
+    pub noise: BTreeMap<String, NoiseSpec>,
+    /// Trials per disturbance.
+    #[serde(default)]
+    pub trials: TrialsSpec,
+    /// The cost J of eq (6).
+    #[serde(default)]
+    pub cost: CostSpec,
+    /// Template fitting settings.
+    #[serde(default)]
+    pub fit: Option<toml::Value>,
+    /// Studies: one adapted DoF each.
+    #[serde(default, rename = "study")]
+    pub studies: Vec<StudySpec>,
+    /// Report settings.
+    #[serde(default)]
+    pub report: ReportSpec,
+    /// Batch expansion into variants.
+    #[serde(default)]
+    pub batch: Option<BatchSpec>,
+    /// Extra component library file (TOML), relative to this file.
+    pub components: Option<String>,
+}
+
+/// `[plant]`: one flat table whose `kind` decides which keys apply.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// `state_space`, `mechanical` or `cart_pole`.
+    pub kind: Spanned<PlantKind>,
+    // state_space
+    /// State matrix A (state_space).
+    pub a: Option<Spanned<MatrixSpec>>,
+    /// Input matrix B (state_space).
+    pub b: Option<Spanned<MatrixSpec>>,
+    /// State names (state_space).
+    pub states: Option<Spanned<Vec<String>>>,
+    /// DoFs: for state_space a table name -> [position state, velocity state]; for mechanical a
+    /// list of DoF names.
+    pub dofs: Option<Spanned<toml::Value>>,
+    /// Generalised-force input vector per DoF (state_space).
+    pub force_input: Option<BTreeMap<String, Spanned<Vec<f64>>>>,
+    /// Names of the DoFs whose position is an angle.
+    pub angular: Option<Spanned<Vec<String>>>,
+    /// Equilibrium state (default zeros).
+    pub equilibrium: Option<Spanned<Vec<f64>>>,
+    // mechanical
+    /// Mass matrix M (mechanical).
+    pub mass: Option<Spanned<MatrixSpec>>,
+    /// Damping matrix D (mechanical; default 0).
+    pub damping: Option<Spanned<MatrixSpec>>,
+    /// Stiffness matrix K (mechanical; default 0).
+    pub stiffness: Option<Spanned<MatrixSpec>>,
+    /// Input matrix B_u (mechanical).
+    pub input: Option<Spanned<MatrixSpec>>,
+    // cart_pole
+    /// Cart mass M (kg).
+    pub cart_mass: Option<Spanned<f64>>,
+    /// Pole mass m (kg).
+    pub pole_mass: Option<Spanned<f64>>,
+    /// Pivot to centre of mass l (m).
+    pub length: Option<Spanned<f64>>,
+    /// Pole inertia about its centre of mass (kg m^2).
+    pub inertia: Option<Spanned<f64>>,
+    /// Viscous cart friction (N s/m).
+    pub cart_friction: Option<Spanned<f64>>,
+    /// Viscous pivot friction (N m s/rad).
+    pub pivot_friction: Option<Spanned<f64>>,
+    /// Coulomb cart friction (N).
+    pub cart_coulomb: Option<Spanned<f64>>,
+    /// Coulomb pivot friction (N m).
+    pub pivot_coulomb: Option<Spanned<f64>>,
+    /// Gravity (m/s^2).
+    pub gravity: Option<Spanned<f64>>,
+}
+
+/// Plant kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// `x' = A x + B u`.
+    StateSpace,
+    /// `M qdd + D qd + K q = B_u u`.
+    Mechanical,
+    /// Nonlinear cart-pole.
+    CartPole,
+}
+
+/// Controller kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// LQR designed from the plant's linearisation.
+    Lqr,
+    /// Given state-feedback gains.
+    Gains,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// `lqr` or `gains`.
+    pub kind: Spanned<ControllerKind>,
+    /// LQR state weight (a flat list means the diagonal).
+    pub q: Option<Spanned<MatrixSpec>>,
+    /// LQR input weight.
+    pub r: Option<Spanned<MatrixSpec>>,
+    /// Given gain K (`m x n`; a flat list for one input).
+    pub k: Option<Spanned<MatrixSpec>>,
+    /// Input limit(s) `|u| <= s`.
+    pub saturation: Option<Spanned<MatrixSpec>>,
+    /// Sample rate (Hz) of a sampled-data implementation (zero-order hold).
+    pub sample_rate: Option<Spanned<f64>>,
+    /// With a sample rate: design by the discrete Riccati equation (`true`) or the continuous
+    /// one (`false`, default).
+    pub discrete: Option<bool>,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Final time (s), default 4.
+    pub horizon: Option<Spanned<f64>>,
+    /// Output step (s), default 0.002.
+    pub dt: Option<Spanned<f64>>,
+    /// `auto`, `exact`, `dopri5` or `rk4`.
+    pub method: Option<crate::sim::Method>,
+    /// Dormand-Prince relative tolerance (default 1e-8).
+    pub rtol: Option<Spanned<f64>>,
+    /// Dormand-Prince absolute tolerance (default 1e-10).
+    pub atol: Option<Spanned<f64>>,
+    /// RK4 sub-steps per output step (default 1).
+    pub substeps: Option<Spanned<i64>>,
+    /// Divergence threshold on |x_i| (default 1e6).
+    pub divergence: Option<Spanned<f64>>,
+}
+
+/// `[[disturbance]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSpec {
+    /// Name for tables.
+    pub name: Option<String>,
+    /// Initial offsets from the equilibrium: state name -> value.
+    #[serde(default)]
+    pub initial: BTreeMap<String, Spanned<f64>>,
+    /// Force/torque pulses.
+    #[serde(default, rename = "pulse")]
+    pub pulses: Vec<PulseSpec>,
+    /// Trials for this disturbance (default `[trials] count`).
+    pub trials: Option<Spanned<i64>>,
+}
+
+/// A pulse.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PulseSpec {
+    /// DoF name.
+    pub dof: Spanned<String>,
+    /// Force or torque (N or N m).
+    pub magnitude: Spanned<f64>,
+    /// Start (s).
+    pub start: Spanned<f64>,
+    /// Duration (s).
+    pub duration: Spanned<f64>,
+}
+
+/// Noise of one state.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    /// Gaussian standard deviation (state units).
+    pub std: Option<Spanned<f64>>,
+    /// Encoder counts per revolution (angles).
+    pub counts_per_rev: Option<Spanned<i64>>,
+    /// Quantisation step (state units).
+    pub resolution: Option<Spanned<f64>>,
+}
+
+/// `[trials]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialsSpec {
+    /// Trials per disturbance (default 1).
+    pub count: Option<Spanned<i64>>,
+}
+
+/// `[cost]`: `J = int (e^T Gamma e + u^T gamma u) dt + eta t_settle` (eq 6).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostSpec {
+    /// Gamma (flat list = diagonal; default identity).
+    pub state_weight: Option<Spanned<MatrixSpec>>,
+    /// gamma (default 1).
+    pub input_weight: Option<Spanned<MatrixSpec>>,
+    /// eta (default 0).
+    pub settle_weight: Option<Spanned<f64>>,
+    /// Settling definition.
+    pub settle: Option<SettleSpec>,
+    /// Reference state x* (default: the equilibrium).
+    pub reference: Option<Spanned<Vec<f64>>>,
+}
+
+/// When a trial counts as settled.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleSpec {
+    /// States that must stay inside the band (default: the studied DoF's position).
+    pub states: Option<Spanned<Vec<String>>>,
+    /// Band half-width.
+    pub band: Spanned<f64>,
+    /// `true`: the band is a fraction of each state's peak |error|; `false`: absolute.
+    pub relative: Option<bool>,
+}
+
+/// `[[study]]`: adapt one DoF.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    /// DoF name.
+    pub dof: Spanned<String>,
+    /// Component from the library (e.g. `torsional_spring`).
+    pub component: Option<Spanned<String>>,
+    /// Matrix adaptation `A + p M` (state-space plants): `{ kind = "matrix", m = [[...]] }`.
+    pub adaptation: Option<AdaptationSpec>,
+    /// The tuned parameter.
+    pub parameter: Option<ParameterSpec>,
+    /// Several tuned parameters (joint search).
+    pub parameters: Option<Vec<ParameterSpec>>,
+    /// Component parameters held fixed.
+    #[serde(default)]
+    pub fixed: BTreeMap<String, Spanned<f64>>,
+    /// Search settings.
+    #[serde(default)]
+    pub search: SearchSpec,
+    /// Also re-design the LQR at each candidate (co-design mode).
+    pub codesign: Option<bool>,
+}
+
+/// A matrix adaptation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptationSpec {
+    /// Only `matrix`.
+    pub kind: Spanned<String>,
+    /// The matrix M_j of eq (2).
+    pub m: Spanned<MatrixSpec>,
+}
+
+/// A tuned parameter.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSpec {
+    /// Parameter name (`k` for a matrix adaptation).
+    pub name: Spanned<String>,
+    /// Grid of the sweep.
+    pub grid: Option<Spanned<Vec<f64>>>,
+    /// Bounds of the continuous search.
+    pub bounds: Option<Spanned<Vec<f64>>>,
+}
+
+/// Search settings.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSpec {
+    /// `grid` (sweep only) or `continuous` (sweep, then the constrained search; default).
+    pub method: Option<Spanned<String>>,
+    /// Tolerance on the parameter (default 1e-3 of the bounds' width).
+    pub tol: Option<Spanned<f64>>,
+    /// Evaluation budget of the continuous search (default 40).
+    pub max_evals: Option<Spanned<i64>>,
+}
+
+/// `[report]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// Write SVG figures (default true).
+    pub figures: Option<bool>,
+    /// Write the per-trial CSV (default true).
+    pub per_trial_csv: Option<bool>,
+}
+
+/// `[batch]`: expand into variants.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BatchSpec {
+    /// `grid` (Cartesian product, default) or `list` (zip).
+    pub mode: Option<Spanned<String>>,
+    /// Dotted key path -> values.
+    pub vary: BTreeMap<String, Spanned<Vec<toml::Value>>>,
+}

@@ -1,0 +1,198 @@
+//! The SVG figures of one study:
+//!
+//! - `portrait_fit_<tag>.svg`: the baseline trial-averaged portrait `q` vs `qdot` with every
+//!   family's fitted template overlaid, legend with `C` (the paper's Fig. 2a);
+//! - `cost_vs_p_<tag>.svg`: J and RMS u against the parameter, N/A points omitted, stability
+//!   boundaries, baseline and optimum marked (Fig. 3);
+//! - `portraits_by_p_<tag>.svg`: the averaged portraits of every sweep value (Fig. 4b).
+//!
+//! `<tag>` is [`super::study_tag`]. A figure is produced only when its data exists.
+
+use super::svg::{Marker, Plot, Series, Style, VLine, palette, ramp};
+use super::{SIG_DIGITS, fmt_sig, study_tag};
+use crate::study::evaluate::AveragedPortrait;
+use crate::study::{StudyOutput, StudyResult};
+
+/// One rendered figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File name (no folder).
+    pub file: String,
+    /// One-line caption for the report.
+    pub caption: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+fn num(x: f64) -> String {
+    fmt_sig(x, SIG_DIGITS)
+}
+
+/// `name = v` for one parameter, `names = (v1, v2)` for several.
+pub fn param_label(parameter: &str, values: &[f64]) -> String {
+    match values {
+        [v] => format!("{parameter} = {}", num(*v)),
+        _ => format!("{parameter} = ({})", values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+fn portrait_points(p: &AveragedPortrait) -> Vec<(f64, f64)> {
+    p.q.iter().zip(&p.qdot).map(|(&q, &qd)| (q, qd)).collect()
+}
+
+/// Every figure of study `index` that its data allows, in a fixed order.
+pub fn study_figures(index: usize, study: &StudyResult, output: Option<&StudyOutput>) -> Vec<Figure> {
+    let tag = study_tag(index, &study.dof);
+    let mut v = Vec::new();
+    if let Some(svg) = output.and_then(|o| portrait_fit(study, o)) {
+        v.push(Figure {
+            file: format!("portrait_fit_{tag}.svg"),
+            caption: "Baseline trial-averaged portrait with every family's fitted template (cf. Fig. 2a)".into(),
+            svg,
+        });
+    }
+    if let Some(svg) = cost_vs_p(study) {
+        v.push(Figure {
+            file: format!("cost_vs_p_{tag}.svg"),
+            caption: "J and RMS u against the parameter; N/A points omitted (cf. Fig. 3)".into(),
+            svg,
+        });
+    }
+    if let Some(svg) = output.and_then(|o| portraits_by_p(study, o)) {
+        v.push(Figure {
+            file: format!("portraits_by_p_{tag}.svg"),
+            caption: "Trial-averaged portraits for each sweep value (cf. Fig. 4b)".into(),
+            svg,
+        });
+    }
+    v
+}
+
+/// Fig. 2a: the baseline portrait and the fitted templates (`None` without a classification
+/// or portrait of the first disturbance).
+pub fn portrait_fit(study: &StudyResult, output: &StudyOutput) -> Option<String> {
+    let por = output.baseline.portraits.first()?.as_ref()?;
+    let cls = output.baseline.classification.as_ref()?;
+    let mut plot = Plot::new(
+        format!("{}: baseline portrait and fitted templates", study.dof),
+        format!("q ({})", study.dof),
+        "q\u{307}".to_string(),
+    );
+    plot.pad = 0.08;
+    plot.series.push(Series::new("averaged portrait", portrait_points(por), "#000000", Style::Line).width(2.5));
+    let t: Vec<f64> = por.t.iter().copied().filter(|&t| t >= cls.window.start_time).collect();
+    for (i, fit) in cls.fits.iter().enumerate() {
+        let (q, qd) = fit.evaluate(&t);
+        let decided = fit.family == cls.best;
+        let label = format!("{} C={}{}", fit.family, num(fit.cost), if decided { " (decided)" } else { "" });
+        let style = if decided { Style::Line } else { Style::Dashed };
+        let pts = q.into_iter().zip(qd).collect();
+        plot.series.push(Series::new(label, pts, palette(i), style).fit_range(false).width(if decided { 2.0 } else { 1.2 }));
+    }
+    Some(plot.render())
+}
+
+/// Fig. 3: J and RMS u against the (first) parameter (`None` without sweep rows).
+pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
+    if study.sweep.is_empty() {
+        return None;
+    }
+    let multi = study.sweep.iter().any(|r| r.values.len() > 1);
+    let style = if multi { Style::Markers } else { Style::LineMarkers };
+    let x_label = if multi { study.parameter.split(',').next().unwrap_or("p").trim().to_string() } else { study.parameter.clone() };
+    let nan = f64::NAN;
+    let panel = |title: &str, y_label: &str, pick: &dyn Fn(&crate::study::result::SweepRow) -> Option<f64>| {
+        let mut p = Plot::new(format!("{}: {title}", study.dof), x_label.clone(), y_label.to_string());
+        p.series.push(Series::new(y_label, study.sweep.iter().map(|r| (r.value, pick(r).unwrap_or(nan))).collect(), palette(0), style));
+        for b in &study.stability_boundaries {
+            p.vlines.push(VLine { x: *b, label: "stability boundary".into(), color: "#888888".into() });
+        }
+        p
+    };
+    let mut j = panel("J against the parameter", "J", &|r| r.j);
+    if study.sweep.iter().any(|r| r.j_codesign.is_some()) {
+        j.series.push(Series::new(
+            "J (LQR re-designed)",
+            study.sweep.iter().map(|r| (r.value, r.j_codesign.unwrap_or(nan))).collect(),
+            palette(2),
+            if multi { Style::Markers } else { Style::Dashed },
+        ));
+    }
+    let mut u = panel("RMS u against the parameter", "RMS u", &|r| r.rms_u);
+    let b0 = study.baseline.value.first().copied().unwrap_or(0.0);
+    if let Some(bj) = study.baseline.j {
+        j.markers.push(Marker { at: (b0, bj), label: "baseline".into(), color: "#999999".into() });
+    }
+    if let Some(bu) = study.baseline.rms_u {
+        u.markers.push(Marker { at: (b0, bu), label: "baseline".into(), color: "#999999".into() });
+    }
+    if let Some(o) = &study.optimum {
+        let label = format!("optimum {}", param_label(&study.parameter, &o.values));
+        j.markers.push(Marker { at: (o.value, o.j), label: label.clone(), color: "#D55E00".into() });
+        u.markers.push(Marker { at: (o.value, o.rms_u), label, color: "#D55E00".into() });
+    }
+    Some(super::svg::render_grid(&[j, u], 1))
+}
+
+/// Fig. 4b: the averaged portraits (first disturbance) of every sweep value, the baseline
+/// dashed (`None` when no sweep value kept a portrait).
+pub fn portraits_by_p(study: &StudyResult, output: &StudyOutput) -> Option<String> {
+    let with: Vec<(&[f64], &AveragedPortrait)> = output
+        .sweep
+        .iter()
+        .filter_map(|e| e.portraits.first().and_then(|p| p.as_ref()).map(|p| (e.values.as_slice(), p)))
+        .collect();
+    if with.is_empty() {
+        return None;
+    }
+    let mut plot = Plot::new(
+        format!("{}: averaged portraits across the sweep", study.dof),
+        format!("q ({})", study.dof),
+        "q\u{307}".to_string(),
+    );
+    if let Some(b) = output.baseline.portraits.first().and_then(|p| p.as_ref()) {
+        let label = format!("baseline {}", param_label(&study.parameter, &output.baseline.values));
+        plot.series.push(Series::new(label, portrait_points(b), "#000000", Style::Dashed).width(2.0));
+    }
+    let n = with.len();
+    let every = n.div_ceil(8).max(1);
+    for (i, (values, p)) in with.iter().enumerate() {
+        let f = if n > 1 { i as f64 / (n - 1) as f64 } else { 0.0 };
+        let label = if i % every == 0 || i + 1 == n { param_label(&study.parameter, values) } else { String::new() };
+        plot.series.push(Series::new(label, portrait_points(p), ramp(f), Style::Line).width(1.2));
+    }
+    Some(plot.render())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::svg::tests::assert_well_formed;
+
+    #[test]
+    fn figures_are_well_formed() {
+        let (r, o) = crate::report::tests::sample();
+        let figs = study_figures(0, &r.studies[0], o.first());
+        let names: Vec<&str> = figs.iter().map(|f| f.file.as_str()).collect();
+        assert_eq!(names, ["portrait_fit_0_knee.svg", "cost_vs_p_0_knee.svg", "portraits_by_p_0_knee.svg"]);
+        for f in &figs {
+            assert_well_formed(&f.svg);
+        }
+        let fit = &figs[0].svg;
+        assert!(fit.contains("spiral C=") && fit.contains("(decided)") && fit.contains("saddle C="), "legend with C");
+        let cost = &figs[1].svg;
+        assert!(cost.contains("stability boundary") && cost.contains("optimum k = 1.000"));
+        // the failed row (k = 1.5) is omitted: J has 3 sweep points but only 2 circles drawn
+        let j_panel = cost.split("RMS u against").next().unwrap();
+        assert_eq!(j_panel.matches("<circle").count(), 2 + 2, "two points plus the baseline and optimum swatches");
+        assert_eq!(figs, study_figures(0, &r.studies[0], o.first()), "deterministic");
+    }
+
+    #[test]
+    fn without_outputs_only_the_cost_figure() {
+        let (r, _) = crate::report::tests::sample();
+        let figs = study_figures(0, &r.studies[0], None);
+        assert_eq!(figs.len(), 1);
+        assert!(figs[0].file.starts_with("cost_vs_p_"));
+    }
+}

@@ -1,0 +1,358 @@
+//! `report.md`: the controller, then per study the fit-cost table of the baseline (the paper's
+//! Table 4), the component suggestions, the sweep table (Table 5, `N/A` where trials failed),
+//! the stability boundaries, admissible interval, optimum, acceptable range, verification and
+//! links to the figures.
+
+use std::fmt::Write as _;
+
+use num_complex::Complex64;
+
+use super::{SIG_DIGITS, fmt_opt, fmt_sig};
+use crate::fit::Family;
+use crate::study::{RunResult, StudyOutput, StudyResult};
+
+fn num(x: f64) -> String {
+    fmt_sig(x, SIG_DIGITS)
+}
+
+/// A table cell: `|` escaped, line breaks flattened.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace(['\n', '\r'], " ")
+}
+
+fn class(c: Option<Family>) -> String {
+    c.map_or_else(|| "N/A".into(), |f| f.name().to_string())
+}
+
+fn yes(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
+/// `re + im i` with fixed significant digits.
+fn complex(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        num(re)
+    } else if im > 0.0 {
+        format!("{} + {}i", num(re), num(im))
+    } else {
+        format!("{} - {}i", num(re), num(-im))
+    }
+}
+
+fn eigen_pair(e: &[Complex64; 2]) -> String {
+    if e[0].im != 0.0 && (e[0].conj() - e[1]).norm() <= 1e-12 * e[0].norm().max(1.0) {
+        format!("{} ± {}i", num(e[0].re), num(e[0].im.abs()))
+    } else {
+        format!("{}, {}", complex(e[0].re, e[0].im), complex(e[1].re, e[1].im))
+    }
+}
+
+fn interval(r: Option<[f64; 2]>) -> String {
+    r.map_or_else(|| "none".into(), |[a, b]| format!("[{}, {}]", num(a), num(b)))
+}
+
+fn table(out: &mut String, header: &[String], rows: &[Vec<String>]) {
+    let _ = writeln!(out, "| {} |", header.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | "));
+    let _ = writeln!(out, "|{}", " --- |".repeat(header.len()));
+    for r in rows {
+        let _ = writeln!(out, "| {} |", r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | "));
+    }
+    out.push('\n');
+}
+
+/// The report text. With `figures`, it links the figures [`super::write_report`] writes (the
+/// ones [`super::figures::study_figures`] produces). Pure and deterministic; timings are left
+/// out.
+pub fn render_markdown(problem_name: &str, result: &RunResult, outputs: &[StudyOutput], figures: bool) -> String {
+    let links: Vec<Vec<(String, String)>> = if figures {
+        result
+            .studies
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                super::figures::study_figures(i, s, outputs.get(i)).into_iter().map(|f| (f.file, f.caption)).collect()
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    render_with_links(problem_name, result, outputs, &links)
+}
+
+/// [`render_markdown`] with the figures of study `i` given as `(file, caption)` in `links[i]`.
+pub fn render_with_links(
+    problem_name: &str,
+    result: &RunResult,
+    outputs: &[StudyOutput],
+    links: &[Vec<(String, String)>],
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# Co-design report: {problem_name}\n");
+    let _ = writeln!(
+        out,
+        "Problem `{}`, {} stud{}. Numbers are shown to {SIG_DIGITS} significant digits; `N/A` marks a value \
+         where some trial failed.\n",
+        result.problem,
+        result.studies.len(),
+        if result.studies.len() == 1 { "y" } else { "ies" }
+    );
+    controller(&mut out, result);
+    for (i, s) in result.studies.iter().enumerate() {
+        study(&mut out, i, s, outputs.get(i), links.get(i).map(Vec::as_slice).unwrap_or(&[]));
+    }
+    out
+}
+
+fn controller(out: &mut String, r: &RunResult) {
+    let c = &r.controller;
+    let _ = writeln!(out, "## Controller\n");
+    let _ = write!(out, "Kind: `{}`.", c.kind);
+    if let Some(res) = c.residual_rel {
+        let _ = write!(out, " Relative Riccati residual: {}.", num(res));
+    }
+    out.push_str("\n\n");
+    let cols = c.gain.iter().map(Vec::len).max().unwrap_or(0);
+    if cols > 0 {
+        let _ = writeln!(out, "Gain K (`u = -K (x - x_ref)`):\n");
+        let mut header = vec!["K".to_string()];
+        header.extend((1..=cols).map(|j| format!("x{j}")));
+        let rows: Vec<Vec<String>> = c
+            .gain
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let mut v = vec![format!("u{}", i + 1)];
+                v.extend((0..cols).map(|j| row.get(j).map_or_else(String::new, |x| num(*x))));
+                v
+            })
+            .collect();
+        table(out, &header, &rows);
+    }
+    if !c.closed_loop_eigenvalues.is_empty() {
+        let ev: Vec<String> = c.closed_loop_eigenvalues.iter().map(|[re, im]| complex(*re, *im)).collect();
+        let _ = writeln!(out, "Closed-loop eigenvalues (nominal linearisation): {}.\n", ev.join(", "));
+    }
+}
+
+/// Disturbance names of a study, from the sweep rows or the baseline evaluation.
+fn disturbance_names(s: &StudyResult, o: Option<&StudyOutput>) -> Vec<String> {
+    if let Some(r) = s.sweep.iter().max_by_key(|r| r.per_disturbance.len()) {
+        if !r.per_disturbance.is_empty() {
+            return r.per_disturbance.iter().map(|d| d.name.clone()).collect();
+        }
+    }
+    o.map(|o| o.baseline.per_disturbance.iter().map(|d| d.name.clone()).collect()).unwrap_or_default()
+}
+
+fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, links: &[(String, String)]) {
+    let params: Vec<String> = s.parameter.split(',').map(|p| p.trim().to_string()).collect();
+    let _ = writeln!(out, "## Study {i}: DoF `{}`, component `{}`, parameter `{}`\n", s.dof, s.component, s.parameter);
+    let names = disturbance_names(s, o);
+
+    // Table 4
+    let _ = writeln!(out, "### Baseline classification (cf. Table 4)\n");
+    let b = &s.baseline;
+    let bvals: Vec<String> = params.iter().zip(&b.value).map(|(p, v)| format!("{p} = {}", num(*v))).collect();
+    let _ = writeln!(out, "Baseline: {}; J = {}, RMS u = {}.\n", bvals.join(", "), fmt_opt(b.j), fmt_opt(b.rms_u));
+    let header: Vec<String> = ["Family", "C", "Parameters", "Eigenvalues"].map(String::from).to_vec();
+    match o.and_then(|o| o.baseline.classification.as_ref()) {
+        Some(c) => {
+            let rows: Vec<Vec<String>> = c
+                .fits
+                .iter()
+                .map(|f| {
+                    let name = if f.family == c.best { format!("**{}**", f.family) } else { f.family.to_string() };
+                    let ps: Vec<String> = f.params.iter().map(|(n, v)| format!("{n} = {}", num(*v))).collect();
+                    vec![name, num(f.cost), ps.join(", "), eigen_pair(&f.eigenvalues)]
+                })
+                .collect();
+            table(out, &header, &rows);
+        }
+        None if !b.costs.is_empty() => {
+            let rows: Vec<Vec<String>> =
+                b.costs.iter().map(|(f, c)| vec![f.clone(), num(*c), String::new(), String::new()]).collect();
+            table(out, &header, &rows);
+        }
+        None => out.push_str("No fit of the baseline portrait (every trial failed or the portrait was not kept).\n\n"),
+    }
+    let _ = writeln!(
+        out,
+        "Decided class: **{}** (rule `{}`); the paper's rule (argmin C): {}.",
+        class(b.class),
+        b.rule.as_deref().unwrap_or("N/A"),
+        class(b.paper_argmin)
+    );
+    if !b.classes.is_empty() {
+        let per: Vec<String> = b
+            .classes
+            .iter()
+            .enumerate()
+            .map(|(k, c)| format!("{}: {}", names.get(k).cloned().unwrap_or_else(|| format!("#{k}")), class(*c)))
+            .collect();
+        let _ = writeln!(out, "Class per disturbance: {}.", per.join(", "));
+    }
+    out.push('\n');
+
+    // suggestions
+    let _ = writeln!(out, "### Component suggestions\n");
+    if s.suggestions.is_empty() {
+        out.push_str("No component in the library suits the baseline class.\n\n");
+    } else {
+        let rows: Vec<Vec<String>> = s
+            .suggestions
+            .iter()
+            .enumerate()
+            .map(|(k, g)| vec![(k + 1).to_string(), format!("`{}`", g.component), num(g.score), g.reason.clone()])
+            .collect();
+        table(out, &["Rank", "Component", "Score", "Reason"].map(String::from), &rows);
+    }
+
+    // Table 5
+    let _ = writeln!(out, "### Sweep (cf. Table 5)\n");
+    if s.sweep.is_empty() {
+        out.push_str("No sweep rows.\n\n");
+    } else {
+        let codesign = s.sweep.iter().any(|r| r.j_codesign.is_some());
+        let mut header = params.clone();
+        header.extend(["J", "J std", "RMS u", "class", "feasible", "class preserved", "spectral abscissa"].map(String::from));
+        header.extend(names.iter().map(|n| format!("J {n}")));
+        if codesign {
+            header.push("J co-design".into());
+        }
+        let rows: Vec<Vec<String>> = s
+            .sweep
+            .iter()
+            .map(|r| {
+                let mut v: Vec<String> = (0..params.len()).map(|k| r.values.get(k).map_or_else(String::new, |x| num(*x))).collect();
+                v.extend([
+                    fmt_opt(r.j),
+                    fmt_opt(r.j_std),
+                    fmt_opt(r.rms_u),
+                    class(r.class),
+                    yes(r.feasible).to_string(),
+                    yes(r.class_preserved).to_string(),
+                    num(r.spectral_abscissa),
+                ]);
+                v.extend((0..names.len()).map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))));
+                if codesign {
+                    v.push(fmt_opt(r.j_codesign));
+                }
+                v
+            })
+            .collect();
+        table(out, &header, &rows);
+        let mut notes = Vec::new();
+        for r in &s.sweep {
+            for d in r.per_disturbance.iter().filter(|d| d.failures > 0) {
+                let why = if d.reasons.is_empty() { String::new() } else { format!(" ({})", d.reasons.join("; ")) };
+                notes.push(format!(
+                    "- {}: `{}`: {}/{} trials failed{why}",
+                    super::figures::param_label(&s.parameter, &r.values),
+                    d.name,
+                    d.failures,
+                    d.trials
+                ));
+            }
+        }
+        if !notes.is_empty() {
+            let _ = writeln!(out, "Failed trials:\n\n{}\n", notes.join("\n"));
+        }
+    }
+    if !s.per_disturbance_optimum.is_empty() {
+        let _ = writeln!(out, "Best grid value per disturbance:\n");
+        let rows: Vec<Vec<String>> = s
+            .per_disturbance_optimum
+            .iter()
+            .map(|d| vec![d.disturbance.clone(), fmt_opt(d.value), fmt_opt(d.j)])
+            .collect();
+        table(out, &["Disturbance".to_string(), params[0].clone(), "J".into()], &rows);
+    }
+
+    // outcome
+    let _ = writeln!(out, "### Outcome\n");
+    let bounds = if s.stability_boundaries.is_empty() {
+        "none found".to_string()
+    } else {
+        s.stability_boundaries.iter().map(|v| format!("{} = {}", params[0], num(*v))).collect::<Vec<_>>().join(", ")
+    };
+    let _ = writeln!(out, "- Stability boundaries: {bounds}");
+    let _ = writeln!(out, "- Admissible interval: {}", interval(s.admissible_interval));
+    match &s.optimum {
+        Some(opt) => {
+            let _ = write!(
+                out,
+                "- Optimum: {}, J = {} (reduction {} %), RMS u = {} (reduction {} %), class {}, method `{}`",
+                super::figures::param_label(&s.parameter, &opt.values),
+                num(opt.j),
+                num(opt.reduction_pct),
+                num(opt.rms_u),
+                num(opt.rms_u_reduction_pct),
+                class(opt.class),
+                opt.method
+            );
+            if let Some(jc) = opt.j_codesign {
+                let _ = write!(out, ", J with the LQR re-designed = {}", num(jc));
+            }
+            out.push('\n');
+        }
+        None => out.push_str("- Optimum: none (no admissible candidate)\n"),
+    }
+    let _ = writeln!(out, "- Acceptable range: {}", interval(s.acceptable_range));
+    let _ = writeln!(out, "- Verified: {}", yes(s.verified));
+    let _ = writeln!(out, "- Evaluations: {}\n", s.evaluations);
+
+    if !links.is_empty() {
+        let _ = writeln!(out, "### Figures\n");
+        for (file, caption) in links {
+            let _ = writeln!(out, "![{caption}]({file})\n");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contains_the_tables_and_na() {
+        let (r, o) = crate::report::tests::sample();
+        let md = render_markdown("toy", &r, &o, true);
+        assert!(md.starts_with("# Co-design report: toy"));
+        assert!(md.contains("| K | x1 | x2 |") && md.contains("| u1 | 3.000 | 1.500 |"), "{md}");
+        assert!(md.contains("-1.000 + 2.000i, -1.000 - 2.000i"));
+        // Table 4: every family with its C
+        assert!(md.contains("| Family | C | Parameters | Eigenvalues |"));
+        for f in Family::ALL {
+            assert!(md.contains(&format!("| {f} |")) || md.contains(&format!("| **{f}** |")), "{f} row");
+        }
+        assert!(md.contains("| **spiral** |"));
+        assert!(md.contains("Decided class: **spiral**"));
+        // Table 5 with N/A for the failed row
+        assert!(md.contains("| k | J | J std | RMS u | class | feasible | class preserved | spectral abscissa | J impulse | J step |"));
+        assert!(md.contains("| 1.000 | 1.200 | 0.1200 |"));
+        let failed = md.lines().find(|l| l.starts_with("| 1.500 |")).expect("failed row");
+        assert!(failed.contains("| N/A | N/A | N/A | spiral | no |"), "{failed}");
+        assert!(md.contains("- k = 1.500: `impulse`: 1/2 trials failed (diverged)"));
+        // reason with a pipe is escaped
+        assert!(md.contains("stiffness \\| for a spiral"));
+        assert!(md.contains("- Stability boundaries: k = 1.400"));
+        assert!(md.contains("- Admissible interval: [0, 1.400]"));
+        assert!(md.contains("- Optimum: k = 1.000, J = 1.200 (reduction 40.00 %), RMS u = 1.095 (reduction 22.54 %)"));
+        assert!(md.contains("- Acceptable range: [0.1000, 1.300]"));
+        assert!(md.contains("- Verified: yes"));
+        assert!(md.contains("| step | N/A | N/A |"));
+        assert!(md.contains("![Baseline trial-averaged portrait"));
+        assert!(md.contains("(cost_vs_p_0_knee.svg)") && md.contains("(portraits_by_p_0_knee.svg)"));
+        assert_eq!(md, render_markdown("toy", &r, &o, true), "deterministic");
+        assert!(!md.contains("NaN"));
+    }
+
+    #[test]
+    fn without_outputs_uses_the_baseline_costs() {
+        let (r, _) = crate::report::tests::sample();
+        let md = render_markdown("toy", &r, &[], false);
+        assert!(md.contains("| spiral |"));
+        assert!(!md.contains("### Figures"));
+        assert!(md.contains("| 1.500 |"));
+    }
+}

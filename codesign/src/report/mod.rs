@@ -1,0 +1,297 @@
+//! The human-readable report of a run: `report.md` (the paper's Tables 4 and 5 per study),
+//! `sweep.csv`, optionally `trials.csv` and SVG figures (the paper's Figs. 2a, 3 and 4b).
+//!
+//! Every output is deterministic for identical results (numbers are printed with fixed
+//! significant digits, timings are left out) and written atomically with
+//! [`crate::atomic::write`].
+//!
+//! - [`markdown`]: [`render_markdown`], the report text.
+//! - [`csv`]: [`csv::sweep_csv`] and [`csv::trials_csv`].
+//! - [`figures`]: the figures of one study ([`figures::study_figures`]).
+//! - [`svg`]: the small plotting helper the figures use.
+
+pub mod csv;
+pub mod figures;
+pub mod markdown;
+pub mod svg;
+
+use std::path::{Path, PathBuf};
+
+pub use markdown::render_markdown;
+
+use crate::study::{RunResult, StudyOutput};
+
+/// Significant digits of numbers in `report.md`.
+pub const SIG_DIGITS: usize = 4;
+
+/// `x` with `digits` significant digits: fixed notation for magnitudes in `[1e-3, 1e5)`,
+/// scientific otherwise; `N/A` for `NaN`, `inf`/`-inf` for infinities, never `-0`.
+pub fn fmt_sig(x: f64, digits: usize) -> String {
+    if x.is_nan() {
+        return "N/A".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let digits = digits.max(1);
+    let a = x.abs();
+    let s = if (1e-3..1e5).contains(&a) {
+        let exp = a.log10().floor() as i32;
+        let decimals = (digits as i32 - 1 - exp).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.prec$e}", prec = digits - 1)
+    };
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { "0".into() } else { s }
+}
+
+/// [`fmt_sig`] with [`SIG_DIGITS`], `N/A` for `None`.
+pub fn fmt_opt(x: Option<f64>) -> String {
+    x.map_or_else(|| "N/A".into(), |v| fmt_sig(v, SIG_DIGITS))
+}
+
+/// A file-name-safe tag of study `index` (`<index>_<dof>`, characters other than ASCII
+/// alphanumerics, `-` and `_` replaced by `_`).
+pub fn study_tag(index: usize, dof: &str) -> String {
+    let clean: String = dof.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    format!("{index}_{clean}")
+}
+
+/// Writes the report into `dir` (created if needed): `report.md`, `sweep.csv`, `trials.csv`
+/// when `per_trial_csv`, and the SVG figures when `figures`. `outputs` are the studies' full
+/// evaluations, in the order of `result.studies` (figures and trials need them; studies
+/// without one get tables only). Returns the written paths, in writing order.
+pub fn write_report(
+    dir: &Path,
+    problem_name: &str,
+    result: &RunResult,
+    outputs: &[StudyOutput],
+    figures: bool,
+    per_trial_csv: bool,
+) -> std::io::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> std::io::Result<()> {
+        let p = dir.join(name);
+        crate::atomic::write(&p, bytes)?;
+        written.push(p);
+        Ok(())
+    };
+    let figs: Vec<Vec<figures::Figure>> = if figures {
+        result.studies.iter().enumerate().map(|(i, s)| figures::study_figures(i, s, outputs.get(i))).collect()
+    } else {
+        Vec::new()
+    };
+    for f in figs.iter().flatten() {
+        put(&f.file, f.svg.as_bytes())?;
+    }
+    put("sweep.csv", csv::sweep_csv(result).as_bytes())?;
+    if per_trial_csv {
+        put("trials.csv", csv::trials_csv(result, outputs).as_bytes())?;
+    }
+    let links: Vec<Vec<(String, String)>> =
+        figs.iter().map(|v| v.iter().map(|f| (f.file.clone(), f.caption.clone())).collect()).collect();
+    let md = markdown::render_with_links(problem_name, result, outputs, &links);
+    put("report.md", md.as_bytes())?;
+    Ok(written)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::fit::{Family, FitSettings, Portrait, classify};
+    use crate::study::evaluate::{AveragedPortrait, DisturbanceStats, EvalPoint, TrialRecord};
+    use crate::study::result::{Baseline, ControllerSummary, DisturbanceOptimum, Optimum, StudyResult, SweepRow};
+    use std::collections::BTreeMap;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(fmt_sig(1.234567, 4), "1.235");
+        assert_eq!(fmt_sig(-0.000012346, 4), "-1.235e-5");
+        assert_eq!(fmt_sig(123456.0, 4), "1.235e5");
+        assert_eq!(fmt_sig(42.0, 4), "42.00");
+        assert_eq!(fmt_sig(0.0, 4), "0");
+        assert_eq!(fmt_sig(-1e-300 * 0.0, 4), "0");
+        assert_eq!(fmt_sig(f64::NAN, 4), "N/A");
+        assert_eq!(fmt_opt(None), "N/A");
+        assert_eq!(study_tag(2, "left knee/θ"), "2_left_knee__");
+    }
+
+    fn stats(name: &str, j: Option<f64>, class: Option<Family>, failures: usize) -> DisturbanceStats {
+        DisturbanceStats {
+            name: name.into(),
+            j_mean: j,
+            j_std: j.map(|v| 0.1 * v),
+            rms_u: j.map(|v| v.sqrt()),
+            failures,
+            trials: 2,
+            class,
+            reasons: if failures > 0 { vec!["diverged".into()] } else { vec![] },
+        }
+    }
+
+    /// A decaying spiral portrait, sampled on `[0, 4]`, with decay `chi` and frequency `w`.
+    fn spiral(chi: f64, w: f64) -> AveragedPortrait {
+        let t: Vec<f64> = (0..401).map(|i| i as f64 * 0.01).collect();
+        let q = t.iter().map(|&t| (-chi * t).exp() * (w * t).cos()).collect();
+        let qdot = t.iter().map(|&t| (-chi * t).exp() * (-chi * (w * t).cos() - w * (w * t).sin())).collect();
+        AveragedPortrait { t, q, qdot }
+    }
+
+    fn point(values: Vec<f64>, j: Option<f64>, with_classification: bool, chi: f64) -> EvalPoint {
+        let failed = j.is_none();
+        let por = spiral(chi, 5.0);
+        let classification = with_classification
+            .then(|| classify(&Portrait::new(&por.t, &por.q, &por.qdot), &FitSettings::default()).ok())
+            .flatten();
+        let trials = (0..2)
+            .flat_map(|d| {
+                (0..2).map(move |t| TrialRecord {
+                    disturbance: d,
+                    trial: t,
+                    cost: (!(failed && t == 1)).then_some(crate::cost::TrialCost {
+                        j: 1.0 + t as f64,
+                        j_state: 0.5,
+                        j_input: 0.5 + t as f64,
+                        rms_u: 0.3,
+                        t_settle: 1.2,
+                        settled: true,
+                    }),
+                    peak_error: vec![0.1],
+                    failure: (failed && t == 1).then(|| "diverged, \"badly\"".to_string()),
+                    failed_at: (failed && t == 1).then_some(0.7),
+                })
+            })
+            .collect();
+        EvalPoint {
+            values,
+            j_mean: j,
+            j_std: j.map(|v| 0.1 * v),
+            rms_u: j.map(|v| v.sqrt()),
+            per_disturbance: vec![
+                stats("impulse", j, Some(Family::Spiral), usize::from(failed)),
+                stats("step", j.map(|v| 2.0 * v), Some(Family::Spiral), 0),
+            ],
+            spectral_abscissa: -0.5,
+            feasible: !failed,
+            class: Some(Family::Spiral),
+            trials,
+            portraits: vec![(!failed).then_some(por), None],
+            classification,
+            j_codesign: None,
+        }
+    }
+
+    fn row(p: &EvalPoint) -> SweepRow {
+        SweepRow {
+            value: p.values[0],
+            values: p.values.clone(),
+            j: p.j_mean,
+            j_std: p.j_std,
+            rms_u: p.rms_u,
+            class: p.class,
+            feasible: p.feasible,
+            class_preserved: p.feasible,
+            spectral_abscissa: p.spectral_abscissa,
+            per_disturbance: p.per_disturbance.clone(),
+            j_codesign: p.j_codesign,
+        }
+    }
+
+    /// A synthetic one-study run: baseline at 0, sweep at 0.5 / 1 / 1.5 with the last failing.
+    pub(crate) fn sample() -> (RunResult, Vec<StudyOutput>) {
+        let baseline = point(vec![0.0], Some(2.0), true, 0.8);
+        let sweep = vec![
+            point(vec![0.5], Some(1.6), true, 1.0),
+            point(vec![1.0], Some(1.2), true, 1.3),
+            point(vec![1.5], None, false, 1.5),
+        ];
+        let c = baseline.classification.as_ref().unwrap();
+        let costs: BTreeMap<String, f64> = c.fits.iter().map(|f| (f.family.name().to_string(), f.cost)).collect();
+        let study = StudyResult {
+            dof: "knee".into(),
+            component: "torsion_spring".into(),
+            parameter: "k".into(),
+            suggestions: vec![crate::components::Suggestion {
+                component: "torsion_spring".into(),
+                score: 1.0,
+                reason: "stiffness | for a spiral".into(),
+            }],
+            baseline: Baseline {
+                value: vec![0.0],
+                class: Some(c.best),
+                costs,
+                rule: Some(c.rule.clone()),
+                paper_argmin: Some(c.paper_argmin),
+                j: baseline.j_mean,
+                rms_u: baseline.rms_u,
+                classes: vec![Some(Family::Spiral), Some(Family::Spiral)],
+            },
+            sweep: sweep.iter().map(row).collect(),
+            stability_boundaries: vec![1.4],
+            admissible_interval: Some([0.0, 1.4]),
+            optimum: Some(Optimum {
+                value: 1.0,
+                values: vec![1.0],
+                j: 1.2,
+                reduction_pct: 40.0,
+                rms_u: 1.2f64.sqrt(),
+                rms_u_reduction_pct: 22.54,
+                class: Some(Family::Spiral),
+                method: "grid".into(),
+                j_codesign: None,
+            }),
+            acceptable_range: Some([0.1, 1.3]),
+            per_disturbance_optimum: vec![
+                DisturbanceOptimum { disturbance: "impulse".into(), value: Some(1.0), j: Some(1.2) },
+                DisturbanceOptimum { disturbance: "step".into(), value: None, j: None },
+            ],
+            verified: true,
+            evaluations: 4,
+        };
+        let result = RunResult {
+            problem: "toy".into(),
+            controller: ControllerSummary {
+                kind: "lqr".into(),
+                gain: vec![vec![3.0, 1.5]],
+                closed_loop_eigenvalues: vec![[-1.0, 2.0], [-1.0, -2.0]],
+                residual_rel: Some(1e-14),
+            },
+            studies: vec![study.clone()],
+            timing: None,
+        };
+        let optimum = Some(sweep[1].clone());
+        (result, vec![StudyOutput { result: study, baseline, sweep, optimum }])
+    }
+
+    #[test]
+    fn writes_every_file() {
+        let (r, o) = sample();
+        let dir = std::env::temp_dir().join(format!("codesign-report-{}", std::process::id()));
+        let files = write_report(&dir, "toy", &r, &o, true, true).unwrap();
+        let names: Vec<String> = files.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        for n in ["report.md", "sweep.csv", "trials.csv", "portrait_fit_0_knee.svg", "cost_vs_p_0_knee.svg", "portraits_by_p_0_knee.svg"] {
+            assert!(names.iter().any(|x| x == n), "{n} missing from {names:?}");
+        }
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(md.contains("(portrait_fit_0_knee.svg)"));
+        for f in &files {
+            if f.extension().is_some_and(|e| e == "svg") {
+                svg::tests::assert_well_formed(&std::fs::read_to_string(f).unwrap());
+            }
+        }
+        // deterministic
+        let again = write_report(&dir, "toy", &r, &o, true, true).unwrap();
+        assert_eq!(files, again);
+        assert_eq!(md, std::fs::read_to_string(dir.join("report.md")).unwrap());
+        // without figures or trials
+        let _ = std::fs::remove_dir_all(&dir);
+        let files = write_report(&dir, "toy", &r, &o, false, false).unwrap();
+        assert_eq!(files.len(), 2);
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(!md.contains(".svg"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,451 @@
+//! Closed-loop trials: one simulation of plant + fixed controller + physical adaptation under one
+//! disturbance, with optional sensor noise, onto a fixed output grid.
+//!
+//! [`Prepared`] holds everything that does not change between trials of one candidate (the
+//! discretised matrices of the exact path, the integrator settings), so that a sweep prepares
+//! once per parameter value and runs every (disturbance, trial) pair against it.
+//!
+//! Three integration paths, picked by [`Method::Auto`]:
+//! - **exact**: plant, adaptation and feedback are linear (no saturation, or a sampled controller
+//!   whose input is held between samples): the zero-order-hold discretisation
+//!   `x_{k+1} = Phi x_k + Gamma w_k` is exact on the output grid (pulse inputs are exact when
+//!   their edges fall on the grid, averaged over the step otherwise);
+//! - **dopri5**: continuous-time feedback on a nonlinear loop, adaptive Dormand-Prince with the
+//!   pulse edges as breakpoints and the limits as stop events located in time;
+//! - **rk4**: sampled-data feedback on a nonlinear loop: fixed-step RK4 sub-steps between samples
+//!   with the input held (zero-order hold).
+
+mod disturbance;
+mod exact;
+pub use exact::effective_linear;
+mod noise;
+mod nonlinear;
+
+pub use disturbance::{Disturbance, Pulse};
+pub use noise::{NoiseModel, StateNoise, trial_seed};
+
+use nalgebra::DMatrix;
+
+use crate::component_law::AppliedForce;
+use crate::control::Controller;
+use crate::plant::Plant;
+
+/// Largest number of inputs and of DoFs the simulator handles (stack scratch in the hot loop).
+pub const MAX_CHANNELS: usize = 32;
+
+/// How to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Exact discretisation where the loop is linear, otherwise Dormand-Prince (continuous
+    /// feedback) or RK4 (sampled feedback).
+    Auto,
+    /// Exact zero-order-hold discretisation (linear loops only).
+    Exact,
+    /// Adaptive Dormand-Prince 5(4).
+    Dopri5,
+    /// Fixed-step RK4 with `substeps` steps per output interval.
+    Rk4,
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    /// Final time (s).
+    pub horizon: f64,
+    /// Output grid step (s); also the control period unless the controller has its own.
+    pub dt: f64,
+    /// Integration path.
+    pub method: Method,
+    /// Dormand-Prince relative tolerance.
+    pub rtol: f64,
+    /// Dormand-Prince absolute tolerance.
+    pub atol: f64,
+    /// RK4 sub-steps per output interval.
+    pub substeps: usize,
+    /// Dormand-Prince step-count guard.
+    pub max_steps: usize,
+    /// A trial whose state leaves `|x_i| <= divergence` (or turns non-finite) has diverged.
+    pub divergence: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            horizon: 4.0,
+            dt: 0.002,
+            method: Method::Auto,
+            rtol: 1e-8,
+            atol: 1e-10,
+            substeps: 1,
+            max_steps: 200_000,
+            divergence: 1e6,
+        }
+    }
+}
+
+impl SimSettings {
+    /// Number of output samples `0, dt, ..., horizon`.
+    pub fn n_samples(&self) -> usize {
+        (self.horizon / self.dt + 1e-9).floor() as usize + 1
+    }
+
+    /// The output grid.
+    pub fn grid(&self) -> Vec<f64> {
+        (0..self.n_samples()).map(|i| i as f64 * self.dt).collect()
+    }
+}
+
+/// Kind of a state limit, for the failure reason.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitKind {
+    /// A travel limit (the cart's rail).
+    Rail,
+    /// An angle limit (the pendulum fell).
+    Angle,
+    /// Any other state bound.
+    State,
+}
+
+/// A feasibility bound `lo < x_i < hi`; leaving it ends the trial as failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateLimit {
+    /// State index.
+    pub state: usize,
+    /// State name (for the reason).
+    pub name: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// What the limit means.
+    pub kind: LimitKind,
+}
+
+/// Why a trial failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FailReason {
+    /// A state left its bound.
+    Limit {
+        /// The state's name.
+        state: String,
+        /// The bound's kind.
+        kind: LimitKind,
+    },
+    /// The state grew past the divergence threshold or became non-finite.
+    Diverged,
+    /// The integrator gave up (step-count guard, step size too small).
+    Integrator(String),
+}
+
+impl std::fmt::Display for FailReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FailReason::Limit { state, kind } => match kind {
+                LimitKind::Rail => write!(f, "rail limit ({state})"),
+                LimitKind::Angle => write!(f, "angle limit ({state})"),
+                LimitKind::State => write!(f, "state limit ({state})"),
+            },
+            FailReason::Diverged => write!(f, "diverged"),
+            FailReason::Integrator(m) => write!(f, "integrator: {m}"),
+        }
+    }
+}
+
+/// How a trial ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrialStatus {
+    /// Reached the horizon inside every limit.
+    Completed,
+    /// Failed at time `t`.
+    Failed {
+        /// Why.
+        reason: FailReason,
+        /// When (s).
+        t: f64,
+    },
+}
+
+impl TrialStatus {
+    /// True when the trial completed.
+    pub fn is_ok(&self) -> bool {
+        matches!(self, TrialStatus::Completed)
+    }
+}
+
+/// One simulated trial on the output grid.
+#[derive(Debug, Clone)]
+pub struct Trial {
+    /// How it ended.
+    pub status: TrialStatus,
+    /// Rows written (samples `0..rows` of the grid); all of them when completed.
+    pub rows: usize,
+    /// Number of states.
+    pub nx: usize,
+    /// Number of inputs.
+    pub nu: usize,
+    /// States, row-major `rows x nx`.
+    pub x: Vec<f64>,
+    /// Applied inputs, row-major `rows x nu`.
+    pub u: Vec<f64>,
+}
+
+impl Trial {
+    /// The trajectory of one state.
+    pub fn state(&self, i: usize) -> impl Iterator<Item = f64> + '_ {
+        self.x.chunks_exact(self.nx).map(move |r| r[i])
+    }
+}
+
+/// What a trial runs on: the physical system and its fixed controller.
+#[derive(Debug, Clone)]
+pub struct LoopSpec<'a> {
+    /// The plant.
+    pub plant: &'a Plant,
+    /// The controller (held fixed).
+    pub controller: &'a Controller,
+    /// A matrix adaptation `A + delta` (the paper's eq 2), if any.
+    pub delta_a: Option<&'a DMatrix<f64>>,
+    /// Components attached at DoFs.
+    pub forces: &'a [AppliedForce],
+    /// Feasibility limits.
+    pub limits: &'a [StateLimit],
+    /// Equilibrium (linearisation point of the plant).
+    pub x_eq: &'a [f64],
+}
+
+/// Errors preparing a simulation (all caught before any trial runs).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum SimError {
+    /// A setting is invalid.
+    #[error("{what}: {message}")]
+    Setting {
+        /// Which key.
+        what: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn setting(what: &str, message: impl Into<String>) -> SimError {
+    SimError::Setting {
+        what: what.into(),
+        message: message.into(),
+    }
+}
+
+/// The resolved integration path.
+#[derive(Debug, Clone)]
+enum Path {
+    Exact(exact::ExactLoop),
+    Nonlinear(nonlinear::NonlinearLoop),
+}
+
+/// A loop ready to run trials.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    path: Path,
+    settings: SimSettings,
+    nx: usize,
+    nu: usize,
+    /// Control update every `ratio` output steps (sampled controllers).
+    ratio: Option<usize>,
+    limits: Vec<StateLimit>,
+}
+
+impl Prepared {
+    /// Validates and prepares a loop.
+    pub fn new(spec: &LoopSpec<'_>, settings: &SimSettings) -> Result<Self, SimError> {
+        let s = settings;
+        if !(s.dt.is_finite() && s.dt > 0.0) {
+            return Err(setting("simulation.dt", "must be finite and > 0"));
+        }
+        if !(s.horizon.is_finite() && s.horizon >= s.dt) {
+            return Err(setting(
+                "simulation.horizon",
+                "must be finite and at least one dt",
+            ));
+        }
+        if s.n_samples() > 50_000_000 {
+            return Err(setting(
+                "simulation",
+                "horizon / dt is too large (over 5e7 samples)",
+            ));
+        }
+        if !(s.rtol > 0.0 && s.rtol < 1.0 && s.atol > 0.0) {
+            return Err(setting("simulation.rtol", "need 0 < rtol < 1 and atol > 0"));
+        }
+        if s.substeps == 0 {
+            return Err(setting("simulation.substeps", "must be >= 1"));
+        }
+        if !(s.divergence.is_finite() && s.divergence > 0.0) {
+            return Err(setting("simulation.divergence", "must be finite and > 0"));
+        }
+        let plant = spec.plant;
+        let nx = plant.nx();
+        let nu = plant.nu();
+        if nu > MAX_CHANNELS || plant.dofs().len() > MAX_CHANNELS {
+            return Err(setting(
+                "plant",
+                format!("at most {MAX_CHANNELS} inputs and DoFs are supported"),
+            ));
+        }
+        if spec.controller.nx() != nx || spec.controller.nu() != nu {
+            return Err(setting(
+                "controller.k",
+                format!(
+                    "gain is {}x{}, expected {nu}x{nx} (inputs x states)",
+                    spec.controller.nu(),
+                    spec.controller.nx()
+                ),
+            ));
+        }
+        if let Some(d) = spec.delta_a {
+            if d.shape() != (nx, nx) {
+                return Err(setting("adaptation.m", format!("must be {nx}x{nx}")));
+            }
+        }
+        for f in spec.forces {
+            let dof = plant
+                .dofs()
+                .get(f.dof)
+                .ok_or_else(|| setting("adaptation.dof", "out of range"))?;
+            if !dof.accepts_force {
+                return Err(setting(
+                    "adaptation.dof",
+                    format!(
+                        "a force cannot act at DoF {:?} of a state_space plant without its force_input vector",
+                        dof.name
+                    ),
+                ));
+            }
+        }
+        let ratio = match spec.controller.sample_period {
+            None => None,
+            Some(h) => {
+                let r = h / s.dt;
+                let ri = r.round();
+                if ri < 1.0 || (r - ri).abs() > 1e-6 * r.max(1.0) {
+                    return Err(setting(
+                        "controller.sample_rate",
+                        format!(
+                            "the sample period {h} s must be a whole multiple of simulation.dt = {} s",
+                            s.dt
+                        ),
+                    ));
+                }
+                Some(ri as usize)
+            }
+        };
+        let linear = plant.is_linear() && spec.forces.iter().all(|f| f.law.is_linear());
+        let linear_feedback = spec.controller.is_linear() || ratio.is_some();
+        let method = match s.method {
+            Method::Auto if linear && linear_feedback => Method::Exact,
+            Method::Auto if ratio.is_some() => Method::Rk4,
+            Method::Auto => Method::Dopri5,
+            m => m,
+        };
+        let path = match method {
+            Method::Exact => {
+                if !(linear && linear_feedback) {
+                    return Err(setting(
+                        "simulation.method",
+                        "\"exact\" needs a linear plant, linear components and linear (unsaturated or sampled) feedback",
+                    ));
+                }
+                Path::Exact(exact::ExactLoop::new(spec, s, ratio.is_some())?)
+            }
+            Method::Rk4 | Method::Dopri5 => {
+                if method == Method::Dopri5 && ratio.is_some() {
+                    return Err(setting(
+                        "simulation.method",
+                        "a sampled controller (controller.sample_rate) runs with \"rk4\" or \"exact\", not \"dopri5\"",
+                    ));
+                }
+                Path::Nonlinear(nonlinear::NonlinearLoop::new(
+                    spec,
+                    s,
+                    method == Method::Rk4,
+                )?)
+            }
+            Method::Auto => unreachable!("resolved above"),
+        };
+        Ok(Prepared {
+            path,
+            settings: s.clone(),
+            nx,
+            nu,
+            ratio,
+            limits: spec.limits.to_vec(),
+        })
+    }
+
+    /// Whether this loop runs on the exact (discretised) path.
+    pub fn is_exact(&self) -> bool {
+        matches!(self.path, Path::Exact(_))
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SimSettings {
+        &self.settings
+    }
+
+    /// Runs one trial: disturbance `d` with noise drawn from `seed` (common random numbers: the
+    /// same seed gives the same noise for every candidate loop).
+    pub fn run(&self, d: &Disturbance, noise: &NoiseModel, seed: u64) -> Trial {
+        let n = self.settings.n_samples();
+        let mut trial = Trial {
+            status: TrialStatus::Completed,
+            rows: 0,
+            nx: self.nx,
+            nu: self.nu,
+            x: vec![0.0; n * self.nx],
+            u: vec![0.0; n * self.nu],
+        };
+        let mut sampler = noise.sampler(seed);
+        let ctx = RunCtx {
+            limits: &self.limits,
+            settings: &self.settings,
+            ratio: self.ratio,
+        };
+        match &self.path {
+            Path::Exact(l) => l.run(&ctx, d, &mut sampler, &mut trial),
+            Path::Nonlinear(l) => l.run(&ctx, d, &mut sampler, &mut trial),
+        }
+        trial.x.truncate(trial.rows * self.nx);
+        trial.u.truncate(trial.rows * self.nu);
+        trial
+    }
+}
+
+/// Shared per-run context of the paths.
+pub(crate) struct RunCtx<'a> {
+    pub limits: &'a [StateLimit],
+    pub settings: &'a SimSettings,
+    pub ratio: Option<usize>,
+}
+
+impl RunCtx<'_> {
+    /// Checks a sampled state against the limits and the divergence bound.
+    #[inline]
+    pub fn check(&self, x: &[f64]) -> Option<FailReason> {
+        for l in self.limits {
+            let v = x[l.state];
+            if !(v > l.lo && v < l.hi) {
+                if !v.is_finite() {
+                    return Some(FailReason::Diverged);
+                }
+                return Some(FailReason::Limit {
+                    state: l.name.clone(),
+                    kind: l.kind,
+                });
+            }
+        }
+        let lim = self.settings.divergence;
+        if x.iter().any(|v| !(v.abs() <= lim)) {
+            return Some(FailReason::Diverged);
+        }
+        None
+    }
+}

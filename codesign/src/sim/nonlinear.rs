@@ -1,0 +1,264 @@
+//! The integrated path for nonlinear loops: Dormand-Prince for continuous feedback, RK4 with a
+//! zero-order hold for sampled feedback.
+
+use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents};
+
+use super::noise::NoiseSampler;
+use super::{
+    Disturbance, FailReason, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings, StateLimit,
+    Trial, TrialStatus,
+};
+use crate::component_law::AppliedForce;
+use crate::control::Controller;
+use crate::plant::Plant;
+
+/// A nonlinear loop, ready to integrate.
+#[derive(Debug, Clone)]
+pub(crate) struct NonlinearLoop {
+    plant: Plant,
+    controller: Controller,
+    delta_rm: Option<Vec<f64>>,
+    forces: Vec<AppliedForce>,
+    x_eq: Vec<f64>,
+    rk4: bool,
+    nx: usize,
+    nu: usize,
+    nd: usize,
+}
+
+/// The right-hand side of the closed loop. With `held = Some(u)` the input is held (sampled
+/// control); otherwise `u = controller(x)` (continuous feedback).
+struct LoopRhs<'a> {
+    l: &'a NonlinearLoop,
+    d: &'a Disturbance,
+    held: Option<[f64; MAX_CHANNELS]>,
+}
+
+impl OdeSystem for LoopRhs<'_> {
+    fn dim(&self) -> usize {
+        self.l.nx
+    }
+
+    #[inline]
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let l = self.l;
+        let mut u = [0.0; MAX_CHANNELS];
+        match &self.held {
+            Some(h) => u[..l.nu].copy_from_slice(&h[..l.nu]),
+            None => l.controller.control(x, &mut u[..l.nu]),
+        }
+        let mut tau = [0.0; MAX_CHANNELS];
+        for f in &l.forces {
+            tau[f.dof] += f.law.force(x[f.position], x[f.velocity]);
+        }
+        self.d.add_forces(t, &mut tau[..l.nd]);
+        l.plant.rhs(x, &u[..l.nu], &tau[..l.nd], dx);
+        if let Some(m) = &l.delta_rm {
+            let n = l.nx;
+            for (i, row) in m.chunks_exact(n).enumerate() {
+                let mut s = 0.0;
+                for j in 0..n {
+                    s += row[j] * x[j];
+                }
+                dx[i] += s;
+            }
+        }
+    }
+}
+
+/// Limits as stop events: `x - lo > 0`, `hi - x > 0`, and `divergence - max |x| > 0`.
+struct LimitEvents<'a> {
+    limits: &'a [StateLimit],
+    divergence: f64,
+}
+
+impl StopEvents for LimitEvents<'_> {
+    fn count(&self) -> usize {
+        2 * self.limits.len() + 1
+    }
+
+    fn eval(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+        for (i, l) in self.limits.iter().enumerate() {
+            g[2 * i] = x[l.state] - l.lo;
+            g[2 * i + 1] = l.hi - x[l.state];
+        }
+        let m = x.iter().fold(0.0f64, |a, v| {
+            if v.is_finite() {
+                a.max(v.abs())
+            } else {
+                f64::INFINITY
+            }
+        });
+        g[2 * self.limits.len()] = self.divergence - m;
+    }
+}
+
+impl NonlinearLoop {
+    pub(crate) fn new(spec: &LoopSpec<'_>, _s: &SimSettings, rk4: bool) -> Result<Self, SimError> {
+        let nx = spec.plant.nx();
+        let delta_rm = spec.delta_a.map(|d| {
+            let mut v = Vec::with_capacity(nx * nx);
+            for i in 0..nx {
+                for j in 0..nx {
+                    v.push(d[(i, j)]);
+                }
+            }
+            v
+        });
+        Ok(NonlinearLoop {
+            plant: spec.plant.clone(),
+            controller: spec.controller.clone(),
+            delta_rm,
+            forces: spec.forces.to_vec(),
+            x_eq: spec.x_eq.to_vec(),
+            rk4,
+            nx,
+            nu: spec.plant.nu(),
+            nd: spec.plant.dofs().len(),
+        })
+    }
+
+    pub(crate) fn run(
+        &self,
+        ctx: &RunCtx<'_>,
+        d: &Disturbance,
+        noise: &mut NoiseSampler<'_>,
+        trial: &mut Trial,
+    ) {
+        if self.rk4 {
+            self.run_rk4(ctx, d, noise, trial)
+        } else {
+            self.run_dopri5(ctx, d, trial)
+        }
+    }
+
+    fn initial(&self, d: &Disturbance) -> Vec<f64> {
+        (0..self.nx)
+            .map(|i| self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0))
+            .collect()
+    }
+
+    fn run_rk4(
+        &self,
+        ctx: &RunCtx<'_>,
+        d: &Disturbance,
+        noise: &mut NoiseSampler<'_>,
+        trial: &mut Trial,
+    ) {
+        let (n, m) = (self.nx, self.nu);
+        let s = ctx.settings;
+        let steps = s.n_samples();
+        let dt = s.dt;
+        let h = dt / s.substeps as f64;
+        let ratio = ctx.ratio.unwrap_or(1);
+        let Ok(mut rk) = Rk4::new(n) else {
+            trial.status = TrialStatus::Failed {
+                reason: FailReason::Integrator("empty state".into()),
+                t: 0.0,
+            };
+            return;
+        };
+        let mut x = self.initial(d);
+        let mut y = vec![0.0; n];
+        let mut held = [0.0; MAX_CHANNELS];
+        for k in 0..steps {
+            let t0 = k as f64 * dt;
+            trial.x[k * n..(k + 1) * n].copy_from_slice(&x);
+            if k % ratio == 0 {
+                noise.measure(&x, &mut y);
+                self.controller.control(&y, &mut held[..m]);
+            }
+            trial.u[k * m..(k + 1) * m].copy_from_slice(&held[..m]);
+            trial.rows = k + 1;
+            if let Some(reason) = ctx.check(&x) {
+                trial.status = TrialStatus::Failed { reason, t: t0 };
+                return;
+            }
+            if k + 1 == steps {
+                break;
+            }
+            let sys = LoopRhs {
+                l: self,
+                d,
+                held: Some(held),
+            };
+            for j in 0..s.substeps {
+                let _ = rk.step_inplace(&sys, t0 + j as f64 * h, &mut x, h);
+            }
+        }
+    }
+
+    fn run_dopri5(&self, ctx: &RunCtx<'_>, d: &Disturbance, trial: &mut Trial) {
+        let (n, m) = (self.nx, self.nu);
+        let s = ctx.settings;
+        let settings = Dopri5Settings {
+            rtol: s.rtol,
+            atol: s.atol,
+            max_steps: s.max_steps,
+            ..Default::default()
+        };
+        let grid = s.grid();
+        let x0 = self.initial(d);
+        let fail = |trial: &mut Trial, reason: FailReason, t: f64| {
+            trial.status = TrialStatus::Failed { reason, t };
+        };
+        if let Some(reason) = ctx.check(&x0) {
+            trial.x[..n].copy_from_slice(&x0);
+            self.controller.control(&x0, &mut trial.u[..m]);
+            trial.rows = 1;
+            return fail(trial, reason, 0.0);
+        }
+        let mut ode = match Dopri5::new(n, settings) {
+            Ok(o) => o,
+            Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
+        };
+        let sys = LoopRhs {
+            l: self,
+            d,
+            held: None,
+        };
+        let events = LimitEvents {
+            limits: ctx.limits,
+            divergence: s.divergence,
+        };
+        let bps = d.breakpoints(s.horizon);
+        let outcome = match ode.integrate(&sys, 0.0, &x0, &grid, &mut trial.x, &events, &bps) {
+            Ok(o) => o,
+            Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
+        };
+        trial.rows = outcome.n_out;
+        for k in 0..trial.rows {
+            let (xs, us) = (
+                &trial.x[k * n..(k + 1) * n],
+                &mut trial.u[k * m..(k + 1) * m],
+            );
+            self.controller.control(xs, us);
+        }
+        match outcome.status {
+            OdeStatus::Completed => {}
+            OdeStatus::Event { index, t } => {
+                let reason = if index / 2 < ctx.limits.len() {
+                    let l = &ctx.limits[index / 2];
+                    FailReason::Limit {
+                        state: l.name.clone(),
+                        kind: l.kind,
+                    }
+                } else {
+                    FailReason::Diverged
+                };
+                fail(trial, reason, t)
+            }
+            OdeStatus::NonFinite { t } => fail(trial, FailReason::Diverged, t),
+            OdeStatus::MaxSteps { t } => fail(
+                trial,
+                FailReason::Integrator("step-count guard reached".into()),
+                t,
+            ),
+            OdeStatus::StepSizeTooSmall { t } => fail(
+                trial,
+                FailReason::Integrator("step size too small".into()),
+                t,
+            ),
+        }
+    }
+}

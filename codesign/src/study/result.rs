@@ -1,0 +1,154 @@
+//! The result document of a run (`result.json`, `--json`): one study per adapted DoF.
+//! Everything here is deterministic for identical input; timings live under `timing` only.
+
+use serde::Serialize;
+
+use super::evaluate::DisturbanceStats;
+use crate::fit::Family;
+
+/// The controller as reported.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerSummary {
+    /// `lqr` or `given`.
+    pub kind: String,
+    /// Gain K rows.
+    pub gain: Vec<Vec<f64>>,
+    /// Eigenvalues of the nominal linearised closed loop, `[re, im]`.
+    pub closed_loop_eigenvalues: Vec<[f64; 2]>,
+    /// Riccati residual (LQR only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_rel: Option<f64>,
+}
+
+/// The baseline (unadapted) system of a study.
+#[derive(Debug, Clone, Serialize)]
+pub struct Baseline {
+    /// Parameter value(s) of the baseline (0 where inside the bounds).
+    pub value: Vec<f64>,
+    /// Class of the trial-averaged portrait (first disturbance).
+    pub class: Option<Family>,
+    /// Fit costs C per family (eq 5).
+    pub costs: std::collections::BTreeMap<String, f64>,
+    /// The rule that decided, and the paper's argmin.
+    pub rule: Option<String>,
+    /// The paper's rule (argmin C).
+    pub paper_argmin: Option<Family>,
+    /// Mean J.
+    pub j: Option<f64>,
+    /// Mean RMS u.
+    pub rms_u: Option<f64>,
+    /// Classes per disturbance.
+    pub classes: Vec<Option<Family>>,
+}
+
+/// One row of the sweep (Table 5 style).
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepRow {
+    /// The first parameter's value.
+    pub value: f64,
+    /// All parameter values.
+    pub values: Vec<f64>,
+    /// Mean J over all trials (`null`: N/A, some trial failed).
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// Standard deviation of J.
+    #[serde(rename = "J_std")]
+    pub j_std: Option<f64>,
+    /// Mean RMS u.
+    pub rms_u: Option<f64>,
+    /// Class of the averaged portrait (first disturbance).
+    pub class: Option<Family>,
+    /// Feasible (all trials succeeded, linearised loop stable).
+    pub feasible: bool,
+    /// Class preserved for every disturbance.
+    pub class_preserved: bool,
+    /// Spectral abscissa of the linearised closed loop.
+    pub spectral_abscissa: f64,
+    /// Per disturbance (Table 5's cells).
+    pub per_disturbance: Vec<DisturbanceStats>,
+    /// Co-design: J with the LQR re-designed at this value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub j_codesign: Option<f64>,
+}
+
+/// The optimum.
+#[derive(Debug, Clone, Serialize)]
+pub struct Optimum {
+    /// First parameter's value.
+    pub value: f64,
+    /// All values.
+    pub values: Vec<f64>,
+    /// Mean J.
+    #[serde(rename = "J")]
+    pub j: f64,
+    /// Reduction of J against the baseline (%).
+    pub reduction_pct: f64,
+    /// Mean RMS u.
+    pub rms_u: f64,
+    /// Reduction of RMS u against the baseline (%).
+    pub rms_u_reduction_pct: f64,
+    /// Class.
+    pub class: Option<Family>,
+    /// How the search ended.
+    pub method: String,
+    /// Co-design J at the optimum.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub j_codesign: Option<f64>,
+}
+
+/// The best grid value per disturbance (Table 5's rows).
+#[derive(Debug, Clone, Serialize)]
+pub struct DisturbanceOptimum {
+    /// Disturbance name.
+    pub disturbance: String,
+    /// Best grid value (first parameter), if any feasible.
+    pub value: Option<f64>,
+    /// Its mean J.
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+}
+
+/// One study's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyResult {
+    /// DoF name.
+    pub dof: String,
+    /// Component name (or `matrix`).
+    pub component: String,
+    /// The tuned parameter (names joined by `,` for several).
+    pub parameter: String,
+    /// Step 3: ranked component suggestions for the baseline class.
+    pub suggestions: Vec<crate::components::Suggestion>,
+    /// Baseline.
+    pub baseline: Baseline,
+    /// Sweep rows, in grid order.
+    pub sweep: Vec<SweepRow>,
+    /// Parameter values where the linearised closed loop loses (or regains) stability.
+    pub stability_boundaries: Vec<f64>,
+    /// Where class or feasibility is lost next to the optimum (bracketed), `[lo, hi]`.
+    pub admissible_interval: Option<[f64; 2]>,
+    /// The optimum.
+    pub optimum: Option<Optimum>,
+    /// `{p : J(p) < J(0), feasible, class preserved}` around the optimum, `[lo, hi]`.
+    pub acceptable_range: Option<[f64; 2]>,
+    /// Best grid value per disturbance.
+    pub per_disturbance_optimum: Vec<DisturbanceOptimum>,
+    /// The optimum re-checked: feasible, class preserved, J below the baseline.
+    pub verified: bool,
+    /// Number of candidate evaluations.
+    pub evaluations: usize,
+}
+
+/// The whole result document.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunResult {
+    /// Problem name.
+    pub problem: String,
+    /// The controller.
+    pub controller: ControllerSummary,
+    /// Studies.
+    pub studies: Vec<StudyResult>,
+    /// Wall-clock timings (s): the only part that varies between runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<std::collections::BTreeMap<String, f64>>,
+}
