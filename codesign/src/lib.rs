@@ -24,5 +24,6 @@ pub mod engine;
 pub mod fit;
 pub mod plant;
 pub mod problem;
+pub mod report;
 pub mod sim;
 pub mod study;

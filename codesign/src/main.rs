@@ -22,6 +22,8 @@ enum Command {
     Lqr(cli::lqr::LqrArgs),
     /// Run the whole method on a problem file (default: the paper's simulation study).
     Run(cli::run::RunArgs),
+    /// The component library (step 3), or the components ranked for a portrait class.
+    Components(cli::components::ComponentsArgs),
     /// Validate problem files without simulating.
     Check(cli::check::CheckArgs),
     /// Write a commented starter problem file.
@@ -42,6 +44,7 @@ fn main() {
         Command::Fit(a) => cli::fit::run(a),
         Command::Lqr(a) => cli::lqr::run(a),
         Command::Run(a) => cli::run::run(a),
+        Command::Components(a) => cli::components::run(a),
         Command::Check(a) => cli::check::run(a),
         Command::Init(a) => cli::init::run(a),
         Command::SlurmScript(a) => cli::slurm_script::run(a),

@@ -43,9 +43,22 @@ fn check_table4_ordering(k: f64) -> [f64; 6] {
     assert_eq!(c.paper_argmin, Family::Spiral);
     assert!(c.stable);
     // Table 4's ordering: spiral < improper < node < star < centre.
-    let order = [Family::Spiral, Family::Improper, Family::Node, Family::Star, Family::Centre];
+    let order = [
+        Family::Spiral,
+        Family::Improper,
+        Family::Node,
+        Family::Star,
+        Family::Centre,
+    ];
     for w in order.windows(2) {
-        assert!(cost(w[0]) < cost(w[1]), "k = {k}: C({}) = {} !< C({}) = {}", w[0], cost(w[0]), w[1], cost(w[1]));
+        assert!(
+            cost(w[0]) < cost(w[1]),
+            "k = {k}: C({}) = {} !< C({}) = {}",
+            w[0],
+            cost(w[0]),
+            w[1],
+            cost(w[1])
+        );
     }
     for f in &c.fits {
         assert!(f.converged, "k = {k}: {} did not converge", f.family);

@@ -6,7 +6,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, dmatrix};
-use solvers::riccati::{RiccatiSettings, care};
+use solvers::riccati::{RiccatiSettings, care, dare};
 use std::hint::black_box;
 
 fn cart_pole() -> (DMatrix<f64>, DMatrix<f64>) {
@@ -19,9 +19,10 @@ fn cart_pole() -> (DMatrix<f64>, DMatrix<f64>) {
     (a, dmatrix![0.0; 0.5797; 0.0; 1.0352])
 }
 
-/// Numerical Recipes LCG mod 2^32 mapped to [-1, 1), filled row-major (A, then B); the same
-/// formula regenerates the matrices in Python (see tests/riccati.rs).
-fn lcg_system(n: usize, m: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
+/// Numerical Recipes LCG mod 2^32 mapped to [-1, 1), filled row-major (A scaled by
+/// 1/sqrt(n), then B), and `A - shift I`; the same formula as in tests/riccati.rs, so the
+/// matrices can be regenerated in Python.
+fn lcg_system(n: usize, m: usize, seed: u64, shift: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut state = seed;
     let mut next = move || {
         state = (1_664_525 * state + 1_013_904_223) % (1 << 32);
@@ -40,7 +41,7 @@ fn lcg_system(n: usize, m: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
             b[(i, j)] = next();
         }
     }
-    (a, b)
+    (a - DMatrix::identity(n, n) * shift, b)
 }
 
 fn benches(c: &mut Criterion) {
@@ -51,14 +52,28 @@ fn benches(c: &mut Criterion) {
         bench.iter(|| care(black_box(&a), black_box(&b), &q, &r, &settings).unwrap())
     });
 
-    let (a, b) = lcg_system(100, 10, 1);
+    // 21 unstable open-loop modes, 10 inputs.
+    let (a, b) = lcg_system(100, 10, 1, 0.3);
     let (q, r) = (DMatrix::identity(100, 100), DMatrix::identity(10, 10));
     let mut group = c.benchmark_group("care_n100");
     group.sample_size(20);
-    group.bench_function("lcg_seed1_m10", |bench| {
+    group.bench_function("lcg_seed1_m10_shift0.3", |bench| {
         bench.iter(|| care(black_box(&a), black_box(&b), &q, &r, &settings).unwrap())
     });
     group.finish();
+
+    // The sampled cart-pole of tests/data (Ad, Bd from scipy's expm at h = 2 ms).
+    let v: Vec<f64> = include_str!("../tests/data/riccati_dare_cart_pole.txt")
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .flat_map(|l| l.split_whitespace().map(|x| x.parse::<f64>().unwrap()))
+        .collect();
+    let ad = DMatrix::from_row_slice(4, 4, &v[0..16]);
+    let bd = DMatrix::from_row_slice(4, 1, &v[16..20]);
+    let (q, r) = (DMatrix::identity(4, 4), dmatrix![0.1]);
+    c.bench_function("dare_n4_cart_pole_2ms", |bench| {
+        bench.iter(|| dare(black_box(&ad), black_box(&bd), &q, &r, &settings).unwrap())
+    });
 }
 
 criterion_group!(riccati, benches);

@@ -2,6 +2,7 @@
 //! exit code. Fixtures live in `tests/fixtures/`.
 
 mod common;
+mod components;
 mod fit;
 mod lqr;
 mod problems;

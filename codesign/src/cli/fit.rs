@@ -248,7 +248,7 @@ fn human(
         let conv = if f.converged { "" } else { " (not converged)" };
         let _ = writeln!(
             s,
-            "{:<9} {:>12.6}  {:<58} {}{}{}",
+            "{:<9} {:>14.6}  {:<62} {}{}{}",
             f.family.name(),
             f.cost,
             params.join(", "),
@@ -274,7 +274,12 @@ fn human(
     let model = if lm.first_order {
         format!("qdot = {:.5} q", lm.beta)
     } else {
-        format!("qdd = {:.5} q + {:.5} qdot", lm.alpha, lm.beta)
+        format!(
+            "qdd = {:.5} q {} {:.5} qdot",
+            lm.alpha,
+            if lm.beta < 0.0 { "-" } else { "+" },
+            lm.beta.abs()
+        )
     };
     let _ = writeln!(
         s,

@@ -5,6 +5,7 @@
 use std::fmt;
 
 pub mod check;
+pub mod components;
 pub mod fit;
 pub mod init;
 pub mod lqr;

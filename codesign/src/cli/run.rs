@@ -211,10 +211,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         doc.push('\n');
         crate::atomic::write(&dir.join("result.json"), doc.as_bytes())
             .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
-        /*REPORT*/
-        Ok::<(), std::io::Error>(())
-            .map(|_| (&outputs, prob.figures, prob.per_trial_csv))
-            .map(|_| ())
+        crate::report::write_report(&dir, &prob.name, &result, &outputs, prob.figures, prob.per_trial_csv)
             .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
         if !args.json && !args.quiet {
             eprintln!("report written to {}", dir.display());

@@ -266,7 +266,7 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
             (a.min(v), b.max(v))
         });
     let qpeak = qmin.abs().max(qmax.abs());
-    if !(qmax - qmin > 1e-12 * qpeak) {
+    if qmax - qmin <= 1e-12 * qpeak {
         return Err(FitError::ConstantSignal { column: "q" });
     }
     let scale = if s.normalise { qpeak } else { 1.0 };
@@ -310,14 +310,13 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
         eigenvalues: Some(linear_model.eigenvalues),
         w_crossings: w_cross,
     };
-    let stride = if s.coarse_samples == 0 {
-        1
-    } else {
-        let by_count = n / s.coarse_samples;
+    let stride = if let Some(by_count) = n.checked_div(s.coarse_samples) {
         let by_freq = w_cross.map_or(usize::MAX, |w| {
             ((2.0 * std::f64::consts::PI / w) / (16.0 * dt)) as usize
         });
         by_count.min(by_freq).max(1)
+    } else {
+        1
     };
     let coarse = (stride >= 2).then(|| fine.decimate(stride));
     let options = Options {

@@ -162,6 +162,8 @@ pub(crate) fn fit_variant(
             LmStatus::NotFinite,
         )
     });
+    // Whether the model's current point is `theta` (the polish leaves it there).
+    let mut at_theta = false;
     let mut fine_vp = if coarse.is_some() {
         let mut f = VarPro::new(
             Columns {
@@ -175,6 +177,7 @@ pub(crate) fn fit_variant(
         if let Ok(out) = solver.minimise(&mut f, &theta, &lo, &hi) {
             evaluations += out.evaluations;
             iterations += out.iterations;
+            at_theta = out.cost.is_finite();
             theta = out.x;
             status = out.status;
         }
@@ -182,10 +185,14 @@ pub(crate) fn fit_variant(
     } else {
         vp
     };
-    evaluations += 1;
-    let cost = match fine_vp.cost(&theta) {
-        Some(_) => 2.0 * fine_vp.direct_cost(),
-        None => f64::INFINITY,
+    let finite = at_theta || {
+        evaluations += 1;
+        fine_vp.cost(&theta).is_some()
+    };
+    let cost = if finite {
+        2.0 * fine_vp.direct_cost()
+    } else {
+        f64::INFINITY
     };
     let c = fine_vp.linear().to_vec();
     VariantFit {

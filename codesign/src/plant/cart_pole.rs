@@ -11,7 +11,7 @@
 //! ```
 //!
 //! with `I` the pole's inertia about its centre of mass. Coulomb friction uses a smooth sign
-//! `tanh(v / v_eps)` so the right-hand side stays Lipschitz for the integrator; the
+//! `v / (|v| + v_eps)` so the right-hand side stays Lipschitz for the integrator; the
 //! linearisation leaves Coulomb friction out (its slope at rest is not defined).
 //! With `M + m = 2.1`, `m = 0.5`, `l = 0.42`, `I = 0.0294`, `B_x = 0.3`, `g = 9.81` the
 //! linearisation reproduces the paper's `A` and `B` except the `-0.5 thetad` cart-row force the
@@ -44,6 +44,9 @@ pub struct CartPoleParams {
     pub gravity: f64,
     /// Velocity scale of the smooth Coulomb sign (m/s or rad/s).
     pub coulomb_smoothing: f64,
+    /// Cart force per unit of control input (N per unit; e.g. a motor's force constant in N/A
+    /// when the controller outputs current). Default 1: the input is the force.
+    pub force_per_input: f64,
 }
 
 impl Default for CartPoleParams {
@@ -61,6 +64,7 @@ impl Default for CartPoleParams {
             pivot_coulomb: 0.0,
             gravity: 9.81,
             coulomb_smoothing: 1e-3,
+            force_per_input: 1.0,
         }
     }
 }
@@ -80,7 +84,8 @@ impl CartPole {
     /// Builds the plant, checking the parameters are physical.
     pub fn new(params: CartPoleParams) -> Result<Self, PlantError> {
         let p = params;
-        let checks: [(&str, f64, bool); 10] = [
+        let checks: [(&str, f64, bool); 11] = [
+            ("plant.force_per_input", p.force_per_input, p.force_per_input != 0.0),
             ("plant.cart_mass", p.cart_mass, p.cart_mass > 0.0),
             ("plant.pole_mass", p.pole_mass, p.pole_mass > 0.0),
             ("plant.length", p.length, p.length > 0.0),
@@ -161,8 +166,8 @@ impl CartPole {
             1 => (tau[0], 0.0),
             _ => (tau[0], tau[1]),
         };
-        let sgn = |v: f64| (v / p.coulomb_smoothing).tanh();
-        let mut r1 = u[0] + tx - p.cart_friction * xd - ml * s * thd * thd;
+        let sgn = |v: f64| v / (v.abs() + p.coulomb_smoothing);
+        let mut r1 = p.force_per_input * u[0] + tx - p.cart_friction * xd - ml * s * thd * thd;
         if p.cart_coulomb > 0.0 {
             r1 -= p.cart_coulomb * sgn(xd);
         }
@@ -206,7 +211,8 @@ impl CartPole {
                 a[(row, col)] = mi[acc][0] * dr[0][col] + mi[acc][1] * dr[1][col];
             }
         }
-        let b = DMatrix::from_column_slice(4, 1, &[0.0, mi[0][0], 0.0, mi[1][0]]);
+        let g = p.force_per_input;
+        let b = DMatrix::from_column_slice(4, 1, &[0.0, g * mi[0][0], 0.0, g * mi[1][0]]);
         let e = DMatrix::from_row_slice(
             4,
             2,

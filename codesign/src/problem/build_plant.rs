@@ -63,6 +63,7 @@ fn reject_foreign(src: &Source<'_>, p: &PlantSpec) -> Result<(), ProblemError> {
     chk!(cart_coulomb, &[CartPole]);
     chk!(pivot_coulomb, &[CartPole]);
     chk!(gravity, &[CartPole]);
+    chk!(force_per_input, &[CartPole]);
     if p.force_input.is_some() && kind != StateSpace {
         return Err(src.key(
             "plant.force_input",
@@ -262,6 +263,7 @@ pub fn build_plant(src: &Source<'_>, p: &PlantSpec) -> Result<(Plant, Vec<f64>),
                 pivot_coulomb: get(&p.pivot_coulomb, "plant.pivot_coulomb", d.pivot_coulomb)?,
                 gravity: get(&p.gravity, "plant.gravity", d.gravity)?,
                 coulomb_smoothing: d.coulomb_smoothing,
+                force_per_input: get(&p.force_per_input, "plant.force_per_input", d.force_per_input)?,
             };
             Plant::CartPole(CartPole::new(params).map_err(|e| plant_err(src, kspan.clone(), e))?)
         }

@@ -118,6 +118,8 @@ pub struct PlantSpec {
     pub pivot_coulomb: Option<Spanned<f64>>,
     /// Gravity (m/s^2).
     pub gravity: Option<Spanned<f64>>,
+    /// Cart force per unit of control input (N per unit, e.g. N/A), default 1.
+    pub force_per_input: Option<Spanned<f64>>,
 }
 
 /// Plant kinds.

@@ -14,12 +14,15 @@ pub const SWEEP_HEADER: &str = "study,dof,component,parameter,value,values,row_J
 class_preserved,spectral_abscissa,J_codesign,disturbance,J,J_std,rms_u,failures,trials,class,reasons";
 
 /// Header of `trials.csv`.
-pub const TRIALS_HEADER: &str =
-    "study,dof,point,value,values,disturbance,trial,J,j_state,j_input,rms_u,t_settle,settled,failure,failed_at";
+pub const TRIALS_HEADER: &str = "study,dof,point,value,values,disturbance,trial,J,j_state,j_input,rms_u,t_settle,settled,failure,failed_at";
 
 /// A field, quoted when it holds a comma, quote or line break.
 fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
 }
 
 fn f(x: f64) -> String {
@@ -35,7 +38,11 @@ fn values(v: &[f64]) -> String {
 }
 
 fn line(out: &mut String, cells: &[String]) {
-    let _ = writeln!(out, "{}", cells.iter().map(|c| field(c)).collect::<Vec<_>>().join(","));
+    let _ = writeln!(
+        out,
+        "{}",
+        cells.iter().map(|c| field(c)).collect::<Vec<_>>().join(",")
+    );
 }
 
 /// `sweep.csv`: a line per (sweep row, disturbance); a row without disturbance statistics gets
@@ -87,7 +94,10 @@ pub fn sweep_csv(result: &RunResult) -> String {
 
 fn trials_of(out: &mut String, study: usize, dof: &str, point: &str, e: &EvalPoint) {
     for t in &e.trials {
-        let dist = e.per_disturbance.get(t.disturbance).map_or_else(|| t.disturbance.to_string(), |d| d.name.clone());
+        let dist = e
+            .per_disturbance
+            .get(t.disturbance)
+            .map_or_else(|| t.disturbance.to_string(), |d| d.name.clone());
         let c = t.cost.as_ref();
         line(
             out,
@@ -184,9 +194,16 @@ mod tests {
         for l in &lines[1..] {
             assert_eq!(split(l).len(), n, "{l}");
         }
-        let failed: Vec<Vec<String>> =
-            lines[1..].iter().map(|l| split(l)).filter(|c| !c[13].is_empty()).collect();
-        assert_eq!(failed.len(), 2, "one failed trial per disturbance at k = 1.5");
+        let failed: Vec<Vec<String>> = lines[1..]
+            .iter()
+            .map(|l| split(l))
+            .filter(|c| !c[13].is_empty())
+            .collect();
+        assert_eq!(
+            failed.len(),
+            2,
+            "one failed trial per disturbance at k = 1.5"
+        );
         assert_eq!(failed[0][13], "diverged, \"badly\"");
         assert_eq!(failed[0][7], "");
         assert_eq!(failed[0][14], "0.7");

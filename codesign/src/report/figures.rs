@@ -32,7 +32,14 @@ fn num(x: f64) -> String {
 pub fn param_label(parameter: &str, values: &[f64]) -> String {
     match values {
         [v] => format!("{parameter} = {}", num(*v)),
-        _ => format!("{parameter} = ({})", values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "{parameter} = ({})",
+            values
+                .iter()
+                .map(|v| num(*v))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
@@ -41,13 +48,19 @@ fn portrait_points(p: &AveragedPortrait) -> Vec<(f64, f64)> {
 }
 
 /// Every figure of study `index` that its data allows, in a fixed order.
-pub fn study_figures(index: usize, study: &StudyResult, output: Option<&StudyOutput>) -> Vec<Figure> {
+pub fn study_figures(
+    index: usize,
+    study: &StudyResult,
+    output: Option<&StudyOutput>,
+) -> Vec<Figure> {
     let tag = study_tag(index, &study.dof);
     let mut v = Vec::new();
     if let Some(svg) = output.and_then(|o| portrait_fit(study, o)) {
         v.push(Figure {
             file: format!("portrait_fit_{tag}.svg"),
-            caption: "Baseline trial-averaged portrait with every family's fitted template (cf. Fig. 2a)".into(),
+            caption:
+                "Baseline trial-averaged portrait with every family's fitted template (cf. Fig. 2a)"
+                    .into(),
             svg,
         });
     }
@@ -79,15 +92,37 @@ pub fn portrait_fit(study: &StudyResult, output: &StudyOutput) -> Option<String>
         "q\u{307}".to_string(),
     );
     plot.pad = 0.08;
-    plot.series.push(Series::new("averaged portrait", portrait_points(por), "#000000", Style::Line).width(2.5));
-    let t: Vec<f64> = por.t.iter().copied().filter(|&t| t >= cls.window.start_time).collect();
+    plot.series.push(
+        Series::new(
+            "averaged portrait",
+            portrait_points(por),
+            "#000000",
+            Style::Line,
+        )
+        .width(4.0),
+    );
+    let t: Vec<f64> = por
+        .t
+        .iter()
+        .copied()
+        .filter(|&t| t >= cls.window.start_time)
+        .collect();
     for (i, fit) in cls.fits.iter().enumerate() {
         let (q, qd) = fit.evaluate(&t);
         let decided = fit.family == cls.best;
-        let label = format!("{} C={}{}", fit.family, num(fit.cost), if decided { " (decided)" } else { "" });
+        let label = format!(
+            "{} C={}{}",
+            fit.family,
+            num(fit.cost),
+            if decided { " (decided)" } else { "" }
+        );
         let style = if decided { Style::Line } else { Style::Dashed };
         let pts = q.into_iter().zip(qd).collect();
-        plot.series.push(Series::new(label, pts, palette(i), style).fit_range(false).width(if decided { 2.0 } else { 1.2 }));
+        plot.series.push(
+            Series::new(label, pts, palette(i), style)
+                .fit_range(false)
+                .width(if decided { 2.0 } else { 1.2 }),
+        );
     }
     Some(plot.render())
 }
@@ -98,14 +133,47 @@ pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
         return None;
     }
     let multi = study.sweep.iter().any(|r| r.values.len() > 1);
-    let style = if multi { Style::Markers } else { Style::LineMarkers };
-    let x_label = if multi { study.parameter.split(',').next().unwrap_or("p").trim().to_string() } else { study.parameter.clone() };
+    let style = if multi {
+        Style::Markers
+    } else {
+        Style::LineMarkers
+    };
+    let x_label = if multi {
+        study
+            .parameter
+            .split(',')
+            .next()
+            .unwrap_or("p")
+            .trim()
+            .to_string()
+    } else {
+        study.parameter.clone()
+    };
     let nan = f64::NAN;
-    let panel = |title: &str, y_label: &str, pick: &dyn Fn(&crate::study::result::SweepRow) -> Option<f64>| {
-        let mut p = Plot::new(format!("{}: {title}", study.dof), x_label.clone(), y_label.to_string());
-        p.series.push(Series::new(y_label, study.sweep.iter().map(|r| (r.value, pick(r).unwrap_or(nan))).collect(), palette(0), style));
+    let panel = |title: &str,
+                 y_label: &str,
+                 pick: &dyn Fn(&crate::study::result::SweepRow) -> Option<f64>| {
+        let mut p = Plot::new(
+            format!("{}: {title}", study.dof),
+            x_label.clone(),
+            y_label.to_string(),
+        );
+        p.series.push(Series::new(
+            y_label,
+            study
+                .sweep
+                .iter()
+                .map(|r| (r.value, pick(r).unwrap_or(nan)))
+                .collect(),
+            palette(0),
+            style,
+        ));
         for b in &study.stability_boundaries {
-            p.vlines.push(VLine { x: *b, label: "stability boundary".into(), color: "#888888".into() });
+            p.vlines.push(VLine {
+                x: *b,
+                label: "stability boundary".into(),
+                color: "#888888".into(),
+            });
         }
         p
     };
@@ -113,7 +181,11 @@ pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
     if study.sweep.iter().any(|r| r.j_codesign.is_some()) {
         j.series.push(Series::new(
             "J (LQR re-designed)",
-            study.sweep.iter().map(|r| (r.value, r.j_codesign.unwrap_or(nan))).collect(),
+            study
+                .sweep
+                .iter()
+                .map(|r| (r.value, r.j_codesign.unwrap_or(nan)))
+                .collect(),
             palette(2),
             if multi { Style::Markers } else { Style::Dashed },
         ));
@@ -121,15 +193,31 @@ pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
     let mut u = panel("RMS u against the parameter", "RMS u", &|r| r.rms_u);
     let b0 = study.baseline.value.first().copied().unwrap_or(0.0);
     if let Some(bj) = study.baseline.j {
-        j.markers.push(Marker { at: (b0, bj), label: "baseline".into(), color: "#999999".into() });
+        j.markers.push(Marker {
+            at: (b0, bj),
+            label: "baseline".into(),
+            color: "#999999".into(),
+        });
     }
     if let Some(bu) = study.baseline.rms_u {
-        u.markers.push(Marker { at: (b0, bu), label: "baseline".into(), color: "#999999".into() });
+        u.markers.push(Marker {
+            at: (b0, bu),
+            label: "baseline".into(),
+            color: "#999999".into(),
+        });
     }
     if let Some(o) = &study.optimum {
         let label = format!("optimum {}", param_label(&study.parameter, &o.values));
-        j.markers.push(Marker { at: (o.value, o.j), label: label.clone(), color: "#D55E00".into() });
-        u.markers.push(Marker { at: (o.value, o.rms_u), label, color: "#D55E00".into() });
+        j.markers.push(Marker {
+            at: (o.value, o.j),
+            label: label.clone(),
+            color: "#D55E00".into(),
+        });
+        u.markers.push(Marker {
+            at: (o.value, o.rms_u),
+            label,
+            color: "#D55E00".into(),
+        });
     }
     Some(super::svg::render_grid(&[j, u], 1))
 }
@@ -140,7 +228,12 @@ pub fn portraits_by_p(study: &StudyResult, output: &StudyOutput) -> Option<Strin
     let with: Vec<(&[f64], &AveragedPortrait)> = output
         .sweep
         .iter()
-        .filter_map(|e| e.portraits.first().and_then(|p| p.as_ref()).map(|p| (e.values.as_slice(), p)))
+        .filter_map(|e| {
+            e.portraits
+                .first()
+                .and_then(|p| p.as_ref())
+                .map(|p| (e.values.as_slice(), p))
+        })
         .collect();
     if with.is_empty() {
         return None;
@@ -151,15 +244,28 @@ pub fn portraits_by_p(study: &StudyResult, output: &StudyOutput) -> Option<Strin
         "q\u{307}".to_string(),
     );
     if let Some(b) = output.baseline.portraits.first().and_then(|p| p.as_ref()) {
-        let label = format!("baseline {}", param_label(&study.parameter, &output.baseline.values));
-        plot.series.push(Series::new(label, portrait_points(b), "#000000", Style::Dashed).width(2.0));
+        let label = format!(
+            "baseline {}",
+            param_label(&study.parameter, &output.baseline.values)
+        );
+        plot.series
+            .push(Series::new(label, portrait_points(b), "#000000", Style::Dashed).width(2.0));
     }
     let n = with.len();
     let every = n.div_ceil(8).max(1);
     for (i, (values, p)) in with.iter().enumerate() {
-        let f = if n > 1 { i as f64 / (n - 1) as f64 } else { 0.0 };
-        let label = if i % every == 0 || i + 1 == n { param_label(&study.parameter, values) } else { String::new() };
-        plot.series.push(Series::new(label, portrait_points(p), ramp(f), Style::Line).width(1.2));
+        let f = if n > 1 {
+            i as f64 / (n - 1) as f64
+        } else {
+            0.0
+        };
+        let label = if i % every == 0 || i + 1 == n {
+            param_label(&study.parameter, values)
+        } else {
+            String::new()
+        };
+        plot.series
+            .push(Series::new(label, portrait_points(p), ramp(f), Style::Line).width(1.2));
     }
     Some(plot.render())
 }
@@ -174,18 +280,36 @@ mod tests {
         let (r, o) = crate::report::tests::sample();
         let figs = study_figures(0, &r.studies[0], o.first());
         let names: Vec<&str> = figs.iter().map(|f| f.file.as_str()).collect();
-        assert_eq!(names, ["portrait_fit_0_knee.svg", "cost_vs_p_0_knee.svg", "portraits_by_p_0_knee.svg"]);
+        assert_eq!(
+            names,
+            [
+                "portrait_fit_0_knee.svg",
+                "cost_vs_p_0_knee.svg",
+                "portraits_by_p_0_knee.svg"
+            ]
+        );
         for f in &figs {
             assert_well_formed(&f.svg);
         }
         let fit = &figs[0].svg;
-        assert!(fit.contains("spiral C=") && fit.contains("(decided)") && fit.contains("saddle C="), "legend with C");
+        assert!(
+            fit.contains("spiral C=") && fit.contains("(decided)") && fit.contains("saddle C="),
+            "legend with C"
+        );
         let cost = &figs[1].svg;
         assert!(cost.contains("stability boundary") && cost.contains("optimum k = 1.000"));
         // the failed row (k = 1.5) is omitted: J has 3 sweep points but only 2 circles drawn
         let j_panel = cost.split("RMS u against").next().unwrap();
-        assert_eq!(j_panel.matches("<circle").count(), 2 + 2, "two points plus the baseline and optimum swatches");
-        assert_eq!(figs, study_figures(0, &r.studies[0], o.first()), "deterministic");
+        assert_eq!(
+            j_panel.matches("<circle").count(),
+            2,
+            "two data points (the legend shows a line, the markers are diamonds)"
+        );
+        assert_eq!(
+            figs,
+            study_figures(0, &r.studies[0], o.first()),
+            "deterministic"
+        );
     }
 
     #[test]

@@ -43,19 +43,38 @@ fn eigen_pair(e: &[Complex64; 2]) -> String {
     if e[0].im != 0.0 && (e[0].conj() - e[1]).norm() <= 1e-12 * e[0].norm().max(1.0) {
         format!("{} ± {}i", num(e[0].re), num(e[0].im.abs()))
     } else {
-        format!("{}, {}", complex(e[0].re, e[0].im), complex(e[1].re, e[1].im))
+        format!(
+            "{}, {}",
+            complex(e[0].re, e[0].im),
+            complex(e[1].re, e[1].im)
+        )
     }
 }
 
 fn interval(r: Option<[f64; 2]>) -> String {
-    r.map_or_else(|| "none".into(), |[a, b]| format!("[{}, {}]", num(a), num(b)))
+    r.map_or_else(
+        || "none".into(),
+        |[a, b]| format!("[{}, {}]", num(a), num(b)),
+    )
 }
 
 fn table(out: &mut String, header: &[String], rows: &[Vec<String>]) {
-    let _ = writeln!(out, "| {} |", header.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | "));
+    let _ = writeln!(
+        out,
+        "| {} |",
+        header
+            .iter()
+            .map(|h| cell(h))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
     let _ = writeln!(out, "|{}", " --- |".repeat(header.len()));
     for r in rows {
-        let _ = writeln!(out, "| {} |", r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(
+            out,
+            "| {} |",
+            r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | ")
+        );
     }
     out.push('\n');
 }
@@ -63,14 +82,22 @@ fn table(out: &mut String, header: &[String], rows: &[Vec<String>]) {
 /// The report text. With `figures`, it links the figures [`super::write_report`] writes (the
 /// ones [`super::figures::study_figures`] produces). Pure and deterministic; timings are left
 /// out.
-pub fn render_markdown(problem_name: &str, result: &RunResult, outputs: &[StudyOutput], figures: bool) -> String {
+pub fn render_markdown(
+    problem_name: &str,
+    result: &RunResult,
+    outputs: &[StudyOutput],
+    figures: bool,
+) -> String {
     let links: Vec<Vec<(String, String)>> = if figures {
         result
             .studies
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                super::figures::study_figures(i, s, outputs.get(i)).into_iter().map(|f| (f.file, f.caption)).collect()
+                super::figures::study_figures(i, s, outputs.get(i))
+                    .into_iter()
+                    .map(|f| (f.file, f.caption))
+                    .collect()
             })
             .collect()
     } else {
@@ -94,11 +121,21 @@ pub fn render_with_links(
          where some trial failed.\n",
         result.problem,
         result.studies.len(),
-        if result.studies.len() == 1 { "y" } else { "ies" }
+        if result.studies.len() == 1 {
+            "y"
+        } else {
+            "ies"
+        }
     );
     controller(&mut out, result);
     for (i, s) in result.studies.iter().enumerate() {
-        study(&mut out, i, s, outputs.get(i), links.get(i).map(Vec::as_slice).unwrap_or(&[]));
+        study(
+            &mut out,
+            i,
+            s,
+            outputs.get(i),
+            links.get(i).map(Vec::as_slice).unwrap_or(&[]),
+        );
     }
     out
 }
@@ -129,32 +166,73 @@ fn controller(out: &mut String, r: &RunResult) {
         table(out, &header, &rows);
     }
     if !c.closed_loop_eigenvalues.is_empty() {
-        let ev: Vec<String> = c.closed_loop_eigenvalues.iter().map(|[re, im]| complex(*re, *im)).collect();
-        let _ = writeln!(out, "Closed-loop eigenvalues (nominal linearisation): {}.\n", ev.join(", "));
+        let ev: Vec<String> = c
+            .closed_loop_eigenvalues
+            .iter()
+            .map(|[re, im]| complex(*re, *im))
+            .collect();
+        let _ = writeln!(
+            out,
+            "Closed-loop eigenvalues (nominal linearisation): {}.\n",
+            ev.join(", ")
+        );
     }
 }
 
 /// Disturbance names of a study, from the sweep rows or the baseline evaluation.
 fn disturbance_names(s: &StudyResult, o: Option<&StudyOutput>) -> Vec<String> {
-    if let Some(r) = s.sweep.iter().max_by_key(|r| r.per_disturbance.len()) {
-        if !r.per_disturbance.is_empty() {
-            return r.per_disturbance.iter().map(|d| d.name.clone()).collect();
-        }
+    if let Some(r) = s.sweep.iter().max_by_key(|r| r.per_disturbance.len())
+        && !r.per_disturbance.is_empty()
+    {
+        return r.per_disturbance.iter().map(|d| d.name.clone()).collect();
     }
-    o.map(|o| o.baseline.per_disturbance.iter().map(|d| d.name.clone()).collect()).unwrap_or_default()
+    o.map(|o| {
+        o.baseline
+            .per_disturbance
+            .iter()
+            .map(|d| d.name.clone())
+            .collect()
+    })
+    .unwrap_or_default()
 }
 
-fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, links: &[(String, String)]) {
-    let params: Vec<String> = s.parameter.split(',').map(|p| p.trim().to_string()).collect();
-    let _ = writeln!(out, "## Study {i}: DoF `{}`, component `{}`, parameter `{}`\n", s.dof, s.component, s.parameter);
+fn study(
+    out: &mut String,
+    i: usize,
+    s: &StudyResult,
+    o: Option<&StudyOutput>,
+    links: &[(String, String)],
+) {
+    let params: Vec<String> = s
+        .parameter
+        .split(',')
+        .map(|p| p.trim().to_string())
+        .collect();
+    let _ = writeln!(
+        out,
+        "## Study {i}: DoF `{}`, component `{}`, parameter `{}`\n",
+        s.dof, s.component, s.parameter
+    );
     let names = disturbance_names(s, o);
 
     // Table 4
     let _ = writeln!(out, "### Baseline classification (cf. Table 4)\n");
     let b = &s.baseline;
-    let bvals: Vec<String> = params.iter().zip(&b.value).map(|(p, v)| format!("{p} = {}", num(*v))).collect();
-    let _ = writeln!(out, "Baseline: {}; J = {}, RMS u = {}.\n", bvals.join(", "), fmt_opt(b.j), fmt_opt(b.rms_u));
-    let header: Vec<String> = ["Family", "C", "Parameters", "Eigenvalues"].map(String::from).to_vec();
+    let bvals: Vec<String> = params
+        .iter()
+        .zip(&b.value)
+        .map(|(p, v)| format!("{p} = {}", num(*v)))
+        .collect();
+    let _ = writeln!(
+        out,
+        "Baseline: {}; J = {}, RMS u = {}.\n",
+        bvals.join(", "),
+        fmt_opt(b.j),
+        fmt_opt(b.rms_u)
+    );
+    let header: Vec<String> = ["Family", "C", "Parameters", "Eigenvalues"]
+        .map(String::from)
+        .to_vec();
     match o.and_then(|o| o.baseline.classification.as_ref()) {
         Some(c) => {
             let rows: Vec<Vec<String>> = c
@@ -187,7 +265,13 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
             .classes
             .iter()
             .enumerate()
-            .map(|(k, c)| format!("{}: {}", names.get(k).cloned().unwrap_or_else(|| format!("#{k}")), class(*c)))
+            .map(|(k, c)| {
+                format!(
+                    "{}: {}",
+                    names.get(k).cloned().unwrap_or_else(|| format!("#{k}")),
+                    class(*c)
+                )
+            })
             .collect();
         let _ = writeln!(out, "Class per disturbance: {}.", per.join(", "));
     }
@@ -202,9 +286,20 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
             .suggestions
             .iter()
             .enumerate()
-            .map(|(k, g)| vec![(k + 1).to_string(), format!("`{}`", g.component), num(g.score), g.reason.clone()])
+            .map(|(k, g)| {
+                vec![
+                    (k + 1).to_string(),
+                    format!("`{}`", g.component),
+                    num(g.score),
+                    g.reason.clone(),
+                ]
+            })
             .collect();
-        table(out, &["Rank", "Component", "Score", "Reason"].map(String::from), &rows);
+        table(
+            out,
+            &["Rank", "Component", "Score", "Reason"].map(String::from),
+            &rows,
+        );
     }
 
     // Table 5
@@ -214,7 +309,18 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
     } else {
         let codesign = s.sweep.iter().any(|r| r.j_codesign.is_some());
         let mut header = params.clone();
-        header.extend(["J", "J std", "RMS u", "class", "feasible", "class preserved", "spectral abscissa"].map(String::from));
+        header.extend(
+            [
+                "J",
+                "J std",
+                "RMS u",
+                "class",
+                "feasible",
+                "class preserved",
+                "spectral abscissa",
+            ]
+            .map(String::from),
+        );
         header.extend(names.iter().map(|n| format!("J {n}")));
         if codesign {
             header.push("J co-design".into());
@@ -223,7 +329,9 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
             .sweep
             .iter()
             .map(|r| {
-                let mut v: Vec<String> = (0..params.len()).map(|k| r.values.get(k).map_or_else(String::new, |x| num(*x))).collect();
+                let mut v: Vec<String> = (0..params.len())
+                    .map(|k| r.values.get(k).map_or_else(String::new, |x| num(*x)))
+                    .collect();
                 v.extend([
                     fmt_opt(r.j),
                     fmt_opt(r.j_std),
@@ -233,7 +341,10 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
                     yes(r.class_preserved).to_string(),
                     num(r.spectral_abscissa),
                 ]);
-                v.extend((0..names.len()).map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))));
+                v.extend(
+                    (0..names.len())
+                        .map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
+                );
                 if codesign {
                     v.push(fmt_opt(r.j_codesign));
                 }
@@ -244,7 +355,11 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
         let mut notes = Vec::new();
         for r in &s.sweep {
             for d in r.per_disturbance.iter().filter(|d| d.failures > 0) {
-                let why = if d.reasons.is_empty() { String::new() } else { format!(" ({})", d.reasons.join("; ")) };
+                let why = if d.reasons.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", d.reasons.join("; "))
+                };
                 notes.push(format!(
                     "- {}: `{}`: {}/{} trials failed{why}",
                     super::figures::param_label(&s.parameter, &r.values),
@@ -265,7 +380,11 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
             .iter()
             .map(|d| vec![d.disturbance.clone(), fmt_opt(d.value), fmt_opt(d.j)])
             .collect();
-        table(out, &["Disturbance".to_string(), params[0].clone(), "J".into()], &rows);
+        table(
+            out,
+            &["Disturbance".to_string(), params[0].clone(), "J".into()],
+            &rows,
+        );
     }
 
     // outcome
@@ -273,10 +392,18 @@ fn study(out: &mut String, i: usize, s: &StudyResult, o: Option<&StudyOutput>, l
     let bounds = if s.stability_boundaries.is_empty() {
         "none found".to_string()
     } else {
-        s.stability_boundaries.iter().map(|v| format!("{} = {}", params[0], num(*v))).collect::<Vec<_>>().join(", ")
+        s.stability_boundaries
+            .iter()
+            .map(|v| format!("{} = {}", params[0], num(*v)))
+            .collect::<Vec<_>>()
+            .join(", ")
     };
     let _ = writeln!(out, "- Stability boundaries: {bounds}");
-    let _ = writeln!(out, "- Admissible interval: {}", interval(s.admissible_interval));
+    let _ = writeln!(
+        out,
+        "- Admissible interval: {}",
+        interval(s.admissible_interval)
+    );
     match &s.optimum {
         Some(opt) => {
             let _ = write!(
@@ -318,31 +445,47 @@ mod tests {
         let (r, o) = crate::report::tests::sample();
         let md = render_markdown("toy", &r, &o, true);
         assert!(md.starts_with("# Co-design report: toy"));
-        assert!(md.contains("| K | x1 | x2 |") && md.contains("| u1 | 3.000 | 1.500 |"), "{md}");
+        assert!(
+            md.contains("| K | x1 | x2 |") && md.contains("| u1 | 3.000 | 1.500 |"),
+            "{md}"
+        );
         assert!(md.contains("-1.000 + 2.000i, -1.000 - 2.000i"));
         // Table 4: every family with its C
         assert!(md.contains("| Family | C | Parameters | Eigenvalues |"));
         for f in Family::ALL {
-            assert!(md.contains(&format!("| {f} |")) || md.contains(&format!("| **{f}** |")), "{f} row");
+            assert!(
+                md.contains(&format!("| {f} |")) || md.contains(&format!("| **{f}** |")),
+                "{f} row"
+            );
         }
         assert!(md.contains("| **spiral** |"));
         assert!(md.contains("Decided class: **spiral**"));
         // Table 5 with N/A for the failed row
         assert!(md.contains("| k | J | J std | RMS u | class | feasible | class preserved | spectral abscissa | J impulse | J step |"));
         assert!(md.contains("| 1.000 | 1.200 | 0.1200 |"));
-        let failed = md.lines().find(|l| l.starts_with("| 1.500 |")).expect("failed row");
-        assert!(failed.contains("| N/A | N/A | N/A | spiral | no |"), "{failed}");
+        let failed = md
+            .lines()
+            .find(|l| l.starts_with("| 1.500 |"))
+            .expect("failed row");
+        assert!(
+            failed.contains("| N/A | N/A | N/A | spiral | no |"),
+            "{failed}"
+        );
         assert!(md.contains("- k = 1.500: `impulse`: 1/2 trials failed (diverged)"));
         // reason with a pipe is escaped
         assert!(md.contains("stiffness \\| for a spiral"));
         assert!(md.contains("- Stability boundaries: k = 1.400"));
         assert!(md.contains("- Admissible interval: [0, 1.400]"));
-        assert!(md.contains("- Optimum: k = 1.000, J = 1.200 (reduction 40.00 %), RMS u = 1.095 (reduction 22.54 %)"));
+        assert!(md.contains(
+            "- Optimum: k = 1.000, J = 1.200 (reduction 40.00 %), RMS u = 1.095 (reduction 22.54 %)"
+        ));
         assert!(md.contains("- Acceptable range: [0.1000, 1.300]"));
         assert!(md.contains("- Verified: yes"));
         assert!(md.contains("| step | N/A | N/A |"));
         assert!(md.contains("![Baseline trial-averaged portrait"));
-        assert!(md.contains("(cost_vs_p_0_knee.svg)") && md.contains("(portraits_by_p_0_knee.svg)"));
+        assert!(
+            md.contains("(cost_vs_p_0_knee.svg)") && md.contains("(portraits_by_p_0_knee.svg)")
+        );
         assert_eq!(md, render_markdown("toy", &r, &o, true), "deterministic");
         assert!(!md.contains("NaN"));
     }

@@ -45,7 +45,14 @@ pub fn fmt_sig(x: f64, digits: usize) -> String {
     } else {
         format!("{x:.prec$e}", prec = digits - 1)
     };
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { "0".into() } else { s }
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".into()
+    } else {
+        s
+    }
 }
 
 /// [`fmt_sig`] with [`SIG_DIGITS`], `N/A` for `None`.
@@ -56,7 +63,16 @@ pub fn fmt_opt(x: Option<f64>) -> String {
 /// A file-name-safe tag of study `index` (`<index>_<dof>`, characters other than ASCII
 /// alphanumerics, `-` and `_` replaced by `_`).
 pub fn study_tag(index: usize, dof: &str) -> String {
-    let clean: String = dof.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let clean: String = dof
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
     format!("{index}_{clean}")
 }
 
@@ -80,7 +96,12 @@ pub fn write_report(
         Ok(())
     };
     let figs: Vec<Vec<figures::Figure>> = if figures {
-        result.studies.iter().enumerate().map(|(i, s)| figures::study_figures(i, s, outputs.get(i))).collect()
+        result
+            .studies
+            .iter()
+            .enumerate()
+            .map(|(i, s)| figures::study_figures(i, s, outputs.get(i)))
+            .collect()
     } else {
         Vec::new()
     };
@@ -91,8 +112,14 @@ pub fn write_report(
     if per_trial_csv {
         put("trials.csv", csv::trials_csv(result, outputs).as_bytes())?;
     }
-    let links: Vec<Vec<(String, String)>> =
-        figs.iter().map(|v| v.iter().map(|f| (f.file.clone(), f.caption.clone())).collect()).collect();
+    let links: Vec<Vec<(String, String)>> = figs
+        .iter()
+        .map(|v| {
+            v.iter()
+                .map(|f| (f.file.clone(), f.caption.clone()))
+                .collect()
+        })
+        .collect();
     let md = markdown::render_with_links(problem_name, result, outputs, &links);
     put("report.md", md.as_bytes())?;
     Ok(written)
@@ -103,7 +130,9 @@ pub(crate) mod tests {
     use super::*;
     use crate::fit::{Family, FitSettings, Portrait, classify};
     use crate::study::evaluate::{AveragedPortrait, DisturbanceStats, EvalPoint, TrialRecord};
-    use crate::study::result::{Baseline, ControllerSummary, DisturbanceOptimum, Optimum, StudyResult, SweepRow};
+    use crate::study::result::{
+        Baseline, ControllerSummary, DisturbanceOptimum, Optimum, StudyResult, SweepRow,
+    };
     use std::collections::BTreeMap;
 
     #[test]
@@ -119,7 +148,12 @@ pub(crate) mod tests {
         assert_eq!(study_tag(2, "left knee/θ"), "2_left_knee__");
     }
 
-    fn stats(name: &str, j: Option<f64>, class: Option<Family>, failures: usize) -> DisturbanceStats {
+    fn stats(
+        name: &str,
+        j: Option<f64>,
+        class: Option<Family>,
+        failures: usize,
+    ) -> DisturbanceStats {
         DisturbanceStats {
             name: name.into(),
             j_mean: j,
@@ -128,15 +162,25 @@ pub(crate) mod tests {
             failures,
             trials: 2,
             class,
-            reasons: if failures > 0 { vec!["diverged".into()] } else { vec![] },
+            reasons: if failures > 0 {
+                vec!["diverged".into()]
+            } else {
+                vec![]
+            },
         }
     }
 
     /// A decaying spiral portrait, sampled on `[0, 4]`, with decay `chi` and frequency `w`.
     fn spiral(chi: f64, w: f64) -> AveragedPortrait {
         let t: Vec<f64> = (0..401).map(|i| i as f64 * 0.01).collect();
-        let q = t.iter().map(|&t| (-chi * t).exp() * (w * t).cos()).collect();
-        let qdot = t.iter().map(|&t| (-chi * t).exp() * (-chi * (w * t).cos() - w * (w * t).sin())).collect();
+        let q = t
+            .iter()
+            .map(|&t| (-chi * t).exp() * (w * t).cos())
+            .collect();
+        let qdot = t
+            .iter()
+            .map(|&t| (-chi * t).exp() * (-chi * (w * t).cos() - w * (w * t).sin()))
+            .collect();
         AveragedPortrait { t, q, qdot }
     }
 
@@ -144,7 +188,13 @@ pub(crate) mod tests {
         let failed = j.is_none();
         let por = spiral(chi, 5.0);
         let classification = with_classification
-            .then(|| classify(&Portrait::new(&por.t, &por.q, &por.qdot), &FitSettings::default()).ok())
+            .then(|| {
+                classify(
+                    &Portrait::new(&por.t, &por.q, &por.qdot),
+                    &FitSettings::default(),
+                )
+                .ok()
+            })
             .flatten();
         let trials = (0..2)
             .flat_map(|d| {
@@ -209,7 +259,11 @@ pub(crate) mod tests {
             point(vec![1.5], None, false, 1.5),
         ];
         let c = baseline.classification.as_ref().unwrap();
-        let costs: BTreeMap<String, f64> = c.fits.iter().map(|f| (f.family.name().to_string(), f.cost)).collect();
+        let costs: BTreeMap<String, f64> = c
+            .fits
+            .iter()
+            .map(|f| (f.family.name().to_string(), f.cost))
+            .collect();
         let study = StudyResult {
             dof: "knee".into(),
             component: "torsion_spring".into(),
@@ -245,8 +299,16 @@ pub(crate) mod tests {
             }),
             acceptable_range: Some([0.1, 1.3]),
             per_disturbance_optimum: vec![
-                DisturbanceOptimum { disturbance: "impulse".into(), value: Some(1.0), j: Some(1.2) },
-                DisturbanceOptimum { disturbance: "step".into(), value: None, j: None },
+                DisturbanceOptimum {
+                    disturbance: "impulse".into(),
+                    value: Some(1.0),
+                    j: Some(1.2),
+                },
+                DisturbanceOptimum {
+                    disturbance: "step".into(),
+                    value: None,
+                    j: None,
+                },
             ],
             verified: true,
             evaluations: 4,
@@ -263,7 +325,15 @@ pub(crate) mod tests {
             timing: None,
         };
         let optimum = Some(sweep[1].clone());
-        (result, vec![StudyOutput { result: study, baseline, sweep, optimum }])
+        (
+            result,
+            vec![StudyOutput {
+                result: study,
+                baseline,
+                sweep,
+                optimum,
+            }],
+        )
     }
 
     #[test]
@@ -271,8 +341,18 @@ pub(crate) mod tests {
         let (r, o) = sample();
         let dir = std::env::temp_dir().join(format!("codesign-report-{}", std::process::id()));
         let files = write_report(&dir, "toy", &r, &o, true, true).unwrap();
-        let names: Vec<String> = files.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-        for n in ["report.md", "sweep.csv", "trials.csv", "portrait_fit_0_knee.svg", "cost_vs_p_0_knee.svg", "portraits_by_p_0_knee.svg"] {
+        let names: Vec<String> = files
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        for n in [
+            "report.md",
+            "sweep.csv",
+            "trials.csv",
+            "portrait_fit_0_knee.svg",
+            "cost_vs_p_0_knee.svg",
+            "portraits_by_p_0_knee.svg",
+        ] {
             assert!(names.iter().any(|x| x == n), "{n} missing from {names:?}");
         }
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();

@@ -8,7 +8,9 @@
 use std::fmt::Write as _;
 
 /// A categorical palette (colour-blind friendly, Okabe-Ito order).
-pub const PALETTE: [&str; 8] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000"];
+pub const PALETTE: [&str; 8] = [
+    "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000",
+];
 
 /// The `i`-th palette colour (cycling).
 pub fn palette(i: usize) -> &'static str {
@@ -17,7 +19,11 @@ pub fn palette(i: usize) -> &'static str {
 
 /// A colour on a blue-to-red ramp, `f` in `[0, 1]`, as `#rrggbb`.
 pub fn ramp(f: f64) -> String {
-    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let (a, b) = ([0x1f_u8, 0x4e, 0xb4], [0xd6_u8, 0x27, 0x28]);
     let mix = |i: usize| (a[i] as f64 + (b[i] as f64 - a[i] as f64) * f).round() as u8;
     format!("#{:02x}{:02x}{:02x}", mix(0), mix(1), mix(2))
@@ -77,8 +83,20 @@ pub struct Series {
 
 impl Series {
     /// A series with the given label, points, colour and style, width 1.5, fitting the range.
-    pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, color: impl Into<String>, style: Style) -> Self {
-        Series { label: label.into(), points, color: color.into(), style, width: 1.5, fit_range: true }
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        color: impl Into<String>,
+        style: Style,
+    ) -> Self {
+        Series {
+            label: label.into(),
+            points,
+            color: color.into(),
+            style,
+            width: 1.5,
+            fit_range: true,
+        }
     }
 
     /// Sets whether the axis ranges follow this series.
@@ -141,7 +159,11 @@ pub struct Plot {
 
 impl Plot {
     /// An empty 640 x 420 panel.
-    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
         Plot {
             title: title.into(),
             x_label: x_label.into(),
@@ -160,7 +182,7 @@ impl Plot {
     pub fn ranges(&self) -> ((f64, f64), (f64, f64)) {
         let mut xr = (f64::INFINITY, f64::NEG_INFINITY);
         let mut yr = xr;
-        let mut add = |r: &mut (f64, f64), v: f64| {
+        let add = |r: &mut (f64, f64), v: f64| {
             if v.is_finite() {
                 r.0 = r.0.min(v);
                 r.1 = r.1.max(v);
@@ -200,7 +222,10 @@ impl Plot {
     /// Renders the panel into `out` at offset `(ox, oy)`; `id` makes the clip path unique.
     fn render_into(&self, out: &mut String, ox: f64, oy: f64, id: usize) {
         let (ml, mr, mt, mb) = (72.0, 16.0, 36.0, 48.0);
-        let (pw, ph) = ((self.width - ml - mr).max(10.0), (self.height - mt - mb).max(10.0));
+        let (pw, ph) = (
+            (self.width - ml - mr).max(10.0),
+            (self.height - mt - mb).max(10.0),
+        );
         let ((x0, x1), (y0, y1)) = self.ranges();
         let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
@@ -316,12 +341,19 @@ impl Plot {
         for s in &self.series {
             let color = escape(&s.color);
             if matches!(s.style, Style::Line | Style::Dashed | Style::LineMarkers) {
-                let dash = if s.style == Style::Dashed { r#" stroke-dasharray="6 4""# } else { "" };
+                let dash = if s.style == Style::Dashed {
+                    r#" stroke-dasharray="6 4""#
+                } else {
+                    ""
+                };
                 for run in runs(&s.points) {
                     if run.len() < 2 {
                         continue;
                     }
-                    let pts: Vec<String> = run.iter().map(|&(x, y)| format!("{},{}", c(sx(x)), c(sy(y)))).collect();
+                    let pts: Vec<String> = run
+                        .iter()
+                        .map(|&(x, y)| format!("{},{}", c(sx(x)), c(sy(y))))
+                        .collect();
                     let _ = writeln!(
                         out,
                         r#"<polyline fill="none" stroke="{color}" stroke-width="{}"{dash} points="{}"/>"#,
@@ -331,12 +363,25 @@ impl Plot {
                 }
             }
             if matches!(s.style, Style::Markers | Style::LineMarkers) {
-                for &(x, y) in s.points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()) {
-                    let _ = writeln!(out, r#"<circle cx="{}" cy="{}" r="3" fill="{color}"/>"#, c(sx(x)), c(sy(y)));
+                for &(x, y) in s
+                    .points
+                    .iter()
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                {
+                    let _ = writeln!(
+                        out,
+                        r#"<circle cx="{}" cy="{}" r="3" fill="{color}"/>"#,
+                        c(sx(x)),
+                        c(sy(y))
+                    );
                 }
             }
         }
-        for m in self.markers.iter().filter(|m| m.at.0.is_finite() && m.at.1.is_finite()) {
+        for m in self
+            .markers
+            .iter()
+            .filter(|m| m.at.0.is_finite() && m.at.1.is_finite())
+        {
             let (x, y) = (sx(m.at.0), sy(m.at.1));
             let _ = writeln!(
                 out,
@@ -349,13 +394,19 @@ impl Plot {
             );
         }
         let _ = writeln!(out, "</g>");
-        for v in self.vlines.iter().filter(|v| v.x.is_finite() && !v.label.is_empty()) {
+        for v in self
+            .vlines
+            .iter()
+            .filter(|v| v.x.is_finite() && !v.label.is_empty())
+        {
             let _ = writeln!(
                 out,
-                r#"<text x="{}" y="{}" font-size="10" fill="{}" text-anchor="start">{}</text>"#,
-                c(sx(v.x) + 3.0),
-                c(mt + 12.0),
+                r#"<text x="{}" y="{}" font-size="10" fill="{}" text-anchor="start" transform="rotate(-90 {} {})">{}</text>"#,
+                c(sx(v.x) - 3.0),
+                c(mt + ph - 6.0),
                 escape(&v.color),
+                c(sx(v.x) - 3.0),
+                c(mt + ph - 6.0),
                 escape(&v.label)
             );
         }
@@ -365,14 +416,15 @@ impl Plot {
 
     /// The legend box in the top-right corner of the plot area.
     fn legend(&self, out: &mut String, right: f64, top: f64) {
-        let mut items: Vec<(String, String, Style)> = self
+        // `None`: a highlighted point (diamond swatch)
+        let mut items: Vec<(String, String, Option<Style>)> = self
             .series
             .iter()
             .filter(|s| !s.label.is_empty())
-            .map(|s| (s.label.clone(), s.color.clone(), s.style))
+            .map(|s| (s.label.clone(), s.color.clone(), Some(s.style)))
             .collect();
         for m in self.markers.iter().filter(|m| !m.label.is_empty()) {
-            items.push((m.label.clone(), m.color.clone(), Style::Markers));
+            items.push((m.label.clone(), m.color.clone(), None));
         }
         if items.is_empty() {
             return;
@@ -393,11 +445,31 @@ impl Plot {
             let yy = y + 12.0 + 15.0 * i as f64;
             let color = escape(color);
             match style {
-                Style::Markers => {
-                    let _ = writeln!(out, r#"<circle cx="{}" cy="{}" r="3.5" fill="{color}"/>"#, c(x + 15.0), c(yy - 3.0));
+                None => {
+                    let (cx, cy) = (x + 15.0, yy - 3.0);
+                    let _ = writeln!(
+                        out,
+                        r##"<rect x="{}" y="{}" width="7" height="7" fill="{color}" stroke="#000000" stroke-width="0.8" transform="rotate(45 {} {})"/>"##,
+                        c(cx - 3.5),
+                        c(cy - 3.5),
+                        c(cx),
+                        c(cy)
+                    );
                 }
-                _ => {
-                    let dash = if *style == Style::Dashed { r#" stroke-dasharray="6 4""# } else { "" };
+                Some(Style::Markers) => {
+                    let _ = writeln!(
+                        out,
+                        r#"<circle cx="{}" cy="{}" r="3.5" fill="{color}"/>"#,
+                        c(x + 15.0),
+                        c(yy - 3.0)
+                    );
+                }
+                Some(style) => {
+                    let dash = if *style == Style::Dashed {
+                        r#" stroke-dasharray="6 4""#
+                    } else {
+                        ""
+                    };
                     let _ = writeln!(
                         out,
                         r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{color}" stroke-width="2"{dash}/>"#,
@@ -408,7 +480,13 @@ impl Plot {
                     );
                 }
             }
-            let _ = writeln!(out, r#"<text x="{}" y="{}" font-size="11">{}</text>"#, c(x + 30.0), c(yy + 1.0), escape(label));
+            let _ = writeln!(
+                out,
+                r#"<text x="{}" y="{}" font-size="11">{}</text>"#,
+                c(x + 30.0),
+                c(yy + 1.0),
+                escape(label)
+            );
         }
     }
 
@@ -434,7 +512,12 @@ pub fn render_grid(plots: &[Plot], cols: usize) -> String {
         c(w),
         c(h)
     );
-    let _ = writeln!(out, r##"<rect x="0" y="0" width="{}" height="{}" fill="#ffffff"/>"##, c(w), c(h));
+    let _ = writeln!(
+        out,
+        r##"<rect x="0" y="0" width="{}" height="{}" fill="#ffffff"/>"##,
+        c(w),
+        c(h)
+    );
     for (i, p) in plots.iter().enumerate() {
         p.render_into(&mut out, cw * (i % cols) as f64, rh * (i / cols) as f64, i);
     }
@@ -444,7 +527,10 @@ pub fn render_grid(plots: &[Plot], cols: usize) -> String {
 
 /// Maximal runs of finite points.
 fn runs(points: &[(f64, f64)]) -> Vec<&[(f64, f64)]> {
-    points.split(|(x, y)| !(x.is_finite() && y.is_finite())).filter(|r| !r.is_empty()).collect()
+    points
+        .split(|(x, y)| !(x.is_finite() && y.is_finite()))
+        .filter(|r| !r.is_empty())
+        .collect()
 }
 
 /// The step of about five "nice" ticks (1, 2 or 5 times a power of ten) over `[a, b]`.
@@ -485,13 +571,20 @@ pub fn tick_label(v: f64, a: f64, b: f64) -> String {
         return "0".into();
     }
     let big = a.abs().max(b.abs());
-    if big >= 1e5 || big < 1e-3 {
+    if !(1e-3..1e5).contains(&big) {
         let s = format!("{v:.2e}");
         return s;
     }
     let decimals = (-step.log10().floor()).max(0.0) as usize;
     let s = format!("{v:.decimals$}");
-    if s.trim_start_matches('-').chars().all(|ch| ch == '0' || ch == '.') { "0".into() } else { s }
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|ch| ch == '0' || ch == '.')
+    {
+        "0".into()
+    } else {
+        s
+    }
 }
 
 #[cfg(test)]
@@ -502,14 +595,21 @@ pub(crate) mod tests {
     pub(crate) fn assert_well_formed(s: &str) {
         assert!(s.starts_with("<svg"), "does not start with <svg");
         assert!(s.trim_end().ends_with("</svg>"));
-        assert!(!s.contains("NaN") && !s.contains("inf"), "non-finite number in SVG");
+        assert!(
+            !s.contains("NaN") && !s.contains("inf"),
+            "non-finite number in SVG"
+        );
         let mut stack: Vec<String> = Vec::new();
         let mut rest = s;
         while let Some(i) = rest.find('<') {
             let j = rest[i..].find('>').expect("unterminated tag") + i;
             let tag = &rest[i + 1..j];
             if let Some(name) = tag.strip_prefix('/') {
-                assert_eq!(stack.pop().as_deref(), Some(name.trim()), "mismatched </{name}>");
+                assert_eq!(
+                    stack.pop().as_deref(),
+                    Some(name.trim()),
+                    "mismatched </{name}>"
+                );
             } else if !tag.ends_with('/') {
                 let name = tag.split_whitespace().next().unwrap().to_string();
                 stack.push(name);
@@ -522,10 +622,26 @@ pub(crate) mod tests {
     #[test]
     fn plot_is_well_formed_and_deterministic() {
         let mut p = Plot::new("a <title> & more", "p", "J");
-        p.series.push(Series::new("J", vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 2.5)], palette(0), Style::LineMarkers));
-        p.series.push(Series::new("", vec![(0.0, 1e9), (1.0, -1e9)], palette(1), Style::Dashed).fit_range(false));
-        p.markers.push(Marker { at: (3.0, 2.5), label: "optimum".into(), color: "#ff0000".into() });
-        p.vlines.push(VLine { x: 1.5, label: "boundary".into(), color: "#888888".into() });
+        p.series.push(Series::new(
+            "J",
+            vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 2.5)],
+            palette(0),
+            Style::LineMarkers,
+        ));
+        p.series.push(
+            Series::new("", vec![(0.0, 1e9), (1.0, -1e9)], palette(1), Style::Dashed)
+                .fit_range(false),
+        );
+        p.markers.push(Marker {
+            at: (3.0, 2.5),
+            label: "optimum".into(),
+            color: "#ff0000".into(),
+        });
+        p.vlines.push(VLine {
+            x: 1.5,
+            label: "boundary".into(),
+            color: "#888888".into(),
+        });
         let a = p.render();
         assert_well_formed(&a);
         assert_eq!(a, p.render());

@@ -31,7 +31,7 @@ use crate::control::Controller;
 use crate::plant::Plant;
 
 /// Largest number of inputs and of DoFs the simulator handles (stack scratch in the hot loop).
-pub const MAX_CHANNELS: usize = 32;
+pub const MAX_CHANNELS: usize = 16;
 
 /// How to integrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -31,7 +31,7 @@ pub(crate) struct NonlinearLoop {
 struct LoopRhs<'a> {
     l: &'a NonlinearLoop,
     d: &'a Disturbance,
-    held: Option<[f64; MAX_CHANNELS]>,
+    held: Option<&'a [f64]>,
 }
 
 impl OdeSystem for LoopRhs<'_> {
@@ -42,17 +42,21 @@ impl OdeSystem for LoopRhs<'_> {
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let l = self.l;
-        let mut u = [0.0; MAX_CHANNELS];
-        match &self.held {
-            Some(h) => u[..l.nu].copy_from_slice(&h[..l.nu]),
-            None => l.controller.control(x, &mut u[..l.nu]),
-        }
+        let mut ubuf = [0.0; MAX_CHANNELS];
+        let u: &[f64] = match self.held {
+            Some(h) => h,
+            None => {
+                l.controller.control(x, &mut ubuf[..l.nu]);
+                &ubuf[..l.nu]
+            }
+        };
         let mut tau = [0.0; MAX_CHANNELS];
+        let tau = &mut tau[..l.nd];
         for f in &l.forces {
             tau[f.dof] += f.law.force(x[f.position], x[f.velocity]);
         }
-        self.d.add_forces(t, &mut tau[..l.nd]);
-        l.plant.rhs(x, &u[..l.nu], &tau[..l.nd], dx);
+        self.d.add_forces(t, tau);
+        l.plant.rhs(x, u, tau, dx);
         if let Some(m) = &l.delta_rm {
             let n = l.nx;
             for (i, row) in m.chunks_exact(n).enumerate() {
@@ -180,7 +184,7 @@ impl NonlinearLoop {
             let sys = LoopRhs {
                 l: self,
                 d,
-                held: Some(held),
+                held: Some(&held[..m]),
             };
             for j in 0..s.substeps {
                 let _ = rk.step_inplace(&sys, t0 + j as f64 * h, &mut x, h);

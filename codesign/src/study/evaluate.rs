@@ -361,16 +361,12 @@ impl<'a> StudyRunner<'a> {
             })
             .collect();
         let per = jobs.len();
+        let mut sims = sims.into_iter();
         for (ti, &i) in todo.iter().enumerate() {
+            let chunk: Vec<Option<Trial>> = sims.by_ref().take(per).collect();
             let r = match &prepared[ti] {
                 Err(e) => Err(e.clone()),
-                Ok(_) => {
-                    let trials: Vec<Trial> = sims[ti * per..(ti + 1) * per]
-                        .iter()
-                        .map(|t| t.clone().expect("prepared"))
-                        .collect();
-                    Ok(self.cache.put(&keys[i], trials))
-                }
+                Ok(_) => Ok(self.cache.put(&keys[i], chunk.into_iter().map(|t| t.expect("prepared")).collect())),
             };
             out[i] = Some(r);
         }
@@ -595,7 +591,7 @@ impl<'a> StudyRunner<'a> {
             class: per_disturbance.first().and_then(|d| d.class),
             per_disturbance,
             spectral_abscissa: sa,
-            feasible: all_ok && sa < 0.0,
+            feasible: all_ok && sa < super::search::STABILITY_TOL,
             trials: records,
             portraits,
             classification: first_classification,

@@ -15,6 +15,10 @@ use crate::components::Library;
 use crate::fit::Family;
 use crate::problem::AdaptationDef;
 
+/// A spectral abscissa up to this counts as stable: a marginal mode such as an unregulated cart
+/// position (an exact zero eigenvalue, computed as +-1e-15) is left to the trials to judge.
+pub const STABILITY_TOL: f64 = 1e-8;
+
 /// What a study run returns: the result document and the evaluated sweep points (with their
 /// averaged portraits, for figures), the baseline first.
 pub struct StudyOutput {
@@ -112,7 +116,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
     if np == 1 {
         let c = &r.problem.controller;
         let n = 400;
-        let f = |x: f64| r.spectral_abscissa(&[x], c);
+        let f = |x: f64| r.spectral_abscissa(&[x], c) - STABILITY_TOL;
         let mut prev = f(lo);
         for i in 1..=n {
             let x = lo + (hi - lo) * i as f64 / n as f64;
@@ -147,7 +151,12 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
             let tol = study.search.tol;
             let budget = study.search.max_evals;
             let counter = std::cell::Cell::new(0usize);
+            let stable = |x: f64| r.spectral_abscissa(&[x], &r.problem.controller) < STABILITY_TOL;
             let is_adm = |x: f64| -> bool {
+                // the linearised loop's stability is necessary and costs no simulation
+                if !stable(x) {
+                    return false;
+                }
                 counter.set(counter.get() + 1);
                 adm.ok(&eval1(&[x]))
             };
@@ -199,6 +208,9 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
             // Brent on mean J inside the admissible interval
             let cache = std::cell::RefCell::new(Vec::<EvalPoint>::new());
             let fj = |x: f64| -> f64 {
+                if !stable(x) {
+                    return f64::INFINITY;
+                }
                 let p = eval1(&[x]);
                 let v = if adm.ok(&p) {
                     p.j_mean.unwrap_or(f64::INFINITY)
@@ -226,6 +238,9 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
             if let (Some(opt), Some(j0v)) = (&optimum_eval, j0) {
                 let xo = opt.values[0];
                 let below = |x: f64| -> bool {
+                    if !stable(x) {
+                        return false;
+                    }
                     let p = eval1(&[x]);
                     adm.ok(&p) && p.j_mean.is_some_and(|j| j < j0v)
                 };
@@ -325,7 +340,8 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
             let best = sweep
                 .iter()
                 .filter(|p| {
-                    p.per_disturbance[d].j_mean.is_some()
+                    p.spectral_abscissa < STABILITY_TOL
+                        && p.per_disturbance[d].j_mean.is_some()
                         && p.per_disturbance[d].class == adm.classes[d]
                 })
                 .min_by(|a, b| {

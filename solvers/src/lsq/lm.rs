@@ -12,6 +12,7 @@
 //! estimate `S` of the missing term (the structured update of Dennis, Gay and Welsch,
 //! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7, 1981, in its
 //! Powell-symmetric-Broyden form with their sizing factor) and steps with `H + S`.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas in these kernels
 
 use super::LsqError;
 
@@ -60,7 +61,11 @@ impl<P: ResidualProblem> DenseResiduals<P> {
         let p = problem.n_params();
         if let Some(w) = &weights {
             if w.len() != m {
-                return Err(LsqError::Dimension { what: "weights", expected: m, found: w.len() });
+                return Err(LsqError::Dimension {
+                    what: "weights",
+                    expected: m,
+                    found: w.len(),
+                });
             }
             if w.iter().any(|v| !v.is_finite() || *v < 0.0) {
                 return Err(LsqError::Setting {
@@ -69,7 +74,12 @@ impl<P: ResidualProblem> DenseResiduals<P> {
                 });
             }
         }
-        Ok(Self { problem, weights, r: vec![0.0; m], jac: vec![0.0; m * p] })
+        Ok(Self {
+            problem,
+            weights,
+            r: vec![0.0; m],
+            jac: vec![0.0; m * p],
+        })
     }
 
     /// The wrapped problem.
@@ -134,7 +144,13 @@ pub struct LmSettings {
 
 impl Default for LmSettings {
     fn default() -> Self {
-        Self { max_iterations: 100, ftol: 1e-12, xtol: 1e-10, initial_damping: 1e-3, secant: true }
+        Self {
+            max_iterations: 100,
+            ftol: 1e-12,
+            xtol: 1e-10,
+            initial_damping: 1e-3,
+            secant: true,
+        }
     }
 }
 
@@ -143,7 +159,10 @@ impl LmSettings {
     pub fn validate(&self) -> Result<(), LsqError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if self.max_iterations == 0 {
-            return Err(LsqError::Setting { name: "max_iterations", reason: "must be at least 1" });
+            return Err(LsqError::Setting {
+                name: "max_iterations",
+                reason: "must be at least 1",
+            });
         }
         if !pos(self.ftol) || !pos(self.xtol) || !pos(self.initial_damping) {
             return Err(LsqError::Setting {
@@ -224,12 +243,20 @@ impl LevenbergMarquardt {
         let n = model.dim();
         for (what, v) in [("x0", x0), ("lower", lower), ("upper", upper)] {
             if v.len() != n {
-                return Err(LsqError::Dimension { what, expected: n, found: v.len() });
+                return Err(LsqError::Dimension {
+                    what,
+                    expected: n,
+                    found: v.len(),
+                });
             }
         }
         for i in 0..n {
             if lower[i].is_nan() || upper[i].is_nan() || lower[i] > upper[i] {
-                return Err(LsqError::Bounds { index: i, lower: lower[i], upper: upper[i] });
+                return Err(LsqError::Bounds {
+                    index: i,
+                    lower: lower[i],
+                    upper: upper[i],
+                });
             }
             if !x0[i].is_finite() {
                 return Err(LsqError::NonFiniteStart { index: i });
@@ -365,7 +392,13 @@ impl LevenbergMarquardt {
             // Restore the model's current point; it was finite here before.
             let _ = model.cost(&x);
         }
-        Ok(LmOutcome { x, cost: f, status, iterations, evaluations })
+        Ok(LmOutcome {
+            x,
+            cost: f,
+            status,
+            iterations,
+            evaluations,
+        })
     }
 }
 
@@ -374,7 +407,7 @@ impl LevenbergMarquardt {
 /// `(h + S) s = g_new - g_old`; `S` is first shrunk by `min(1, |s^T y#| / |s^T S s|)`.
 fn secant_update(sec: &mut [f64], h: &[f64], s: &[f64], g_new: &[f64], g_old: &[f64], n: usize) {
     let ss: f64 = s.iter().map(|v| v * v).sum();
-    if !(ss > 0.0) {
+    if ss.is_nan() || ss <= 0.0 {
         return;
     }
     // y# = (g_new - g_old) - h s: the change of the gradient the Gauss-Newton model misses.
@@ -382,13 +415,16 @@ fn secant_update(sec: &mut [f64], h: &[f64], s: &[f64], g_new: &[f64], g_old: &[
         .map(|i| g_new[i] - g_old[i] - (0..n).map(|j| h[i * n + j] * s[j]).sum::<f64>())
         .collect();
     let sys: f64 = s.iter().zip(&ysh).map(|(a, b)| a * b).sum();
-    let ssec: f64 = (0..n).map(|i| s[i] * (0..n).map(|j| sec[i * n + j] * s[j]).sum::<f64>()).sum();
+    let ssec: f64 = (0..n)
+        .map(|i| s[i] * (0..n).map(|j| sec[i * n + j] * s[j]).sum::<f64>())
+        .sum();
     if ssec.abs() > 0.0 {
         let tau = (sys.abs() / ssec.abs()).min(1.0);
         sec.iter_mut().for_each(|v| *v *= tau);
     }
-    let r: Vec<f64> =
-        (0..n).map(|i| ysh[i] - (0..n).map(|j| sec[i * n + j] * s[j]).sum::<f64>()).collect();
+    let r: Vec<f64> = (0..n)
+        .map(|i| ysh[i] - (0..n).map(|j| sec[i * n + j] * s[j]).sum::<f64>())
+        .collect();
     let rs: f64 = r.iter().zip(s).map(|(a, b)| a * b).sum();
     for i in 0..n {
         for j in 0..n {
@@ -408,7 +444,7 @@ pub(crate) fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
         for k in 0..j {
             d -= a[j * n + k] * a[j * n + k];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
@@ -472,9 +508,14 @@ mod tests {
     fn rosenbrock_unbounded() {
         let mut m = DenseResiduals::new(Rosenbrock, None).unwrap();
         let inf = f64::INFINITY;
-        let out = lm().minimise(&mut m, &[-1.2, 1.0], &[-inf, -inf], &[inf, inf]).unwrap();
+        let out = lm()
+            .minimise(&mut m, &[-1.2, 1.0], &[-inf, -inf], &[inf, inf])
+            .unwrap();
         assert!(out.status.is_converged(), "{out:?}");
-        assert!((out.x[0] - 1.0).abs() < 1e-8 && (out.x[1] - 1.0).abs() < 1e-8, "{out:?}");
+        assert!(
+            (out.x[0] - 1.0).abs() < 1e-8 && (out.x[1] - 1.0).abs() < 1e-8,
+            "{out:?}"
+        );
         assert!(out.cost < 1e-20);
     }
 
@@ -483,9 +524,14 @@ mod tests {
         // With x1 <= 0.5 the constrained minimiser of (1-x1)^2 + 100 (x2-x1^2)^2 is (0.5, 0.25).
         let mut m = DenseResiduals::new(Rosenbrock, None).unwrap();
         let inf = f64::INFINITY;
-        let out = lm().minimise(&mut m, &[-1.2, 1.0], &[-inf, -inf], &[0.5, inf]).unwrap();
+        let out = lm()
+            .minimise(&mut m, &[-1.2, 1.0], &[-inf, -inf], &[0.5, inf])
+            .unwrap();
         assert!(out.status.is_converged(), "{out:?}");
-        assert!((out.x[0] - 0.5).abs() < 1e-12 && (out.x[1] - 0.25).abs() < 1e-8, "{out:?}");
+        assert!(
+            (out.x[0] - 0.5).abs() < 1e-12 && (out.x[1] - 0.25).abs() < 1e-8,
+            "{out:?}"
+        );
         assert!((out.cost - 0.125).abs() < 1e-10);
     }
 
@@ -524,16 +570,23 @@ mod tests {
         // Closed form of the weighted normal equations.
         let (sw, st, stt, sy, sty) = t.iter().zip(&y).zip(&w).fold(
             (0.0, 0.0, 0.0, 0.0, 0.0),
-            |(a, b, c, d, e), ((t, y), w)| (a + w, b + w * t, c + w * t * t, d + w * y, e + w * t * y),
+            |(a, b, c, d, e), ((t, y), w)| {
+                (a + w, b + w * t, c + w * t * t, d + w * y, e + w * t * y)
+            },
         );
         let det = sw * stt - st * st;
         let p1 = (sw * sty - st * sy) / det;
         let p0 = (sy - p1 * st) / sw;
         let mut m = DenseResiduals::new(Line { t, y }, Some(w)).unwrap();
         let inf = f64::INFINITY;
-        let out = lm().minimise(&mut m, &[0.0, 0.0], &[-inf, -inf], &[inf, inf]).unwrap();
+        let out = lm()
+            .minimise(&mut m, &[0.0, 0.0], &[-inf, -inf], &[inf, inf])
+            .unwrap();
         assert!(out.status.is_converged());
-        assert!((out.x[0] - p0).abs() < 1e-9 && (out.x[1] - p1).abs() < 1e-9, "{out:?}");
+        assert!(
+            (out.x[0] - p0).abs() < 1e-9 && (out.x[1] - p1).abs() < 1e-9,
+            "{out:?}"
+        );
     }
 
     /// Large-residual fit of y = e^{k t} to data that it cannot match: the secant term must
@@ -566,17 +619,28 @@ mod tests {
         let t: Vec<f64> = (0..40).map(|i| i as f64 * 0.05).collect();
         let run = |secant: bool| {
             let mut m = DenseResiduals::new(Mismatch { t: t.clone() }, None).unwrap();
-            let lm = LevenbergMarquardt::new(LmSettings { secant, ..LmSettings::default() }).unwrap();
+            let lm = LevenbergMarquardt::new(LmSettings {
+                secant,
+                ..LmSettings::default()
+            })
+            .unwrap();
             lm.minimise(&mut m, &[0.5], &[-5.0], &[5.0]).unwrap()
         };
         let (with, without) = (run(true), run(false));
         assert!(with.status.is_converged() && without.status.is_converged());
-        assert!((with.x[0] - without.x[0]).abs() < 1e-6, "{with:?} {without:?}");
-        assert!(with.iterations <= without.iterations, "{with:?} {without:?}");
+        assert!(
+            (with.x[0] - without.x[0]).abs() < 1e-6,
+            "{with:?} {without:?}"
+        );
+        assert!(
+            with.iterations <= without.iterations,
+            "{with:?} {without:?}"
+        );
         // Stationarity of the minimum: the exact derivative of the cost vanishes there.
         let mut m = DenseResiduals::new(Mismatch { t: t.clone() }, None).unwrap();
         let e = 1e-6;
-        let fd = (m.cost(&[with.x[0] + e]).unwrap() - m.cost(&[with.x[0] - e]).unwrap()) / (2.0 * e);
+        let fd =
+            (m.cost(&[with.x[0] + e]).unwrap() - m.cost(&[with.x[0] - e]).unwrap()) / (2.0 * e);
         assert!(fd.abs() < 1e-6, "gradient {fd}");
     }
 
@@ -585,21 +649,36 @@ mod tests {
         let mut m = DenseResiduals::new(Rosenbrock, None).unwrap();
         let e = lm().minimise(&mut m, &[0.0], &[0.0], &[1.0]).unwrap_err();
         assert!(matches!(e, LsqError::Dimension { what: "x0", .. }));
-        let e = lm().minimise(&mut m, &[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0]).unwrap_err();
+        let e = lm()
+            .minimise(&mut m, &[0.0, 0.0], &[1.0, 0.0], &[0.0, 1.0])
+            .unwrap_err();
         assert!(matches!(e, LsqError::Bounds { index: 0, .. }));
-        let e = lm().minimise(&mut m, &[f64::NAN, 0.0], &[0.0, 0.0], &[1.0, 1.0]).unwrap_err();
+        let e = lm()
+            .minimise(&mut m, &[f64::NAN, 0.0], &[0.0, 0.0], &[1.0, 1.0])
+            .unwrap_err();
         assert!(matches!(e, LsqError::NonFiniteStart { index: 0 }));
-        assert!(LevenbergMarquardt::new(LmSettings { ftol: -1.0, ..LmSettings::default() }).is_err());
+        assert!(
+            LevenbergMarquardt::new(LmSettings {
+                ftol: -1.0,
+                ..LmSettings::default()
+            })
+            .is_err()
+        );
         assert!(DenseResiduals::new(Rosenbrock, Some(vec![1.0])).is_err());
     }
 
     #[test]
     fn iteration_limit_is_a_status() {
         let mut m = DenseResiduals::new(Rosenbrock, None).unwrap();
-        let lm = LevenbergMarquardt::new(LmSettings { max_iterations: 2, ..LmSettings::default() })
-            .unwrap();
+        let lm = LevenbergMarquardt::new(LmSettings {
+            max_iterations: 2,
+            ..LmSettings::default()
+        })
+        .unwrap();
         let inf = f64::INFINITY;
-        let out = lm.minimise(&mut m, &[-1.2, 1.0], &[-inf, -inf], &[inf, inf]).unwrap();
+        let out = lm
+            .minimise(&mut m, &[-1.2, 1.0], &[-inf, -inf], &[inf, inf])
+            .unwrap();
         assert_eq!(out.status, LmStatus::MaxIterations);
         assert!(!out.status.is_converged());
         assert_eq!(out.iterations, 2);

@@ -12,6 +12,7 @@
 //! [`VarPro`] implements [`GaussNewtonModel`], so [`super::LevenbergMarquardt`] (with bounds on
 //! `theta`) drives it. Rank-deficient `A` (dependent columns, such as a basis function that has
 //! underflowed to zero) is handled by dropping dependent columns (their coefficient is 0).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas in these kernels
 
 use super::LsqError;
 use super::lm::GaussNewtonModel;
@@ -34,7 +35,12 @@ pub trait SeparableModel {
 
 /// Fused normal equations `A = Phi^T W Phi`, `b = Phi^T W y` for `K` columns: one pass over
 /// the rows, two rows per step into two sets of accumulators (independent chains).
-fn gram_fused<const K: usize>(phi: &[f64], m: usize, w: &[f64], wy: &[f64]) -> ([[f64; K]; K], [f64; K]) {
+fn gram_fused<const K: usize>(
+    phi: &[f64],
+    m: usize,
+    w: &[f64],
+    wy: &[f64],
+) -> ([[f64; K]; K], [f64; K]) {
     #[inline(always)]
     fn row<const K: usize>(v: [f64; K], wi: f64, yi: f64, a: &mut [[f64; K]; K], b: &mut [f64; K]) {
         for p in 0..K {
@@ -52,12 +58,30 @@ fn gram_fused<const K: usize>(phi: &[f64], m: usize, w: &[f64], wy: &[f64]) -> (
     let pairs = m / 2;
     for s in 0..pairs {
         let i = 2 * s;
-        row(std::array::from_fn(|l| cols[l][i]), w[i], wy[i], &mut a0, &mut b0);
-        row(std::array::from_fn(|l| cols[l][i + 1]), w[i + 1], wy[i + 1], &mut a1, &mut b1);
+        row(
+            std::array::from_fn(|l| cols[l][i]),
+            w[i],
+            wy[i],
+            &mut a0,
+            &mut b0,
+        );
+        row(
+            std::array::from_fn(|l| cols[l][i + 1]),
+            w[i + 1],
+            wy[i + 1],
+            &mut a1,
+            &mut b1,
+        );
     }
     if m % 2 == 1 {
         let i = m - 1;
-        row(std::array::from_fn(|l| cols[l][i]), w[i], wy[i], &mut a0, &mut b0);
+        row(
+            std::array::from_fn(|l| cols[l][i]),
+            w[i],
+            wy[i],
+            &mut a0,
+            &mut b0,
+        );
     }
     for p in 0..K {
         b0[p] += b1[p];
@@ -106,10 +130,15 @@ fn linearise_fused<const K: usize, const P: usize>(
         }
     }
     let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let d: [[&[f64]; K]; P] =
-        std::array::from_fn(|j| std::array::from_fn(|l| &dphi[(j * K + l) * m..(j * K + l + 1) * m]));
+    let d: [[&[f64]; K]; P] = std::array::from_fn(|j| {
+        std::array::from_fn(|l| &dphi[(j * K + l) * m..(j * K + l + 1) * m])
+    });
     let cc: [f64; K] = std::array::from_fn(|l| c[l]);
-    let zero = || Acc::<K, P> { v: [[0.0; P]; K], uy: [0.0; P], uu: [[0.0; P]; P] };
+    let zero = || Acc::<K, P> {
+        v: [[0.0; P]; K],
+        uy: [0.0; P],
+        uu: [[0.0; P]; P],
+    };
     let (mut s0, mut s1) = (zero(), zero());
     let (w, wy) = (&w[..m], &wy[..m]);
     let at = |i: usize| -> ([f64; K], [f64; P]) {
@@ -204,7 +233,11 @@ pub fn solve_linear_spd(a: &mut [f64], n: usize, b: &mut [f64]) -> usize {
 fn factor_scaled(a: &mut [f64], n: usize, scale: &mut [f64], keep: &mut [bool]) {
     for i in 0..n {
         let d = a[i * n + i];
-        scale[i] = if d > 0.0 && d.is_finite() { 1.0 / d.sqrt() } else { 0.0 };
+        scale[i] = if d > 0.0 && d.is_finite() {
+            1.0 / d.sqrt()
+        } else {
+            0.0
+        };
     }
     for i in 0..n {
         for j in 0..n {
@@ -222,7 +255,7 @@ fn factor_scaled(a: &mut [f64], n: usize, scale: &mut [f64], keep: &mut [bool]) 
                 d -= a[j * n + k] * a[j * n + k];
             }
         }
-        if !(d > 1e-12) {
+        if d.is_nan() || d <= 1e-12 {
             continue;
         }
         keep[j] = true;
@@ -302,10 +335,18 @@ impl<M: SeparableModel> VarPro<M> {
         let k = model.n_linear();
         let p = model.n_nonlinear();
         if y.len() != m {
-            return Err(LsqError::Dimension { what: "y", expected: m, found: y.len() });
+            return Err(LsqError::Dimension {
+                what: "y",
+                expected: m,
+                found: y.len(),
+            });
         }
         if w.len() != m {
-            return Err(LsqError::Dimension { what: "weights", expected: m, found: w.len() });
+            return Err(LsqError::Dimension {
+                what: "weights",
+                expected: m,
+                found: w.len(),
+            });
         }
         if k == 0 || k > 8 || p == 0 || p > 8 {
             return Err(LsqError::Setting {
@@ -404,7 +445,8 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
             }
             2 => {
                 let (a, b) = gram_fused::<2>(&self.phi, m, &self.w, &self.wy);
-                self.factor.copy_from_slice(&[a[0][0], a[0][1], a[1][0], a[1][1]]);
+                self.factor
+                    .copy_from_slice(&[a[0][0], a[0][1], a[1][0], a[1][1]]);
                 self.c.copy_from_slice(&b);
             }
             _ => {
@@ -444,7 +486,8 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
         let mut uu = [0.0; 64];
         macro_rules! fused {
             ($k:literal, $p:literal) => {{
-                let (vv, yy, qq) = linearise_fused::<$k, $p>(&self.phi, &self.dphi, &self.c, m, &self.w, &self.wy);
+                let (vv, yy, qq) =
+                    linearise_fused::<$k, $p>(&self.phi, &self.dphi, &self.c, m, &self.w, &self.wy);
                 for a in 0..$k {
                     for j in 0..$p {
                         v[a * p + j] = vv[a][j];
@@ -557,7 +600,9 @@ mod tests {
     }
 
     fn data(t: &[f64]) -> Vec<f64> {
-        t.iter().map(|&t| 2.0 * (-0.5 * t).exp() - 1.5 * (-3.0 * t).exp()).collect()
+        t.iter()
+            .map(|&t| 2.0 * (-0.5 * t).exp() - 1.5 * (-3.0 * t).exp())
+            .collect()
     }
 
     #[test]
@@ -567,11 +612,19 @@ mod tests {
         let w = vec![1.0; t.len()];
         let mut vp = VarPro::new(TwoExp { t }, y, w).unwrap();
         let lm = LevenbergMarquardt::new(LmSettings::default()).unwrap();
-        let out = lm.minimise(&mut vp, &[0.2, 5.0], &[0.0, 0.0], &[10.0, 10.0]).unwrap();
+        let out = lm
+            .minimise(&mut vp, &[0.2, 5.0], &[0.0, 0.0], &[10.0, 10.0])
+            .unwrap();
         assert!(out.status.is_converged(), "{out:?}");
-        assert!((out.x[0] - 0.5).abs() < 1e-6 && (out.x[1] - 3.0).abs() < 1e-6, "{out:?}");
+        assert!(
+            (out.x[0] - 0.5).abs() < 1e-6 && (out.x[1] - 3.0).abs() < 1e-6,
+            "{out:?}"
+        );
         let c = vp.linear();
-        assert!((c[0] - 2.0).abs() < 1e-6 && (c[1] + 1.5).abs() < 1e-6, "{c:?}");
+        assert!(
+            (c[0] - 2.0).abs() < 1e-6 && (c[1] + 1.5).abs() < 1e-6,
+            "{c:?}"
+        );
         assert!(vp.direct_cost() < 1e-12);
         assert!(out.evaluations < 40, "{out:?}");
     }
@@ -579,7 +632,11 @@ mod tests {
     #[test]
     fn gradient_matches_finite_differences_of_reduced_cost() {
         let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.07).collect();
-        let y: Vec<f64> = data(&t).iter().enumerate().map(|(i, v)| v + 0.01 * (i as f64).sin()).collect();
+        let y: Vec<f64> = data(&t)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 0.01 * (i as f64).sin())
+            .collect();
         let w: Vec<f64> = (0..t.len()).map(|i| 1.0 + 0.5 * (i % 3) as f64).collect();
         let mut vp = VarPro::new(TwoExp { t }, y, w).unwrap();
         let th = [0.7, 2.2];
@@ -595,7 +652,11 @@ mod tests {
             tp[j] -= 2.0 * e;
             let fm = vp.cost(&tp).unwrap();
             let fd = (fp - fm) / (2.0 * e);
-            assert!((fd - g[j]).abs() < 1e-6 * (1.0 + g[j].abs()), "j {j}: fd {fd} vs {}", g[j]);
+            assert!(
+                (fd - g[j]).abs() < 1e-6 * (1.0 + g[j].abs()),
+                "j {j}: fd {fd} vs {}",
+                g[j]
+            );
         }
         assert!(h[0] > 0.0 && h[3] > 0.0 && h[0] * h[3] >= h[1] * h[2]);
     }
@@ -637,23 +698,43 @@ mod tests {
     #[test]
     fn generic_path_gradient_and_fit() {
         let t: Vec<f64> = (0..120).map(|i| i as f64 * 0.05).collect();
-        let y: Vec<f64> = t.iter().map(|&t| 0.3 + (1.0 - 2.0 * t) * (-1.7 * t).exp()).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| 0.3 + (1.0 - 2.0 * t) * (-1.7 * t).exp())
+            .collect();
         let w = vec![1.0; t.len()];
         let mut vp = VarPro::new(Three { t }, y.clone(), w).unwrap();
         let (mut g, mut h) = ([0.0], [0.0]);
-        let yn: Vec<f64> = y.iter().enumerate().map(|(i, v)| v + 0.01 * (i as f64 * 1.3).cos()).collect();
-        let mut noisy = VarPro::new(Three { t: vp.model().t.clone() }, yn, vec![1.0; y.len()]).unwrap();
+        let yn: Vec<f64> = y
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 0.01 * (i as f64 * 1.3).cos())
+            .collect();
+        let mut noisy = VarPro::new(
+            Three {
+                t: vp.model().t.clone(),
+            },
+            yn,
+            vec![1.0; y.len()],
+        )
+        .unwrap();
         noisy.cost(&[1.2]).unwrap();
         noisy.linearise(&mut g, &mut h);
         let e = 1e-6;
         let fd = (noisy.cost(&[1.2 + e]).unwrap() - noisy.cost(&[1.2 - e]).unwrap()) / (2.0 * e);
-        assert!((fd - g[0]).abs() < 1e-6 * (1.0 + g[0].abs()), "fd {fd} vs {}", g[0]);
+        assert!(
+            (fd - g[0]).abs() < 1e-6 * (1.0 + g[0].abs()),
+            "fd {fd} vs {}",
+            g[0]
+        );
         assert!(h[0] > 0.0);
         let lm = LevenbergMarquardt::new(LmSettings::default()).unwrap();
         let out = lm.minimise(&mut vp, &[0.5], &[0.0], &[10.0]).unwrap();
         assert!((out.x[0] - 1.7).abs() < 1e-6, "{out:?}");
         let c = vp.linear();
-        assert!((c[0] - 0.3).abs() < 1e-6 && (c[1] - 1.0).abs() < 1e-6 && (c[2] + 2.0).abs() < 1e-6);
+        assert!(
+            (c[0] - 0.3).abs() < 1e-6 && (c[1] - 1.0).abs() < 1e-6 && (c[2] + 2.0).abs() < 1e-6
+        );
     }
 
     #[test]

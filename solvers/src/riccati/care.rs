@@ -1,15 +1,20 @@
 //! Continuous-time algebraic Riccati equation: sign function of the Hamiltonian, Newton-Kleinman
 //! refinement, and the accuracy indicator (see the module docs of [`super`] for the method).
 
-use nalgebra::DMatrix;
+use nalgebra::{Cholesky, DMatrix, Dyn};
 
-use super::dense::{lstsq, real_schur, schur_eigenvalues, spd_norm2, symmetrise};
+use super::dense::{
+    eigenvalues, lstsq, norm2, real_schur, schur_eigenvalues, sym_norm2, symmetrise,
+};
 use super::error::fmt_complex;
-use super::lyapunov::lyapunov_schur;
+use super::lyapunov::{lyapunov_quasi_triangular, lyapunov_schur};
 use super::sign::{SignFailure, hamiltonian_sign};
 use super::stabilisability::{is_stabilisable, is_stabilisable_discrete};
 use super::validate::check_inputs;
 use super::{RiccatiError, RiccatiInfo, RiccatiMethod, RiccatiSettings, RiccatiSolution};
+
+/// What the Schur decompositions of the closed loop are called in errors.
+const SCHUR_WHAT: &str = "real Schur decomposition of the closed loop A - BK";
 
 /// Solves the continuous-time algebraic Riccati equation
 /// `A^T X + X A - X B R^{-1} B^T X + Q = 0` for its stabilising solution `X` and returns the LQR
@@ -94,31 +99,45 @@ pub fn care(
         })
     })?;
 
-    let mut it = Iterate::new(symmetrise(&x0), a, b, &g, q, &rinv_bt);
+    let mut it = Iterate::new(symmetrise(&x0), a, b, q, &p.r_chol);
     let initial_residual_rel = it.residual_rel;
     let mut refinement_steps = 0;
-    let (u, t) = loop {
-        let (u, t) = real_schur(&it.ac, "real Schur decomposition of the closed loop A - BK")?;
-        if it.residual_rel <= settings.refinement_tolerance
-            || refinement_steps >= settings.max_refinement_steps
-        {
-            break (u, t);
+    let done = |it: &Iterate, steps: usize| {
+        it.residual_rel <= settings.refinement_tolerance || steps >= settings.max_refinement_steps
+    };
+    // `current`: whether (u, t) is the Schur form of the final closed loop. After a last,
+    // accepted step it is that of the previous one, which is all the condition estimate
+    // needs; the eigenvalues are then computed afresh.
+    let mut schur = real_schur(&it.ac, SCHUR_WHAT)?;
+    let ((u, t), current) = loop {
+        if done(&it, refinement_steps) {
+            break (schur, true);
         }
         // Newton-Kleinman in correction form: Ac^T D + D Ac + Res(X) = 0, X <- X + D.
-        let Ok(d) = lyapunov_schur(&u, &t, &it.residual, true) else {
-            break (u, t);
+        let Ok(d) = lyapunov_schur(&schur.0, &schur.1, &it.residual, true) else {
+            break (schur, true);
         };
-        let next = Iterate::new(symmetrise(&(&it.x + d)), a, b, &g, q, &rinv_bt);
-        if next.residual_rel.is_finite() && next.residual_rel < it.residual_rel {
-            it = next;
-            refinement_steps += 1;
-        } else {
-            break (u, t);
+        let next = Iterate::new(symmetrise(&(&it.x + d)), a, b, q, &p.r_chol);
+        if !(next.residual_rel.is_finite() && next.residual_rel < it.residual_rel) {
+            break (schur, true);
         }
+        it = next;
+        refinement_steps += 1;
+        if done(&it, refinement_steps) {
+            break (schur, false);
+        }
+        schur = real_schur(&it.ac, SCHUR_WHAT)?;
     };
 
-    let closed_loop_eigenvalues = schur_eigenvalues(&t);
-    if let Some(worst) = closed_loop_eigenvalues.last().filter(|l| !(l.re < 0.0)) {
+    let closed_loop_eigenvalues = if current {
+        schur_eigenvalues(&t)
+    } else {
+        eigenvalues(&it.ac)?
+    };
+    if let Some(worst) = closed_loop_eigenvalues
+        .last()
+        .filter(|l| l.re >= 0.0 || l.re.is_nan())
+    {
         return Err(fail(RiccatiError::NoStabilisingSolution {
             reason: format!(
                 "the computed closed loop A - BK has the eigenvalue {}",
@@ -127,20 +146,10 @@ pub fn care(
         }));
     }
 
-    // ||Omega^{-1}||_2 = ||Omega^{-1}(I)||_2 for the positive map Omega^{-1}.
-    let condition_estimate = match lyapunov_schur(&u, &t, &DMatrix::identity(n, n), true) {
-        Ok(hl) => {
-            let w = spd_norm2(&hl);
-            let xn = it.x.norm();
-            if xn > 0.0 {
-                w * (q.norm() / xn + 2.0 * a.norm() + g.norm() * xn)
-            } else {
-                2.0 * w * a.norm()
-            }
-        }
-        Err(_) => f64::INFINITY,
-    };
+    let condition_estimate = condition(a, &g, q, &it.x, &u, &t);
     let error_estimate = condition_estimate * it.residual_rel.max(f64::EPSILON);
+    let ill_conditioned =
+        error_estimate.is_nan() || error_estimate > settings.ill_conditioned_threshold;
     Ok(RiccatiSolution {
         k: it.k,
         x: it.x,
@@ -153,9 +162,42 @@ pub fn care(
             initial_residual_rel,
             condition_estimate,
             error_estimate,
-            ill_conditioned: !(error_estimate <= settings.ill_conditioned_threshold),
+            ill_conditioned,
         },
     })
+}
+
+/// Estimated relative condition number of the CARE at `X` (first-order perturbation bound,
+/// Kenney & Hewer 1990): with `Omega(Z) = Ac^T Z + Z Ac` and `Pi(Z) = Omega^{-1}(X Z X)`,
+/// `kappa = (||Q|| ||Omega^{-1}|| + 2 ||A|| ||Omega^{-1}|| ||X|| + ||G|| ||Pi||) / ||X||`
+/// in 2-norms. `Omega^{-1}` and `Pi` are positive maps, so their norms are those of their
+/// values at `I`: two Lyapunov solves on the Schur form `Ac = U T U^T`, done in the Schur
+/// basis (the 2-norm is invariant, so no back-transformation is needed). The middle term
+/// bounds `||A|| ||Theta||`, `Theta(Z) = Omega^{-1}(Z^T X + X Z)`, by `2 ||Omega^{-1}|| ||X||`.
+fn condition(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    u: &DMatrix<f64>,
+    t: &DMatrix<f64>,
+) -> f64 {
+    let n = a.nrows();
+    // T^T Y + Y T = -I and T^T Y + Y T = -(U^T X U)^2.
+    let Ok(h) = lyapunov_quasi_triangular(t, -DMatrix::<f64>::identity(n, n), true) else {
+        return f64::INFINITY;
+    };
+    let xt = u.transpose() * x * u;
+    let Ok(p) = lyapunov_quasi_triangular(t, -(&xt * &xt), true) else {
+        return f64::INFINITY;
+    };
+    let (w, wp, xn) = (sym_norm2(&h), sym_norm2(&p), sym_norm2(x));
+    let numerator = sym_norm2(q) * w + 2.0 * norm2(a) * w * xn + sym_norm2(g) * wp;
+    if xn > 0.0 {
+        numerator / xn
+    } else {
+        2.0 * norm2(a) * w
+    }
 }
 
 /// A candidate `X` with its gain, closed loop and residual.
@@ -168,18 +210,21 @@ struct Iterate {
 }
 
 impl Iterate {
+    /// Evaluates `X`. The quadratic term is formed as `(X B) K` with `K = R^{-1} (X B)^T`,
+    /// never as `X G X`: when `X` is large and indefinite in sign pattern, the explicit
+    /// product cancels catastrophically (seen: a 1e-11 residual floor instead of 1e-14).
     fn new(
         x: DMatrix<f64>,
         a: &DMatrix<f64>,
         b: &DMatrix<f64>,
-        g: &DMatrix<f64>,
         q: &DMatrix<f64>,
-        rinv_bt: &DMatrix<f64>,
+        r_chol: &Cholesky<f64, Dyn>,
     ) -> Self {
-        let k = rinv_bt * &x;
+        let xb = &x * b;
+        let k = r_chol.solve(&xb.transpose());
         let ac = a - b * &k;
         let xa = &x * a;
-        let xgx = &x * g * &x;
+        let xgx = &xb * &k;
         let residual = symmetrise(&(&xa + xa.transpose() - &xgx + q));
         let denom = 2.0 * xa.norm() + xgx.norm() + q.norm();
         let num = residual.norm();

@@ -11,7 +11,7 @@
 use nalgebra::DMatrix;
 
 use super::care::classify_failure_discrete;
-use super::dense::{real_schur, schur_eigenvalues, spd_norm2, symmetrise};
+use super::dense::{norm2, real_schur, schur_eigenvalues, sym_norm2, symmetrise};
 use super::error::fmt_complex;
 use super::stein::stein_schur;
 use super::validate::check_inputs;
@@ -48,11 +48,42 @@ pub fn dare(
     let g = symmetrise(&(b * p.r_chol.solve(&b.transpose())));
     let fail = |e: RiccatiError| classify_failure_discrete(a, b, settings, e);
 
-    let (x0, iterations) = doubling(a, &g, q, settings).map_err(fail)?;
-
+    let (x0, mut iterations) = doubling(a, &g, q, settings).map_err(fail)?;
     let mut it = Iterate::new(x0, a, b, q, &p.r);
-    let initial_residual_rel = it.residual_rel;
     let mut refinement_steps = 0;
+    if !it.is_stabilising()? {
+        // Without detectability of (Q, A) the doubling iteration (a finite-horizon Riccati
+        // recursion from H_0 = Q) converges to the smallest solution, not the stabilising one.
+        // The stabilising solution of the problem with Q + delta I gives a stabilising gain,
+        // from which Newton's method converges to the stabilising solution of the original
+        // problem (Hewer 1971; Lancaster & Rodman 1995, Thm 13.1.1).
+        let scale = q
+            .norm()
+            .max(p.r.norm() / b.norm_squared().max(f64::MIN_POSITIVE));
+        let shifted = q + DMatrix::<f64>::identity(n, n) * (f64::EPSILON.sqrt() * scale);
+        let (xs, k) = doubling(a, &g, &shifted, settings).map_err(fail)?;
+        iterations += k;
+        it = Iterate::new(xs, a, b, q, &p.r);
+        while refinement_steps < settings.max_iterations
+            && it.residual_rel > settings.refinement_tolerance
+        {
+            let Some(ac) = it.ac.as_ref() else { break };
+            let (u, t) = real_schur(ac, "real Schur decomposition of the closed loop A - BK")?;
+            let d = stein_schur(&u, &t, &it.residual).map_err(fail)?;
+            let change = d.norm() / it.x.norm().max(f64::MIN_POSITIVE);
+            let next = Iterate::new(symmetrise(&(&it.x + d)), a, b, q, &p.r);
+            if next.ac.is_none() || !next.residual_rel.is_finite() {
+                break;
+            }
+            it = next;
+            refinement_steps += 1;
+            if change <= settings.tolerance {
+                break;
+            }
+        }
+    }
+    let initial_residual_rel = it.residual_rel;
+    let newton_steps = refinement_steps;
     let (u, t) = loop {
         let Some(ac) = it.ac.as_ref() else {
             return Err(fail(RiccatiError::NoStabilisingSolution {
@@ -61,7 +92,7 @@ pub fn dare(
         };
         let (u, t) = real_schur(ac, "real Schur decomposition of the closed loop A - BK")?;
         if it.residual_rel <= settings.refinement_tolerance
-            || refinement_steps >= settings.max_refinement_steps
+            || refinement_steps - newton_steps >= settings.max_refinement_steps
         {
             break (u, t);
         }
@@ -83,7 +114,7 @@ pub fn dare(
     if let Some(worst) = closed_loop_eigenvalues
         .iter()
         .max_by(|x, y| x.norm().total_cmp(&y.norm()))
-        .filter(|l| !(l.norm() < 1.0))
+        .filter(|l| l.norm() >= 1.0 || l.norm().is_nan())
     {
         return Err(fail(RiccatiError::NoStabilisingSolution {
             reason: format!(
@@ -94,22 +125,11 @@ pub fn dare(
         }));
     }
 
-    // ||Omega^{-1}||_2 = ||Omega^{-1}(I)||_2 for Omega(Z) = Z - Ac^T Z Ac.
     let ac = it.ac.as_ref().expect("checked in the loop");
-    let condition_estimate = match stein_schur(&u, &t, &DMatrix::identity(n, n)) {
-        Ok(hl) => {
-            let w = spd_norm2(&symmetrise(&hl));
-            let xn = it.x.norm();
-            let xac = (&it.x * ac).norm();
-            if xn > 0.0 {
-                w * (q.norm() + 2.0 * a.norm() * xac + g.norm() * xac * xac) / xn
-            } else {
-                2.0 * w * a.norm() * ac.norm()
-            }
-        }
-        Err(_) => f64::INFINITY,
-    };
+    let condition_estimate = condition(a, &g, q, &it.x, ac, &u, &t);
     let error_estimate = condition_estimate * it.residual_rel.max(f64::EPSILON);
+    let ill_conditioned =
+        error_estimate.is_nan() || error_estimate > settings.ill_conditioned_threshold;
     Ok(RiccatiSolution {
         k: it.k,
         x: it.x,
@@ -122,9 +142,43 @@ pub fn dare(
             initial_residual_rel,
             condition_estimate,
             error_estimate,
-            ill_conditioned: !(error_estimate <= settings.ill_conditioned_threshold),
+            ill_conditioned,
         },
     })
+}
+
+/// Estimated relative condition number of the DARE at `X` (first-order perturbation bound):
+/// with `Omega(Z) = Z - Ac^T Z Ac` and `Pi(Z) = Omega^{-1}(Ac^T X Z X Ac)` (both inverses
+/// positive maps, evaluated at `I` by Stein solves on the Schur form of `Ac`),
+/// `kappa = (||Q|| ||Omega^{-1}|| + 2 ||A|| ||Omega^{-1}|| ||X Ac|| + ||G|| ||Pi||) / ||X||`.
+fn condition(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    ac: &DMatrix<f64>,
+    u: &DMatrix<f64>,
+    t: &DMatrix<f64>,
+) -> f64 {
+    let n = a.nrows();
+    let Ok(h) = stein_schur(u, t, &DMatrix::identity(n, n)) else {
+        return f64::INFINITY;
+    };
+    let xac = x * ac;
+    let Ok(p) = stein_schur(u, t, &symmetrise(&(xac.transpose() * &xac))) else {
+        return f64::INFINITY;
+    };
+    let (w, wp, xn) = (
+        sym_norm2(&symmetrise(&h)),
+        sym_norm2(&symmetrise(&p)),
+        sym_norm2(x),
+    );
+    let numerator = sym_norm2(q) * w + 2.0 * norm2(a) * w * norm2(&xac) + sym_norm2(g) * wp;
+    if xn > 0.0 {
+        numerator / xn
+    } else {
+        2.0 * norm2(a) * w * norm2(ac)
+    }
 }
 
 /// The doubling iteration; returns `H_k` (symmetrised) and the number of iterations.
@@ -194,6 +248,15 @@ struct Iterate {
 }
 
 impl Iterate {
+    /// Whether `A - B K` is Schur stable (spectral radius below one).
+    fn is_stabilising(&self) -> Result<bool, RiccatiError> {
+        let Some(ac) = self.ac.as_ref() else {
+            return Ok(false);
+        };
+        let (_, t) = real_schur(ac, "real Schur decomposition of the closed loop A - BK")?;
+        Ok(schur_eigenvalues(&t).iter().all(|l| l.norm() < 1.0))
+    }
+
     fn new(
         x: DMatrix<f64>,
         a: &DMatrix<f64>,

@@ -98,6 +98,8 @@ fn small_inverse_logdet(m: DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
     // P A = L U, so column perm[c] of A^{-1} is U^{-1} L^{-1} e_c.
     let mut out = DMatrix::<f64>::zeros(n, n);
     let mut x = vec![0.0; n];
+    // Reciprocal pivots: one division each instead of one per solve (they dominate at n = 8).
+    let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / a[k * n + k]).collect();
     for (c, &p) in perm.iter().enumerate() {
         x.iter_mut().for_each(|v| *v = 0.0);
         x[c] = 1.0;
@@ -112,7 +114,7 @@ fn small_inverse_logdet(m: DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
         }
         // Back substitution with U, column-oriented.
         for k in (0..n).rev() {
-            let xk = x[k] / a[k * n + k];
+            let xk = x[k] * inv_diag[k];
             x[k] = xk;
             if xk != 0.0 {
                 for (xi, u) in x[..k].iter_mut().zip(&a[k * n..k * n + k]) {
@@ -138,8 +140,7 @@ pub(crate) fn lstsq(m: &DMatrix<f64>, rhs: &DMatrix<f64>) -> Option<DMatrix<f64>
         let qr = m.clone().qr();
         let qtb = qr.q().transpose() * rhs;
         let r = qr.r();
-        let x = r.solve_upper_triangular(&qtb.rows(0, cols).into_owned())?;
-        x
+        r.solve_upper_triangular(&qtb.rows(0, cols).into_owned())?
     };
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
@@ -207,6 +208,24 @@ pub(crate) fn schur_eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
     out
 }
 
+/// Eigenvalues of a square matrix sorted by (re, im): faer's QR algorithm for large matrices,
+/// the capped real Schur form for small ones.
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex64>, RiccatiError> {
+    if m.nrows() >= FAER_MIN_DIM {
+        let mut ev = to_faer(m)
+            .eigenvalues()
+            .map_err(|_| RiccatiError::DecompositionFailed {
+                what: "eigenvalues of A - BK",
+            })?;
+        sort_eigenvalues(&mut ev);
+        Ok(ev)
+    } else {
+        Ok(schur_eigenvalues(
+            &real_schur(m, "eigenvalues of A - BK")?.1,
+        ))
+    }
+}
+
 /// Sorts eigenvalues by real part, then imaginary part.
 pub(crate) fn sort_eigenvalues(v: &mut [Complex64]) {
     v.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
@@ -222,28 +241,43 @@ pub(crate) fn symmetrise(m: &DMatrix<f64>) -> DMatrix<f64> {
     (m + m.transpose()) * 0.5
 }
 
-/// Spectral norm of a symmetric positive semidefinite matrix by power iteration (a lower
-/// bound converging from below, stopped at 1e-4 relative change or 30 steps: an indicator).
-pub(crate) fn spd_norm2(m: &DMatrix<f64>) -> f64 {
-    let n = m.nrows();
+/// Spectral norm of a symmetric matrix (largest |eigenvalue|) by power iteration: a lower
+/// bound, stopped at 1e-4 relative change or 30 steps, which is plenty for an indicator.
+pub(crate) fn sym_norm2(m: &DMatrix<f64>) -> f64 {
+    power_norm(m.nrows(), |v, w| w.gemv(1.0, m, v, 0.0))
+}
+
+/// Spectral norm of a general matrix by power iteration on `M^T M` (as [`sym_norm2`]).
+pub(crate) fn norm2(m: &DMatrix<f64>) -> f64 {
+    let mut tmp = nalgebra::DVector::<f64>::zeros(m.nrows());
+    power_norm(m.ncols(), |v, w| {
+        tmp.gemv(1.0, m, v, 0.0);
+        w.gemv_tr(1.0, m, &tmp, 0.0);
+    })
+    .sqrt()
+}
+
+/// Power iteration with the operator `apply(v, w): w = Op v`; returns the dominant |eigenvalue|.
+fn power_norm(
+    n: usize,
+    mut apply: impl FnMut(&nalgebra::DVector<f64>, &mut nalgebra::DVector<f64>),
+) -> f64 {
     if n == 0 {
         return 0.0;
     }
-    let mut v = nalgebra::DVector::<f64>::from_element(n, 1.0 / (n as f64).sqrt());
-    // Perturb the start so that it is not orthogonal to the top eigenvector by symmetry.
-    for (i, vi) in v.iter_mut().enumerate() {
-        *vi *= 1.0 + 0.01 * ((i * 7919 % 101) as f64 / 101.0);
-    }
-    let mut lambda = 0.0;
+    // A fixed, slightly uneven start vector, so that symmetry does not hide the top direction.
+    let mut v = nalgebra::DVector::<f64>::from_fn(n, |i, _| 1.0 + 0.01 * ((i * 7919 % 101) as f64));
+    v /= v.norm();
     let mut w = nalgebra::DVector::<f64>::zeros(n);
+    let mut lambda = 0.0;
     for _ in 0..30 {
-        w.gemv(1.0, m, &v, 0.0);
+        apply(&v, &mut w);
         let nw = w.norm();
         if nw == 0.0 || !nw.is_finite() {
             return nw;
         }
         let previous = lambda;
-        lambda = nw / v.norm();
+        lambda = nw;
         v.copy_from(&w);
         v /= nw;
         if (lambda - previous).abs() <= 1e-4 * lambda {

@@ -60,9 +60,24 @@ pub(crate) fn lyapunov_schur(
     c: &DMatrix<f64>,
     symmetric: bool,
 ) -> Result<DMatrix<f64>, RiccatiError> {
+    let y = lyapunov_quasi_triangular(t, -(u.transpose() * c * u), symmetric)?;
+    let x = u * y * u.transpose();
+    Ok(if symmetric {
+        (&x + x.transpose()) * 0.5
+    } else {
+        x
+    })
+}
+
+/// Solves `T^T Y + Y T = M` for quasi-upper-triangular `T`; `M` is passed in `y` and
+/// overwritten block by block with `Y`. With `symmetric`, `M` is taken to be symmetric (its
+/// lower triangle drives the result) and so is `Y`.
+pub(crate) fn lyapunov_quasi_triangular(
+    t: &DMatrix<f64>,
+    mut y: DMatrix<f64>,
+    symmetric: bool,
+) -> Result<DMatrix<f64>, RiccatiError> {
     let n = t.nrows();
-    // Y starts as -U^T C U and is overwritten block by block with the solution.
-    let mut y = -(u.transpose() * c * u);
     let blocks = diagonal_blocks(t);
     let tnorm = t
         .iter()
@@ -132,12 +147,7 @@ pub(crate) fn lyapunov_schur(
             }
         }
     }
-    let x = u * y * u.transpose();
-    Ok(if symmetric {
-        (&x + x.transpose()) * 0.5
-    } else {
-        x
-    })
+    Ok(y)
 }
 
 /// The diagonal blocks `(start, size)` of a quasi-upper-triangular matrix.
@@ -183,12 +193,14 @@ pub(crate) fn solve_small(
         }
         m.swap(k, piv);
         rhs.swap(k, piv);
-        for i in k + 1..dim {
-            let f = m[i][k] / m[k][k];
-            for j in k..dim {
-                m[i][j] -= f * m[k][j];
+        let (top, bottom) = m.split_at_mut(k + 1);
+        let pivot_row = &top[k];
+        for (i, row) in bottom.iter_mut().enumerate().take(dim - k - 1) {
+            let f = row[k] / pivot_row[k];
+            for (v, p) in row[k..dim].iter_mut().zip(&pivot_row[k..dim]) {
+                *v -= f * p;
             }
-            rhs[i] -= f * rhs[k];
+            rhs[k + 1 + i] -= f * rhs[k];
         }
     }
     let mut x = [0.0; 4];
@@ -229,6 +241,30 @@ mod tests {
         let xs = lyapunov(&a, &cs).unwrap();
         assert!(residual(&a, &cs, &xs) < 1e-14);
         assert!((&xs - xs.transpose()).amax() < 1e-14);
+    }
+
+    #[test]
+    fn larger_nonnormal_stable_matrix() {
+        // A deterministic pseudo-random 40 x 40 matrix shifted to be stable, with many complex
+        // pairs; symmetric and general right-hand sides.
+        let n = 40;
+        let mut state = 12345_u64;
+        let mut next = move || {
+            state = (1_664_525 * state + 1_013_904_223) % (1 << 32);
+            2.0 * state as f64 / 4_294_967_296.0 - 1.0
+        };
+        let mut a = DMatrix::from_fn(n, n, |_, _| 0.0);
+        for v in a.iter_mut() {
+            *v = next();
+        }
+        let a = a - DMatrix::identity(n, n) * 4.0;
+        let c = DMatrix::from_fn(n, n, |i, j| ((i * j) % 7) as f64 - 3.0);
+        let cs = &c + c.transpose();
+        for (rhs, sym) in [(&c, false), (&cs, true)] {
+            let x = lyapunov(&a, rhs).unwrap();
+            let r = residual(&a, rhs, &x);
+            assert!(r < 1e-14, "symmetric {sym}: {r:e}");
+        }
     }
 
     #[test]

@@ -69,8 +69,10 @@ use num_complex::Complex64;
 pub struct RiccatiSettings {
     /// Iteration limit of the sign-function (CARE) or doubling (DARE) iteration. Default 100.
     pub max_iterations: usize,
-    /// Convergence tolerance of that iteration: relative change of the iterate in the 1-norm.
-    /// Default `1e-12` (one more iteration follows, so the result is at rounding level).
+    /// Convergence tolerance of that iteration on the relative change of the iterate in the
+    /// 1-norm. Default `1e-12`. The sign iteration, once quadratically convergent, stops at a
+    /// change below `sqrt(tolerance)` (its error is then about the square); the doubling
+    /// iteration stops at a change below `tolerance`.
     pub tolerance: f64,
     /// Newton refinement stops when the relative residual is at or below this. Default `1e-14`.
     pub refinement_tolerance: f64,
@@ -85,6 +87,10 @@ pub struct RiccatiSettings {
     pub definiteness_tolerance: f64,
     /// Tolerance of the PBH test run when the solve fails, see [`is_stabilisable`]. Default `1e-8`.
     pub stabilisability_tolerance: f64,
+    /// Accept a symmetric but indefinite `Q` (as in H-infinity problems and CAREX examples 3
+    /// and 4): the stabilising solution may still exist, but it need not be `>= 0`.
+    /// Default `false`: an indefinite `Q` is [`RiccatiError::QNotPositiveSemidefinite`].
+    pub allow_indefinite_q: bool,
 }
 
 impl Default for RiccatiSettings {
@@ -98,6 +104,7 @@ impl Default for RiccatiSettings {
             symmetry_tolerance: 1e-10,
             definiteness_tolerance: 1e-12,
             stabilisability_tolerance: 1e-8,
+            allow_indefinite_q: false,
         }
     }
 }
@@ -152,9 +159,10 @@ pub struct RiccatiInfo {
     pub method: RiccatiMethod,
     /// Iterations of the sign-function or doubling iteration.
     pub iterations: usize,
-    /// Newton refinement steps taken (and kept).
+    /// Newton refinement steps taken (and kept), including, for a DARE whose `(Q, A)` is not
+    /// detectable, the Newton steps from the shifted problem's gain (see [`dare`]).
     pub refinement_steps: usize,
-    /// Relative residual before refinement.
+    /// Relative residual of the iterate the refinement started from.
     pub initial_residual_rel: f64,
     /// Estimated relative condition number of `X` (see the module docs).
     pub condition_estimate: f64,
@@ -167,7 +175,7 @@ pub struct RiccatiInfo {
 /// The stabilising solution of an algebraic Riccati equation and the optimal gain.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RiccatiSolution {
-    /// The stabilising solution (symmetric, positive semidefinite).
+    /// The stabilising solution (symmetric; positive semidefinite when `Q` is).
     pub x: DMatrix<f64>,
     /// Optimal gain: CARE `K = R^{-1} B^T X`; DARE `K = (R + B^T X B)^{-1} B^T X A`; `u = -K x`.
     pub k: DMatrix<f64>,

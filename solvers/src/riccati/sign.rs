@@ -36,11 +36,11 @@ pub(crate) fn hamiltonian_sign(
     let big_n = h.nrows();
     let mut z = h;
     let mut scaling = true;
-    let mut converged = false;
     let mut last = f64::INFINITY;
-    // Accept a stagnating iteration once the change is below this (rounding floor of an
-    // ill-conditioned problem; Newton refinement and the error estimate take it from there).
-    let floor = tolerance.sqrt();
+    // In the unscaled, quadratically convergent phase the error of the iterate is about the
+    // square of the last change, so a change below sqrt(tolerance) means an error below
+    // `tolerance` (Higham, Functions of Matrices, sec. 5.8).
+    let quadratic = tolerance.sqrt();
     for k in 1..=max_iterations {
         let (zinv, logdet) = inverse_logdet(&z).ok_or(SignFailure::Singular)?;
         let c = if scaling {
@@ -59,13 +59,7 @@ pub(crate) fn hamiltonian_sign(
         if !change.is_finite() {
             return Err(SignFailure::Singular);
         }
-        if converged {
-            return Ok((z, k));
-        }
-        if change <= tolerance {
-            // One more (unscaled, quadratically convergent) step puts the iterate at rounding level.
-            converged = true;
-        } else if !scaling && change <= floor && change > 0.5 * last {
+        if change <= tolerance || (!scaling && change <= quadratic) {
             return Ok((z, k));
         }
         if change < 1e-2 {

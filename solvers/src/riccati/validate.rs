@@ -119,7 +119,9 @@ pub(crate) fn check_inputs(
 
     let ev = symmetric_eigenvalues(&q, "symmetric eigenvalue decomposition of Q")?;
     let (lo, hi) = (ev[0], ev[n - 1]);
-    if lo < -settings.definiteness_tolerance * lo.abs().max(hi.abs()) {
+    if !settings.allow_indefinite_q
+        && lo < -settings.definiteness_tolerance * lo.abs().max(hi.abs())
+    {
         return Err(RiccatiError::QNotPositiveSemidefinite { min_eigenvalue: lo });
     }
     let ev = symmetric_eigenvalues(&r, "symmetric eigenvalue decomposition of R")?;
