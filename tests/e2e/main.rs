@@ -6,3 +6,4 @@ mod components;
 mod fit;
 mod lqr;
 mod problems;
+mod study;

@@ -24,7 +24,11 @@ use super::{RiccatiError, RiccatiInfo, RiccatiMethod, RiccatiSettings, RiccatiSo
 ///
 /// Needs `A` `n x n`, `B` `n x m`, `Q = Q^T >= 0`, `R = R^T > 0`, all finite, `(A, B)`
 /// stabilisable (discrete time) and no unobservable mode of `(Q, A)` on the unit circle.
-/// Errors as for [`super::care`], with the PBH test in its discrete-time form.
+/// Errors as for [`super::care`], with the PBH test in its discrete-time form. When `(Q, A)` is
+/// not detectable (e.g. `Q = 0` with an unstable `A`), doubling alone finds a non-stabilising
+/// solution; the solver then restarts from the stabilising gain of `Q + delta I`
+/// (`delta = sqrt(eps) max(||Q||, ||R|| / ||B||^2)`) and takes Newton steps on the original
+/// problem, counted in [`super::RiccatiInfo::refinement_steps`].
 ///
 /// ```
 /// use nalgebra::dmatrix;

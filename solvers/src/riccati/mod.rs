@@ -31,17 +31,28 @@
 //!
 //! **DARE: structure-preserving doubling (SDA)** (Chu, Fan, Lin, Wang 2004), which needs only
 //! LU solves and converges quadratically when the closed loop is strictly stable, followed by
-//! the same kind of Newton (Hewer 1971) correction using [`stein`].
+//! the same kind of Newton (Hewer 1971) correction using [`stein`]. SDA is a finite-horizon
+//! recursion started at `Q`, so without detectability of `(Q, A)` it converges to the smallest
+//! solution; that case is detected (the closed loop is not stable) and repaired by Newton steps
+//! from the stabilising gain of the problem with `Q + delta I`.
 //!
-//! **Accuracy indicator.** With `Ac = A - B K` and `Omega(Z) = Ac^T Z + Z Ac`, the inverse
-//! operator is a positive map, so `||Omega^{-1}||_2 = ||Omega^{-1}(I)||_2` is obtained from one
-//! extra Lyapunov solve on the Schur form already at hand. The estimated relative condition
-//! number of `X` is then (Kenney & Hewer 1990; Sun 1998, first-order bound)
-//! `kappa = ||Omega^{-1}|| (||Q|| / ||X|| + 2 ||A|| + ||G|| ||X||)`,
-//! and `kappa * max(residual_rel, eps)` estimates the relative error of `X`; the problem is
-//! flagged [`RiccatiInfo::ill_conditioned`] when that estimate exceeds
+//! **Accuracy indicator.** With `Ac = A - B K` and `Omega(Z) = Ac^T Z + Z Ac`, the
+//! first-order perturbation bound of Kenney & Hewer (SIAM J. Control Optim. 28, 1990) gives the
+//! relative condition number estimate
+//! `kappa = (||Q|| ||Omega^{-1}|| + 2 ||A|| ||Omega^{-1}|| ||X|| + ||G|| ||Pi||) / ||X||`,
+//! `Pi(Z) = Omega^{-1}(X Z X)`, in 2-norms. Both `Omega^{-1}` and `Pi` are positive maps, so
+//! their norms are their values at `I` (`||Omega^{-1}|| = ||Omega^{-1}(I)||`): two extra
+//! Lyapunov solves on the Schur form already at hand. Then `kappa * max(residual_rel, eps)`
+//! estimates the relative error of `X`, and the result is flagged
+//! [`RiccatiInfo::ill_conditioned`] when that estimate exceeds
 //! [`RiccatiSettings::ill_conditioned_threshold`]. DARE uses the Stein operator
-//! `Z -> Ac^T Z Ac - Z` the same way.
+//! `Z -> Z - Ac^T Z Ac` and `Pi(Z) = Omega^{-1}(Ac^T X Z X Ac)` the same way. On the CAREX
+//! examples the estimate stays above the actual error against the analytic solutions and flags
+//! the examples the collection lists as ill-conditioned.
+//!
+//! **Residuals.** The quadratic term is always formed as `(X B) K`, never as `X G X`: when `X`
+//! is large the explicit product cancels catastrophically and the residual (and with it Newton
+//! refinement) stalls three orders of magnitude above rounding.
 
 mod care;
 mod dare;

@@ -1,0 +1,58 @@
+//! Batch runs: many problems and their variants, resumable, sharded over a job array.
+//!
+//! 1. [`expand`]: every problem file given (or every `*.toml` in a folder, sorted) becomes one
+//!    job, or, with a `[batch]` table, one job per variant (`mode = "grid"`: the Cartesian
+//!    product in key order, the last key fastest; `mode = "list"`: the lists zipped). A job's
+//!    resolved input is the file's TOML with the varied keys set, `[batch]` removed, its seed
+//!    replaced by [`expand::mix_seed`]`(seed, job id)` and serialised deterministically; its
+//!    content hash covers that text and the tool version. The study hash covers every job's
+//!    hash in order, so two runs of the same batch agree on it and nothing else does.
+//! 2. [`runner`]: each job's result goes to `DIR/jobs/<hash>.json` atomically; a rerun re-uses
+//!    every valid result file, so a killed batch resumes where it stopped.
+//! 3. [`shard`]: job `j` belongs to shard `j mod n`; a shard writes one JSON Lines file (a
+//!    header, then one line per job it owns) and [`shard::collect`] checks and reduces them.
+//! 4. [`summary`]: `summary.json`, `summary.csv` and the table, built from the job lines in job
+//!    order, so a merge of shards writes the same bytes as the unsharded batch.
+
+use std::path::PathBuf;
+
+pub mod expand;
+pub mod runner;
+pub mod shard;
+pub mod summary;
+
+pub use expand::{Job, collect_files, expand_files, study_hash};
+pub use runner::run_jobs;
+pub use shard::{ShardHeader, ShardSpec};
+
+/// The tool version written into shard headers and summaries, and hashed into every job.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Errors of a batch, a merge or a missing-shard listing.
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// Bad input the user can fix: a problem file, a `[batch]` table, a shard folder.
+    #[error("{0}")]
+    Input(String),
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// What failed.
+        source: std::io::Error,
+    },
+    /// A job could not be run or its result not be encoded.
+    #[error("{0}")]
+    Internal(String),
+}
+
+impl BatchError {
+    /// An I/O error at `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        BatchError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

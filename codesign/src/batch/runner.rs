@@ -1,0 +1,127 @@
+//! Running jobs, resumably: each result is one JSON line written atomically to
+//! `DIR/jobs/<hash>.json`; a job whose file already holds a valid result of that job is not run
+//! again. Jobs run in parallel on the rayon pool (each also parallel inside); every job is
+//! deterministic, so the results do not depend on the thread count or the finishing order.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{BatchError, Job};
+use crate::cache::SimCache;
+use crate::engine::run_problem;
+use crate::study::RunResult;
+
+/// A job's result line as written (field order fixed by this struct).
+#[derive(Serialize)]
+struct RecordOut<'a> {
+    job: usize,
+    hash: &'a str,
+    name: &'a str,
+    source: &'a str,
+    variant: serde_json::Map<String, serde_json::Value>,
+    result: &'a RunResult,
+}
+
+/// The identity of a result line, checked before a stored result is re-used.
+#[derive(Deserialize)]
+pub struct RecordId {
+    /// Job id.
+    pub job: usize,
+    /// Job hash.
+    pub hash: String,
+}
+
+/// Where job `hash`'s result lives under the batch folder.
+pub fn job_path(dir: &Path, hash: &str) -> PathBuf {
+    dir.join("jobs").join(format!("{hash}.json"))
+}
+
+/// The stored result line of `job`, if its file exists and holds a valid result of that job.
+pub fn stored(dir: &Path, job: &Job) -> Option<String> {
+    let text = std::fs::read_to_string(job_path(dir, &job.hash)).ok()?;
+    let line = text.trim_end_matches('\n');
+    if line.contains('\n') {
+        return None;
+    }
+    let v: serde_json::Value = serde_json::from_str(line).ok()?;
+    let id: RecordId = serde_json::from_value(v.clone()).ok()?;
+    (id.job == job.id && id.hash == job.hash && v.get("result").is_some_and(|r| r.is_object()))
+        .then(|| line.to_string())
+}
+
+/// Runs one job and returns its result line (one line of JSON, no newline).
+pub fn run_one(job: &Job) -> Result<String, BatchError> {
+    let cache = SimCache::new(None);
+    let (mut result, _) = run_problem(&job.problem, &job.file, &cache, |_, _| {})
+        .map_err(|e| BatchError::Input(e.to_string()))?;
+    // Timings vary between runs; results must not.
+    result.timing = None;
+    let mut variant = serde_json::Map::new();
+    for (k, v) in &job.variant {
+        let v = serde_json::to_value(v)
+            .map_err(|e| BatchError::Internal(format!("{}: {k}: {e}", job.file)))?;
+        variant.insert(k.clone(), v);
+    }
+    let rec = RecordOut {
+        job: job.id,
+        hash: &job.hash,
+        name: &job.name,
+        source: &job.source,
+        variant,
+        result: &result,
+    };
+    serde_json::to_string(&rec)
+        .map_err(|e| BatchError::Internal(format!("{}: cannot encode the result: {e}", job.file)))
+}
+
+/// What [`run_jobs`] did.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The result line of every job given, in the order given.
+    pub lines: Vec<String>,
+    /// Jobs whose stored result was re-used.
+    pub reused: usize,
+    /// Jobs run now.
+    pub ran: usize,
+}
+
+/// Runs `jobs` (re-using stored results) with their results under `dir/jobs/`. `started` is
+/// called once with the number of stored results found, `done` after each job run now.
+pub fn run_jobs(
+    jobs: &[&Job],
+    dir: &Path,
+    started: impl FnOnce(usize),
+    done: impl Fn() + Sync,
+) -> Result<RunOutcome, BatchError> {
+    let mut lines: Vec<Option<String>> = jobs.iter().map(|j| stored(dir, j)).collect();
+    let reused = lines.iter().filter(|l| l.is_some()).count();
+    started(reused);
+    let todo: Vec<usize> = (0..jobs.len()).filter(|&i| lines[i].is_none()).collect();
+    if !todo.is_empty() {
+        let jd = dir.join("jobs");
+        std::fs::create_dir_all(&jd).map_err(|e| BatchError::io(&jd, e))?;
+    }
+    let fresh: Vec<(usize, String)> = todo
+        .par_iter()
+        .map(|&i| {
+            let job = jobs[i];
+            let line = run_one(job)?;
+            let path = job_path(dir, &job.hash);
+            crate::atomic::write(&path, format!("{line}\n").as_bytes())
+                .map_err(|e| BatchError::io(&path, e))?;
+            done();
+            Ok((i, line))
+        })
+        .collect::<Result<_, BatchError>>()?;
+    let ran = fresh.len();
+    for (i, l) in fresh {
+        lines[i] = Some(l);
+    }
+    Ok(RunOutcome {
+        lines: lines.into_iter().flatten().collect(),
+        reused,
+        ran,
+    })
+}

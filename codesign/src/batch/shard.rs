@@ -1,0 +1,382 @@
+//! Shards: job `j` belongs to shard `j mod n`. Shard `i` of `n` writes
+//! `DIR/shards/shard-i-of-n.jsonl` atomically: a header line ([`ShardHeader`]), then the result
+//! line of every job it owns, in job order. [`collect`] checks a folder of shards (all `n`
+//! there, one `n`, one study hash, every job exactly once, each in its own shard) and returns
+//! the result lines in job order; [`missing`] lists the shards without a valid file.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::runner::RecordId;
+use super::{BatchError, VERSION};
+
+/// Shard `index` of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShardSpec {
+    /// 0-based shard index, below `count`.
+    pub index: usize,
+    /// Number of shards, at least 1.
+    pub count: usize,
+}
+
+impl ShardSpec {
+    /// A checked shard spec.
+    pub fn new(index: usize, count: usize) -> Result<ShardSpec, String> {
+        if count == 0 {
+            return Err("the number of shards must be at least 1".into());
+        }
+        if index >= count {
+            return Err(format!(
+                "shard {index} does not exist among {count} shard(s) (expected 0 to {})",
+                count - 1
+            ));
+        }
+        Ok(ShardSpec { index, count })
+    }
+
+    /// Parses `I/N` (0-based I).
+    pub fn parse(s: &str) -> Result<ShardSpec, String> {
+        let bad = || format!("--shard {s:?}: expected I/N with 0 <= I < N, e.g. 0/4");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let i = i.trim().parse::<usize>().map_err(|_| bad())?;
+        let n = n.trim().parse::<usize>().map_err(|_| bad())?;
+        ShardSpec::new(i, n).map_err(|e| format!("--shard {s}: {e}"))
+    }
+
+    /// Shard `SLURM_ARRAY_TASK_ID` of `count` (`task_id` is the variable's value, if set).
+    pub fn from_task_id(count: usize, task_id: Option<&str>) -> Result<ShardSpec, String> {
+        let Some(raw) = task_id else {
+            return Err(format!(
+                "--shards {count} takes the shard index from SLURM_ARRAY_TASK_ID, which is not set \
+                 (run it as a SLURM array task, or give --shard I/{count})"
+            ));
+        };
+        let i = raw.trim().parse::<usize>().map_err(|_| {
+            format!("SLURM_ARRAY_TASK_ID={raw:?} is not a shard index (a number >= 0)")
+        })?;
+        ShardSpec::new(i, count)
+            .map_err(|e| format!("SLURM_ARRAY_TASK_ID={raw} with --shards {count}: {e}"))
+    }
+
+    /// Does this shard own job `j`?
+    pub fn owns(&self, j: usize) -> bool {
+        j % self.count == self.index
+    }
+
+    /// The shard file's name.
+    pub fn file_name(&self) -> String {
+        format!("shard-{}-of-{}.jsonl", self.index, self.count)
+    }
+}
+
+/// The first line of a shard file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardHeader {
+    /// Hash over every job of the batch ([`super::study_hash`]).
+    pub study_hash: String,
+    /// Shard index.
+    pub shard: usize,
+    /// Number of shards.
+    pub shards: usize,
+    /// Version of the tool that wrote it.
+    pub version: String,
+    /// Jobs in the whole batch.
+    pub jobs: usize,
+}
+
+/// The shard folder of a batch folder.
+pub fn shards_dir(dir: &Path) -> PathBuf {
+    dir.join("shards")
+}
+
+/// Writes shard `spec`'s file (header, then `lines`) atomically; returns its path.
+pub fn write_shard(
+    dir: &Path,
+    spec: ShardSpec,
+    study_hash: &str,
+    jobs: usize,
+    lines: &[String],
+) -> Result<PathBuf, BatchError> {
+    let header = ShardHeader {
+        study_hash: study_hash.to_string(),
+        shard: spec.index,
+        shards: spec.count,
+        version: VERSION.to_string(),
+        jobs,
+    };
+    let mut text = serde_json::to_string(&header)
+        .map_err(|e| BatchError::Internal(format!("cannot encode the shard header: {e}")))?;
+    text.push('\n');
+    for l in lines {
+        text.push_str(l);
+        text.push('\n');
+    }
+    let path = shards_dir(dir).join(spec.file_name());
+    crate::atomic::write(&path, text.as_bytes()).map_err(|e| BatchError::io(&path, e))?;
+    Ok(path)
+}
+
+/// `(i, n)` of a file named `shard-i-of-n.jsonl`.
+pub fn parse_file_name(name: &str) -> Option<(usize, usize)> {
+    let rest = name.strip_prefix("shard-")?.strip_suffix(".jsonl")?;
+    let (i, n) = rest.split_once("-of-")?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !digits(i) || !digits(n) {
+        return None;
+    }
+    Some((i.parse().ok()?, n.parse().ok()?))
+}
+
+/// A header that the first line of `text` holds, if valid.
+fn header_of(text: &str) -> Result<ShardHeader, String> {
+    let first = text.lines().next().unwrap_or("");
+    serde_json::from_str::<ShardHeader>(first)
+        .map_err(|e| format!("line 1: not a shard header: {e}"))
+}
+
+/// Shards of `0..n` without a valid file in `dir/shards` (a file whose header names another
+/// shard, or none, counts as missing).
+pub fn missing(dir: &Path, n: usize) -> Vec<usize> {
+    let sd = shards_dir(dir);
+    (0..n)
+        .filter(|&i| {
+            let spec = ShardSpec { index: i, count: n };
+            match std::fs::read_to_string(sd.join(spec.file_name())) {
+                Ok(t) => !header_of(&t).is_ok_and(|h| h.shard == i && h.shards == n),
+                Err(_) => true,
+            }
+        })
+        .collect()
+}
+
+/// `0-2,5,7-8`: a SLURM `--array=` list.
+pub fn array_list(ids: &[usize]) -> String {
+    let mut parts = Vec::new();
+    let mut k = 0;
+    while k < ids.len() {
+        let start = ids[k];
+        let mut end = start;
+        while k + 1 < ids.len() && ids[k + 1] == end + 1 {
+            k += 1;
+            end = ids[k];
+        }
+        parts.push(if end == start {
+            start.to_string()
+        } else {
+            format!("{start}-{end}")
+        });
+        k += 1;
+    }
+    parts.join(",")
+}
+
+/// What [`collect`] found.
+#[derive(Debug, Clone)]
+pub struct Collected {
+    /// The common header values (shard index of the first file).
+    pub header: ShardHeader,
+    /// Every job's result line, in job order.
+    pub lines: Vec<String>,
+}
+
+fn input(msg: String) -> BatchError {
+    BatchError::Input(msg)
+}
+
+/// Reads and checks every shard in `dir/shards`; other entries there are ignored.
+pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
+    if !dir.is_dir() {
+        return Err(input(format!("{}: no such batch folder", dir.display())));
+    }
+    let sd = shards_dir(dir);
+    if !sd.is_dir() {
+        return Err(input(format!(
+            "{}: no shards folder: run `codesign batch ... --out {} --shard I/N` first",
+            sd.display(),
+            dir.display()
+        )));
+    }
+    let mut found: Vec<(usize, usize, PathBuf)> = Vec::new();
+    for e in std::fs::read_dir(&sd).map_err(|e| BatchError::io(&sd, e))? {
+        let e = e.map_err(|e| BatchError::io(&sd, e))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if let Some((i, n)) = parse_file_name(&name) {
+            found.push((i, n, e.path()));
+        }
+    }
+    if found.is_empty() {
+        return Err(input(format!(
+            "{}: no shard files (shard-I-of-N.jsonl)",
+            sd.display()
+        )));
+    }
+    found.sort();
+    let mut counts: Vec<usize> = found.iter().map(|f| f.1).collect();
+    counts.sort_unstable();
+    counts.dedup();
+    if counts.len() > 1 {
+        let list: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
+        return Err(input(format!(
+            "{}: shards of different batches are mixed (N = {}): remove the stale shard files",
+            sd.display(),
+            list.join(" and N = ")
+        )));
+    }
+    let n = counts[0];
+    if let Some((i, _, p)) = found.iter().find(|f| f.0 >= n || n == 0) {
+        return Err(input(format!(
+            "{}: shard {i} does not exist among {n} shard(s)",
+            p.display()
+        )));
+    }
+    let have: Vec<usize> = found.iter().map(|f| f.0).collect();
+    let absent: Vec<usize> = (0..n).filter(|i| !have.contains(i)).collect();
+    if !absent.is_empty() {
+        return Err(input(format!(
+            "{}: shard(s) {} of {n} missing: rerun them (`codesign missing {} --shards {n}` lists them)",
+            sd.display(),
+            array_list(&absent),
+            dir.display()
+        )));
+    }
+    let mut first: Option<(ShardHeader, String)> = None;
+    let mut slots: Vec<Option<(String, String, usize)>> = Vec::new();
+    let mut hashes: Vec<String> = Vec::new();
+    for (i, _, path) in &found {
+        let name = path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let text = std::fs::read_to_string(path).map_err(|e| BatchError::io(path, e))?;
+        let h = header_of(&text).map_err(|e| input(format!("{}: {e}", path.display())))?;
+        if h.shard != *i || h.shards != n {
+            return Err(input(format!(
+                "{}: the header says shard {} of {}, the name shard {i} of {n}",
+                path.display(),
+                h.shard,
+                h.shards
+            )));
+        }
+        match &first {
+            None => {
+                slots = vec![None; h.jobs];
+                hashes = vec![String::new(); h.jobs];
+                first = Some((h.clone(), name.clone()));
+            }
+            Some((f, fname)) => {
+                if h.study_hash != f.study_hash {
+                    return Err(input(format!(
+                        "{}: study hash {} differs from {fname}'s {}: the shards come from \
+                         different batches (problem files or codesign versions)",
+                        path.display(),
+                        h.study_hash,
+                        f.study_hash
+                    )));
+                }
+                if h.version != f.version || h.jobs != f.jobs {
+                    return Err(input(format!(
+                        "{}: written by codesign {} for {} jobs, but {fname} by codesign {} for {} jobs",
+                        path.display(),
+                        h.version,
+                        h.jobs,
+                        f.version,
+                        f.jobs
+                    )));
+                }
+            }
+        }
+        for (ln, line) in text.lines().enumerate().skip(1) {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let at = format!("{}:{}", path.display(), ln + 1);
+            let id: RecordId = serde_json::from_str(line)
+                .map_err(|e| input(format!("{at}: not a job result line: {e}")))?;
+            if id.job >= slots.len() {
+                return Err(input(format!(
+                    "{at}: job {} does not exist: the batch has {} jobs",
+                    id.job,
+                    slots.len()
+                )));
+            }
+            if let Some((_, other, oln)) = &slots[id.job] {
+                return Err(input(format!(
+                    "{at}: job {} appears twice (also in {other} line {oln}): remove the duplicate",
+                    id.job
+                )));
+            }
+            if id.job % n != *i {
+                return Err(input(format!(
+                    "{at}: job {} belongs to shard {} of {n}, not shard {i}",
+                    id.job,
+                    id.job % n
+                )));
+            }
+            hashes[id.job] = id.hash;
+            slots[id.job] = Some((line.to_string(), name.clone(), ln + 1));
+        }
+    }
+    let (header, _) = first.ok_or_else(|| input(format!("{}: no shards", sd.display())))?;
+    if let Some(j) = slots.iter().position(|s| s.is_none()) {
+        return Err(input(format!(
+            "{}: job {j} is missing from shard-{}-of-{n}.jsonl: rerun that shard",
+            sd.display(),
+            j % n
+        )));
+    }
+    let computed = super::study_hash(hashes.iter().map(|s| s.as_str()));
+    if computed != header.study_hash {
+        return Err(input(format!(
+            "{}: the job hashes give study hash {computed}, the headers say {}: shard files were edited or mixed",
+            sd.display(),
+            header.study_hash
+        )));
+    }
+    Ok(Collected {
+        header,
+        lines: slots.into_iter().flatten().map(|s| s.0).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_specs_parse_and_check() {
+        assert_eq!(
+            ShardSpec::parse("1/3").unwrap(),
+            ShardSpec { index: 1, count: 3 }
+        );
+        for bad in ["3/3", "0/0", "a/2", "1", "-1/2", "1/2/3"] {
+            assert!(ShardSpec::parse(bad).is_err(), "{bad}");
+        }
+        assert!(
+            ShardSpec::from_task_id(4, None)
+                .unwrap_err()
+                .contains("SLURM_ARRAY_TASK_ID")
+        );
+        assert!(
+            ShardSpec::from_task_id(4, Some("4"))
+                .unwrap_err()
+                .contains("does not exist")
+        );
+        assert!(ShardSpec::from_task_id(4, Some("x")).is_err());
+        assert_eq!(ShardSpec::from_task_id(4, Some("3")).unwrap().index, 3);
+        let s = ShardSpec::new(2, 3).unwrap();
+        assert!(s.owns(2) && s.owns(5) && !s.owns(3));
+        assert_eq!(s.file_name(), "shard-2-of-3.jsonl");
+        assert_eq!(parse_file_name("shard-2-of-3.jsonl"), Some((2, 3)));
+        assert_eq!(parse_file_name(".shard-2-of-3.jsonl.77.tmp"), None);
+        assert_eq!(parse_file_name("shard-x-of-3.jsonl"), None);
+    }
+
+    #[test]
+    fn array_lists_compress_runs() {
+        assert_eq!(array_list(&[]), "");
+        assert_eq!(array_list(&[2]), "2");
+        assert_eq!(array_list(&[1, 3]), "1,3");
+        assert_eq!(array_list(&[0, 1, 2, 5, 7, 8]), "0-2,5,7-8");
+    }
+}
