@@ -6,10 +6,10 @@ use std::path::Path;
 
 /// Writes `bytes` to `path` atomically (creating parent folders).
 pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    if let Some(parent) = path.parent() {
-        if !parent.as_os_str().is_empty() {
-            std::fs::create_dir_all(parent)?;
-        }
+    if let Some(parent) = path.parent()
+        && !parent.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(parent)?;
     }
     let name = path
         .file_name()

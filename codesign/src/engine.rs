@@ -115,6 +115,7 @@ pub fn run_problem(
     problem: &Problem,
     file: &str,
     cache: &SimCache,
+    until: crate::study::Stage,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<(RunResult, Vec<StudyOutput>), RunError> {
     let t0 = Instant::now();
@@ -123,12 +124,13 @@ pub fn run_problem(
     let mut timing = BTreeMap::new();
     for i in 0..problem.studies.len() {
         let ts = Instant::now();
-        let runner = StudyRunner::new(problem, i, &lib, fit.clone(), cache).map_err(|e| {
+        let mut runner = StudyRunner::new(problem, i, &lib, fit.clone(), cache).map_err(|e| {
             RunError::Study {
                 file: file.into(),
                 message: e.to_string(),
             }
         })?;
+        runner.until = until;
         outputs.push(run_study(&runner, &lib));
         timing.insert(format!("study_{i}_s"), ts.elapsed().as_secs_f64());
         progress(i + 1, problem.studies.len());

@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod batch;
 pub mod cache;
 pub mod cli;
 pub mod component_law;

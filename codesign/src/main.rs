@@ -28,6 +28,12 @@ enum Command {
     Check(cli::check::CheckArgs),
     /// Write a commented starter problem file.
     Init(cli::init::InitArgs),
+    /// Run many problems and their [batch] variants, resumably, optionally one shard of N.
+    Batch(cli::batch::BatchArgs),
+    /// Check the shards of a batch folder and write its summary.json and summary.csv.
+    Merge(cli::merge::MergeArgs),
+    /// Print the shards of a batch folder that have no result (a SLURM --array= list).
+    Missing(cli::merge::MissingArgs),
     /// Print a bash script that runs a sharded batch as a SLURM job array, then merges it.
     SlurmScript(cli::slurm_script::SlurmScriptArgs),
 }
@@ -47,6 +53,9 @@ fn main() {
         Command::Components(a) => cli::components::run(a),
         Command::Check(a) => cli::check::run(a),
         Command::Init(a) => cli::init::run(a),
+        Command::Batch(a) => cli::batch::run(a),
+        Command::Merge(a) => cli::merge::run_merge(a),
+        Command::Missing(a) => cli::merge::run_missing(a),
         Command::SlurmScript(a) => cli::slurm_script::run(a),
     };
     if let Err(e) = result {

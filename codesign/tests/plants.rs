@@ -2,13 +2,22 @@
 //! and against its `mechanical` form, the paper's A and B, energy conservation of the
 //! frictionless uncontrolled cart-pole, and a force at a DoF entering through M^-1.
 
+#![allow(clippy::needless_range_loop)] // matrix indexing reads clearer in tests
+
 use codesign::plant::{CartPole, CartPoleParams, Mechanical, Plant, linearise_fd};
 use nalgebra::DMatrix;
 use solvers::ode::{Dopri5, Dopri5Settings, FnSystem, NoEvents};
 
 fn paper_params() -> CartPoleParams {
     // the parameters the printed A, B imply (DESIGN.md): M + m = 2.1, I = 0.0294
-    CartPoleParams { cart_mass: 1.6, pole_mass: 0.5, length: 0.42, inertia: 0.0294, cart_friction: 0.3, ..Default::default() }
+    CartPoleParams {
+        cart_mass: 1.6,
+        pole_mass: 0.5,
+        length: 0.42,
+        inertia: 0.0294,
+        cart_friction: 0.3,
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -21,14 +30,34 @@ fn cart_pole_linearisation_matches_finite_differences_and_the_paper() {
     assert!((&an.b - &fd.b).amax() < 1e-6);
     assert!((&an.e - &fd.e).amax() < 1e-6);
     // the paper's A and B, except its -0.5 thetadot cart-row force (columns 4)
-    let a_paper = DMatrix::from_row_slice(4, 4, &[0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106, 21.3261, -0.5176]);
+    let a_paper = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106,
+            21.3261, -0.5176,
+        ],
+    );
     for (i, j) in [(1, 1), (1, 2), (3, 1), (3, 2)] {
         let rel = (an.a[(i, j)] - a_paper[(i, j)]).abs() / a_paper[(i, j)].abs();
-        assert!(rel < 2e-3, "A[{i}][{j}] = {} vs {}", an.a[(i, j)], a_paper[(i, j)]);
+        assert!(
+            rel < 2e-3,
+            "A[{i}][{j}] = {} vs {}",
+            an.a[(i, j)],
+            a_paper[(i, j)]
+        );
     }
-    assert!((an.b[(1, 0)] - 0.5797).abs() < 1e-3 && (an.b[(3, 0)] - 1.0352).abs() < 1e-3, "{}", an.b);
+    assert!(
+        (an.b[(1, 0)] - 0.5797).abs() < 1e-3 && (an.b[(3, 0)] - 1.0352).abs() < 1e-3,
+        "{}",
+        an.b
+    );
     // a pivot torque enters through M^-1: (0, 1.0352, 0, 10.352) per DESIGN.md
-    assert!((an.e[(1, 1)] - 1.0352).abs() < 2e-3 && (an.e[(3, 1)] - 10.352).abs() < 2e-2, "{}", an.e);
+    assert!(
+        (an.e[(1, 1)] - 1.0352).abs() < 2e-3 && (an.e[(3, 1)] - 10.352).abs() < 2e-2,
+        "{}",
+        an.e
+    );
     // hanging equilibrium: analytic there too, matching finite differences
     let xh = [0.0, 0.0, std::f64::consts::PI, 0.0];
     let ah = p.linearise(&xh, &[0.0]);
@@ -58,7 +87,10 @@ fn cart_pole_linearisation_matches_its_mechanical_form() {
     let perm = [0usize, 2, 1, 3];
     for i in 0..4 {
         for k in 0..4 {
-            assert!((lm.a[(perm[i], perm[k])] - lc.a[(i, k)]).abs() < 1e-12, "A[{i}][{k}]");
+            assert!(
+                (lm.a[(perm[i], perm[k])] - lc.a[(i, k)]).abs() < 1e-12,
+                "A[{i}][{k}]"
+            );
         }
         assert!((lm.b[(perm[i], 0)] - lc.b[(i, 0)]).abs() < 1e-12);
         for d in 0..2 {
@@ -69,17 +101,36 @@ fn cart_pole_linearisation_matches_its_mechanical_form() {
 
 #[test]
 fn frictionless_uncontrolled_cart_pole_conserves_energy() {
-    let c = CartPoleParams { cart_friction: 0.0, pivot_friction: 0.0, ..paper_params() };
+    let c = CartPoleParams {
+        cart_friction: 0.0,
+        pivot_friction: 0.0,
+        ..paper_params()
+    };
     let cp = CartPole::new(c).unwrap();
-    let sys = FnSystem::new(4, |_t: f64, x: &[f64], dx: &mut [f64]| cp.rhs(x, &[0.0], &[], dx));
+    let sys = FnSystem::new(4, |_t: f64, x: &[f64], dx: &mut [f64]| {
+        cp.rhs(x, &[0.0], &[], dx)
+    });
     let x0 = [0.0, 0.3, 2.5, -1.0];
     let t: Vec<f64> = (0..=2000).map(|i| i as f64 * 0.005).collect();
     let mut out = vec![0.0; t.len() * 4];
-    let mut ode = Dopri5::new(4, Dopri5Settings { rtol: 1e-10, atol: 1e-12, ..Default::default() }).unwrap();
-    let r = ode.integrate(&sys, 0.0, &x0, &t, &mut out, &NoEvents, &[]).unwrap();
+    let mut ode = Dopri5::new(
+        4,
+        Dopri5Settings {
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let r = ode
+        .integrate(&sys, 0.0, &x0, &t, &mut out, &NoEvents, &[])
+        .unwrap();
     assert_eq!(r.n_out, t.len());
     let e0 = cp.energy(&x0);
-    let drift = out.chunks_exact(4).map(|x| (cp.energy(x) - e0).abs()).fold(0.0, f64::max);
+    let drift = out
+        .chunks_exact(4)
+        .map(|x| (cp.energy(x) - e0).abs())
+        .fold(0.0, f64::max);
     assert!(drift < 1e-7 * e0.abs().max(1.0), "energy drift {drift}");
 }
 
@@ -101,6 +152,10 @@ fn rhs_and_linearisation_agree_in_sign_for_a_small_state() {
         for d in 0..2 {
             l += lin.e[(i, d)] * tau[d];
         }
-        assert!((dx[i] - l).abs() < 1e-3 * (1.0 + l.abs()), "row {i}: {} vs {l}", dx[i]);
+        assert!(
+            (dx[i] - l).abs() < 1e-3 * (1.0 + l.abs()),
+            "row {i}: {} vs {l}",
+            dx[i]
+        );
     }
 }

@@ -1,13 +1,25 @@
 //! Closed-loop trials against references: the exact path against expm, the RK4 and Dopri5 paths
 //! against the exact path on a linear loop, pulses, limits and noise determinism.
 
+#![allow(clippy::needless_range_loop)] // matrix indexing reads clearer in tests
+
 use codesign::control::{Controller, ControllerOrigin};
 use codesign::plant::{CartPole, CartPoleParams, Plant, StateSpace};
-use codesign::sim::{Disturbance, LimitKind, LoopSpec, Method, NoiseModel, Prepared, Pulse, SimSettings, StateLimit, StateNoise};
+use codesign::sim::{
+    Disturbance, LimitKind, LoopSpec, Method, NoiseModel, Prepared, Pulse, SimSettings, StateLimit,
+    StateNoise,
+};
 use nalgebra::DMatrix;
 
 fn paper_ab() -> (DMatrix<f64>, DMatrix<f64>) {
-    let a = DMatrix::from_row_slice(4, 4, &[0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106, 21.3261, -0.5176]);
+    let a = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106,
+            21.3261, -0.5176,
+        ],
+    );
     let b = DMatrix::from_column_slice(4, 1, &[0.0, 0.5797, 0.0, 1.0352]);
     (a, b)
 }
@@ -18,13 +30,33 @@ fn paper_plant() -> Plant {
 }
 
 fn gain(k: &[f64], period: Option<f64>) -> Controller {
-    Controller::new(DMatrix::from_row_slice(1, k.len(), k), vec![0.0; k.len()], vec![0.0], None, period, ControllerOrigin::Given).unwrap()
+    Controller::new(
+        DMatrix::from_row_slice(1, k.len(), k),
+        vec![0.0; k.len()],
+        vec![0.0],
+        None,
+        period,
+        ControllerOrigin::Given,
+    )
+    .unwrap()
 }
 
 const K: [f64; 4] = [-3.16228, -6.59902, 66.48990, 14.80103];
 
-fn spec<'a>(plant: &'a Plant, c: &'a Controller, limits: &'a [StateLimit], x_eq: &'a [f64]) -> LoopSpec<'a> {
-    LoopSpec { plant, controller: c, delta_a: None, forces: &[], limits, x_eq }
+fn spec<'a>(
+    plant: &'a Plant,
+    c: &'a Controller,
+    limits: &'a [StateLimit],
+    x_eq: &'a [f64],
+) -> LoopSpec<'a> {
+    LoopSpec {
+        plant,
+        controller: c,
+        delta_a: None,
+        forces: &[],
+        limits,
+        x_eq,
+    }
 }
 
 #[test]
@@ -35,7 +67,11 @@ fn exact_path_matches_expm_of_the_closed_loop() {
     let s = SimSettings::default();
     let prep = Prepared::new(&spec(&p, &c, &[], &x_eq), &s).unwrap();
     assert!(prep.is_exact());
-    let d = Disturbance { name: "t".into(), offset: vec![0.0, 0.0, 0.2, 0.0], pulses: vec![] };
+    let d = Disturbance {
+        name: "t".into(),
+        offset: vec![0.0, 0.0, 0.2, 0.0],
+        pulses: vec![],
+    };
     let tr = prep.run(&d, &NoiseModel::default(), 1);
     assert!(tr.status.is_ok());
     assert_eq!(tr.rows, 2001);
@@ -62,35 +98,95 @@ fn rk4_and_dopri5_paths_match_the_exact_path_on_a_linear_loop() {
     // sampled: exact vs RK4 (held input)
     let cs = gain(&K, Some(0.002));
     let exact = Prepared::new(&spec(&p, &cs, &[], &x_eq), &SimSettings::default()).unwrap();
-    let rk = Prepared::new(&spec(&p, &cs, &[], &x_eq), &SimSettings { method: Method::Rk4, substeps: 4, ..Default::default() }).unwrap();
+    let rk = Prepared::new(
+        &spec(&p, &cs, &[], &x_eq),
+        &SimSettings {
+            method: Method::Rk4,
+            substeps: 4,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!(exact.is_exact() && !rk.is_exact());
     let a = exact.run(&d, &NoiseModel::default(), 1);
     let b = rk.run(&d, &NoiseModel::default(), 1);
-    assert!(a.status.is_ok() && b.status.is_ok(), "{:?} {:?}", a.status, b.status);
-    let err = a.x.iter().zip(&b.x).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(
+        a.status.is_ok() && b.status.is_ok(),
+        "{:?} {:?}",
+        a.status,
+        b.status
+    );
+    let err =
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
     assert!(err < 1e-7, "rk4 vs exact {err}");
     // continuous: exact vs Dopri5
     let cc = gain(&K, None);
     let exact = Prepared::new(&spec(&p, &cc, &[], &x_eq), &SimSettings::default()).unwrap();
-    let dp = Prepared::new(&spec(&p, &cc, &[], &x_eq), &SimSettings { method: Method::Dopri5, ..Default::default() }).unwrap();
+    let dp = Prepared::new(
+        &spec(&p, &cc, &[], &x_eq),
+        &SimSettings {
+            method: Method::Dopri5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let a = exact.run(&d, &NoiseModel::default(), 1);
     let b = dp.run(&d, &NoiseModel::default(), 1);
-    let err = a.x.iter().zip(&b.x).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let err =
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
     assert!(err < 1e-6, "dopri5 vs exact {err}");
 }
 
 #[test]
 fn nonlinear_cart_pole_under_gains_stays_near_upright_after_a_small_pulse() {
-    let p = Plant::CartPole(CartPole::new(CartPoleParams { cart_mass: 1.4, ..Default::default() }).unwrap());
+    let p = Plant::CartPole(
+        CartPole::new(CartPoleParams {
+            cart_mass: 1.4,
+            ..Default::default()
+        })
+        .unwrap(),
+    );
     let c = gain(&[-10.0, -30.0, 100.0, 25.0], Some(0.002));
     let x_eq = [0.0; 4];
-    let limits = [StateLimit { state: 0, name: "x".into(), lo: -0.35, hi: 0.35, kind: LimitKind::Rail }];
-    let prep = Prepared::new(&spec(&p, &c, &limits, &x_eq), &SimSettings { horizon: 6.0, ..Default::default() }).unwrap();
-    let d = Disturbance { name: "p".into(), offset: vec![0.0; 4], pulses: vec![Pulse { dof: 0, magnitude: 5.68, start: 0.5, duration: 0.2 }] };
+    let limits = [StateLimit {
+        state: 0,
+        name: "x".into(),
+        lo: -0.35,
+        hi: 0.35,
+        kind: LimitKind::Rail,
+    }];
+    let prep = Prepared::new(
+        &spec(&p, &c, &limits, &x_eq),
+        &SimSettings {
+            horizon: 6.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let d = Disturbance {
+        name: "p".into(),
+        offset: vec![0.0; 4],
+        pulses: vec![Pulse {
+            dof: 0,
+            magnitude: 5.68,
+            start: 0.5,
+            duration: 0.2,
+        }],
+    };
     let tr = prep.run(&d, &NoiseModel::default(), 1);
     let xmax = tr.state(0).map(f64::abs).fold(0.0, f64::max);
     let thmax = tr.state(2).map(f64::abs).fold(0.0, f64::max);
-    assert!(tr.status.is_ok(), "{:?} xmax {xmax} thmax {thmax}", tr.status);
+    assert!(
+        tr.status.is_ok(),
+        "{:?} xmax {xmax} thmax {thmax}",
+        tr.status
+    );
 }
 
 #[test]
@@ -99,8 +195,20 @@ fn noise_is_deterministic_per_seed_and_differs_between_seeds() {
     let c = gain(&K, Some(0.002));
     let x_eq = [0.0; 4];
     let prep = Prepared::new(&spec(&p, &c, &[], &x_eq), &SimSettings::default()).unwrap();
-    let noise = NoiseModel { states: vec![StateNoise { std: 1e-3, resolution: 0.0 }; 4] };
-    let d = Disturbance { name: "n".into(), offset: vec![0.0, 0.0, 0.1, 0.0], pulses: vec![] };
+    let noise = NoiseModel {
+        states: vec![
+            StateNoise {
+                std: 1e-3,
+                resolution: 0.0
+            };
+            4
+        ],
+    };
+    let d = Disturbance {
+        name: "n".into(),
+        offset: vec![0.0, 0.0, 0.1, 0.0],
+        pulses: vec![],
+    };
     let a = prep.run(&d, &noise, 42);
     let b = prep.run(&d, &noise, 42);
     let c2 = prep.run(&d, &noise, 43);

@@ -1,6 +1,7 @@
 //! End-to-end tests: each runs the real `codesign` binary on files and checks its output and
 //! exit code. Fixtures live in `tests/fixtures/`.
 
+mod batch;
 mod common;
 mod components;
 mod fit;

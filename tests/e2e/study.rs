@@ -34,7 +34,11 @@ fn paper_simulation_study_reproduces_the_reference() {
     let rms: Vec<f64> = sweep.iter().map(|r| r["rms_u"].as_f64().unwrap()).collect();
     assert!(rms.windows(2).all(|w| w[1] < w[0]), "{rms:?}");
     for (k, want) in [(0usize, 1.857), (3, 1.523), (6, 1.379)] {
-        assert!((rms[k] - want).abs() < 1.5e-3, "k index {k}: {} vs {want}", rms[k]);
+        assert!(
+            (rms[k] - want).abs() < 1.5e-3,
+            "k index {k}: {} vs {want}",
+            rms[k]
+        );
     }
     // the class stays spiral over the sweep
     for r in sweep {
@@ -49,7 +53,9 @@ fn paper_simulation_study_reproduces_the_reference() {
     let opt = &st["optimum"];
     let k = opt["value"].as_f64().unwrap();
     assert!(k > 0.0 && k < 17.52, "{k}");
-    let j0 = st["baseline"]["J"].as_f64().unwrap_or_else(|| st["baseline"]["j"].as_f64().unwrap());
+    let j0 = st["baseline"]["J"]
+        .as_f64()
+        .unwrap_or_else(|| st["baseline"]["j"].as_f64().unwrap());
     assert!(opt["J"].as_f64().unwrap() < j0);
     assert!(opt["reduction_pct"].as_f64().unwrap() > 0.0);
     assert_eq!(opt["class"], "spiral");
@@ -60,7 +66,13 @@ fn paper_simulation_study_reproduces_the_reference() {
 
 #[test]
 fn physical_pivot_spring_boundary_is_near_m_g_l() {
-    let v = run_json(&["run", "problems/paper-simulation-physical.toml", "--json", "--no-write", "--quiet"]);
+    let v = run_json(&[
+        "run",
+        "problems/paper-simulation-physical.toml",
+        "--json",
+        "--no-write",
+        "--quiet",
+    ]);
     let st = &v["studies"][0];
     let b = st["stability_boundaries"][0].as_f64().unwrap();
     assert!((b - 2.06).abs() < 0.01, "{b}");
@@ -73,8 +85,24 @@ fn physical_pivot_spring_boundary_is_near_m_g_l() {
 fn scenario_shapes_give_na_cells_and_identical_results_for_any_thread_count() {
     let f = fixture("scenario_small.toml");
     let f = f.to_str().unwrap();
-    let one = strip_timing(run_json(&["run", f, "--json", "--no-write", "--quiet", "--jobs", "1"]));
-    let two = strip_timing(run_json(&["run", f, "--json", "--no-write", "--quiet", "--jobs", "2"]));
+    let one = strip_timing(run_json(&[
+        "run",
+        f,
+        "--json",
+        "--no-write",
+        "--quiet",
+        "--jobs",
+        "1",
+    ]));
+    let two = strip_timing(run_json(&[
+        "run",
+        f,
+        "--json",
+        "--no-write",
+        "--quiet",
+        "--jobs",
+        "2",
+    ]));
     assert_eq!(one, two, "results differ between 1 and 2 threads");
     let st = &one["studies"][0];
     let sweep = st["sweep"].as_array().unwrap();
@@ -99,16 +127,31 @@ fn report_folder_is_complete_and_deterministic() {
         let o = run(&["run", "--out", d.to_str().unwrap(), "--quiet"]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    for f in ["report.md", "sweep.csv", "trials.csv", "cost_vs_p_0_pendulum.svg", "portrait_fit_0_pendulum.svg", "portraits_by_p_0_pendulum.svg"] {
+    for f in [
+        "report.md",
+        "sweep.csv",
+        "trials.csv",
+        "cost_vs_p_0_pendulum.svg",
+        "portrait_fit_0_pendulum.svg",
+        "portraits_by_p_0_pendulum.svg",
+    ] {
         let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         let y = std::fs::read(b.join(f)).unwrap();
         assert_eq!(x, y, "{f} differs between identical runs");
     }
-    let ra = strip_timing(serde_json::from_slice(&std::fs::read(a.join("result.json")).unwrap()).unwrap());
-    let rb = strip_timing(serde_json::from_slice(&std::fs::read(b.join("result.json")).unwrap()).unwrap());
+    let ra = strip_timing(
+        serde_json::from_slice(&std::fs::read(a.join("result.json")).unwrap()).unwrap(),
+    );
+    let rb = strip_timing(
+        serde_json::from_slice(&std::fs::read(b.join("result.json")).unwrap()).unwrap(),
+    );
     assert_eq!(ra, rb);
     // no temporary files left behind
-    let left: Vec<_> = std::fs::read_dir(&a).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    let left: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(left.is_empty());
 }
 
@@ -119,14 +162,42 @@ fn changing_only_the_cost_reuses_the_cached_simulations() {
     let text = std::fs::read_to_string(root().join("problems/paper-simulation.toml")).unwrap();
     let p1 = d.join("a.toml");
     std::fs::write(&p1, &text).unwrap();
-    let first = run_json(&["run", p1.to_str().unwrap(), "--json", "--no-write", "--quiet", "--cache", cache.to_str().unwrap()]);
+    let first = run_json(&[
+        "run",
+        p1.to_str().unwrap(),
+        "--json",
+        "--no-write",
+        "--quiet",
+        "--cache",
+        cache.to_str().unwrap(),
+    ]);
     assert!(first["timing"]["trials_simulated"].as_f64().unwrap() > 0.0);
     // new cost weights only
     let p2 = d.join("b.toml");
-    std::fs::write(&p2, text.replace("input_weight = 1.0", "input_weight = 3.0")).unwrap();
-    let second = run_json(&["run", p2.to_str().unwrap(), "--json", "--no-write", "--quiet", "--cache", cache.to_str().unwrap()]);
-    assert_eq!(second["timing"]["trials_simulated"].as_f64().unwrap(), 0.0, "{}", second["timing"]);
+    std::fs::write(
+        &p2,
+        text.replace("input_weight = 1.0", "input_weight = 3.0"),
+    )
+    .unwrap();
+    let second = run_json(&[
+        "run",
+        p2.to_str().unwrap(),
+        "--json",
+        "--no-write",
+        "--quiet",
+        "--cache",
+        cache.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        second["timing"]["trials_simulated"].as_f64().unwrap(),
+        0.0,
+        "{}",
+        second["timing"]
+    );
     assert!(second["timing"]["trials_reused"].as_f64().unwrap() > 0.0);
     // and the cost did change
-    assert_ne!(first["studies"][0]["baseline"]["j"], second["studies"][0]["baseline"]["j"]);
+    assert_ne!(
+        first["studies"][0]["baseline"]["j"],
+        second["studies"][0]["baseline"]["j"]
+    );
 }

@@ -235,8 +235,8 @@ fn human(
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "{:<9} {:>12}  {:<58} {}",
-        "family", "C (eq 5)", "parameters", "eigenvalues"
+        "{:<9} {:>14}  {:<62} eigenvalues",
+        "family", "C (eq 5)", "parameters"
     );
     for f in &c.fits {
         let params: Vec<String> = f

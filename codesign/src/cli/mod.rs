@@ -4,11 +4,13 @@
 
 use std::fmt;
 
+pub mod batch;
 pub mod check;
 pub mod components;
 pub mod fit;
 pub mod init;
 pub mod lqr;
+pub mod merge;
 pub mod run;
 pub mod slurm_script;
 

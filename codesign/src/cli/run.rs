@@ -34,6 +34,10 @@ pub struct RunArgs {
     /// only the cost or fit settings re-uses them.
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// Stop after this stage (simulate, portrait, fit, classify, suggest, optimise, verify,
+    /// report); before `report` no files are written.
+    #[arg(long, value_enum, default_value = "report")]
+    pub until: crate::study::Stage,
 }
 
 /// Loads the problem given, or the embedded default.
@@ -83,9 +87,21 @@ fn f(v: Option<f64>) -> String {
 pub fn summary(r: &RunResult) -> String {
     let mut s = String::new();
     s.push_str(&format!("problem: {}\n", r.problem));
+    let gain: Vec<String> = r
+        .controller
+        .gain
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
     s.push_str(&format!(
-        "controller ({}): K = {:?}\n",
-        r.controller.kind, r.controller.gain
+        "controller ({}): K = [{}]\n",
+        r.controller.kind,
+        gain.join("; ")
     ));
     for st in &r.studies {
         s.push_str(&format!(
@@ -126,12 +142,12 @@ pub fn summary(r: &RunResult) -> String {
             let _ = sg;
         }
         s.push_str(&format!(
-            "  {:>10} {:>12} {:>10} {:>10} {:>10} {:>9}\n",
-            st.parameter, "J", "J std", "RMS u", "class", "feasible"
+            "  {:>10} {:>12} {:>10} {:>10} {:>10} {:>9} {:>6}\n",
+            st.parameter, "J", "J std", "RMS u", "class", "feasible", "kept"
         ));
         for row in &st.sweep {
             s.push_str(&format!(
-                "  {:>10.4} {:>12} {:>10} {:>10} {:>10} {:>9}\n",
+                "  {:>10.4} {:>12} {:>10} {:>10} {:>10} {:>9} {:>6}\n",
                 row.value,
                 f(row.j),
                 f(row.j_std),
@@ -139,7 +155,8 @@ pub fn summary(r: &RunResult) -> String {
                 row.class
                     .map(|c| c.to_string())
                     .unwrap_or_else(|| "N/A".into()),
-                row.feasible
+                row.feasible,
+                if row.class_preserved { "yes" } else { "no" }
             ));
         }
         if !st.stability_boundaries.is_empty() {
@@ -192,7 +209,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         None
     };
     let cache = crate::cache::SimCache::new(args.cache.clone());
-    let (result, outputs) = run_problem(&prob, &file, &cache, |done, _| {
+    let (result, outputs) = run_problem(&prob, &file, &cache, args.until, |done, _| {
         if let Some(b) = &bar {
             b.set_position(done as u64);
         }
@@ -201,7 +218,7 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    if !args.no_write {
+    if !args.no_write && args.until == crate::study::Stage::Report {
         let dir = args
             .out
             .clone()
@@ -211,8 +228,15 @@ pub fn run(args: &RunArgs) -> CliResult {
         doc.push('\n');
         crate::atomic::write(&dir.join("result.json"), doc.as_bytes())
             .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
-        crate::report::write_report(&dir, &prob.name, &result, &outputs, prob.figures, prob.per_trial_csv)
-            .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
+        crate::report::write_report(
+            &dir,
+            &prob.name,
+            &result,
+            &outputs,
+            prob.figures,
+            prob.per_trial_csv,
+        )
+        .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
         if !args.json && !args.quiet {
             eprintln!("report written to {}", dir.display());
         }

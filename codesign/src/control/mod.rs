@@ -116,13 +116,13 @@ impl Controller {
                 });
             }
         }
-        if let Some(h) = sample_period {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(ControllerError::Value {
-                    what: "controller.sample_rate".into(),
-                    message: "must be finite and > 0".into(),
-                });
-            }
+        if let Some(h) = sample_period
+            && !(h.is_finite() && h > 0.0)
+        {
+            return Err(ControllerError::Value {
+                what: "controller.sample_rate".into(),
+                message: "must be finite and > 0".into(),
+            });
         }
         let mut k_rm = Vec::with_capacity(m * n);
         for i in 0..m {

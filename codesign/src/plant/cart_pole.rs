@@ -85,7 +85,11 @@ impl CartPole {
     pub fn new(params: CartPoleParams) -> Result<Self, PlantError> {
         let p = params;
         let checks: [(&str, f64, bool); 11] = [
-            ("plant.force_per_input", p.force_per_input, p.force_per_input != 0.0),
+            (
+                "plant.force_per_input",
+                p.force_per_input,
+                p.force_per_input != 0.0,
+            ),
             ("plant.cart_mass", p.cart_mass, p.cart_mass > 0.0),
             ("plant.pole_mass", p.pole_mass, p.pole_mass > 0.0),
             ("plant.length", p.length, p.length > 0.0),

@@ -164,14 +164,16 @@ impl Mechanical {
             gemv_acc(&self.minv, n, tau, dqd);
         }
         // subtract M^-1 K q and M^-1 D qd
-        for i in 0..n {
-            let rk = &self.minv_k[i * n..(i + 1) * n];
-            let rd = &self.minv_d[i * n..(i + 1) * n];
+        for ((acc, rk), rd) in dqd
+            .iter_mut()
+            .zip(self.minv_k.chunks_exact(n))
+            .zip(self.minv_d.chunks_exact(n))
+        {
             let mut s = 0.0;
             for j in 0..n {
                 s += rk[j] * q[j] + rd[j] * qd[j];
             }
-            dqd[i] -= s;
+            *acc -= s;
         }
     }
 

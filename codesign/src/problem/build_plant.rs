@@ -168,10 +168,11 @@ pub fn build_plant(src: &Source<'_>, p: &PlantSpec) -> Result<(Plant, Vec<f64>),
                             )
                         })?;
                     }
-                    let force_input = match p.force_input.as_ref().and_then(|f| f.get(name)) {
-                        Some(f) => Some(f.get_ref().clone()),
-                        None => None,
-                    };
+                    let force_input = p
+                        .force_input
+                        .as_ref()
+                        .and_then(|f| f.get(name))
+                        .map(|f| f.get_ref().clone());
                     dofs.push(StateSpaceDof {
                         name: name.clone(),
                         position: idx[0],
@@ -263,7 +264,11 @@ pub fn build_plant(src: &Source<'_>, p: &PlantSpec) -> Result<(Plant, Vec<f64>),
                 pivot_coulomb: get(&p.pivot_coulomb, "plant.pivot_coulomb", d.pivot_coulomb)?,
                 gravity: get(&p.gravity, "plant.gravity", d.gravity)?,
                 coulomb_smoothing: d.coulomb_smoothing,
-                force_per_input: get(&p.force_per_input, "plant.force_per_input", d.force_per_input)?,
+                force_per_input: get(
+                    &p.force_per_input,
+                    "plant.force_per_input",
+                    d.force_per_input,
+                )?,
             };
             Plant::CartPole(CartPole::new(params).map_err(|e| plant_err(src, kspan.clone(), e))?)
         }

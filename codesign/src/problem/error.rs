@@ -124,10 +124,10 @@ impl<'a> Source<'a> {
                 let c = counts.entry(name.clone()).or_insert(0);
                 table = Some(format!("{name}[{}]", *c));
                 *c += 1;
-            } else if let Some(name) = t.strip_prefix('[').and_then(|s| s.split(']').next()) {
-                if !t.starts_with("[[") {
-                    table = Some(name.trim().to_string());
-                }
+            } else if let Some(name) = t.strip_prefix('[').and_then(|s| s.split(']').next())
+                && !t.starts_with("[[")
+            {
+                table = Some(name.trim().to_string());
             }
             if offset >= start && offset < off.max(start + 1) {
                 if let Some((k, _)) = t.split_once('=') {

@@ -185,14 +185,14 @@ impl Problem {
             max_steps: d.max_steps,
             divergence: pos(&s.divergence, "simulation.divergence", d.divergence)?,
         };
-        if let (Some(h), Some(dt)) = (&s.horizon, &s.dt) {
-            if sim.horizon < sim.dt {
-                return Err(src.at(
-                    h.span(),
-                    "simulation.horizon",
-                    format!("is shorter than simulation.dt = {}", dt.get_ref()),
-                ));
-            }
+        if let (Some(h), Some(dt)) = (&s.horizon, &s.dt)
+            && sim.horizon < sim.dt
+        {
+            return Err(src.at(
+                h.span(),
+                "simulation.horizon",
+                format!("is shorter than simulation.dt = {}", dt.get_ref()),
+            ));
         }
         if sim.n_samples() > 10_000_000 {
             return Err(src.key(

@@ -43,14 +43,14 @@ fn param(src: &Source<'_>, base: &str, p: &ParameterSpec) -> Result<ParamDef, Pr
                     "expected strictly increasing values",
                 ));
             }
-            if let Some((lo, hi)) = bounds {
-                if v[0] < lo || v[v.len() - 1] > hi {
-                    return Err(src.at(
-                        g.span(),
-                        format!("{key}.grid"),
-                        format!("values must lie inside bounds [{lo}, {hi}]"),
-                    ));
-                }
+            if let Some((lo, hi)) = bounds
+                && (v[0] < lo || v[v.len() - 1] > hi)
+            {
+                return Err(src.at(
+                    g.span(),
+                    format!("{key}.grid"),
+                    format!("values must lie inside bounds [{lo}, {hi}]"),
+                ));
             }
             v.clone()
         }

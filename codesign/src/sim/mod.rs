@@ -238,8 +238,8 @@ fn setting(what: &str, message: impl Into<String>) -> SimError {
 /// The resolved integration path.
 #[derive(Debug, Clone)]
 enum Path {
-    Exact(exact::ExactLoop),
-    Nonlinear(nonlinear::NonlinearLoop),
+    Exact(Box<exact::ExactLoop>),
+    Nonlinear(Box<nonlinear::NonlinearLoop>),
 }
 
 /// A loop ready to run trials.
@@ -301,10 +301,10 @@ impl Prepared {
                 ),
             ));
         }
-        if let Some(d) = spec.delta_a {
-            if d.shape() != (nx, nx) {
-                return Err(setting("adaptation.m", format!("must be {nx}x{nx}")));
-            }
+        if let Some(d) = spec.delta_a
+            && d.shape() != (nx, nx)
+        {
+            return Err(setting("adaptation.m", format!("must be {nx}x{nx}")));
         }
         for f in spec.forces {
             let dof = plant
@@ -354,7 +354,7 @@ impl Prepared {
                         "\"exact\" needs a linear plant, linear components and linear (unsaturated or sampled) feedback",
                     ));
                 }
-                Path::Exact(exact::ExactLoop::new(spec, s, ratio.is_some())?)
+                Path::Exact(Box::new(exact::ExactLoop::new(spec, s, ratio.is_some())?))
             }
             Method::Rk4 | Method::Dopri5 => {
                 if method == Method::Dopri5 && ratio.is_some() {
@@ -363,13 +363,18 @@ impl Prepared {
                         "a sampled controller (controller.sample_rate) runs with \"rk4\" or \"exact\", not \"dopri5\"",
                     ));
                 }
-                Path::Nonlinear(nonlinear::NonlinearLoop::new(
+                Path::Nonlinear(Box::new(nonlinear::NonlinearLoop::new(
                     spec,
                     s,
                     method == Method::Rk4,
-                )?)
+                )?))
             }
-            Method::Auto => unreachable!("resolved above"),
+            Method::Auto => {
+                return Err(setting(
+                    "simulation.method",
+                    "internal: method not resolved",
+                ));
+            }
         };
         Ok(Prepared {
             path,
@@ -443,7 +448,7 @@ impl RunCtx<'_> {
             }
         }
         let lim = self.settings.divergence;
-        if x.iter().any(|v| !(v.abs() <= lim)) {
+        if x.iter().any(|v| v.is_nan() || v.abs() > lim) {
             return Some(FailReason::Diverged);
         }
         None

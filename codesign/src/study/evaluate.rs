@@ -121,6 +121,8 @@ pub struct StudyRunner<'a> {
     /// Fixed component parameters.
     fixed: Vec<(String, f64)>,
     cache: &'a SimCache,
+    /// The last stage to run (classification is skipped before [`Stage::Fit`]).
+    pub until: super::Stage,
 }
 
 impl<'a> StudyRunner<'a> {
@@ -170,6 +172,7 @@ impl<'a> StudyRunner<'a> {
             component,
             fixed,
             cache,
+            until: super::Stage::Report,
         };
         // check that a law builds at the first grid point
         r.law(&r.study.params.iter().map(|p| p.grid[0]).collect::<Vec<_>>())?;
@@ -366,7 +369,10 @@ impl<'a> StudyRunner<'a> {
             let chunk: Vec<Option<Trial>> = sims.by_ref().take(per).collect();
             let r = match &prepared[ti] {
                 Err(e) => Err(e.clone()),
-                Ok(_) => Ok(self.cache.put(&keys[i], chunk.into_iter().map(|t| t.expect("prepared")).collect())),
+                Ok(_) => Ok(self.cache.put(
+                    &keys[i],
+                    chunk.into_iter().map(|t| t.expect("prepared")).collect(),
+                )),
             };
             out[i] = Some(r);
         }
@@ -545,15 +551,19 @@ impl<'a> StudyRunner<'a> {
                     // the paper's rule for pulse experiments: from the peak velocity on
                     fs.window = Window::FromPeakVelocity;
                 }
-                let cl = classify(
-                    &Portrait {
-                        t: &t,
-                        q: &q,
-                        qdot: &qd,
-                    },
-                    &fs,
-                )
-                .ok();
+                let cl = (self.until >= super::Stage::Fit)
+                    .then(|| {
+                        classify(
+                            &Portrait {
+                                t: &t,
+                                q: &q,
+                                qdot: &qd,
+                            },
+                            &fs,
+                        )
+                        .ok()
+                    })
+                    .flatten();
                 let class = cl.as_ref().map(|c| c.best);
                 let portrait = AveragedPortrait { t, q, qdot: qd };
                 (class, Some(portrait), cl)

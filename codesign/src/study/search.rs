@@ -9,6 +9,7 @@
 
 use solvers::optim::{TrustQp, TrustQpSettings, bisect_predicate, bisect_sign, brent_minimise};
 
+use super::Stage;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::result::{Baseline, DisturbanceOptimum, Optimum, StudyResult, SweepRow};
 use crate::components::Library;
@@ -146,7 +147,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
             .pop()
             .expect("one point")
     };
-    if let (Some(b), true) = (best, study.search.continuous) {
+    if let (Some(b), true) = (best, study.search.continuous && r.until >= Stage::Optimise) {
         if np == 1 {
             let tol = study.search.tol;
             let budget = study.search.max_evals;
@@ -229,10 +230,10 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                     .partial_cmp(&y.j_mean)
                     .unwrap_or(std::cmp::Ordering::Equal)
             });
-            if let Some(c) = cand {
-                if c.j_mean < b.j_mean {
-                    optimum_eval = Some(c.clone());
-                }
+            if let Some(c) = cand
+                && c.j_mean < b.j_mean
+            {
+                optimum_eval = Some(c.clone());
             }
             // acceptable range: J(p) < J(0) around the optimum, inside the admissible interval
             if let (Some(opt), Some(j0v)) = (&optimum_eval, j0) {
@@ -300,15 +301,15 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 x.j_mean
                     .partial_cmp(&y.j_mean)
                     .unwrap_or(std::cmp::Ordering::Equal)
-            }) {
-                if cnd.j_mean < b.j_mean {
-                    optimum_eval = Some(cnd.clone());
-                }
+            }) && cnd.j_mean < b.j_mean
+            {
+                optimum_eval = Some(cnd.clone());
             }
         }
     }
     // verification: re-evaluate the optimum from scratch
     let verified = match &optimum_eval {
+        Some(_) if r.until < Stage::Verify => false,
         Some(o) => {
             let v = eval1(&o.values);
             n_evals += 1;
@@ -358,8 +359,10 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
         })
         .collect();
     let suggestions = match baseline.class {
-        Some(c) => library.rank(c, r.problem.plant.dofs()[study.dof].angular),
-        None => Vec::new(),
+        Some(c) if r.until >= Stage::Suggest => {
+            library.rank(c, r.problem.plant.dofs()[study.dof].angular)
+        }
+        _ => Vec::new(),
     };
     let (costs, rule, paper_argmin) = match &baseline.classification {
         Some(cl) => (

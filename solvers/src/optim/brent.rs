@@ -66,7 +66,11 @@ pub fn brent_minimise<F: Fn(f64) -> f64>(
         evals: &evals_cell,
         history: &history_cell,
     };
-    if !(hi - lo > tol.max(f64::EPSILON * hi.abs().max(1.0))) || max_evals == 0 {
+    if hi - lo <= tol.max(f64::EPSILON * hi.abs().max(1.0))
+        || hi.is_nan()
+        || lo.is_nan()
+        || max_evals == 0
+    {
         let x = 0.5 * (lo + hi);
         let fx = if max_evals == 0 { f64::NAN } else { f(x) };
         return ScalarMin {

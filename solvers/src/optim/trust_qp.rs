@@ -238,7 +238,7 @@ impl TrustQp {
                         .map(|i| (0..n).map(|j| d[i] * bm[i * n + j] * d[j]).sum::<f64>())
                         .sum::<f64>());
             let dn = d.iter().map(|v| v.abs()).fold(0.0, f64::max);
-            if !(pred > 0.0) || dn < 1e-12 {
+            if pred.is_nan() || pred <= 0.0 || dn < 1e-12 {
                 r *= 0.25;
                 continue;
             }
@@ -285,11 +285,11 @@ impl TrustQp {
                             .map(|i| (x[i] + t * d[i] * width[i]).clamp(lo[i], hi[i]))
                             .collect();
                         evals += 1;
-                        if let Some(fv) = f(&xt) {
-                            if fv < fx {
-                                best = Some((xt, fv));
-                                break;
-                            }
+                        if let Some(fv) = f(&xt)
+                            && fv < fx
+                        {
+                            best = Some((xt, fv));
+                            break;
                         }
                     }
                     for i in 0..n {
@@ -302,10 +302,11 @@ impl TrustQp {
                         let mut xi = x.clone();
                         xi[i] = (x[i] + d[i] * width[i]).clamp(lo[i], hi[i]);
                         evals += 1;
-                        if let Some(fv) = f(&xi) {
-                            if fv < fx && best.as_ref().is_none_or(|b| fv < b.1) {
-                                best = Some((xi, fv));
-                            }
+                        if let Some(fv) = f(&xi)
+                            && fv < fx
+                            && best.as_ref().is_none_or(|b| fv < b.1)
+                        {
+                            best = Some((xi, fv));
                         }
                     }
                     match best {

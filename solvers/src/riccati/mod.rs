@@ -47,8 +47,8 @@
 //! [`RiccatiInfo::ill_conditioned`] when that estimate exceeds
 //! [`RiccatiSettings::ill_conditioned_threshold`]. DARE uses the Stein operator
 //! `Z -> Z - Ac^T Z Ac` and `Pi(Z) = Omega^{-1}(Ac^T X Z X Ac)` the same way. On the CAREX
-//! examples the estimate stays above the actual error against the analytic solutions and flags
-//! the examples the collection lists as ill-conditioned.
+//! examples with analytic solutions the estimate stays above the actual error, and it flags
+//! examples 8, 13, 14 and 17 at their default parameters (see `tests/riccati.rs`).
 //!
 //! **Residuals.** The quadratic term is always formed as `(X B) K`, never as `X G X`: when `X`
 //! is large the explicit product cancels catastrophically and the residual (and with it Newton
