@@ -802,3 +802,55 @@ fn iteration_limit_is_an_error_not_a_panic() {
     );
     assert!(err.to_string().contains("did not converge in 2 iterations"));
 }
+
+// ---------------------------------------------------------------- repeated eigenvalues
+
+/// `0.2 I + a structured low-rank part`: many equal eigenvalues. nalgebra 0.34's
+/// `Schur::try_new` gives up on this for n >= 40, and on the closed loop `A - B K` of the CARE
+/// below already for n = 30 (so `care` used to fail with `DecompositionFailed`); the solvers
+/// now use their own Francis QR (`riccati/schur.rs`).
+fn structured(n: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n, n, |i, j| {
+        let v = ((i * 29 + j * 11) % 19) as f64 / 19.0 - 0.5;
+        0.9 * v / (n as f64).sqrt() + if i == j { 0.2 } else { 0.0 }
+    })
+}
+
+#[test]
+fn care_with_repeated_closed_loop_eigenvalues() {
+    let n = 30;
+    let a = structured(n);
+    let eye = DMatrix::identity(n, n);
+    let s = care(&a, &eye, &eye, &eye, &settings()).unwrap();
+    assert_symmetric_stabilising(&s);
+    let res = care_residual(&a, &eye, &eye, &eye, &s.x);
+    assert!(res <= 1e-10, "independent residual {res:e}");
+    assert!(s.residual_rel <= 1e-10, "residual {:e}", s.residual_rel);
+    assert!(!s.info.ill_conditioned);
+}
+
+#[test]
+fn dare_with_repeated_closed_loop_eigenvalues() {
+    let n = 30;
+    let a = structured(n) * 0.5;
+    let eye = DMatrix::identity(n, n);
+    let s = dare(&a, &eye, &eye, &eye, &settings()).unwrap();
+    assert!(s.closed_loop_eigenvalues.iter().all(|l| l.norm() < 1.0));
+    assert!(s.residual_rel <= 1e-10, "residual {:e}", s.residual_rel);
+}
+
+#[test]
+fn lyapunov_and_stein_with_repeated_eigenvalues() {
+    let n = 40;
+    let eye = DMatrix::identity(n, n);
+    let a = structured(n) - &eye;
+    let x = lyapunov(&a, &eye).unwrap();
+    let res = (a.transpose() * &x + &x * &a + &eye).norm() / (2.0 * (&x * &a).norm() + eye.norm());
+    assert!(res <= 1e-10, "Lyapunov residual {res:e}");
+    assert!((&x - x.transpose()).amax() <= 1e-14 * x.amax());
+    let a = structured(n);
+    let x = stein(&a, &eye).unwrap();
+    let res = (a.transpose() * &x * &a - &x + &eye).norm()
+        / ((a.transpose() * &x * &a).norm() + x.norm() + eye.norm());
+    assert!(res <= 1e-10, "Stein residual {res:e}");
+}

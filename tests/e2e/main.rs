@@ -7,4 +7,5 @@ mod components;
 mod fit;
 mod lqr;
 mod problems;
+mod reports;
 mod study;

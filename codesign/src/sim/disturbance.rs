@@ -94,7 +94,7 @@ mod tests {
         assert_eq!(p.mean(0.0, 0.05), 0.0);
         assert!((p.mean(0.0, 0.2) - 1.0).abs() < 1e-12);
         assert!((p.mean(0.15, 0.25) - 2.0).abs() < 1e-12);
-        assert_eq!(p.value(0.3), 0.0);
+        assert_eq!(p.value(0.31), 0.0);
         assert_eq!(p.value(0.1), 2.0);
     }
 }

@@ -1,5 +1,5 @@
 //! Dense kernels shared by the Riccati solvers: LU inversion with `log |det|`, least squares,
-//! symmetric eigenvalues, real Schur forms and conversions between nalgebra and faer.
+//! symmetric eigenvalues, real Schur forms (via [`super::schur`]) and conversions between nalgebra and faer.
 //!
 //! Small matrices (the paper's 4-state plant gives an 8 x 8 Hamiltonian) stay in nalgebra or a
 //! plain in-place LU, where call overhead dominates; from [`FAER_MIN_DIM`] on, the blocked,
@@ -167,16 +167,14 @@ pub(crate) fn symmetric_eigenvalues(
     Ok(ev)
 }
 
-/// Real Schur form `m = U T U^T` (nalgebra's Francis iteration, capped).
+/// Real Schur form `m = U T U^T` with standardised 2 x 2 blocks (our `dlahqr` port, capped; see
+/// [`super::schur`]); nalgebra's `Schur::try_new` gives up on matrices with many equal
+/// eigenvalues.
 pub(crate) fn real_schur(
     m: &DMatrix<f64>,
     what: &'static str,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), RiccatiError> {
-    let n = m.nrows();
-    // `Schur::new` has no iteration cap; cap the total number of sweeps generously.
-    nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 100 * n.max(10))
-        .map(|s| s.unpack())
-        .ok_or(RiccatiError::DecompositionFailed { what })
+    super::schur::real_schur(m.clone()).map_err(|_| RiccatiError::DecompositionFailed { what })
 }
 
 /// Eigenvalues of a quasi-upper-triangular real Schur factor, sorted by (re, im).

@@ -59,6 +59,7 @@ mod dare;
 mod dense;
 mod error;
 mod lyapunov;
+mod schur;
 mod sign;
 mod stabilisability;
 mod stein;
