@@ -215,3 +215,63 @@ fn noise_is_deterministic_per_seed_and_differs_between_seeds() {
     assert_eq!(a.x, b.x);
     assert_ne!(a.x, c2.x);
 }
+
+#[test]
+fn pulses_on_the_exact_path_match_dopri5_with_breakpoints() {
+    let (a, b) = paper_ab();
+    let dof = codesign::plant::state_space::StateSpaceDof {
+        name: "pendulum".into(),
+        position: 2,
+        velocity: 3,
+        force_input: Some(vec![0.0, 1.0352, 0.0, 10.352]),
+        angular: true,
+    };
+    let p = Plant::StateSpace(StateSpace::new(a, b, None, vec![dof]).unwrap());
+    let c = gain(&K, None);
+    let x_eq = [0.0; 4];
+    let d = Disturbance {
+        name: "torque".into(),
+        offset: vec![0.0; 4],
+        pulses: vec![
+            Pulse {
+                dof: 0,
+                magnitude: 0.3,
+                start: 0.5,
+                duration: 0.2,
+            },
+            Pulse {
+                dof: 0,
+                magnitude: -0.1,
+                start: 1.001,
+                duration: 0.3,
+            },
+        ],
+    };
+    let exact = Prepared::new(&spec(&p, &c, &[], &x_eq), &SimSettings::default()).unwrap();
+    let dp = Prepared::new(
+        &spec(&p, &c, &[], &x_eq),
+        &SimSettings {
+            method: Method::Dopri5,
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(exact.is_exact());
+    let a = exact.run(&d, &NoiseModel::default(), 1);
+    let b = dp.run(&d, &NoiseModel::default(), 1);
+    let peak = a.x.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    assert!(peak > 1e-3);
+    // edges on the grid are exact; the off-grid edge (1.001) is averaged over its step
+    let err =
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+    assert!(err < 2e-4 * peak, "exact vs dopri5 {err} (peak {peak})");
+    let on_grid: f64 = (0..500)
+        .map(|k| (a.x[k * 4 + 2] - b.x[k * 4 + 2]).abs())
+        .fold(0.0, f64::max);
+    assert!(on_grid < 1e-8, "{on_grid}");
+}

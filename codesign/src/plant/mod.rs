@@ -14,7 +14,7 @@
 mod cart_pole;
 mod linearise;
 mod mechanical;
-pub(crate) mod state_space;
+pub mod state_space;
 
 pub use cart_pole::{CartPole, CartPoleParams};
 pub use linearise::{Linearisation, linearise_fd};

@@ -100,6 +100,9 @@ impl ExactLoop {
         noise: &mut NoiseSampler<'_>,
         trial: &mut Trial,
     ) {
+        if !self.sampled {
+            return self.run_continuous(ctx, d, trial);
+        }
         let (n, m, nd) = (self.nx, self.nu, self.nd);
         let s = ctx.settings;
         let steps = s.n_samples();
@@ -150,5 +153,193 @@ impl ExactLoop {
             // lengths are right by construction
             let _ = self.lti.step(xk, &w[..wlen], next);
         }
+    }
+}
+
+/// `out = A x + c` for any `n`.
+#[inline(always)]
+fn propagate_dyn(n: usize, a: &[f64], c: &[f64], x: &[f64], out: &mut [f64]) {
+    for i in 0..n {
+        let row = &a[i * n..(i + 1) * n];
+        let mut acc = c[i];
+        for j in 0..n {
+            acc += row[j] * x[j];
+        }
+        out[i] = acc;
+    }
+}
+
+impl ExactLoop {
+    /// Continuous feedback: the closed loop is autonomous between pulses, `x_{k+1} = Phi x_k + c
+    /// (+ Gamma_tau tau_k)`, propagated with fixed-size kernels; limits are checked on the
+    /// trajectory afterwards (an LTI state past a limit is never fed back).
+    fn run_continuous(&self, ctx: &RunCtx<'_>, d: &Disturbance, trial: &mut Trial) {
+        let (n, m, nd) = (self.nx, self.nu, self.nd);
+        let s = ctx.settings;
+        let steps = s.n_samples();
+        let dt = s.dt;
+        let ad = &self.lti.ad;
+        let bd = &self.lti.bd;
+        let w = 1 + nd;
+        let c: Vec<f64> = (0..n).map(|i| bd[i * w]).collect();
+        let mut ck = c.clone();
+        let mut tau = [0.0; MAX_CHANNELS];
+        // pulse windows, as step ranges
+        let pulse_steps: Vec<(usize, usize)> = d
+            .pulses
+            .iter()
+            .map(|p| {
+                (
+                    (p.start / dt).floor() as usize,
+                    ((p.start + p.duration) / dt).ceil() as usize,
+                )
+            })
+            .collect();
+        for i in 0..n {
+            trial.x[i] = self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0);
+        }
+        let x0: Vec<f64> = trial.x[..n].to_vec();
+        let mut forcing = |k: usize, ck: &mut [f64]| -> bool {
+            if !pulse_steps.iter().any(|&(a, b)| k >= a && k <= b) {
+                return false;
+            }
+            tau[..nd].fill(0.0);
+            let t0 = k as f64 * dt;
+            d.add_mean_forces(t0, t0 + dt, &mut tau[..nd]);
+            for i in 0..n {
+                let mut acc = c[i];
+                for j in 0..nd {
+                    acc += bd[i * w + 1 + j] * tau[j];
+                }
+                ck[i] = acc;
+            }
+            true
+        };
+        match n {
+            2 => run_fixed::<2>(ad, &c, &x0, steps, &mut trial.x, &pulse_steps, &mut forcing),
+            4 => run_fixed::<4>(ad, &c, &x0, steps, &mut trial.x, &pulse_steps, &mut forcing),
+            6 => run_fixed::<6>(ad, &c, &x0, steps, &mut trial.x, &pulse_steps, &mut forcing),
+            8 => run_fixed::<8>(ad, &c, &x0, steps, &mut trial.x, &pulse_steps, &mut forcing),
+            _ => {
+                for k in 0..steps.saturating_sub(1) {
+                    let (head, tail) = trial.x.split_at_mut((k + 1) * n);
+                    let xk = &head[k * n..];
+                    let next = &mut tail[..n];
+                    let cvec: &[f64] = if forcing(k, &mut ck) { &ck } else { &c };
+                    propagate_dyn(n, ad, cvec, xk, next);
+                }
+            }
+        }
+        // u = u* - K (x - x*) = (u* + K x*) - K x (no saturation on this path)
+        if self.controller.saturation.is_none() {
+            let kk = &self.controller.k;
+            for r in 0..m {
+                let off = self.controller.u_ref[r]
+                    + (0..n)
+                        .map(|j| kk[(r, j)] * self.controller.x_ref[j])
+                        .sum::<f64>();
+                let krow: Vec<f64> = (0..n).map(|j| kk[(r, j)]).collect();
+                for (xk, uk) in trial.x.chunks_exact(n).zip(trial.u.chunks_exact_mut(m)) {
+                    let mut acc = 0.0;
+                    for j in 0..n {
+                        acc += krow[j] * xk[j];
+                    }
+                    uk[r] = off - acc;
+                }
+            }
+        } else {
+            for (xk, uk) in trial.x.chunks_exact(n).zip(trial.u.chunks_exact_mut(m)) {
+                self.controller.control(xk, uk);
+            }
+        }
+        trial.rows = steps;
+        for k in 0..steps {
+            let xk = &trial.x[k * n..(k + 1) * n];
+            if let Some(reason) = ctx.check(xk) {
+                trial.rows = k + 1;
+                trial.status = TrialStatus::Failed {
+                    reason,
+                    t: k as f64 * dt,
+                };
+                return;
+            }
+        }
+    }
+}
+
+/// One step `x <- A x + c` with fixed `N`, products summed pairwise to shorten the dependency
+/// chain between steps.
+#[inline(always)]
+fn step_fixed<const N: usize>(rows: &[[f64; N]; N], c: &[f64; N], x: &[f64; N]) -> [f64; N] {
+    let mut next = [0.0; N];
+    for i in 0..N {
+        let r = &rows[i];
+        let mut p = [0.0; N];
+        for j in 0..N {
+            p[j] = r[j] * x[j];
+        }
+        let mut width = N;
+        while width > 1 {
+            let half = width / 2;
+            for j in 0..half {
+                p[j] += p[width - 1 - j];
+            }
+            width -= half;
+        }
+        next[i] = p[0] + c[i];
+    }
+    next
+}
+
+/// The whole propagation with the state in registers (`N` fixed): `x_{k+1} = A x_k + c_k`; the
+/// forcing closure is called only on steps inside a pulse window (`windows`, inclusive step
+/// ranges), so the steps between pulses run a call-free loop.
+#[inline(always)]
+fn run_fixed<const N: usize>(
+    a: &[f64],
+    c: &[f64],
+    x0: &[f64],
+    steps: usize,
+    out: &mut [f64],
+    windows: &[(usize, usize)],
+    forcing: &mut impl FnMut(usize, &mut [f64]) -> bool,
+) {
+    let a = &a[..N * N];
+    let mut rows = [[0.0; N]; N];
+    for i in 0..N {
+        rows[i].copy_from_slice(&a[i * N..(i + 1) * N]);
+    }
+    let mut cc = [0.0; N];
+    cc.copy_from_slice(&c[..N]);
+    let mut x = [0.0; N];
+    x.copy_from_slice(&x0[..N]);
+    let mut ck = [0.0; N];
+    let out = &mut out[..steps * N];
+    out[..N].copy_from_slice(&x);
+    let last = steps.saturating_sub(1);
+    let mut k = 0;
+    while k < last {
+        // the next step at which a pulse window starts (or the end)
+        let next_window = windows
+            .iter()
+            .filter(|w| w.1 >= k)
+            .map(|w| w.0.max(k))
+            .min()
+            .unwrap_or(last)
+            .min(last);
+        // call-free stretch
+        let mut chunks = out[(k + 1) * N..(next_window + 1) * N].chunks_exact_mut(N);
+        for o in &mut chunks {
+            x = step_fixed(&rows, &cc, &x);
+            o.copy_from_slice(&x);
+        }
+        k = next_window;
+        if k >= last {
+            break;
+        }
+        let cv = if forcing(k, &mut ck) { ck } else { cc };
+        x = step_fixed(&rows, &cv, &x);
+        out[(k + 1) * N..(k + 2) * N].copy_from_slice(&x);
+        k += 1;
     }
 }

@@ -137,6 +137,7 @@ impl DiscreteLti {
     }
 
     /// `out = Ad x + Bd u`.
+    #[inline]
     pub fn step(&self, x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), OdeError> {
         let (n, m) = (self.n, self.m);
         for (what, len, want) in [("x", x.len(), n), ("u", u.len(), m), ("out", out.len(), n)] {
