@@ -105,7 +105,6 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
     let mut evals = r.evaluate_many(&cands, true);
     let sweep: Vec<EvalPoint> = evals.split_off(1);
     let baseline = evals.pop().expect("baseline evaluated");
-    let mut n_evals = cands.len();
     let adm = Admissibility {
         classes: baseline.per_disturbance.iter().map(|d| d.class).collect(),
     };
@@ -142,23 +141,31 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
     let mut method = "grid".to_string();
     let mut admissible_interval = None;
     let mut acceptable_range = None;
+    // every candidate evaluated, as (value, J, admissible), for bracketing the acceptable range
+    let log: std::cell::RefCell<Vec<(f64, Option<f64>, bool)>> = std::cell::RefCell::new(
+        std::iter::once(&baseline)
+            .chain(sweep.iter())
+            .map(|p| (p.values[0], p.j_mean, adm.ok(p)))
+            .collect(),
+    );
     let eval1 = |x: &[f64]| -> EvalPoint {
-        r.evaluate_many(&[x.to_vec()], false)
+        let p = r
+            .evaluate_many(&[x.to_vec()], false)
             .pop()
-            .expect("one point")
+            .expect("one point");
+        log.borrow_mut().push((p.values[0], p.j_mean, adm.ok(&p)));
+        p
     };
     if let (Some(b), true) = (best, study.search.continuous && r.until >= Stage::Optimise) {
         if np == 1 {
             let tol = study.search.tol;
             let budget = study.search.max_evals;
-            let counter = std::cell::Cell::new(0usize);
             let stable = |x: f64| r.spectral_abscissa(&[x], &r.problem.controller) < STABILITY_TOL;
             let is_adm = |x: f64| -> bool {
                 // the linearised loop's stability is necessary and costs no simulation
                 if !stable(x) {
                     return false;
                 }
-                counter.set(counter.get() + 1);
                 adm.ok(&eval1(&[x]))
             };
             // bracket the admissible interval around the best grid point
@@ -222,7 +229,6 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 v
             };
             let res = brent_minimise(fj, a_lo, a_hi, tol, budget);
-            n_evals += counter.get() + res.evals;
             method = format!("brent ({:?}, {} evaluations)", res.status, res.evals).to_lowercase();
             let cache = cache.into_inner();
             let cand = cache.iter().filter(|p| adm.ok(p)).min_by(|x, y| {
@@ -246,16 +252,37 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                     adm.ok(&p) && p.j_mean.is_some_and(|j| j < j0v)
                 };
                 if opt.j_mean.is_some_and(|j| j < j0v) {
-                    let lo_r = if below(a_lo) {
-                        a_lo
-                    } else {
-                        bisect_predicate(&below, xo, a_lo, tol, 30).0
+                    let base_x = baseline.values[0];
+                    // bracket each side from what is already evaluated, then bisect only the
+                    // remaining gap; the range ends at the baseline itself when J(p) < J(0)
+                    // holds right up to it
+                    let side = |end: f64| -> f64 {
+                        let toward = |x: f64| (x - xo) * (end - xo).signum();
+                        let mut pts: Vec<(f64, bool)> = log
+                            .borrow()
+                            .iter()
+                            .filter(|(x, _, _)| toward(*x) > 0.0 && toward(*x) <= toward(end))
+                            .map(|&(x, j, ok)| (x, ok && j.is_some_and(|j| j < j0v)))
+                            .collect();
+                        pts.sort_by(|a, b| toward(a.0).total_cmp(&toward(b.0)));
+                        let mut good = xo;
+                        for (x, ok) in pts {
+                            if ok {
+                                good = x;
+                            } else if x == base_x {
+                                return x;
+                            } else {
+                                return bisect_predicate(&below, good, x, tol, 30).0;
+                            }
+                        }
+                        if good == end || below(end) {
+                            end
+                        } else {
+                            bisect_predicate(&below, good, end, tol, 30).0
+                        }
                     };
-                    let hi_r = if below(a_hi) {
-                        a_hi
-                    } else {
-                        bisect_predicate(&below, xo, a_hi, tol, 30).0
-                    };
+                    let lo_r = side(a_lo);
+                    let hi_r = side(a_hi);
                     acceptable_range = Some([lo_r, hi_r]);
                 }
             }
@@ -288,7 +315,6 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 &lo_v,
                 &hi_v,
             );
-            n_evals += res.evals;
             method = format!(
                 "trust-region QP (clarabel): {} steps, {} QPs, {} evaluations{}",
                 res.steps,
@@ -312,7 +338,6 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
         Some(_) if r.until < Stage::Verify => false,
         Some(o) => {
             let v = eval1(&o.values);
-            n_evals += 1;
             adm.ok(&v)
                 && v.j_mean == o.j_mean
                 && j0.is_some_and(|j| v.j_mean.is_some_and(|jv| jv <= j))
@@ -405,7 +430,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
         acceptable_range,
         per_disturbance_optimum,
         verified,
-        evaluations: n_evals,
+        evaluations: log.borrow().len(),
     };
     StudyOutput {
         result,
