@@ -201,3 +201,44 @@ fn changing_only_the_cost_reuses_the_cached_simulations() {
         second["studies"][0]["baseline"]["j"]
     );
 }
+
+#[test]
+fn two_parameter_search_uses_the_trust_region_qp_and_codesign_mode_reports_both() {
+    let f = fixture("two_parameters.toml");
+    let v = run_json(&[
+        "run",
+        f.to_str().unwrap(),
+        "--json",
+        "--no-write",
+        "--quiet",
+    ]);
+    let st = &v["studies"][0];
+    assert_eq!(st["parameter"], "k,c");
+    let sweep = st["sweep"].as_array().unwrap();
+    assert_eq!(sweep.len(), 9, "3 x 3 grid");
+    let best_grid = sweep
+        .iter()
+        .filter(|r| r["feasible"] == true && r["class_preserved"] == true)
+        .map(|r| r["J"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    let opt = &st["optimum"];
+    assert!(
+        opt["method"].as_str().unwrap().contains("clarabel"),
+        "{opt}"
+    );
+    let j = opt["J"].as_f64().unwrap();
+    assert!(j <= best_grid + 1e-12, "{j} vs grid {best_grid}");
+    let vals = opt["values"].as_array().unwrap();
+    assert!((0.0..=8.0).contains(&vals[0].as_f64().unwrap()));
+    assert!((0.0..=2.0).contains(&vals[1].as_f64().unwrap()));
+    assert_eq!(st["verified"], true);
+    // co-design: at k = c = 0 the re-designed LQR is the original one, so J is the same
+    let r0 = &sweep[0];
+    assert_eq!(r0["values"], serde_json::json!([0.0, 0.0]));
+    let (j0, jc) = (
+        r0["J"].as_f64().unwrap(),
+        r0["j_codesign"].as_f64().unwrap(),
+    );
+    assert!((j0 - jc).abs() < 1e-9 * j0, "{j0} vs {jc}");
+    assert!(opt["j_codesign"].is_f64());
+}
