@@ -168,6 +168,25 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 }
                 adm.ok(&eval1(&[x]))
             };
+            // Bisection between an admissible `good` and an inadmissible `bad` point. A stability
+            // boundary between them brackets at no cost (stability is necessary): probe just
+            // inside it first.
+            let bracket = |good: f64, bad: f64| -> f64 {
+                if let Some(&bnd) = boundaries
+                    .iter()
+                    .find(|&&bd| (bd - good) * (bd - bad) < 0.0)
+                {
+                    let inside = bnd + (good - bnd).signum() * 0.5 * tol;
+                    if (inside - good) * (bnd - good) <= 0.0 {
+                        return good;
+                    }
+                    if is_adm(inside) {
+                        return inside;
+                    }
+                    return bisect_predicate(&is_adm, good, inside, tol, 40).0;
+                }
+                bisect_predicate(&is_adm, good, bad, tol, 40).0
+            };
             // bracket the admissible interval around the best grid point
             let mut pts: Vec<(f64, bool)> = std::iter::once(&baseline)
                 .chain(sweep.iter())
@@ -183,7 +202,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                     break if pts[0].0 > lo && is_adm(lo) {
                         lo
                     } else if pts[0].0 > lo {
-                        bisect_predicate(&is_adm, pts[0].0, lo, tol, 40).0
+                        bracket(pts[0].0, lo)
                     } else {
                         pts[0].0
                     };
@@ -191,7 +210,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 if pts[i - 1].1 {
                     i -= 1;
                 } else {
-                    break bisect_predicate(&is_adm, pts[i].0, pts[i - 1].0, tol, 40).0;
+                    break bracket(pts[i].0, pts[i - 1].0);
                 }
             };
             let mut i = ib;
@@ -201,7 +220,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                     break if pts[last].0 < hi && is_adm(hi) {
                         hi
                     } else if pts[last].0 < hi {
-                        bisect_predicate(&is_adm, pts[last].0, hi, tol, 40).0
+                        bracket(pts[last].0, hi)
                     } else {
                         pts[last].0
                     };
@@ -209,7 +228,7 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 if pts[i + 1].1 {
                     i += 1;
                 } else {
-                    break bisect_predicate(&is_adm, pts[i].0, pts[i + 1].0, tol, 40).0;
+                    break bracket(pts[i].0, pts[i + 1].0);
                 }
             };
             admissible_interval = Some([a_lo, a_hi]);
@@ -228,8 +247,39 @@ pub fn run_study(r: &StudyRunner<'_>, library: &Library) -> StudyOutput {
                 cache.borrow_mut().push(p);
                 v
             };
-            let res = brent_minimise(fj, a_lo, a_hi, tol, budget);
-            method = format!("brent ({:?}, {} evaluations)", res.status, res.evals).to_lowercase();
+            // If J falls monotonically over every admissible point evaluated so far towards an
+            // end of the interval, and one probe `tol` inside confirms it, the minimum is that end
+            // (the constraint is active): no Brent iterations needed.
+            let edge = {
+                let mut known: Vec<(f64, f64)> = log
+                    .borrow()
+                    .iter()
+                    .filter(|(x, j, ok)| *ok && j.is_some() && *x >= a_lo && *x <= a_hi)
+                    .map(|&(x, j, _)| (x, j.unwrap_or(f64::INFINITY)))
+                    .collect();
+                known.sort_by(|a, c| a.0.total_cmp(&c.0));
+                known.dedup_by(|a, c| a.0 == c.0);
+                let falling = known.len() >= 3 && known.windows(2).all(|w| w[1].1 < w[0].1);
+                let rising = known.len() >= 3 && known.windows(2).all(|w| w[1].1 > w[0].1);
+                match (falling, rising, known.first(), known.last()) {
+                    (true, _, _, Some(&(xe, je))) if (a_hi - xe).abs() <= tol => {
+                        Some((xe, je, xe - tol))
+                    }
+                    (_, true, Some(&(xe, je)), _) if (xe - a_lo).abs() <= tol => {
+                        Some((xe, je, xe + tol))
+                    }
+                    _ => None,
+                }
+            };
+            let edge_ok = edge.is_some_and(|(_, je, probe)| fj(probe) > je);
+            if let (true, Some((xe, _, _))) = (edge_ok, edge) {
+                cache.borrow_mut().push(eval1(&[xe]));
+                method = "at the edge of the admissible interval (J falls towards it; constraint active)".into();
+            } else {
+                let res = brent_minimise(fj, a_lo, a_hi, tol, budget);
+                method =
+                    format!("brent ({:?}, {} evaluations)", res.status, res.evals).to_lowercase();
+            }
             let cache = cache.into_inner();
             let cand = cache.iter().filter(|p| adm.ok(p)).min_by(|x, y| {
                 x.j_mean
