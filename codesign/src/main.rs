@@ -39,6 +39,13 @@ enum Command {
 }
 
 fn main() {
+    // Behave like other command-line tools when the reader of our output goes away
+    // (`codesign lqr f.toml | head`): end quietly on SIGPIPE instead of panicking in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
