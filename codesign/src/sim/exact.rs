@@ -253,6 +253,11 @@ impl ExactLoop {
             }
         }
         trial.rows = steps;
+        // without state limits, one vectorised pass decides (NaN fails `<=`)
+        let lim = ctx.settings.divergence;
+        if ctx.limits.is_empty() && trial.x[..steps * n].iter().all(|v| v.abs() <= lim) {
+            return;
+        }
         for k in 0..steps {
             let xk = &trial.x[k * n..(k + 1) * n];
             if let Some(reason) = ctx.check(xk) {
