@@ -399,10 +399,20 @@ impl<'a> StudyRunner<'a> {
         } else {
             vec![None; candidates.len()]
         };
-        candidates
+        // a candidate given twice (the baseline is often also a grid value) is summarised once
+        let first: Vec<usize> = (0..candidates.len())
+            .map(|i| {
+                candidates[..i]
+                    .iter()
+                    .position(|c| c == &candidates[i])
+                    .unwrap_or(i)
+            })
+            .collect();
+        let unique: Vec<usize> = (0..candidates.len()).filter(|&i| first[i] == i).collect();
+        let points: Vec<EvalPoint> = unique
             .par_iter()
-            .enumerate()
-            .map(|(ci, p)| {
+            .map(|&ci| {
+                let p = &candidates[ci];
                 let (trials, err): (Vec<Option<&Trial>>, Option<&String>) = match &sims[ci] {
                     Ok(v) => (v.iter().map(Some).collect(), None),
                     Err(e) => (vec![None; jobs.len()], Some(e)),
@@ -413,6 +423,10 @@ impl<'a> StudyRunner<'a> {
                 }
                 pt
             })
+            .collect();
+        first
+            .iter()
+            .map(|&f| points[unique.iter().position(|&u| u == f).expect("unique")].clone())
             .collect()
     }
 
