@@ -19,30 +19,9 @@ fn cart_pole() -> (DMatrix<f64>, DMatrix<f64>) {
     (a, dmatrix![0.0; 0.5797; 0.0; 1.0352])
 }
 
-/// Numerical Recipes LCG mod 2^32 mapped to [-1, 1), filled row-major (A scaled by
-/// 1/sqrt(n), then B), and `A - shift I`; the same formula as in tests/riccati.rs, so the
-/// matrices can be regenerated in Python.
-fn lcg_system(n: usize, m: usize, seed: u64, shift: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let mut state = seed;
-    let mut next = move || {
-        state = (1_664_525 * state + 1_013_904_223) % (1 << 32);
-        2.0 * state as f64 / 4_294_967_296.0 - 1.0
-    };
-    let scale = 1.0 / (n as f64).sqrt();
-    let mut a = DMatrix::zeros(n, n);
-    for i in 0..n {
-        for j in 0..n {
-            a[(i, j)] = scale * next();
-        }
-    }
-    let mut b = DMatrix::zeros(n, m);
-    for i in 0..n {
-        for j in 0..m {
-            b[(i, j)] = next();
-        }
-    }
-    (a - DMatrix::identity(n, n) * shift, b)
-}
+#[path = "../tests/data/riccati_lcg.rs"]
+mod riccati_lcg;
+use riccati_lcg::lcg_system;
 
 fn benches(c: &mut Criterion) {
     let settings = RiccatiSettings::default();
