@@ -4,21 +4,13 @@
 
 use codesign::fit::{FitSettings, Portrait, classify};
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::Vector4;
 use std::hint::black_box;
 
 fn paper_portrait() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    #[rustfmt::skip]
-    let a = Matrix4::new(
-        0.0, 1.0, 0.0, 0.0,
-        0.0, -0.1739, 2.1326, -0.2899,
-        0.0, 0.0, 0.0, 1.0,
-        0.0, -0.3106, 21.3261, -0.5176,
-    );
-    let b = Vector4::new(0.0, 0.5797, 0.0, 1.0352);
-    let k = Vector4::new(-3.16228, -6.59902, 66.48990, 14.80103);
-    let acl = a - b * k.transpose();
-    let x0 = Vector4::new(0.0, 0.0, 0.2, 0.0);
+    use solvers::test_models::paper;
+    let acl = paper::a4() - paper::b4() * paper::k4().transpose();
+    let x0 = Vector4::from_column_slice(&paper::X0);
     let (mut t, mut q, mut qd) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..=2000 {
         let ti = i as f64 * 0.002;

@@ -7,8 +7,7 @@
 use std::path::Path;
 
 use codesign::cache::SimCache;
-use codesign::components::Library;
-use codesign::engine::{fit_settings, run_problem};
+use codesign::engine::run_problem;
 use codesign::problem::{self, DEFAULT_PROBLEM, Problem, Source};
 use codesign::study::StudyRunner;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -28,7 +27,6 @@ fn bench(c: &mut Criterion) {
     let paper = Problem::from_source(&src, "paper-simulation", None).unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let scenario = problem::load(&root.join("problems/paper-scenario1.toml")).unwrap();
-    let lib = Library::embedded();
     let mut g = c.benchmark_group("study");
     g.sample_size(10);
     for threads in [1, 2] {
@@ -38,16 +36,13 @@ fn bench(c: &mut Criterion) {
                 p.install(|| {
                     run_problem(
                         &paper,
-                        "paper",
                         &SimCache::new(None),
                         codesign::study::Stage::Report,
                         |_, _| {},
                     )
-                    .unwrap()
                 })
             })
         });
-        let fit = fit_settings(&scenario, "scenario").unwrap();
         let grid: Vec<Vec<f64>> = scenario.studies[0].params[0]
             .grid
             .iter()
@@ -57,7 +52,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 p.install(|| {
                     let cache = SimCache::new(None);
-                    let r = StudyRunner::new(&scenario, 0, &lib, fit.clone(), &cache).unwrap();
+                    let r = StudyRunner::new(&scenario, 0, &cache);
                     r.evaluate_many(&grid, false)
                 })
             })

@@ -8,19 +8,10 @@ use codesign::sim::{Disturbance, LoopSpec, Method, NoiseModel, Prepared, SimSett
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 
-const K: [f64; 4] = [-3.16228, -6.59902, 66.48990, 14.80103];
+use solvers::test_models::paper::{self as reference, K};
 
 fn paper() -> Plant {
-    let a = DMatrix::from_row_slice(
-        4,
-        4,
-        &[
-            0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106,
-            21.3261, -0.5176,
-        ],
-    );
-    let b = DMatrix::from_column_slice(4, 1, &[0.0, 0.5797, 0.0, 1.0352]);
-    Plant::StateSpace(StateSpace::new(a, b, None, vec![]).unwrap())
+    Plant::StateSpace(StateSpace::new(reference::a(), reference::b(), None, vec![]).unwrap())
 }
 
 fn controller(period: Option<f64>) -> Controller {

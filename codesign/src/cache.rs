@@ -1,66 +1,128 @@
-//! Content-hash cache of simulation stages.
+//! Content-addressed cache of simulations.
 //!
-//! The key of a candidate's simulations is a hash of everything they depend on (plant,
-//! controller, adaptation, limits, simulation settings, disturbances, noise, seed) and nothing
-//! else: changing only the cost weights or the fit settings re-uses them. Entries live in memory
-//! for the run and, with a cache folder, on disk across runs (one binary file per key, written
-//! atomically). Every simulated trial is counted, so tests and reports can show what was re-used.
+//! The key of a candidate's simulations ([`CacheKey::of`]) is the SHA-256 of a canonical
+//! serialisation (serde + postcard) of exactly what they depend on — plant (every number of its
+//! dynamics, including anything read from a file), controller, adaptation, limits, simulation
+//! settings, disturbances, trial indices, noise, seed — together with the program version
+//! ([`PROGRAM_VERSION`]: the crate version and a fingerprint of the simulator's sources). The
+//! cost and the fit settings are not in it, so changing only those re-uses the simulations.
+//!
+//! Entries live in memory for the run and, with a cache folder, on disk across runs: one file
+//! per key, written atomically, in a versioned binary format (postcard) with a checksum. A
+//! record that is corrupt, truncated, of another format or program version, or filed under the
+//! wrong key is ignored (and counted) and the trials are simulated again: never trusted.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use crate::sim::{FailReason, LimitKind, Trial, TrialStatus};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
-/// 128-bit FNV-1a: stable across builds and platforms (unlike `DefaultHasher`).
-#[derive(Debug, Clone, Copy)]
-pub struct StableHasher(u128);
+use crate::sim::Trial;
 
-impl Default for StableHasher {
-    fn default() -> Self {
-        StableHasher(0x6c62272e07bb014262b821756295c58d)
+/// The program version hashed into every key and record: the crate version and a fingerprint
+/// of the `codesign` and `solvers` sources it was built from.
+pub const PROGRAM_VERSION: &str =
+    concat!(env!("CARGO_PKG_VERSION"), "+", env!("CODESIGN_SOURCE_HASH"));
+
+/// Format of the records on disk (bumped when [`Record`] changes).
+const FORMAT: u32 = 2;
+const MAGIC: &[u8; 8] = b"CDSIM\0\0\0";
+
+/// A content hash: 64 hex digits.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct CacheKey(String);
+
+/// Why a key could not be formed.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("cannot serialise the simulation inputs: {0}")]
+pub struct KeyError(String);
+
+impl CacheKey {
+    /// The key of `inputs` under the program version.
+    pub fn of<T: Serialize + ?Sized>(inputs: &T) -> Result<CacheKey, KeyError> {
+        let bytes = postcard::to_stdvec(inputs).map_err(|e| KeyError(e.to_string()))?;
+        let mut h = Sha256::new();
+        h.update(PROGRAM_VERSION.as_bytes());
+        h.update([0u8]);
+        h.update(&bytes);
+        Ok(CacheKey(hex(&h.finalize())))
+    }
+
+    /// The hex digits.
+    pub fn as_str(&self) -> &str {
+        &self.0
     }
 }
 
-impl StableHasher {
-    /// Feeds bytes.
-    pub fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= *b as u128;
-            self.0 = self.0.wrapping_mul(0x0000000001000000000000000000013B);
-        }
-    }
-
-    /// Feeds a string with a separator.
-    pub fn write_str(&mut self, s: &str) {
-        self.write(s.as_bytes());
-        self.write(&[0xff]);
-    }
-
-    /// The hash as 32 hex digits.
-    pub fn hex(&self) -> String {
-        format!("{:032x}", self.0)
-    }
-}
-
-/// Hash of a `Debug` rendering (Rust prints floats in shortest round-trip form, so equal values
-/// give equal text).
-pub fn debug_hash<T: std::fmt::Debug + ?Sized>(parts: &[&T]) -> String {
-    let mut h = StableHasher::default();
+/// SHA-256 over `parts`, each followed by its length (so that part boundaries count), as 32
+/// hex digits (the first 128 bits: file names stay short).
+pub fn hash_parts(parts: &[&[u8]]) -> String {
+    let mut h = Sha256::new();
     for p in parts {
-        h.write_str(&format!("{p:?}"));
+        h.update(p);
+        h.update((p.len() as u64).to_le_bytes());
     }
-    h.hex()
+    hex(&h.finalize()[..16])
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// What a record file holds (after the magic and format number, before the checksum).
+#[derive(Serialize, Deserialize)]
+struct Record {
+    version: String,
+    key: CacheKey,
+    trials: Vec<Trial>,
+}
+
+/// Encodes a record: magic, format, postcard payload, SHA-256 of everything before it.
+fn encode(key: &CacheKey, trials: &[Trial]) -> Option<Vec<u8>> {
+    let rec = Record {
+        version: PROGRAM_VERSION.to_string(),
+        key: key.clone(),
+        trials: trials.to_vec(),
+    };
+    let mut b = Vec::new();
+    b.extend_from_slice(MAGIC);
+    b.extend_from_slice(&FORMAT.to_le_bytes());
+    b.extend_from_slice(&postcard::to_stdvec(&rec).ok()?);
+    let sum = Sha256::digest(&b);
+    b.extend_from_slice(&sum);
+    Some(b)
+}
+
+/// Decodes a record filed under `key`; `None` for anything but a sound record of this format,
+/// this program version and this key.
+fn decode(b: &[u8], key: &CacheKey) -> Option<Vec<Trial>> {
+    let head = MAGIC.len() + 4;
+    if b.len() < head + 32 {
+        return None;
+    }
+    let (body, sum) = b.split_at(b.len() - 32);
+    if Sha256::digest(body).as_slice() != sum || &body[..MAGIC.len()] != MAGIC {
+        return None;
+    }
+    if u32::from_le_bytes(body[MAGIC.len()..head].try_into().ok()?) != FORMAT {
+        return None;
+    }
+    let rec: Record = postcard::from_bytes(&body[head..]).ok()?;
+    (rec.version == PROGRAM_VERSION && rec.key == *key).then_some(rec.trials)
 }
 
 /// The simulation cache.
 #[derive(Debug, Default)]
 pub struct SimCache {
-    memory: Mutex<HashMap<String, Arc<Vec<Trial>>>>,
+    memory: Mutex<HashMap<CacheKey, Arc<Vec<Trial>>>>,
     dir: Option<PathBuf>,
     simulated: AtomicUsize,
     reused: AtomicUsize,
+    rejected: AtomicUsize,
+    resimulated: AtomicUsize,
 }
 
 impl SimCache {
@@ -72,7 +134,7 @@ impl SimCache {
         }
     }
 
-    /// Trials simulated so far.
+    /// Trials simulated so far (through [`SimCache::put`]).
     pub fn simulated(&self) -> usize {
         self.simulated.load(Ordering::Relaxed)
     }
@@ -82,146 +144,64 @@ impl SimCache {
         self.reused.load(Ordering::Relaxed)
     }
 
+    /// Record files found but not trusted (corrupt, other version or key).
+    pub fn rejected(&self) -> usize {
+        self.rejected.load(Ordering::Relaxed)
+    }
+
+    /// Counts trials simulated on purpose outside the cache (verification).
+    pub fn count_resimulated(&self, n: usize) {
+        self.resimulated.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Trials simulated outside the cache (verification).
+    pub fn resimulated(&self) -> usize {
+        self.resimulated.load(Ordering::Relaxed)
+    }
+
+    fn path(&self, key: &CacheKey) -> Option<PathBuf> {
+        Some(self.dir.as_ref()?.join(format!("{}.sim", key.as_str())))
+    }
+
     /// Looks a key up (memory, then disk).
-    pub fn get(&self, key: &str) -> Option<Arc<Vec<Trial>>> {
+    pub fn get(&self, key: &CacheKey) -> Option<Arc<Vec<Trial>>> {
         if let Some(v) = self.memory.lock().ok()?.get(key) {
             self.reused.fetch_add(v.len(), Ordering::Relaxed);
             return Some(v.clone());
         }
-        let dir = self.dir.as_ref()?;
-        let bytes = std::fs::read(dir.join(format!("{key}.sim"))).ok()?;
-        let trials = Arc::new(decode(&bytes)?);
+        let bytes = std::fs::read(self.path(key)?).ok()?;
+        let Some(trials) = decode(&bytes, key) else {
+            self.rejected.fetch_add(1, Ordering::Relaxed);
+            return None;
+        };
+        let trials = Arc::new(trials);
         self.reused.fetch_add(trials.len(), Ordering::Relaxed);
-        self.memory
-            .lock()
-            .ok()?
-            .insert(key.to_string(), trials.clone());
+        self.memory.lock().ok()?.insert(key.clone(), trials.clone());
         Some(trials)
     }
 
     /// Stores simulated trials under a key (and counts them as simulated).
-    pub fn put(&self, key: &str, trials: Vec<Trial>) -> Arc<Vec<Trial>> {
+    pub fn put(&self, key: &CacheKey, trials: Vec<Trial>) -> Arc<Vec<Trial>> {
         self.simulated.fetch_add(trials.len(), Ordering::Relaxed);
-        let trials = Arc::new(trials);
-        if let Some(dir) = &self.dir {
+        if let (Some(p), Some(bytes)) = (self.path(key), encode(key, &trials)) {
             // A failed cache write only costs a re-simulation later.
-            let _ = crate::atomic::write(&dir.join(format!("{key}.sim")), &encode(&trials));
+            let _ = crate::atomic::write(&p, &bytes);
         }
+        let trials = Arc::new(trials);
         if let Ok(mut m) = self.memory.lock() {
-            m.insert(key.to_string(), trials.clone());
+            m.insert(key.clone(), trials.clone());
         }
         trials
     }
 }
 
-const MAGIC: &[u8; 8] = b"CDSIM01\n";
-
-fn encode(trials: &[Trial]) -> Vec<u8> {
-    let mut b = Vec::new();
-    b.extend_from_slice(MAGIC);
-    b.extend_from_slice(&(trials.len() as u64).to_le_bytes());
-    for t in trials {
-        for v in [t.rows as u64, t.nx as u64, t.nu as u64] {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-        let (code, time, text): (u8, f64, String) = match &t.status {
-            TrialStatus::Completed => (0, 0.0, String::new()),
-            TrialStatus::Failed { reason, t } => match reason {
-                FailReason::Limit { state, kind } => (
-                    match kind {
-                        LimitKind::Rail => 1,
-                        LimitKind::Angle => 2,
-                        LimitKind::State => 3,
-                    },
-                    *t,
-                    state.clone(),
-                ),
-                FailReason::Diverged => (4, *t, String::new()),
-                FailReason::Integrator(m) => (5, *t, m.clone()),
-            },
-        };
-        b.push(code);
-        b.extend_from_slice(&time.to_le_bytes());
-        b.extend_from_slice(&(text.len() as u64).to_le_bytes());
-        b.extend_from_slice(text.as_bytes());
-        for v in t.x.iter().chain(&t.u) {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    b
-}
-
-fn decode(b: &[u8]) -> Option<Vec<Trial>> {
-    let mut pos = 0usize;
-    let mut take = |n: usize| -> Option<&[u8]> {
-        let s = b.get(pos..pos + n)?;
-        pos += n;
-        Some(s)
-    };
-    if take(8)? != MAGIC {
-        return None;
-    }
-    let u64_of = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap_or([0; 8]));
-    let n = u64_of(take(8)?) as usize;
-    let mut out = Vec::with_capacity(n.min(1 << 20));
-    for _ in 0..n {
-        let rows = u64_of(take(8)?) as usize;
-        let nx = u64_of(take(8)?) as usize;
-        let nu = u64_of(take(8)?) as usize;
-        let code = take(1)?[0];
-        let time = f64::from_le_bytes(take(8)?.try_into().ok()?);
-        let tl = u64_of(take(8)?) as usize;
-        let text = String::from_utf8(take(tl)?.to_vec()).ok()?;
-        let status = match code {
-            0 => TrialStatus::Completed,
-            1..=3 => TrialStatus::Failed {
-                reason: FailReason::Limit {
-                    state: text,
-                    kind: [LimitKind::Rail, LimitKind::Angle, LimitKind::State]
-                        [(code - 1) as usize],
-                },
-                t: time,
-            },
-            4 => TrialStatus::Failed {
-                reason: FailReason::Diverged,
-                t: time,
-            },
-            5 => TrialStatus::Failed {
-                reason: FailReason::Integrator(text),
-                t: time,
-            },
-            _ => return None,
-        };
-        let read = |k: usize, take: &mut dyn FnMut(usize) -> Option<Vec<u8>>| -> Option<Vec<f64>> {
-            let raw = take(k * 8)?;
-            Some(
-                raw.chunks_exact(8)
-                    .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-                    .collect(),
-            )
-        };
-        let mut tk = |k: usize| take(k).map(|s| s.to_vec());
-        let x = read(rows * nx, &mut tk)?;
-        let u = read(rows * nu, &mut tk)?;
-        out.push(Trial {
-            status,
-            rows,
-            nx,
-            nu,
-            x,
-            u,
-        });
-    }
-    Some(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::{FailReason, LimitKind, TrialStatus};
 
-    #[test]
-    fn round_trip_and_stable_hash() {
-        let t = vec![
+    fn trials() -> Vec<Trial> {
+        vec![
             Trial {
                 status: TrialStatus::Completed,
                 rows: 2,
@@ -244,16 +224,57 @@ mod tests {
                 x: vec![0.0, f64::MAX],
                 u: vec![1e-300],
             },
-        ];
-        let back = decode(&encode(&t)).unwrap();
-        assert_eq!(back.len(), 2);
-        assert_eq!(back[0].x, t[0].x);
-        assert_eq!(back[1].status, t[1].status);
-        assert_eq!(back[1].u, t[1].u);
-        assert_eq!(debug_hash(&[&1.5f64]), debug_hash(&[&1.5f64]));
-        assert_ne!(debug_hash(&[&1.5f64]), debug_hash(&[&1.25f64]));
-        // fixed value: the hash must not change between builds
-        assert_eq!(debug_hash::<str>(&["abc"]).len(), 32);
-        assert!(decode(b"garbage").is_none());
+        ]
+    }
+
+    #[test]
+    fn records_round_trip_and_bad_records_are_rejected() {
+        let key = CacheKey::of(&(1.5f64, "plant")).unwrap();
+        let t = trials();
+        let b = encode(&key, &t).unwrap();
+        assert_eq!(decode(&b, &key).unwrap(), t);
+        // another key
+        let other = CacheKey::of(&(1.25f64, "plant")).unwrap();
+        assert!(decode(&b, &other).is_none());
+        // every single-byte corruption and every truncation is caught
+        for i in (0..b.len()).step_by(7) {
+            let mut c = b.clone();
+            c[i] ^= 0x40;
+            assert!(decode(&c, &key).is_none(), "byte {i}");
+        }
+        for n in [0, 5, b.len() / 2, b.len() - 1] {
+            assert!(decode(&b[..n], &key).is_none());
+        }
+        // another format number (checksum recomputed so only the format differs)
+        let mut c = b[..b.len() - 32].to_vec();
+        c[MAGIC.len()] ^= 1;
+        let sum = Sha256::digest(&c);
+        c.extend_from_slice(&sum);
+        assert!(decode(&c, &key).is_none());
+    }
+
+    #[test]
+    fn keys_are_content_hashes() {
+        let a = CacheKey::of(&(1.5f64, vec![1u8, 2])).unwrap();
+        assert_eq!(a, CacheKey::of(&(1.5f64, vec![1u8, 2])).unwrap());
+        assert_ne!(a, CacheKey::of(&(1.5f64, vec![1u8, 3])).unwrap());
+        assert_eq!(a.as_str().len(), 64);
+    }
+
+    #[test]
+    fn a_corrupt_file_is_ignored_and_recomputed() {
+        let dir = std::env::temp_dir().join(format!("codesign-cache-{}", std::process::id()));
+        let key = CacheKey::of(&42u32).unwrap();
+        let cache = SimCache::new(Some(dir.clone()));
+        cache.put(&key, trials());
+        let path = dir.join(format!("{}.sim", key.as_str()));
+        let mut bytes = std::fs::read(&path).unwrap();
+        let mid = bytes.len() / 2;
+        bytes[mid] ^= 1;
+        std::fs::write(&path, &bytes).unwrap();
+        let fresh = SimCache::new(Some(dir.clone()));
+        assert!(fresh.get(&key).is_none());
+        assert_eq!(fresh.rejected(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

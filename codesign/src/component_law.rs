@@ -95,7 +95,7 @@ impl ForceLaw {
 }
 
 /// A force law attached to one DoF of a plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AppliedForce {
     /// DoF index in the plant's DoF list.
     pub dof: usize,

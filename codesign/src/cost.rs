@@ -31,7 +31,7 @@ pub struct Cost {
 }
 
 /// Per-trial figures of merit.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialCost {
     /// J.
     pub j: f64,

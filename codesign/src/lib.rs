@@ -24,6 +24,7 @@ pub mod data;
 pub mod engine;
 pub mod fit;
 pub mod plant;
+pub mod portrait;
 pub mod problem;
 pub mod report;
 pub mod sim;

@@ -3,21 +3,16 @@
 //! nalgebra's matrix exponential (independent of `solvers::ode`).
 
 use codesign::fit::{Family, FitSettings, Portrait, classify};
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::Vector4;
 
 /// `(t, theta, thetadot)` of the closed loop, with `k` subtracted from `A[3][2]` (the
 /// theta-row spring of DESIGN.md).
 fn paper_portrait(k: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    #[rustfmt::skip]
-    let mut a = Matrix4::new(
-        0.0, 1.0, 0.0, 0.0,
-        0.0, -0.1739, 2.1326, -0.2899,
-        0.0, 0.0, 0.0, 1.0,
-        0.0, -0.3106, 21.3261, -0.5176,
-    );
+    use solvers::test_models::paper;
+    let mut a = paper::a4();
     a[(3, 2)] -= k;
-    let b = Vector4::new(0.0, 0.5797, 0.0, 1.0352);
-    let gain = Vector4::new(-3.16228, -6.59902, 66.48990, 14.80103);
+    let b = paper::b4();
+    let gain = paper::k4();
     let acl = a - b * gain.transpose();
     let step = (acl * 0.002).exp();
     let mut x = Vector4::new(0.0, 0.0, 0.2, 0.0);

@@ -30,14 +30,7 @@ fn cart_pole_linearisation_matches_finite_differences_and_the_paper() {
     assert!((&an.b - &fd.b).amax() < 1e-6);
     assert!((&an.e - &fd.e).amax() < 1e-6);
     // the paper's A and B, except its -0.5 thetadot cart-row force (columns 4)
-    let a_paper = DMatrix::from_row_slice(
-        4,
-        4,
-        &[
-            0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106,
-            21.3261, -0.5176,
-        ],
-    );
+    let a_paper = solvers::test_models::paper::a();
     for (i, j) in [(1, 1), (1, 2), (3, 1), (3, 2)] {
         let rel = (an.a[(i, j)] - a_paper[(i, j)]).abs() / a_paper[(i, j)].abs();
         assert!(

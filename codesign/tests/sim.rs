@@ -12,16 +12,10 @@ use codesign::sim::{
 use nalgebra::DMatrix;
 
 fn paper_ab() -> (DMatrix<f64>, DMatrix<f64>) {
-    let a = DMatrix::from_row_slice(
-        4,
-        4,
-        &[
-            0.0, 1.0, 0.0, 0.0, 0.0, -0.1739, 2.1326, -0.2899, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3106,
-            21.3261, -0.5176,
-        ],
-    );
-    let b = DMatrix::from_column_slice(4, 1, &[0.0, 0.5797, 0.0, 1.0352]);
-    (a, b)
+    (
+        solvers::test_models::paper::a(),
+        solvers::test_models::paper::b(),
+    )
 }
 
 fn paper_plant() -> Plant {

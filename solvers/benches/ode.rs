@@ -12,16 +12,19 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 use solvers::ode::{DiscreteLti, Dopri5, Dopri5Settings, NoEvents, OdeSystem, Rk4};
 
-const K: [f64; 4] = [-3.16228, -6.59902, 66.48990, 14.80103];
-const A: [f64; 16] = [
-    0.0, 1.0, 0.0, 0.0, //
-    0.0, -0.1739, 2.1326, -0.2899, //
-    0.0, 0.0, 0.0, 1.0, //
-    0.0, -0.3106, 21.3261, -0.5176,
-];
-const B: [f64; 4] = [0.0, 0.5797, 0.0, 1.0352];
-const X0: [f64; 4] = [0.0, 0.0, 0.2, 0.0];
-const H: f64 = 0.002;
+use solvers::test_models::paper::{B, DT as H, K, X0};
+
+const A: [f64; 16] = flat(solvers::test_models::paper::A);
+
+const fn flat(a: [[f64; 4]; 4]) -> [f64; 16] {
+    let mut out = [0.0; 16];
+    let mut k = 0;
+    while k < 16 {
+        out[k] = a[k / 4][k % 4];
+        k += 1;
+    }
+    out
+}
 const STEPS: usize = 2000;
 
 /// `x' = Acl x`, row-major 4x4.

@@ -10,13 +10,10 @@ use solvers::riccati::{RiccatiSettings, care, dare};
 use std::hint::black_box;
 
 fn cart_pole() -> (DMatrix<f64>, DMatrix<f64>) {
-    let a = dmatrix![
-        0.0, 1.0, 0.0, 0.0;
-        0.0, -0.1739, 2.1326, -0.2899;
-        0.0, 0.0, 0.0, 1.0;
-        0.0, -0.3106, 21.3261, -0.5176
-    ];
-    (a, dmatrix![0.0; 0.5797; 0.0; 1.0352])
+    (
+        solvers::test_models::paper::a(),
+        solvers::test_models::paper::b(),
+    )
 }
 
 #[path = "../tests/data/riccati_lcg.rs"]

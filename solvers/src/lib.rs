@@ -7,6 +7,7 @@
 //!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
 //! - [`lsq`]: nonlinear least squares (Levenberg-Marquardt, variable projection).
 //! - [`optim`]: bounded scalar minimisation, boundary bracketing and constrained search.
+//! - [`test_models`]: reference problems shared by tests and benchmarks (the paper's system).
 //!
 //! Matrices in the public API are `nalgebra::DMatrix<f64>`; faer is used inside where it earns
 //! its place (dense eigen-decompositions and factorisations of medium and large matrices).
@@ -16,3 +17,4 @@ pub mod lsq;
 pub mod ode;
 pub mod optim;
 pub mod riccati;
+pub mod test_models;

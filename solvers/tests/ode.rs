@@ -12,19 +12,8 @@ use solvers::ode::{
 /// The paper's linearised cart-pole (section IV) and its LQR gain (Q = I, R = 0.1).
 #[allow(non_snake_case)]
 fn paper_plant() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-    let A = DMatrix::from_row_slice(
-        4,
-        4,
-        &[
-            0.0, 1.0, 0.0, 0.0, //
-            0.0, -0.1739, 2.1326, -0.2899, //
-            0.0, 0.0, 0.0, 1.0, //
-            0.0, -0.3106, 21.3261, -0.5176,
-        ],
-    );
-    let B = DMatrix::from_row_slice(4, 1, &[0.0, 0.5797, 0.0, 1.0352]);
-    let K = DMatrix::from_row_slice(1, 4, &[-3.16228, -6.59902, 66.48990, 14.80103]);
-    (A, B, K)
+    use solvers::test_models::paper;
+    (paper::a(), paper::b(), paper::k())
 }
 
 fn grid(t0: f64, dt: f64, n: usize) -> Vec<f64> {

@@ -8,4 +8,5 @@ mod fit;
 mod lqr;
 mod problems;
 mod reports;
+mod stages;
 mod study;

@@ -196,10 +196,8 @@ fn changing_only_the_cost_reuses_the_cached_simulations() {
     );
     assert!(second["timing"]["trials_reused"].as_f64().unwrap() > 0.0);
     // and the cost did change
-    assert_ne!(
-        first["studies"][0]["baseline"]["j"],
-        second["studies"][0]["baseline"]["j"]
-    );
+    let j = |v: &Value| v["studies"][0]["baseline"]["J"].as_f64().unwrap();
+    assert!((j(&first) - j(&second)).abs() > 1e-6 * j(&first));
 }
 
 #[test]

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use super::{BatchError, VERSION};
-use crate::cache::StableHasher;
 use crate::problem::spec::BatchSpec;
 use crate::problem::{self, Problem, ProblemError, Source};
 
@@ -85,22 +84,83 @@ pub struct Segment {
     pub index: Option<usize>,
 }
 
+/// Why a dotted key path cannot be parsed or set.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KeyPathError {
+    /// The path is empty.
+    #[error("empty key path")]
+    Empty,
+    /// `name[index` without `]`.
+    #[error("{part:?}: expected name[index] with a closing bracket")]
+    Unclosed {
+        /// The segment.
+        part: String,
+    },
+    /// The index is not a number.
+    #[error("{part:?}: the index {index:?} is not a number >= 0")]
+    BadIndex {
+        /// The segment.
+        part: String,
+        /// The index text.
+        index: String,
+    },
+    /// A key with other characters.
+    #[error("{part:?}: expected a key of letters, digits, '_' or '-'")]
+    BadKey {
+        /// The segment.
+        part: String,
+    },
+    /// The path goes through a value that is not a table.
+    #[error("{at} is not a table in the file")]
+    NotTable {
+        /// Where.
+        at: String,
+    },
+    /// An index into a value that is not an array.
+    #[error("{at} is not an array in the file")]
+    NotArray {
+        /// Where.
+        at: String,
+    },
+    /// An index past the array's end.
+    #[error("{at}[{index}]: the file has {len} element(s) in {at}")]
+    NoElement {
+        /// Where.
+        at: String,
+        /// The index.
+        index: usize,
+        /// The array's length.
+        len: usize,
+    },
+    /// An index into a key the file does not have.
+    #[error("the file has no {at}")]
+    Missing {
+        /// Where.
+        at: String,
+    },
+}
+
 /// Parses a dotted key path such as `disturbance[0].initial.theta`.
-pub fn parse_path(path: &str) -> Result<Vec<Segment>, String> {
+pub fn parse_path(path: &str) -> Result<Vec<Segment>, KeyPathError> {
     if path.trim().is_empty() {
-        return Err("empty key path".into());
+        return Err(KeyPathError::Empty);
     }
     path.split('.')
         .map(|part| {
             let (key, index) = match part.split_once('[') {
                 None => (part, None),
                 Some((k, rest)) => {
-                    let digits = rest.strip_suffix(']').ok_or_else(|| {
-                        format!("{part:?}: expected name[index] with a closing bracket")
-                    })?;
-                    let i = digits.parse::<usize>().map_err(|_| {
-                        format!("{part:?}: the index {digits:?} is not a number >= 0")
-                    })?;
+                    let digits = rest
+                        .strip_suffix(']')
+                        .ok_or_else(|| KeyPathError::Unclosed {
+                            part: part.to_string(),
+                        })?;
+                    let i = digits
+                        .parse::<usize>()
+                        .map_err(|_| KeyPathError::BadIndex {
+                            part: part.to_string(),
+                            index: digits.to_string(),
+                        })?;
                     (k, Some(i))
                 }
             };
@@ -109,9 +169,9 @@ pub fn parse_path(path: &str) -> Result<Vec<Segment>, String> {
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
             if !ok {
-                return Err(format!(
-                    "{part:?}: expected a key of letters, digits, '_' or '-'"
-                ));
+                return Err(KeyPathError::BadKey {
+                    part: part.to_string(),
+                });
             }
             Ok(Segment {
                 key: key.to_string(),
@@ -123,9 +183,9 @@ pub fn parse_path(path: &str) -> Result<Vec<Segment>, String> {
 
 /// Sets `value` at a dotted key path in a TOML document. Tables on the way are created where
 /// missing; array elements must exist. What the key means is checked by validating the result.
-pub fn set_path(doc: &mut Table, path: &str, value: Value) -> Result<(), String> {
+pub fn set_path(doc: &mut Table, path: &str, value: Value) -> Result<(), KeyPathError> {
     let segs = parse_path(path)?;
-    let (last, init) = segs.split_last().ok_or("empty key path")?;
+    let (last, init) = segs.split_last().ok_or(KeyPathError::Empty)?;
     let mut table = doc;
     let mut here = String::new();
     for s in init {
@@ -145,7 +205,7 @@ pub fn set_path(doc: &mut Table, path: &str, value: Value) -> Result<(), String>
         };
         table = match entry {
             Value::Table(t) => t,
-            _ => return Err(format!("{here} is not a table in the file")),
+            _ => return Err(KeyPathError::NotTable { at: here }),
         };
     }
     if !here.is_empty() {
@@ -162,16 +222,21 @@ pub fn set_path(doc: &mut Table, path: &str, value: Value) -> Result<(), String>
 }
 
 /// The array element `table[s.key][s.index]`, which must exist.
-fn element<'t>(table: &'t mut Table, s: &Segment, here: &str) -> Result<&'t mut Value, String> {
-    let i = s.index.unwrap_or(0);
+fn element<'t>(
+    table: &'t mut Table,
+    s: &Segment,
+    here: &str,
+) -> Result<&'t mut Value, KeyPathError> {
+    let index = s.index.unwrap_or(0);
+    let at = here.to_string();
     match table.get_mut(&s.key) {
         Some(Value::Array(a)) => {
-            let n = a.len();
-            a.get_mut(i)
-                .ok_or_else(|| format!("{here}[{i}]: the file has {n} element(s) in {here}"))
+            let len = a.len();
+            a.get_mut(index)
+                .ok_or(KeyPathError::NoElement { at, index, len })
         }
-        Some(_) => Err(format!("{here} is not an array in the file")),
-        None => Err(format!("the file has no {here}")),
+        Some(_) => Err(KeyPathError::NotArray { at }),
+        None => Err(KeyPathError::Missing { at }),
     }
 }
 
@@ -179,36 +244,24 @@ fn element<'t>(table: &'t mut Table, s: &Segment, here: &str) -> Result<&'t mut 
 /// as problem files take seeds as non-negative 64-bit integers). It depends on nothing else:
 /// not on the shard, the thread count or the order in which jobs finish.
 pub fn mix_seed(seed: u64, id: usize) -> u64 {
-    let mut z = seed
-        ^ (id as u64)
-            .wrapping_add(1)
-            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    (z ^ (z >> 31)) >> 1
+    use crate::sim::{GOLDEN, mix64};
+    mix64(seed ^ (id as u64).wrapping_add(1).wrapping_mul(GOLDEN)) >> 1
 }
 
 /// Content hash of a resolved document (with its component library's bytes, if any).
 pub fn job_hash(text: &str, library: Option<&[u8]>) -> String {
-    let mut h = StableHasher::default();
-    h.write_str("codesign batch job");
-    h.write_str(VERSION);
-    h.write_str(text);
+    let mut parts: Vec<&[u8]> = vec![b"codesign batch job", VERSION.as_bytes(), text.as_bytes()];
     if let Some(lib) = library {
-        h.write(lib);
+        parts.push(lib);
     }
-    h.hex()
+    crate::cache::hash_parts(&parts)
 }
 
 /// The study hash: over every job's hash, in job order.
 pub fn study_hash<'a>(hashes: impl IntoIterator<Item = &'a str>) -> String {
-    let mut h = StableHasher::default();
-    h.write_str("codesign batch study");
-    h.write_str(VERSION);
-    for s in hashes {
-        h.write_str(s);
-    }
-    h.hex()
+    let mut parts: Vec<&[u8]> = vec![b"codesign batch study", VERSION.as_bytes()];
+    parts.extend(hashes.into_iter().map(str::as_bytes));
+    crate::cache::hash_parts(&parts)
 }
 
 /// The variants of a `[batch]` table: one list of (key path, value) per variant.
@@ -239,7 +292,7 @@ pub fn variants(
     }
     for (key, vals) in &spec.vary {
         let at = format!("batch.vary.\"{key}\"");
-        parse_path(key).map_err(|e| src.at(vals.span(), &at, e))?;
+        parse_path(key).map_err(|e| src.at(vals.span(), &at, e.to_string()))?;
         if key == "batch" || key.starts_with("batch.") || key.starts_with("batch[") {
             return Err(src.at(vals.span(), &at, "cannot vary the [batch] table itself"));
         }
@@ -359,8 +412,8 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
             set_path(&mut d, key, value.clone()).map_err(|e| {
                 let span = base.batch.as_ref().map(|b| b.vary[key].span());
                 let at = match span {
-                    Some(s) => src.at(s, format!("batch.vary.\"{key}\""), e),
-                    None => src.key("batch", e),
+                    Some(s) => src.at(s, format!("batch.vary.\"{key}\""), e.to_string()),
+                    None => src.key("batch", e.to_string()),
                 };
                 BatchError::Input(at.to_string())
             })?;
@@ -401,7 +454,6 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
         };
         let prob = Problem::from_source(&rsrc, &stem, dir)
             .map_err(|e| BatchError::Input(variant_error(&src, &base, &file, &what, &e)))?;
-        crate::engine::preflight(&prob, &label).map_err(|e| BatchError::Input(e.to_string()))?;
         let hash = job_hash(&resolved, library.as_deref());
         jobs.push(Job {
             id,
@@ -476,11 +528,11 @@ mod tests {
         );
         assert_eq!(d["noise"]["theta"]["std"].as_float(), Some(0.01));
         let e = set_path(&mut d, "disturbance[3].initial.theta", Value::Float(0.1)).unwrap_err();
-        assert!(e.contains("disturbance[3]"), "{e}");
+        assert!(e.to_string().contains("disturbance[3]"), "{e}");
         let e = set_path(&mut d, "plant.m.x", Value::Float(0.1)).unwrap_err();
-        assert!(e.contains("plant.m is not a table"), "{e}");
+        assert!(e.to_string().contains("plant.m is not a table"), "{e}");
         let e = set_path(&mut d, "study[0].dof", Value::Float(0.1)).unwrap_err();
-        assert!(e.contains("no study"), "{e}");
+        assert!(e.to_string().contains("no study"), "{e}");
     }
 
     fn batch(text: &str) -> Result<Vec<Vec<(String, Value)>>, ProblemError> {

@@ -21,9 +21,9 @@ pub mod runner;
 pub mod shard;
 pub mod summary;
 
-pub use expand::{Job, collect_files, expand_files, study_hash};
+pub use expand::{Job, KeyPathError, collect_files, expand_files, study_hash};
 pub use runner::run_jobs;
-pub use shard::{ShardHeader, ShardSpec};
+pub use shard::{ShardError, ShardHeader, ShardSpec};
 
 /// The tool version written into shard headers and summaries, and hashed into every job.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

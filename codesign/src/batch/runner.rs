@@ -54,14 +54,7 @@ pub fn stored(dir: &Path, job: &Job) -> Option<String> {
 /// Runs one job and returns its result line (one line of JSON, no newline).
 pub fn run_one(job: &Job) -> Result<String, BatchError> {
     let cache = SimCache::new(None);
-    let (mut result, _) = run_problem(
-        &job.problem,
-        &job.file,
-        &cache,
-        crate::study::Stage::Report,
-        |_, _| {},
-    )
-    .map_err(|e| BatchError::Input(e.to_string()))?;
+    let (mut result, _) = run_problem(&job.problem, &cache, crate::study::Stage::Report, |_, _| {});
     // Timings vary between runs; results must not.
     result.timing = None;
     let mut variant = serde_json::Map::new();

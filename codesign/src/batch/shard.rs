@@ -11,6 +11,69 @@ use serde::{Deserialize, Serialize};
 use super::runner::RecordId;
 use super::{BatchError, VERSION};
 
+/// Why a shard cannot be named or read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// Zero shards.
+    #[error("the number of shards must be at least 1")]
+    NoShards,
+    /// An index past the count.
+    #[error("shard {index} does not exist among {count} shard(s) (expected 0 to {})", count - 1)]
+    OutOfRange {
+        /// The index.
+        index: usize,
+        /// The count.
+        count: usize,
+    },
+    /// `--shard` not in the `I/N` form.
+    #[error("--shard {given:?}: expected I/N with 0 <= I < N, e.g. 0/4")]
+    Syntax {
+        /// What was given.
+        given: String,
+    },
+    /// `--shard I/N` out of range.
+    #[error("--shard {given}: {source}")]
+    Given {
+        /// What was given.
+        given: String,
+        /// Why.
+        #[source]
+        source: Box<ShardError>,
+    },
+    /// `--shards N` outside a SLURM array task.
+    #[error(
+        "--shards {count} takes the shard index from SLURM_ARRAY_TASK_ID, which is not set \
+         (run it as a SLURM array task, or give --shard I/{count})"
+    )]
+    NoTaskId {
+        /// The count.
+        count: usize,
+    },
+    /// `SLURM_ARRAY_TASK_ID` is not a number.
+    #[error("SLURM_ARRAY_TASK_ID={raw:?} is not a shard index (a number >= 0)")]
+    BadTaskId {
+        /// Its value.
+        raw: String,
+    },
+    /// `SLURM_ARRAY_TASK_ID` out of range.
+    #[error("SLURM_ARRAY_TASK_ID={raw} with --shards {count}: {source}")]
+    TaskOutOfRange {
+        /// Its value.
+        raw: String,
+        /// The count.
+        count: usize,
+        /// Why.
+        #[source]
+        source: Box<ShardError>,
+    },
+    /// A shard file's first line is not a header.
+    #[error("line 1: not a shard header: {reason}")]
+    Header {
+        /// The JSON parser's reason.
+        reason: String,
+    },
+}
+
 /// Shard `index` of `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShardSpec {
@@ -22,41 +85,46 @@ pub struct ShardSpec {
 
 impl ShardSpec {
     /// A checked shard spec.
-    pub fn new(index: usize, count: usize) -> Result<ShardSpec, String> {
+    pub fn new(index: usize, count: usize) -> Result<ShardSpec, ShardError> {
         if count == 0 {
-            return Err("the number of shards must be at least 1".into());
+            return Err(ShardError::NoShards);
         }
         if index >= count {
-            return Err(format!(
-                "shard {index} does not exist among {count} shard(s) (expected 0 to {})",
-                count - 1
-            ));
+            return Err(ShardError::OutOfRange { index, count });
         }
         Ok(ShardSpec { index, count })
     }
 
     /// Parses `I/N` (0-based I).
-    pub fn parse(s: &str) -> Result<ShardSpec, String> {
-        let bad = || format!("--shard {s:?}: expected I/N with 0 <= I < N, e.g. 0/4");
+    pub fn parse(s: &str) -> Result<ShardSpec, ShardError> {
+        let bad = || ShardError::Syntax {
+            given: s.to_string(),
+        };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let i = i.trim().parse::<usize>().map_err(|_| bad())?;
         let n = n.trim().parse::<usize>().map_err(|_| bad())?;
-        ShardSpec::new(i, n).map_err(|e| format!("--shard {s}: {e}"))
+        ShardSpec::new(i, n).map_err(|e| ShardError::Given {
+            given: s.to_string(),
+            source: Box::new(e),
+        })
     }
 
     /// Shard `SLURM_ARRAY_TASK_ID` of `count` (`task_id` is the variable's value, if set).
-    pub fn from_task_id(count: usize, task_id: Option<&str>) -> Result<ShardSpec, String> {
+    pub fn from_task_id(count: usize, task_id: Option<&str>) -> Result<ShardSpec, ShardError> {
         let Some(raw) = task_id else {
-            return Err(format!(
-                "--shards {count} takes the shard index from SLURM_ARRAY_TASK_ID, which is not set \
-                 (run it as a SLURM array task, or give --shard I/{count})"
-            ));
+            return Err(ShardError::NoTaskId { count });
         };
-        let i = raw.trim().parse::<usize>().map_err(|_| {
-            format!("SLURM_ARRAY_TASK_ID={raw:?} is not a shard index (a number >= 0)")
-        })?;
-        ShardSpec::new(i, count)
-            .map_err(|e| format!("SLURM_ARRAY_TASK_ID={raw} with --shards {count}: {e}"))
+        let i = raw
+            .trim()
+            .parse::<usize>()
+            .map_err(|_| ShardError::BadTaskId {
+                raw: raw.to_string(),
+            })?;
+        ShardSpec::new(i, count).map_err(|e| ShardError::TaskOutOfRange {
+            raw: raw.to_string(),
+            count,
+            source: Box::new(e),
+        })
     }
 
     /// Does this shard own job `j`?
@@ -129,10 +197,11 @@ pub fn parse_file_name(name: &str) -> Option<(usize, usize)> {
 }
 
 /// A header that the first line of `text` holds, if valid.
-fn header_of(text: &str) -> Result<ShardHeader, String> {
+fn header_of(text: &str) -> Result<ShardHeader, ShardError> {
     let first = text.lines().next().unwrap_or("");
-    serde_json::from_str::<ShardHeader>(first)
-        .map_err(|e| format!("line 1: not a shard header: {e}"))
+    serde_json::from_str::<ShardHeader>(first).map_err(|e| ShardError::Header {
+        reason: e.to_string(),
+    })
 }
 
 /// Shards of `0..n` without a valid file in `dir/shards` (a file whose header names another
@@ -186,6 +255,19 @@ fn input(msg: String) -> BatchError {
 
 /// Reads and checks every shard in `dir/shards`; other entries there are ignored.
 pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
+    let (sd, n, found) = shard_files(dir)?;
+    let mut acc = Gathered::default();
+    for (i, _, path) in &found {
+        acc.add(path, *i, n)?;
+    }
+    acc.finish(&sd, n)
+}
+
+/// Shard files found: `(index, count, path)`.
+type Found = Vec<(usize, usize, PathBuf)>;
+
+/// The shards folder, the shard count and its files sorted: all of one count, none missing.
+fn shard_files(dir: &Path) -> Result<(PathBuf, usize, Found), BatchError> {
     if !dir.is_dir() {
         return Err(input(format!("{}: no such batch folder", dir.display())));
     }
@@ -197,7 +279,7 @@ pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
             dir.display()
         )));
     }
-    let mut found: Vec<(usize, usize, PathBuf)> = Vec::new();
+    let mut found: Found = Vec::new();
     for e in std::fs::read_dir(&sd).map_err(|e| BatchError::io(&sd, e))? {
         let e = e.map_err(|e| BatchError::io(&sd, e))?;
         let name = e.file_name().to_string_lossy().into_owned();
@@ -240,17 +322,29 @@ pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
             dir.display()
         )));
     }
-    let mut first: Option<(ShardHeader, String)> = None;
-    let mut slots: Vec<Option<(String, String, usize)>> = Vec::new();
-    let mut hashes: Vec<String> = Vec::new();
-    for (i, _, path) in &found {
-        let name = path
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let text = std::fs::read_to_string(path).map_err(|e| BatchError::io(path, e))?;
-        let h = header_of(&text).map_err(|e| input(format!("{}: {e}", path.display())))?;
-        if h.shard != *i || h.shards != n {
+    Ok((sd, n, found))
+}
+
+/// The result lines gathered so far, by job: `(line, file name, line number)`.
+#[derive(Default)]
+struct Gathered {
+    first: Option<(ShardHeader, String)>,
+    slots: Vec<Option<(String, String, usize)>>,
+    hashes: Vec<String>,
+}
+
+impl Gathered {
+    /// Checks the header of shard `i` of `n` against the first shard's.
+    fn header(
+        &mut self,
+        path: &Path,
+        name: &str,
+        text: &str,
+        i: usize,
+        n: usize,
+    ) -> Result<(), BatchError> {
+        let h = header_of(text).map_err(|e| input(format!("{}: {e}", path.display())))?;
+        if h.shard != i || h.shards != n {
             return Err(input(format!(
                 "{}: the header says shard {} of {}, the name shard {i} of {n}",
                 path.display(),
@@ -258,34 +352,42 @@ pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
                 h.shards
             )));
         }
-        match &first {
-            None => {
-                slots = vec![None; h.jobs];
-                hashes = vec![String::new(); h.jobs];
-                first = Some((h.clone(), name.clone()));
-            }
-            Some((f, fname)) => {
-                if h.study_hash != f.study_hash {
-                    return Err(input(format!(
-                        "{}: study hash {} differs from {fname}'s {}: the shards come from \
-                         different batches (problem files or codesign versions)",
-                        path.display(),
-                        h.study_hash,
-                        f.study_hash
-                    )));
-                }
-                if h.version != f.version || h.jobs != f.jobs {
-                    return Err(input(format!(
-                        "{}: written by codesign {} for {} jobs, but {fname} by codesign {} for {} jobs",
-                        path.display(),
-                        h.version,
-                        h.jobs,
-                        f.version,
-                        f.jobs
-                    )));
-                }
-            }
+        let Some((f, fname)) = &self.first else {
+            self.slots = vec![None; h.jobs];
+            self.hashes = vec![String::new(); h.jobs];
+            self.first = Some((h, name.to_string()));
+            return Ok(());
+        };
+        if h.study_hash != f.study_hash {
+            return Err(input(format!(
+                "{}: study hash {} differs from {fname}'s {}: the shards come from \
+                 different batches (problem files or codesign versions)",
+                path.display(),
+                h.study_hash,
+                f.study_hash
+            )));
         }
+        if h.version != f.version || h.jobs != f.jobs {
+            return Err(input(format!(
+                "{}: written by codesign {} for {} jobs, but {fname} by codesign {} for {} jobs",
+                path.display(),
+                h.version,
+                h.jobs,
+                f.version,
+                f.jobs
+            )));
+        }
+        Ok(())
+    }
+
+    /// Reads shard `i` of `n`: its header, then each job line into its slot.
+    fn add(&mut self, path: &Path, i: usize, n: usize) -> Result<(), BatchError> {
+        let name = path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let text = std::fs::read_to_string(path).map_err(|e| BatchError::io(path, e))?;
+        self.header(path, &name, &text, i, n)?;
         for (ln, line) in text.lines().enumerate().skip(1) {
             if line.trim().is_empty() {
                 continue;
@@ -293,50 +395,57 @@ pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
             let at = format!("{}:{}", path.display(), ln + 1);
             let id: RecordId = serde_json::from_str(line)
                 .map_err(|e| input(format!("{at}: not a job result line: {e}")))?;
-            if id.job >= slots.len() {
+            if id.job >= self.slots.len() {
                 return Err(input(format!(
                     "{at}: job {} does not exist: the batch has {} jobs",
                     id.job,
-                    slots.len()
+                    self.slots.len()
                 )));
             }
-            if let Some((_, other, oln)) = &slots[id.job] {
+            if let Some((_, other, oln)) = &self.slots[id.job] {
                 return Err(input(format!(
                     "{at}: job {} appears twice (also in {other} line {oln}): remove the duplicate",
                     id.job
                 )));
             }
-            if id.job % n != *i {
+            if id.job % n != i {
                 return Err(input(format!(
                     "{at}: job {} belongs to shard {} of {n}, not shard {i}",
                     id.job,
                     id.job % n
                 )));
             }
-            hashes[id.job] = id.hash;
-            slots[id.job] = Some((line.to_string(), name.clone(), ln + 1));
+            self.hashes[id.job] = id.hash;
+            self.slots[id.job] = Some((line.to_string(), name.clone(), ln + 1));
         }
+        Ok(())
     }
-    let (header, _) = first.ok_or_else(|| input(format!("{}: no shards", sd.display())))?;
-    if let Some(j) = slots.iter().position(|s| s.is_none()) {
-        return Err(input(format!(
-            "{}: job {j} is missing from shard-{}-of-{n}.jsonl: rerun that shard",
-            sd.display(),
-            j % n
-        )));
+
+    /// Every job present once, and the study hash recomputed from the job hashes.
+    fn finish(self, sd: &Path, n: usize) -> Result<Collected, BatchError> {
+        let (header, _) = self
+            .first
+            .ok_or_else(|| input(format!("{}: no shards", sd.display())))?;
+        if let Some(j) = self.slots.iter().position(|s| s.is_none()) {
+            return Err(input(format!(
+                "{}: job {j} is missing from shard-{}-of-{n}.jsonl: rerun that shard",
+                sd.display(),
+                j % n
+            )));
+        }
+        let computed = super::study_hash(self.hashes.iter().map(|s| s.as_str()));
+        if computed != header.study_hash {
+            return Err(input(format!(
+                "{}: the job hashes give study hash {computed}, the headers say {}: shard files were edited or mixed",
+                sd.display(),
+                header.study_hash
+            )));
+        }
+        Ok(Collected {
+            header,
+            lines: self.slots.into_iter().flatten().map(|s| s.0).collect(),
+        })
     }
-    let computed = super::study_hash(hashes.iter().map(|s| s.as_str()));
-    if computed != header.study_hash {
-        return Err(input(format!(
-            "{}: the job hashes give study hash {computed}, the headers say {}: shard files were edited or mixed",
-            sd.display(),
-            header.study_hash
-        )));
-    }
-    Ok(Collected {
-        header,
-        lines: slots.into_iter().flatten().map(|s| s.0).collect(),
-    })
 }
 
 #[cfg(test)]
@@ -355,11 +464,13 @@ mod tests {
         assert!(
             ShardSpec::from_task_id(4, None)
                 .unwrap_err()
+                .to_string()
                 .contains("SLURM_ARRAY_TASK_ID")
         );
         assert!(
             ShardSpec::from_task_id(4, Some("4"))
                 .unwrap_err()
+                .to_string()
                 .contains("does not exist")
         );
         assert!(ShardSpec::from_task_id(4, Some("x")).is_err());

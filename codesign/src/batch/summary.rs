@@ -11,8 +11,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::BatchError;
+use crate::report::csv::CsvText;
+use crate::study::{RunResult, StudyResult};
 
-/// A job's result line, parsed.
+/// A job's result line, parsed through the same types that wrote it.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Record {
     /// Job id.
@@ -26,51 +28,7 @@ pub struct Record {
     /// Varied key paths and values.
     pub variant: Map<String, Value>,
     /// The run's result document (without timing).
-    pub result: Value,
-}
-
-#[derive(Deserialize)]
-struct ResultView {
-    studies: Vec<StudyView>,
-}
-
-#[derive(Deserialize)]
-struct StudyView {
-    dof: String,
-    component: String,
-    parameter: String,
-    baseline: BaselineView,
-    sweep: Vec<RowView>,
-    optimum: Option<OptimumView>,
-    acceptable_range: Option<Vec<Option<f64>>>,
-    verified: bool,
-}
-
-#[derive(Deserialize)]
-struct BaselineView {
-    class: Option<String>,
-    j: Option<f64>,
-}
-
-#[derive(Deserialize)]
-struct RowView {
-    per_disturbance: Vec<DisturbanceView>,
-}
-
-#[derive(Deserialize)]
-struct DisturbanceView {
-    failures: usize,
-    trials: usize,
-}
-
-#[derive(Deserialize)]
-struct OptimumView {
-    value: Option<f64>,
-    #[serde(rename = "J")]
-    j: Option<f64>,
-    reduction_pct: Option<f64>,
-    rms_u_reduction_pct: Option<f64>,
-    class: Option<String>,
+    pub result: RunResult,
 }
 
 /// The per-study figures of a job (one CSV row, one table row).
@@ -119,7 +77,7 @@ struct JobSummary<'a> {
     hash: &'a str,
     variant: &'a Map<String, Value>,
     studies: &'a [StudyRow],
-    result: &'a Value,
+    result: &'a RunResult,
 }
 
 #[derive(Serialize)]
@@ -141,40 +99,32 @@ pub struct Summary {
     pub table: String,
 }
 
-fn study_rows(rec: &Record) -> Result<Vec<StudyRow>, String> {
-    let view: ResultView = serde_json::from_value(rec.result.clone()).map_err(|e| e.to_string())?;
-    Ok(view
-        .studies
-        .into_iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let (mut failed, mut trials) = (0, 0);
-            for d in s.sweep.iter().flat_map(|r| &r.per_disturbance) {
-                failed += d.failures;
-                trials += d.trials;
-            }
-            let range = s.acceptable_range.unwrap_or_default();
-            let opt = s.optimum.as_ref();
-            StudyRow {
-                study: i,
-                dof: s.dof,
-                component: s.component,
-                parameter: s.parameter,
-                baseline_class: s.baseline.class,
-                baseline_J: s.baseline.j,
-                optimum_value: opt.and_then(|o| o.value),
-                optimum_J: opt.and_then(|o| o.j),
-                J_reduction_pct: opt.and_then(|o| o.reduction_pct),
-                rms_u_reduction_pct: opt.and_then(|o| o.rms_u_reduction_pct),
-                optimum_class: opt.and_then(|o| o.class.clone()),
-                acceptable_lo: range.first().copied().flatten(),
-                acceptable_hi: range.get(1).copied().flatten(),
-                verified: s.verified,
-                failed_trials: failed,
-                trials,
-            }
-        })
-        .collect())
+fn study_row(i: usize, s: &StudyResult) -> StudyRow {
+    let (mut failed, mut trials) = (0, 0);
+    for d in s.sweep.iter().flat_map(|r| &r.per_disturbance) {
+        failed += d.failures;
+        trials += d.trials;
+    }
+    let opt = s.optimum.as_ref();
+    let name = |c: Option<crate::fit::Family>| c.map(|c| c.name().to_string());
+    StudyRow {
+        study: i,
+        dof: s.dof.clone(),
+        component: s.component.clone(),
+        parameter: s.parameter.clone(),
+        baseline_class: name(s.baseline.class),
+        baseline_J: s.baseline.j,
+        optimum_value: opt.map(|o| o.value),
+        optimum_J: opt.map(|o| o.j),
+        J_reduction_pct: opt.map(|o| o.reduction_pct),
+        rms_u_reduction_pct: opt.map(|o| o.rms_u_reduction_pct),
+        optimum_class: name(opt.and_then(|o| o.class)),
+        acceptable_lo: s.acceptable_range.map(|r| r[0]),
+        acceptable_hi: s.acceptable_range.map(|r| r[1]),
+        verified: s.verified,
+        failed_trials: failed,
+        trials,
+    }
 }
 
 /// Builds the summary from result lines in job order.
@@ -184,8 +134,13 @@ pub fn build(version: &str, study_hash: &str, lines: &[String]) -> Result<Summar
     for (k, l) in lines.iter().enumerate() {
         let rec: Record = serde_json::from_str(l)
             .map_err(|e| BatchError::Input(format!("result of job {k}: {e}")))?;
-        let r = study_rows(&rec)
-            .map_err(|e| BatchError::Input(format!("result of job {}: {e}", rec.job)))?;
+        let r: Vec<StudyRow> = rec
+            .result
+            .studies
+            .iter()
+            .enumerate()
+            .map(|(i, s)| study_row(i, s))
+            .collect();
         records.push(rec);
         rows.push(r);
     }
@@ -246,15 +201,6 @@ fn value_text(v: &Value) -> String {
     }
 }
 
-/// Quotes a CSV field when it holds a comma, a quote or a line break (RFC 4180).
-pub fn quote(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 fn csv(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
     let keys: BTreeSet<&String> = records.iter().flat_map(|r| r.variant.keys()).collect();
     let mut head: Vec<String> = ["job", "name", "source", "hash"]
@@ -284,10 +230,8 @@ fn csv(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
         .iter()
         .map(|s| s.to_string()),
     );
-    let mut out = String::new();
-    let line =
-        |cells: Vec<String>| cells.iter().map(|c| quote(c)).collect::<Vec<_>>().join(",") + "\n";
-    out.push_str(&line(head));
+    let mut out = CsvText::new();
+    out.row(&head);
     for (r, studies) in records.iter().zip(rows) {
         let mut lead = vec![
             r.job.to_string(),
@@ -302,7 +246,7 @@ fn csv(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
         if studies.is_empty() {
             let mut cells = lead.clone();
             cells.extend(std::iter::repeat_n(String::new(), 16));
-            out.push_str(&line(cells));
+            out.row(&cells);
         }
         for s in studies {
             let mut cells = lead.clone();
@@ -324,10 +268,10 @@ fn csv(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
                 s.failed_trials.to_string(),
                 s.trials.to_string(),
             ]);
-            out.push_str(&line(cells));
+            out.row(&cells);
         }
     }
-    out
+    out.finish()
 }
 
 fn table(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
@@ -413,35 +357,40 @@ fn table(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
 mod tests {
     use super::*;
 
-    fn line(job: usize, theta: f64, opt: &str) -> String {
+    /// A result line of the report tests' sample run, with or without its optimum.
+    fn line(job: usize, theta: f64, with_optimum: bool) -> String {
+        let (mut r, _) = crate::report::tests::sample();
+        if !with_optimum {
+            r.studies[0].optimum = None;
+        }
+        let result = serde_json::to_string(&r).unwrap();
         format!(
-            r#"{{"job":{job},"hash":"h{job}","name":"p[{job}]","source":"p.toml","variant":{{"disturbance[0].initial.theta":{theta}}},"result":{{"problem":"p","studies":[{{"dof":"pendulum","component":"matrix","parameter":"k","baseline":{{"class":"saddle","j":2.5}},"sweep":[{{"per_disturbance":[{{"failures":1,"trials":2}}]}}],"optimum":{opt},"acceptable_range":[1.0,2.5],"verified":true}}]}}}}"#
+            r#"{{"job":{job},"hash":"h{job}","name":"p[{job}]","source":"p.toml","variant":{{"disturbance[0].initial.theta":{theta}}},"result":{result}}}"#
         )
     }
 
     #[test]
     fn csv_json_and_table_hold_one_row_per_job_and_study() {
-        let opt = r#"{"value":3.0,"J":1.25,"reduction_pct":50.0,"rms_u_reduction_pct":10.0,"class":"saddle"}"#;
-        let lines = vec![line(0, 0.1, opt), line(1, 0.2, "null")];
+        let lines = vec![line(0, 0.1, true), line(1, 0.2, false)];
         let s = build("9.9.9", "abc", &lines).unwrap();
         let csv: Vec<&str> = s.csv.lines().collect();
         assert_eq!(csv.len(), 3);
         assert!(csv[0].starts_with("job,name,source,hash,disturbance[0].initial.theta,study,"));
         assert_eq!(
             csv[1],
-            "0,p[0],p.toml,h0,0.1,0,pendulum,matrix,k,saddle,2.5,3.0,1.25,50.0,10.0,saddle,1.0,2.5,true,1,2"
+            "0,p[0],p.toml,h0,0.1,0,knee,torsion_spring,k,spiral,2.0,1.0,1.2,40.0,22.54,spiral,0.1,1.3,true,1,12"
         );
         assert!(
-            csv[2].contains(",k,saddle,2.5,,,,,,1.0,2.5,true,1,2"),
+            csv[2].contains(",k,spiral,2.0,,,,,,0.1,1.3,true,1,12"),
             "{}",
             csv[2]
         );
         let v: Value = serde_json::from_str(&s.json).unwrap();
         assert_eq!(v["jobs"], 2);
-        assert_eq!(v["results"][0]["studies"][0]["J_reduction_pct"], 50.0);
+        assert_eq!(v["results"][0]["studies"][0]["J_reduction_pct"], 40.0);
         assert!(v.get("timing").is_none());
-        assert!(s.table.contains("k = 3.0000") && s.table.contains("50.0%"));
-        assert!(s.table.contains("1/2"));
+        assert!(s.table.contains("k = 1.0000") && s.table.contains("40.0%"));
+        assert!(s.table.contains("1/12"));
         // Same lines, same bytes.
         assert_eq!(build("9.9.9", "abc", &lines).unwrap(), s);
     }
@@ -450,12 +399,8 @@ mod tests {
     fn a_bad_line_is_an_error() {
         assert!(build("1", "h", &["{".to_string()]).is_err());
         assert!(build("1", "h", &[r#"{"job":0}"#.to_string()]).is_err());
-    }
-
-    #[test]
-    fn quoting_follows_rfc_4180() {
-        assert_eq!(quote("a"), "a");
-        assert_eq!(quote("a,b"), "\"a,b\"");
-        assert_eq!(quote("say \"x\""), "\"say \"\"x\"\"\"");
+        // a result document that is not one
+        let bad = line(0, 0.1, true).replace("\"studies\":[", "\"studies\":[7,");
+        assert!(build("1", "h", &[bad]).is_err());
     }
 }

@@ -49,12 +49,14 @@ pub fn cli_error(e: BatchError) -> CliError {
 /// The shard to run, if any.
 fn shard_of(args: &BatchArgs) -> Result<Option<ShardSpec>, CliError> {
     match (&args.shard, args.shards) {
-        (Some(s), _) => ShardSpec::parse(s).map(Some).map_err(CliError::Input),
+        (Some(s), _) => ShardSpec::parse(s)
+            .map(Some)
+            .map_err(|e| CliError::input(e.to_string())),
         (None, Some(n)) => {
             let id = std::env::var("SLURM_ARRAY_TASK_ID").ok();
             ShardSpec::from_task_id(n, id.as_deref())
                 .map(Some)
-                .map_err(CliError::Input)
+                .map_err(|e| CliError::input(e.to_string()))
         }
         (None, None) => Ok(None),
     }

@@ -5,7 +5,6 @@
 use std::path::PathBuf;
 
 use super::{CliError, CliResult};
-use crate::engine::preflight;
 use crate::problem;
 
 /// Arguments of `codesign check`.
@@ -23,25 +22,22 @@ pub fn run(args: &CheckArgs) -> CliResult {
         let name = f.display().to_string();
         match problem::load(f) {
             Err(e) => errors.push(e.to_string()),
-            Ok(p) => match preflight(&p, &name) {
-                Err(e) => errors.push(e.to_string()),
-                Ok(_) => {
-                    let trials: usize = p.disturbances.iter().map(|d| d.1).sum();
-                    println!(
-                        "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies)",
-                        p.plant.kind(),
-                        p.plant.nx(),
-                        p.plant.dofs().len(),
-                        match p.controller.origin {
-                            crate::control::ControllerOrigin::Lqr(_) => "lqr",
-                            crate::control::ControllerOrigin::Given => "given-gains",
-                        },
-                        p.disturbances.len(),
-                        trials,
-                        p.studies.len()
-                    );
-                }
-            },
+            Ok(p) => {
+                let trials: usize = p.disturbances.iter().map(|d| d.1).sum();
+                println!(
+                    "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies)",
+                    p.plant.kind(),
+                    p.plant.nx(),
+                    p.plant.dofs().len(),
+                    match p.controller.origin {
+                        crate::control::ControllerOrigin::Lqr(_) => "lqr",
+                        crate::control::ControllerOrigin::Given => "given-gains",
+                    },
+                    p.disturbances.len(),
+                    trials,
+                    p.studies.len()
+                );
+            }
         }
     }
     if errors.is_empty() {

@@ -193,7 +193,7 @@ pub fn summary(r: &RunResult) -> String {
 /// Runs `codesign run`.
 pub fn run(args: &RunArgs) -> CliResult {
     set_jobs(args.jobs)?;
-    let (prob, file) = load_problem(args.problem.as_ref())?;
+    let (prob, _file) = load_problem(args.problem.as_ref())?;
     let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
     let bar = if show {
         let b = indicatif::ProgressBar::new(prob.studies.len() as u64);
@@ -209,12 +209,11 @@ pub fn run(args: &RunArgs) -> CliResult {
         None
     };
     let cache = crate::cache::SimCache::new(args.cache.clone());
-    let (result, outputs) = run_problem(&prob, &file, &cache, args.until, |done, _| {
+    let (result, outputs) = run_problem(&prob, &cache, args.until, |done, _| {
         if let Some(b) = &bar {
             b.set_position(done as u64);
         }
-    })
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    });
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -20,13 +20,13 @@
 //! not depend on the disturbance amplitude (a Duffing spring or a magnet renders its class only
 //! near its operating point), and fewer parameters because step 4 then searches fewer dimensions.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{Component, Domain, LawKind, Library};
 use crate::fit::Family;
 
 /// A ranked candidate component for a class.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Suggestion {
     /// Component name in the library.
     pub component: String,

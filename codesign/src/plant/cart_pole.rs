@@ -22,7 +22,7 @@ use nalgebra::DMatrix;
 use super::{Dof, Linearisation, PlantError};
 
 /// Physical parameters of the cart-pole (SI units).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CartPoleParams {
     /// Cart mass `M` (kg).
     pub cart_mass: f64,
@@ -70,7 +70,7 @@ impl Default for CartPoleParams {
 }
 
 /// The nonlinear cart-pole plant.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct CartPole {
     /// Parameters.
     pub params: CartPoleParams,

@@ -9,7 +9,7 @@ use super::{Dof, Linearisation, PlantError, check_finite, check_shape};
 ///
 /// A force or torque at DoF `i` (a component, a disturbance pulse) enters as `tau_i` on the
 /// right-hand side, hence through `M^-1` into every acceleration it couples to.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct Mechanical {
     /// Mass (inertia) matrix, symmetric positive definite.
     pub mass: DMatrix<f64>,
@@ -23,9 +23,13 @@ pub struct Mechanical {
     pub states: Vec<String>,
     /// Degrees of freedom.
     pub dofs: Vec<Dof>,
+    #[serde(skip)]
     minv_k: Vec<f64>,
+    #[serde(skip)]
     minv_d: Vec<f64>,
+    #[serde(skip)]
     minv_b: Vec<f64>,
+    #[serde(skip)]
     minv: Vec<f64>,
 }
 

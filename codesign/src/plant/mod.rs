@@ -24,7 +24,7 @@ pub use state_space::StateSpace;
 use nalgebra::DMatrix;
 
 /// A degree of freedom: a name and the indices of its position and velocity in the state.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Dof {
     /// Name used in problem files and reports (e.g. `pendulum`).
     pub name: String,
@@ -83,8 +83,10 @@ pub enum PlantError {
     },
 }
 
-/// A plant model of any kind.
-#[derive(Debug, Clone)]
+/// A plant model of any kind. `Serialize` gives the canonical form the simulation cache
+/// hashes (every number the dynamics depend on).
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Plant {
     /// Linear state space.
     StateSpace(StateSpace),

@@ -11,7 +11,7 @@ use super::{Dof, Linearisation, PlantError, check_finite, check_shape};
 /// user (`force_input` in a problem file); without it, no component or force pulse can act at
 /// that DoF (a matrix adaptation `A + p M` still can). For the paper's cart-pole the physical
 /// pivot torque enters as `(0, 1.0352, 0, 10.352)` (DESIGN.md).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct StateSpace {
     /// State matrix.
     pub a: DMatrix<f64>,
@@ -23,8 +23,11 @@ pub struct StateSpace {
     pub states: Vec<String>,
     /// Degrees of freedom.
     pub dofs: Vec<Dof>,
+    #[serde(skip)]
     a_rm: Vec<f64>,
+    #[serde(skip)]
     b_rm: Vec<f64>,
+    #[serde(skip)]
     e_rm: Vec<f64>,
 }
 

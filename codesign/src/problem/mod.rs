@@ -4,44 +4,40 @@
 //! [`Problem::from_source`] validates everything and builds the working model before any work
 //! starts, so a bad file fails fast with `file:line:col: key: what was expected`.
 
-pub mod build_plant;
+mod controller;
+mod cost;
+mod disturbances;
 pub mod error;
 pub mod matrix;
 mod model;
-mod model_study;
+pub mod plants;
+mod simulation;
 pub mod spec;
+mod study;
 
+pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
+pub use plants::PlantSpec;
+pub use study::{MAX_GRID, MAX_PARAMS};
 
 use std::path::Path;
 
 /// The embedded default problem: the paper's simulation study (section IV).
 pub const DEFAULT_PROBLEM: &str = include_str!("../../../problems/paper-simulation.toml");
 
-/// Parses TOML text into the file-format structs, mapping syntax and type errors to located
-/// [`ProblemError`]s.
-pub fn parse(src: &Source<'_>) -> Result<spec::ProblemSpec, ProblemError> {
+/// Parses TOML text into the file-format structs (the `[plant]` table by its kind), mapping
+/// syntax and type errors to located [`ProblemError`]s.
+pub fn parse(src: &Source<'_>) -> Result<(spec::ProblemSpec, PlantSpec), ProblemError> {
     if src.text.trim().is_empty() {
         return Err(src.file(
             "the file is empty: expected a problem with at least [plant] and [controller] tables",
         ));
     }
-    toml::from_str::<spec::ProblemSpec>(src.text).map_err(|e| {
-        let msg = e.message().trim().replace('\n', " ");
-        match e.span() {
-            Some(span) => {
-                let key = src.key_path_at(span.start);
-                ProblemError {
-                    file: src.name.to_string(),
-                    location: Some(src.line_col(span.start)),
-                    key,
-                    message: msg,
-                }
-            }
-            None => src.file(msg),
-        }
-    })
+    let spec =
+        toml::from_str::<spec::ProblemSpec>(src.text).map_err(|e| plants::toml_error(src, &e))?;
+    let plant = plants::parse_plant(src)?;
+    Ok((spec, plant))
 }
 
 /// Reads a problem file's text: a clear error for a missing file or a file that is not text.

@@ -30,8 +30,9 @@ pub struct ProblemSpec {
     pub description: Option<String>,
     /// Problem seed: every trial's noise derives from (seed, disturbance, trial).
     pub seed: Option<Spanned<i64>>,
-    /// The plant.
-    pub plant: PlantSpec,
+    /// The plant: read by kind in a second pass ([`super::plants::parse_plant`]), which
+    /// checks its keys; here only its presence.
+    pub plant: Spanned<toml::Table>,
     /// The controller.
     pub controller: ControllerSpec,
     /// Simulation settings.
@@ -54,7 +55,7 @@ pub struct ProblemSpec {
     pub cost: CostSpec,
     /// Template fitting settings.
     #[serde(default)]
-    pub fit: Option<toml::Value>,
+    pub fit: Option<Spanned<crate::fit::FitSettings>>,
     /// Studies: one adapted DoF each.
     #[serde(default, rename = "study")]
     pub studies: Vec<StudySpec>,
@@ -65,73 +66,7 @@ pub struct ProblemSpec {
     #[serde(default)]
     pub batch: Option<BatchSpec>,
     /// Extra component library file (TOML), relative to this file.
-    pub components: Option<String>,
-}
-
-/// `[plant]`: one flat table whose `kind` decides which keys apply.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlantSpec {
-    /// `state_space`, `mechanical` or `cart_pole`.
-    pub kind: Spanned<PlantKind>,
-    // state_space
-    /// State matrix A (state_space).
-    pub a: Option<Spanned<MatrixSpec>>,
-    /// Input matrix B (state_space).
-    pub b: Option<Spanned<MatrixSpec>>,
-    /// State names (state_space).
-    pub states: Option<Spanned<Vec<String>>>,
-    /// DoFs: for state_space a table name -> [position state, velocity state]; for mechanical a
-    /// list of DoF names.
-    pub dofs: Option<Spanned<toml::Value>>,
-    /// Generalised-force input vector per DoF (state_space).
-    pub force_input: Option<BTreeMap<String, Spanned<Vec<f64>>>>,
-    /// Names of the DoFs whose position is an angle.
-    pub angular: Option<Spanned<Vec<String>>>,
-    /// Equilibrium state (default zeros).
-    pub equilibrium: Option<Spanned<Vec<f64>>>,
-    // mechanical
-    /// Mass matrix M (mechanical).
-    pub mass: Option<Spanned<MatrixSpec>>,
-    /// Damping matrix D (mechanical; default 0).
-    pub damping: Option<Spanned<MatrixSpec>>,
-    /// Stiffness matrix K (mechanical; default 0).
-    pub stiffness: Option<Spanned<MatrixSpec>>,
-    /// Input matrix B_u (mechanical).
-    pub input: Option<Spanned<MatrixSpec>>,
-    // cart_pole
-    /// Cart mass M (kg).
-    pub cart_mass: Option<Spanned<f64>>,
-    /// Pole mass m (kg).
-    pub pole_mass: Option<Spanned<f64>>,
-    /// Pivot to centre of mass l (m).
-    pub length: Option<Spanned<f64>>,
-    /// Pole inertia about its centre of mass (kg m^2).
-    pub inertia: Option<Spanned<f64>>,
-    /// Viscous cart friction (N s/m).
-    pub cart_friction: Option<Spanned<f64>>,
-    /// Viscous pivot friction (N m s/rad).
-    pub pivot_friction: Option<Spanned<f64>>,
-    /// Coulomb cart friction (N).
-    pub cart_coulomb: Option<Spanned<f64>>,
-    /// Coulomb pivot friction (N m).
-    pub pivot_coulomb: Option<Spanned<f64>>,
-    /// Gravity (m/s^2).
-    pub gravity: Option<Spanned<f64>>,
-    /// Cart force per unit of control input (N per unit, e.g. N/A), default 1.
-    pub force_per_input: Option<Spanned<f64>>,
-}
-
-/// Plant kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PlantKind {
-    /// `x' = A x + B u`.
-    StateSpace,
-    /// `M qdd + D qd + K q = B_u u`.
-    Mechanical,
-    /// Nonlinear cart-pole.
-    CartPole,
+    pub components: Option<Spanned<String>>,
 }
 
 /// Controller kinds.

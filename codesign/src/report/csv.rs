@@ -1,13 +1,49 @@
 //! `sweep.csv` (one line per sweep row and disturbance) and `trials.csv` (one line per trial
 //! of the baseline, every sweep value and the optimum).
 //!
-//! RFC 4180 quoting; numbers in Rust's shortest round-trip form; an empty cell for a missing
-//! value (a failed trial's J, an N/A mean); several parameter values joined by `;`.
-
-use std::fmt::Write as _;
+//! Written with the `csv` crate (RFC 4180 quoting where needed); numbers in Rust's shortest
+//! round-trip form; an empty cell for a missing value (a failed trial's J, an N/A mean); several
+//! parameter values joined by `;`. [`CsvText`] is the writer every CSV output of the tool uses.
 
 use crate::study::evaluate::EvalPoint;
 use crate::study::{RunResult, StudyOutput};
+
+/// A CSV document in memory.
+pub struct CsvText(csv::Writer<Vec<u8>>);
+
+impl Default for CsvText {
+    fn default() -> Self {
+        CsvText(
+            csv::WriterBuilder::new()
+                .flexible(true)
+                .terminator(csv::Terminator::Any(b'\n'))
+                .from_writer(Vec::new()),
+        )
+    }
+}
+
+impl CsvText {
+    /// An empty document.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Appends one record.
+    pub fn row<I, S>(&mut self, cells: I)
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<[u8]>,
+    {
+        // Writing into memory cannot fail (records may differ in length: flexible).
+        let _ = self.0.write_record(cells);
+    }
+
+    /// The text.
+    pub fn finish(self) -> String {
+        let bytes = self.0.into_inner().unwrap_or_default();
+        String::from_utf8(bytes).unwrap_or_default()
+    }
+}
 
 /// Header of `sweep.csv`.
 pub const SWEEP_HEADER: &str = "study,dof,component,parameter,value,values,row_J,row_J_std,row_rms_u,row_class,feasible,\
@@ -15,15 +51,6 @@ class_preserved,spectral_abscissa,J_codesign,disturbance,J,J_std,rms_u,failures,
 
 /// Header of `trials.csv`.
 pub const TRIALS_HEADER: &str = "study,dof,point,value,values,disturbance,trial,J,j_state,j_input,rms_u,t_settle,settled,failure,failed_at";
-
-/// A field, quoted when it holds a comma, quote or line break.
-fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
 
 fn f(x: f64) -> String {
     format!("{x}")
@@ -37,19 +64,11 @@ fn values(v: &[f64]) -> String {
     v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(";")
 }
 
-fn line(out: &mut String, cells: &[String]) {
-    let _ = writeln!(
-        out,
-        "{}",
-        cells.iter().map(|c| field(c)).collect::<Vec<_>>().join(",")
-    );
-}
-
 /// `sweep.csv`: a line per (sweep row, disturbance); a row without disturbance statistics gets
 /// one line with the disturbance columns empty.
 pub fn sweep_csv(result: &RunResult) -> String {
-    let mut out = String::new();
-    let _ = writeln!(out, "{SWEEP_HEADER}");
+    let mut out = CsvText::new();
+    out.row(SWEEP_HEADER.split(','));
     for (i, s) in result.studies.iter().enumerate() {
         for r in &s.sweep {
             let row = [
@@ -71,7 +90,7 @@ pub fn sweep_csv(result: &RunResult) -> String {
             if r.per_disturbance.is_empty() {
                 let mut cells = row.to_vec();
                 cells.extend(std::iter::repeat_n(String::new(), 8));
-                line(&mut out, &cells);
+                out.row(&cells);
             }
             for d in &r.per_disturbance {
                 let mut cells = row.to_vec();
@@ -85,40 +104,37 @@ pub fn sweep_csv(result: &RunResult) -> String {
                     d.class.map(|c| c.name().to_string()).unwrap_or_default(),
                     d.reasons.join("; "),
                 ]);
-                line(&mut out, &cells);
+                out.row(&cells);
             }
         }
     }
-    out
+    out.finish()
 }
 
-fn trials_of(out: &mut String, study: usize, dof: &str, point: &str, e: &EvalPoint) {
+fn trials_of(out: &mut CsvText, study: usize, dof: &str, point: &str, e: &EvalPoint) {
     for t in &e.trials {
         let dist = e
             .per_disturbance
             .get(t.disturbance)
             .map_or_else(|| t.disturbance.to_string(), |d| d.name.clone());
         let c = t.cost.as_ref();
-        line(
-            out,
-            &[
-                study.to_string(),
-                dof.to_string(),
-                point.to_string(),
-                e.values.first().map(|v| f(*v)).unwrap_or_default(),
-                values(&e.values),
-                dist,
-                t.trial.to_string(),
-                opt(c.map(|c| c.j)),
-                opt(c.map(|c| c.j_state)),
-                opt(c.map(|c| c.j_input)),
-                opt(c.map(|c| c.rms_u)),
-                opt(c.map(|c| c.t_settle)),
-                c.map(|c| c.settled.to_string()).unwrap_or_default(),
-                t.failure.clone().unwrap_or_default(),
-                opt(t.failed_at),
-            ],
-        );
+        out.row([
+            study.to_string(),
+            dof.to_string(),
+            point.to_string(),
+            e.values.first().map(|v| f(*v)).unwrap_or_default(),
+            values(&e.values),
+            dist,
+            t.trial.to_string(),
+            opt(c.map(|c| c.j)),
+            opt(c.map(|c| c.j_state)),
+            opt(c.map(|c| c.j_input)),
+            opt(c.map(|c| c.rms_u)),
+            opt(c.map(|c| c.t_settle)),
+            c.map(|c| c.settled.to_string()).unwrap_or_default(),
+            t.failure.clone().unwrap_or_default(),
+            opt(t.failed_at),
+        ]);
     }
 }
 
@@ -126,8 +142,8 @@ fn trials_of(out: &mut String, study: usize, dof: &str, point: &str, e: &EvalPoi
 /// (`sweep`) and optimum (`optimum`), in that order. `outputs[i]` belongs to
 /// `result.studies[i]`.
 pub fn trials_csv(result: &RunResult, outputs: &[StudyOutput]) -> String {
-    let mut out = String::new();
-    let _ = writeln!(out, "{TRIALS_HEADER}");
+    let mut out = CsvText::new();
+    out.row(TRIALS_HEADER.split(','));
     for (i, (s, o)) in result.studies.iter().zip(outputs).enumerate() {
         trials_of(&mut out, i, &s.dof, "baseline", &o.baseline);
         for e in &o.sweep {
@@ -137,7 +153,7 @@ pub fn trials_csv(result: &RunResult, outputs: &[StudyOutput]) -> String {
             trials_of(&mut out, i, &s.dof, "optimum", e);
         }
     }
-    out
+    out.finish()
 }
 
 #[cfg(test)]
@@ -161,6 +177,17 @@ mod tests {
             }
         }
         v
+    }
+
+    #[test]
+    fn fields_are_quoted_as_rfc_4180_says() {
+        let mut c = CsvText::new();
+        c.row(["a", "a,b", "say \"x\"", "", "two\nlines"]);
+        c.row(["1"]);
+        assert_eq!(
+            c.finish(),
+            "a,\"a,b\",\"say \"\"x\"\"\",,\"two\nlines\"\n1\n"
+        );
     }
 
     #[test]

@@ -10,7 +10,7 @@
 
 use super::svg::{Marker, Plot, Series, Style, VLine, palette, ramp};
 use super::{SIG_DIGITS, fmt_sig, study_tag};
-use crate::study::evaluate::AveragedPortrait;
+use crate::portrait::AveragedPortrait;
 use crate::study::{StudyOutput, StudyResult};
 
 /// One rendered figure.

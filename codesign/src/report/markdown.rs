@@ -214,8 +214,26 @@ fn study(
         s.dof, s.component, s.parameter
     );
     let names = disturbance_names(s, o);
+    baseline_section(out, s, o, &params, &names);
+    suggestions_section(out, s);
+    sweep_section(out, s, &params, &names);
+    outcome_section(out, s, &params);
+    if !links.is_empty() {
+        let _ = writeln!(out, "### Figures\n");
+        for (file, caption) in links {
+            let _ = writeln!(out, "![{caption}]({file})\n");
+        }
+    }
+}
 
-    // Table 4
+/// The paper's Table 4: the baseline portrait's fit costs, and the decided class.
+fn baseline_section(
+    out: &mut String,
+    s: &StudyResult,
+    o: Option<&StudyOutput>,
+    params: &[String],
+    names: &[String],
+) {
     let _ = writeln!(out, "### Baseline classification (cf. Table 4)\n");
     let b = &s.baseline;
     let bvals: Vec<String> = params
@@ -230,29 +248,22 @@ fn study(
         fmt_opt(b.j),
         fmt_opt(b.rms_u)
     );
-    let header: Vec<String> = ["Family", "C", "Parameters", "Eigenvalues"]
-        .map(String::from)
-        .to_vec();
-    match o.and_then(|o| o.baseline.classification.as_ref()) {
-        Some(c) => {
-            let rows: Vec<Vec<String>> = c
-                .fits
-                .iter()
-                .map(|f| {
-                    let name = if f.family == c.best { format!("**{}**", f.family) } else { f.family.to_string() };
-                    let ps: Vec<String> = f.params.iter().map(|(n, v)| format!("{n} = {}", num(*v))).collect();
-                    vec![name, num(f.cost), ps.join(", "), eigen_pair(&f.eigenvalues)]
-                })
-                .collect();
-            table(out, &header, &rows);
-        }
-        None if !b.costs.is_empty() => {
-            let rows: Vec<Vec<String>> =
-                b.costs.iter().map(|(f, c)| vec![f.clone(), num(*c), String::new(), String::new()]).collect();
-            table(out, &header, &rows);
-        }
-        None => out.push_str("No fit of the baseline portrait (every trial failed or the portrait was not kept).\n\n"),
+    for p in &b.portraits {
+        let _ = writeln!(
+            out,
+            "Portrait of `{}`: {} trial(s) averaged, {} samples over {} s, peak |q| = {}, peak |qdot| = {}.",
+            p.disturbance,
+            p.trials,
+            p.samples,
+            num(p.duration),
+            num(p.q_peak),
+            num(p.qdot_peak)
+        );
     }
+    if !b.portraits.is_empty() {
+        out.push('\n');
+    }
+    fit_table(out, b, o);
     let _ = writeln!(
         out,
         "Decided class: **{}** (rule `{}`); the paper's rule (argmin C): {}.",
@@ -276,102 +287,83 @@ fn study(
         let _ = writeln!(out, "Class per disturbance: {}.", per.join(", "));
     }
     out.push('\n');
+}
 
-    // suggestions
+/// Every family's fit of the baseline portrait (from the full classification when kept).
+fn fit_table(out: &mut String, b: &crate::study::result::Baseline, o: Option<&StudyOutput>) {
+    let header: Vec<String> = ["Family", "C", "Parameters", "Eigenvalues"]
+        .map(String::from)
+        .to_vec();
+    match o.and_then(|o| o.baseline.classification.as_ref()) {
+        Some(c) => {
+            let rows: Vec<Vec<String>> = c
+                .fits
+                .iter()
+                .map(|f| {
+                    let name = if Some(f.family) == b.class {
+                        format!("**{}**", f.family)
+                    } else {
+                        f.family.to_string()
+                    };
+                    let ps: Vec<String> = f
+                        .params
+                        .iter()
+                        .map(|(n, v)| format!("{n} = {}", num(*v)))
+                        .collect();
+                    vec![name, num(f.cost), ps.join(", "), eigen_pair(&f.eigenvalues)]
+                })
+                .collect();
+            table(out, &header, &rows);
+        }
+        None if !b.costs.is_empty() => {
+            let rows: Vec<Vec<String>> = b
+                .costs
+                .iter()
+                .map(|(f, c)| vec![f.clone(), num(*c), String::new(), String::new()])
+                .collect();
+            table(out, &header, &rows);
+        }
+        None => out.push_str(
+            "No fit of the baseline portrait (every trial failed or the portrait was not kept).\n\n",
+        ),
+    }
+}
+
+/// Step 3's ranking.
+fn suggestions_section(out: &mut String, s: &StudyResult) {
     let _ = writeln!(out, "### Component suggestions\n");
     if s.suggestions.is_empty() {
         out.push_str("No component in the library suits the baseline class.\n\n");
-    } else {
-        let rows: Vec<Vec<String>> = s
-            .suggestions
-            .iter()
-            .enumerate()
-            .map(|(k, g)| {
-                vec![
-                    (k + 1).to_string(),
-                    format!("`{}`", g.component),
-                    num(g.score),
-                    g.reason.clone(),
-                ]
-            })
-            .collect();
-        table(
-            out,
-            &["Rank", "Component", "Score", "Reason"].map(String::from),
-            &rows,
-        );
+        return;
     }
+    let rows: Vec<Vec<String>> = s
+        .suggestions
+        .iter()
+        .enumerate()
+        .map(|(k, g)| {
+            vec![
+                (k + 1).to_string(),
+                format!("`{}`", g.component),
+                num(g.score),
+                g.reason.clone(),
+            ]
+        })
+        .collect();
+    table(
+        out,
+        &["Rank", "Component", "Score", "Reason"].map(String::from),
+        &rows,
+    );
+}
 
-    // Table 5
+/// The paper's Table 5: the sweep, the failed trials, the best grid value per disturbance.
+fn sweep_section(out: &mut String, s: &StudyResult, params: &[String], names: &[String]) {
     let _ = writeln!(out, "### Sweep (cf. Table 5)\n");
     if s.sweep.is_empty() {
         out.push_str("No sweep rows.\n\n");
     } else {
-        let codesign = s.sweep.iter().any(|r| r.j_codesign.is_some());
-        let mut header = params.clone();
-        header.extend(
-            [
-                "J",
-                "J std",
-                "RMS u",
-                "class",
-                "feasible",
-                "class preserved",
-                "spectral abscissa",
-            ]
-            .map(String::from),
-        );
-        header.extend(names.iter().map(|n| format!("J {n}")));
-        if codesign {
-            header.push("J co-design".into());
-        }
-        let rows: Vec<Vec<String>> = s
-            .sweep
-            .iter()
-            .map(|r| {
-                let mut v: Vec<String> = (0..params.len())
-                    .map(|k| r.values.get(k).map_or_else(String::new, |x| num(*x)))
-                    .collect();
-                v.extend([
-                    fmt_opt(r.j),
-                    fmt_opt(r.j_std),
-                    fmt_opt(r.rms_u),
-                    class(r.class),
-                    yes(r.feasible).to_string(),
-                    yes(r.class_preserved).to_string(),
-                    num(r.spectral_abscissa),
-                ]);
-                v.extend(
-                    (0..names.len())
-                        .map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
-                );
-                if codesign {
-                    v.push(fmt_opt(r.j_codesign));
-                }
-                v
-            })
-            .collect();
-        table(out, &header, &rows);
-        let mut notes = Vec::new();
-        for r in &s.sweep {
-            for d in r.per_disturbance.iter().filter(|d| d.failures > 0) {
-                let why = if d.reasons.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({})", d.reasons.join("; "))
-                };
-                notes.push(format!(
-                    "- {}: `{}`: {}/{} trials failed{why}",
-                    super::figures::param_label(&s.parameter, &r.values),
-                    d.name,
-                    d.failures,
-                    d.trials
-                ));
-            }
-        }
-        if !notes.is_empty() {
-            let _ = writeln!(out, "Failed trials:\n\n{}\n", notes.join("\n"));
-        }
+        sweep_table(out, s, params, names);
+        failed_notes(out, s);
     }
     if !s.per_disturbance_optimum.is_empty() {
         let _ = writeln!(out, "Best grid value per disturbance:\n");
@@ -386,8 +378,80 @@ fn study(
             &rows,
         );
     }
+}
 
-    // outcome
+fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[String]) {
+    let codesign = s.sweep.iter().any(|r| r.j_codesign.is_some());
+    let mut header = params.to_vec();
+    header.extend(
+        [
+            "J",
+            "J std",
+            "RMS u",
+            "class",
+            "feasible",
+            "class preserved",
+            "spectral abscissa",
+        ]
+        .map(String::from),
+    );
+    header.extend(names.iter().map(|n| format!("J {n}")));
+    if codesign {
+        header.push("J co-design".into());
+    }
+    let rows: Vec<Vec<String>> = s
+        .sweep
+        .iter()
+        .map(|r| {
+            let mut v: Vec<String> = (0..params.len())
+                .map(|k| r.values.get(k).map_or_else(String::new, |x| num(*x)))
+                .collect();
+            v.extend([
+                fmt_opt(r.j),
+                fmt_opt(r.j_std),
+                fmt_opt(r.rms_u),
+                class(r.class),
+                yes(r.feasible).to_string(),
+                yes(r.class_preserved).to_string(),
+                num(r.spectral_abscissa),
+            ]);
+            v.extend(
+                (0..names.len()).map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
+            );
+            if codesign {
+                v.push(fmt_opt(r.j_codesign));
+            }
+            v
+        })
+        .collect();
+    table(out, &header, &rows);
+}
+
+fn failed_notes(out: &mut String, s: &StudyResult) {
+    let mut notes = Vec::new();
+    for r in &s.sweep {
+        for d in r.per_disturbance.iter().filter(|d| d.failures > 0) {
+            let why = if d.reasons.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", d.reasons.join("; "))
+            };
+            notes.push(format!(
+                "- {}: `{}`: {}/{} trials failed{why}",
+                super::figures::param_label(&s.parameter, &r.values),
+                d.name,
+                d.failures,
+                d.trials
+            ));
+        }
+    }
+    if !notes.is_empty() {
+        let _ = writeln!(out, "Failed trials:\n\n{}\n", notes.join("\n"));
+    }
+}
+
+/// Boundaries, interval, optimum, acceptable range, verification.
+fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
     let _ = writeln!(out, "### Outcome\n");
     let bounds = if s.stability_boundaries.is_empty() {
         "none found".to_string()
@@ -426,13 +490,37 @@ fn study(
     }
     let _ = writeln!(out, "- Acceptable range: {}", interval(s.acceptable_range));
     let _ = writeln!(out, "- Verified: {}", yes(s.verified));
+    if let Some(v) = &s.verification {
+        verification_lines(out, v);
+    }
     let _ = writeln!(out, "- Evaluations: {}\n", s.evaluations);
+}
 
-    if !links.is_empty() {
-        let _ = writeln!(out, "### Figures\n");
-        for (file, caption) in links {
-            let _ = writeln!(out, "![{caption}]({file})\n");
-        }
+fn verification_lines(out: &mut String, v: &crate::study::verify::Verification) {
+    let _ = writeln!(
+        out,
+        "  - re-simulated without the cache: J = {} (relative difference {})",
+        fmt_opt(v.j_resimulated),
+        fmt_opt(v.resimulation_rel_diff)
+    );
+    let o = &v.out_of_sample;
+    let _ = writeln!(
+        out,
+        "  - out of sample ({} trials; {}): J = {} against the baseline's {}",
+        o.trials,
+        o.seeds,
+        fmt_opt(o.j),
+        fmt_opt(o.j_baseline)
+    );
+    let _ = writeln!(
+        out,
+        "  - second integration route ({}): J = {} (relative difference {})",
+        v.integration.route,
+        fmt_opt(v.integration.j),
+        fmt_opt(v.integration.rel_diff)
+    );
+    for f in &v.failures {
+        let _ = writeln!(out, "  - failed: {f}");
     }
 }
 

@@ -129,7 +129,8 @@ pub fn write_report(
 pub(crate) mod tests {
     use super::*;
     use crate::fit::{Family, FitSettings, Portrait, classify};
-    use crate::study::evaluate::{AveragedPortrait, DisturbanceStats, EvalPoint, TrialRecord};
+    use crate::portrait::AveragedPortrait;
+    use crate::study::evaluate::{DisturbanceStats, EvalPoint, TrialRecord};
     use crate::study::result::{
         Baseline, ControllerSummary, DisturbanceOptimum, Optimum, StudyResult, SweepRow,
     };
@@ -229,6 +230,7 @@ pub(crate) mod tests {
             class: Some(Family::Spiral),
             trials,
             portraits: vec![(!failed).then_some(por), None],
+            portrait_summaries: vec![],
             classification,
             j_codesign: None,
         }
@@ -282,6 +284,7 @@ pub(crate) mod tests {
                 j: baseline.j_mean,
                 rms_u: baseline.rms_u,
                 classes: vec![Some(Family::Spiral), Some(Family::Spiral)],
+                portraits: vec![],
             },
             sweep: sweep.iter().map(row).collect(),
             stability_boundaries: vec![1.4],
@@ -311,6 +314,7 @@ pub(crate) mod tests {
                 },
             ],
             verified: true,
+            verification: None,
             evaluations: 4,
         };
         let result = RunResult {

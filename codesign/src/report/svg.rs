@@ -219,95 +219,76 @@ impl Plot {
         (fix(xr, self.pad), fix(yr, self.pad))
     }
 
+    /// The plot area and the data-to-pixel maps of this panel.
+    fn frame(&self) -> Frame {
+        let (ml, mr, mt, mb) = (72.0, 16.0, 36.0, 48.0);
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        Frame {
+            ml,
+            mt,
+            pw: (self.width - ml - mr).max(10.0),
+            ph: (self.height - mt - mb).max(10.0),
+            x: (x0, x1),
+            y: (y0, y1),
+        }
+    }
+
     /// Renders the panel into `out` at offset `(ox, oy)`; `id` makes the clip path unique.
     fn render_into(&self, out: &mut String, ox: f64, oy: f64, id: usize) {
-        let (ml, mr, mt, mb) = (72.0, 16.0, 36.0, 48.0);
-        let (pw, ph) = (
-            (self.width - ml - mr).max(10.0),
-            (self.height - mt - mb).max(10.0),
-        );
-        let ((x0, x1), (y0, y1)) = self.ranges();
-        let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
-        let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
+        let f = self.frame();
         let _ = writeln!(out, r#"<g transform="translate({},{})">"#, c(ox), c(oy));
         let _ = writeln!(
             out,
             r#"<defs><clipPath id="clip{id}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath></defs>"#,
-            c(ml),
-            c(mt),
-            c(pw),
-            c(ph)
+            c(f.ml),
+            c(f.mt),
+            c(f.pw),
+            c(f.ph)
         );
         let _ = writeln!(
             out,
             r##"<rect x="{}" y="{}" width="{}" height="{}" fill="#ffffff" stroke="#333333" stroke-width="1"/>"##,
-            c(ml),
-            c(mt),
-            c(pw),
-            c(ph)
+            c(f.ml),
+            c(f.mt),
+            c(f.pw),
+            c(f.ph)
         );
-        // ticks and grid
-        for t in ticks(x0, x1) {
-            let x = sx(t);
+        f.ticks(out);
+        self.labels(out, &f);
+        let _ = writeln!(out, r#"<g clip-path="url(#clip{id})">"#);
+        self.data(out, &f);
+        let _ = writeln!(out, "</g>");
+        for v in self
+            .vlines
+            .iter()
+            .filter(|v| v.x.is_finite() && !v.label.is_empty())
+        {
+            let (x, y) = (f.sx(v.x) - 3.0, f.mt + f.ph - 6.0);
             let _ = writeln!(
                 out,
-                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#e0e0e0" stroke-width="0.5"/>"##,
+                r#"<text x="{}" y="{}" font-size="10" fill="{}" text-anchor="start" transform="rotate(-90 {} {})">{}</text>"#,
                 c(x),
-                c(mt),
+                c(y),
+                escape(&v.color),
                 c(x),
-                c(mt + ph)
-            );
-            let _ = writeln!(
-                out,
-                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333333" stroke-width="1"/>"##,
-                c(x),
-                c(mt + ph),
-                c(x),
-                c(mt + ph + 4.0)
-            );
-            let _ = writeln!(
-                out,
-                r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">{}</text>"#,
-                c(x),
-                c(mt + ph + 16.0),
-                escape(&tick_label(t, x0, x1))
+                c(y),
+                escape(&v.label)
             );
         }
-        for t in ticks(y0, y1) {
-            let y = sy(t);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#e0e0e0" stroke-width="0.5"/>"##,
-                c(ml),
-                c(y),
-                c(ml + pw),
-                c(y)
-            );
-            let _ = writeln!(
-                out,
-                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333333" stroke-width="1"/>"##,
-                c(ml - 4.0),
-                c(y),
-                c(ml),
-                c(y)
-            );
-            let _ = writeln!(
-                out,
-                r#"<text x="{}" y="{}" font-size="11" text-anchor="end">{}</text>"#,
-                c(ml - 6.0),
-                c(y + 4.0),
-                escape(&tick_label(t, y0, y1))
-            );
-        }
-        // labels and title
+        self.legend(out, f.ml + f.pw, f.mt);
+        let _ = writeln!(out, "</g>");
+    }
+
+    /// Axis labels and the title.
+    fn labels(&self, out: &mut String, f: &Frame) {
         let _ = writeln!(
             out,
             r#"<text x="{}" y="{}" font-size="13" text-anchor="middle">{}</text>"#,
-            c(ml + pw / 2.0),
+            c(f.ml + f.pw / 2.0),
             c(self.height - 10.0),
             escape(&self.x_label)
         );
-        let (lx, ly) = (16.0, mt + ph / 2.0);
+        let (lx, ly) = (16.0, f.mt + f.ph / 2.0);
         let _ = writeln!(
             out,
             r#"<text x="{}" y="{}" font-size="13" text-anchor="middle" transform="rotate(-90 {} {})">{}</text>"#,
@@ -320,69 +301,35 @@ impl Plot {
         let _ = writeln!(
             out,
             r#"<text x="{}" y="{}" font-size="14" font-weight="bold" text-anchor="middle">{}</text>"#,
-            c(ml + pw / 2.0),
+            c(f.ml + f.pw / 2.0),
             c(22.0),
             escape(&self.title)
         );
-        // data
-        let _ = writeln!(out, r#"<g clip-path="url(#clip{id})">"#);
+    }
+
+    /// Vertical lines, series and markers (inside the clip path).
+    fn data(&self, out: &mut String, f: &Frame) {
         for v in self.vlines.iter().filter(|v| v.x.is_finite()) {
-            let x = sx(v.x);
+            let x = f.sx(v.x);
             let _ = writeln!(
                 out,
                 r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="1.2" stroke-dasharray="4 3"/>"#,
                 c(x),
-                c(mt),
+                c(f.mt),
                 c(x),
-                c(mt + ph),
+                c(f.mt + f.ph),
                 escape(&v.color)
             );
         }
         for s in &self.series {
-            let color = escape(&s.color);
-            if matches!(s.style, Style::Line | Style::Dashed | Style::LineMarkers) {
-                let dash = if s.style == Style::Dashed {
-                    r#" stroke-dasharray="6 4""#
-                } else {
-                    ""
-                };
-                for run in runs(&s.points) {
-                    if run.len() < 2 {
-                        continue;
-                    }
-                    let pts: Vec<String> = run
-                        .iter()
-                        .map(|&(x, y)| format!("{},{}", c(sx(x)), c(sy(y))))
-                        .collect();
-                    let _ = writeln!(
-                        out,
-                        r#"<polyline fill="none" stroke="{color}" stroke-width="{}"{dash} points="{}"/>"#,
-                        c(s.width),
-                        pts.join(" ")
-                    );
-                }
-            }
-            if matches!(s.style, Style::Markers | Style::LineMarkers) {
-                for &(x, y) in s
-                    .points
-                    .iter()
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                {
-                    let _ = writeln!(
-                        out,
-                        r#"<circle cx="{}" cy="{}" r="3" fill="{color}"/>"#,
-                        c(sx(x)),
-                        c(sy(y))
-                    );
-                }
-            }
+            series_into(out, f, s);
         }
         for m in self
             .markers
             .iter()
             .filter(|m| m.at.0.is_finite() && m.at.1.is_finite())
         {
-            let (x, y) = (sx(m.at.0), sy(m.at.1));
+            let (x, y) = (f.sx(m.at.0), f.sy(m.at.1));
             let _ = writeln!(
                 out,
                 r##"<rect x="{}" y="{}" width="10" height="10" fill="{}" stroke="#000000" stroke-width="1" transform="rotate(45 {} {})"/>"##,
@@ -393,25 +340,6 @@ impl Plot {
                 c(y)
             );
         }
-        let _ = writeln!(out, "</g>");
-        for v in self
-            .vlines
-            .iter()
-            .filter(|v| v.x.is_finite() && !v.label.is_empty())
-        {
-            let _ = writeln!(
-                out,
-                r#"<text x="{}" y="{}" font-size="10" fill="{}" text-anchor="start" transform="rotate(-90 {} {})">{}</text>"#,
-                c(sx(v.x) - 3.0),
-                c(mt + ph - 6.0),
-                escape(&v.color),
-                c(sx(v.x) - 3.0),
-                c(mt + ph - 6.0),
-                escape(&v.label)
-            );
-        }
-        self.legend(out, ml + pw, mt);
-        let _ = writeln!(out, "</g>");
     }
 
     /// The legend box in the top-right corner of the plot area.
@@ -584,6 +512,124 @@ pub fn tick_label(v: f64, a: f64, b: f64) -> String {
         "0".into()
     } else {
         s
+    }
+}
+
+/// A panel's plot area: margins, size, and data ranges.
+struct Frame {
+    ml: f64,
+    mt: f64,
+    pw: f64,
+    ph: f64,
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl Frame {
+    fn sx(&self, x: f64) -> f64 {
+        self.ml + (x - self.x.0) / (self.x.1 - self.x.0) * self.pw
+    }
+
+    fn sy(&self, y: f64) -> f64 {
+        self.mt + self.ph - (y - self.y.0) / (self.y.1 - self.y.0) * self.ph
+    }
+
+    /// Grid lines, ticks and tick labels of both axes.
+    fn ticks(&self, out: &mut String) {
+        let (ml, mt, pw, ph) = (self.ml, self.mt, self.pw, self.ph);
+        for t in ticks(self.x.0, self.x.1) {
+            let x = self.sx(t);
+            let _ = writeln!(
+                out,
+                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#e0e0e0" stroke-width="0.5"/>"##,
+                c(x),
+                c(mt),
+                c(x),
+                c(mt + ph)
+            );
+            let _ = writeln!(
+                out,
+                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333333" stroke-width="1"/>"##,
+                c(x),
+                c(mt + ph),
+                c(x),
+                c(mt + ph + 4.0)
+            );
+            let _ = writeln!(
+                out,
+                r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">{}</text>"#,
+                c(x),
+                c(mt + ph + 16.0),
+                escape(&tick_label(t, self.x.0, self.x.1))
+            );
+        }
+        for t in ticks(self.y.0, self.y.1) {
+            let y = self.sy(t);
+            let _ = writeln!(
+                out,
+                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#e0e0e0" stroke-width="0.5"/>"##,
+                c(ml),
+                c(y),
+                c(ml + pw),
+                c(y)
+            );
+            let _ = writeln!(
+                out,
+                r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333333" stroke-width="1"/>"##,
+                c(ml - 4.0),
+                c(y),
+                c(ml),
+                c(y)
+            );
+            let _ = writeln!(
+                out,
+                r#"<text x="{}" y="{}" font-size="11" text-anchor="end">{}</text>"#,
+                c(ml - 6.0),
+                c(y + 4.0),
+                escape(&tick_label(t, self.y.0, self.y.1))
+            );
+        }
+    }
+}
+
+/// One series: polylines over its finite runs and/or markers.
+fn series_into(out: &mut String, f: &Frame, s: &Series) {
+    let color = escape(&s.color);
+    if matches!(s.style, Style::Line | Style::Dashed | Style::LineMarkers) {
+        let dash = if s.style == Style::Dashed {
+            r#" stroke-dasharray="6 4""#
+        } else {
+            ""
+        };
+        for run in runs(&s.points) {
+            if run.len() < 2 {
+                continue;
+            }
+            let pts: Vec<String> = run
+                .iter()
+                .map(|&(x, y)| format!("{},{}", c(f.sx(x)), c(f.sy(y))))
+                .collect();
+            let _ = writeln!(
+                out,
+                r#"<polyline fill="none" stroke="{color}" stroke-width="{}"{dash} points="{}"/>"#,
+                c(s.width),
+                pts.join(" ")
+            );
+        }
+    }
+    if matches!(s.style, Style::Markers | Style::LineMarkers) {
+        for &(x, y) in s
+            .points
+            .iter()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+        {
+            let _ = writeln!(
+                out,
+                r#"<circle cx="{}" cy="{}" r="3" fill="{color}"/>"#,
+                c(f.sx(x)),
+                c(f.sy(y))
+            );
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Disturbances: an initial offset from the equilibrium and force/torque pulses at DoFs.
 
 /// A rectangular force (or torque) pulse at a DoF: `magnitude` for `start <= t < start + duration`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Pulse {
     /// DoF index.
     pub dof: usize,
@@ -38,7 +38,7 @@ impl Pulse {
 }
 
 /// One disturbance of the set a design must survive.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Disturbance {
     /// Name for tables.
     pub name: String,

@@ -22,7 +22,7 @@ mod noise;
 mod nonlinear;
 
 pub use disturbance::{Disturbance, Pulse};
-pub use noise::{NoiseModel, StateNoise, trial_seed};
+pub use noise::{GOLDEN, NoiseModel, StateNoise, mix64, splitmix64, trial_seed};
 
 use nalgebra::DMatrix;
 
@@ -49,7 +49,7 @@ pub enum Method {
 }
 
 /// Simulation settings.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SimSettings {
     /// Final time (s).
     pub horizon: f64,
@@ -85,6 +85,47 @@ impl Default for SimSettings {
 }
 
 impl SimSettings {
+    /// Most output samples of one trial (`horizon / dt + 1`).
+    pub const MAX_SAMPLES: usize = 10_000_000;
+    /// Most RK4 sub-steps per output step.
+    pub const MAX_SUBSTEPS: usize = 1000;
+
+    /// Checks every setting (the one definition of their limits; the problem loader reports
+    /// the same limits with file locations).
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(setting("simulation.dt", "must be finite and > 0"));
+        }
+        if !(self.horizon.is_finite() && self.horizon >= self.dt) {
+            return Err(setting(
+                "simulation.horizon",
+                "must be finite and at least one dt",
+            ));
+        }
+        if self.n_samples() > Self::MAX_SAMPLES {
+            return Err(setting(
+                "simulation",
+                format!(
+                    "horizon / dt is too large (over {:e} samples)",
+                    Self::MAX_SAMPLES as f64
+                ),
+            ));
+        }
+        if !(self.rtol > 0.0 && self.rtol < 1.0 && self.atol > 0.0) {
+            return Err(setting("simulation.rtol", "need 0 < rtol < 1 and atol > 0"));
+        }
+        if self.substeps == 0 || self.substeps > Self::MAX_SUBSTEPS {
+            return Err(setting(
+                "simulation.substeps",
+                format!("must be 1 to {}", Self::MAX_SUBSTEPS),
+            ));
+        }
+        if !(self.divergence.is_finite() && self.divergence > 0.0) {
+            return Err(setting("simulation.divergence", "must be finite and > 0"));
+        }
+        Ok(())
+    }
+
     /// Number of output samples `0, dt, ..., horizon`.
     pub fn n_samples(&self) -> usize {
         (self.horizon / self.dt + 1e-9).floor() as usize + 1
@@ -109,7 +150,7 @@ pub enum LimitKind {
 }
 
 /// A feasibility bound `lo < x_i < hi`; leaving it ends the trial as failed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct StateLimit {
     /// State index.
     pub state: usize,
@@ -124,7 +165,7 @@ pub struct StateLimit {
 }
 
 /// Why a trial failed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FailReason {
     /// A state left its bound.
     Limit {
@@ -154,7 +195,7 @@ impl std::fmt::Display for FailReason {
 }
 
 /// How a trial ended.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TrialStatus {
     /// Reached the horizon inside every limit.
     Completed,
@@ -175,7 +216,7 @@ impl TrialStatus {
 }
 
 /// One simulated trial on the output grid.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trial {
     /// How it ended.
     pub status: TrialStatus,
@@ -257,130 +298,15 @@ pub struct Prepared {
 impl Prepared {
     /// Validates and prepares a loop.
     pub fn new(spec: &LoopSpec<'_>, settings: &SimSettings) -> Result<Self, SimError> {
-        let s = settings;
-        if !(s.dt.is_finite() && s.dt > 0.0) {
-            return Err(setting("simulation.dt", "must be finite and > 0"));
-        }
-        if !(s.horizon.is_finite() && s.horizon >= s.dt) {
-            return Err(setting(
-                "simulation.horizon",
-                "must be finite and at least one dt",
-            ));
-        }
-        if s.n_samples() > 50_000_000 {
-            return Err(setting(
-                "simulation",
-                "horizon / dt is too large (over 5e7 samples)",
-            ));
-        }
-        if !(s.rtol > 0.0 && s.rtol < 1.0 && s.atol > 0.0) {
-            return Err(setting("simulation.rtol", "need 0 < rtol < 1 and atol > 0"));
-        }
-        if s.substeps == 0 {
-            return Err(setting("simulation.substeps", "must be >= 1"));
-        }
-        if !(s.divergence.is_finite() && s.divergence > 0.0) {
-            return Err(setting("simulation.divergence", "must be finite and > 0"));
-        }
-        let plant = spec.plant;
-        let nx = plant.nx();
-        let nu = plant.nu();
-        if nu > MAX_CHANNELS || plant.dofs().len() > MAX_CHANNELS {
-            return Err(setting(
-                "plant",
-                format!("at most {MAX_CHANNELS} inputs and DoFs are supported"),
-            ));
-        }
-        if spec.controller.nx() != nx || spec.controller.nu() != nu {
-            return Err(setting(
-                "controller.k",
-                format!(
-                    "gain is {}x{}, expected {nu}x{nx} (inputs x states)",
-                    spec.controller.nu(),
-                    spec.controller.nx()
-                ),
-            ));
-        }
-        if let Some(d) = spec.delta_a
-            && d.shape() != (nx, nx)
-        {
-            return Err(setting("adaptation.m", format!("must be {nx}x{nx}")));
-        }
-        for f in spec.forces {
-            let dof = plant
-                .dofs()
-                .get(f.dof)
-                .ok_or_else(|| setting("adaptation.dof", "out of range"))?;
-            if !dof.accepts_force {
-                return Err(setting(
-                    "adaptation.dof",
-                    format!(
-                        "a force cannot act at DoF {:?} of a state_space plant without its force_input vector",
-                        dof.name
-                    ),
-                ));
-            }
-        }
-        let ratio = match spec.controller.sample_period {
-            None => None,
-            Some(h) => {
-                let r = h / s.dt;
-                let ri = r.round();
-                if ri < 1.0 || (r - ri).abs() > 1e-6 * r.max(1.0) {
-                    return Err(setting(
-                        "controller.sample_rate",
-                        format!(
-                            "the sample period {h} s must be a whole multiple of simulation.dt = {} s",
-                            s.dt
-                        ),
-                    ));
-                }
-                Some(ri as usize)
-            }
-        };
-        let linear = plant.is_linear() && spec.forces.iter().all(|f| f.law.is_linear());
-        let linear_feedback = spec.controller.is_linear() || ratio.is_some();
-        let method = match s.method {
-            Method::Auto if linear && linear_feedback => Method::Exact,
-            Method::Auto if ratio.is_some() => Method::Rk4,
-            Method::Auto => Method::Dopri5,
-            m => m,
-        };
-        let path = match method {
-            Method::Exact => {
-                if !(linear && linear_feedback) {
-                    return Err(setting(
-                        "simulation.method",
-                        "\"exact\" needs a linear plant, linear components and linear (unsaturated or sampled) feedback",
-                    ));
-                }
-                Path::Exact(Box::new(exact::ExactLoop::new(spec, s, ratio.is_some())?))
-            }
-            Method::Rk4 | Method::Dopri5 => {
-                if method == Method::Dopri5 && ratio.is_some() {
-                    return Err(setting(
-                        "simulation.method",
-                        "a sampled controller (controller.sample_rate) runs with \"rk4\" or \"exact\", not \"dopri5\"",
-                    ));
-                }
-                Path::Nonlinear(Box::new(nonlinear::NonlinearLoop::new(
-                    spec,
-                    s,
-                    method == Method::Rk4,
-                )?))
-            }
-            Method::Auto => {
-                return Err(setting(
-                    "simulation.method",
-                    "internal: method not resolved",
-                ));
-            }
-        };
+        settings.validate()?;
+        check_loop(spec)?;
+        let ratio = control_ratio(spec.controller, settings)?;
+        let path = resolve_path(spec, settings, ratio)?;
         Ok(Prepared {
             path,
-            settings: s.clone(),
-            nx,
-            nu,
+            settings: settings.clone(),
+            nx: spec.plant.nx(),
+            nu: spec.plant.nu(),
             ratio,
             limits: spec.limits.to_vec(),
         })
@@ -452,5 +378,106 @@ impl RunCtx<'_> {
             return Some(FailReason::Diverged);
         }
         None
+    }
+}
+
+/// Checks the loop's pieces fit together (channel counts, gain shape, adaptation shape, forces
+/// at DoFs that accept them).
+fn check_loop(spec: &LoopSpec<'_>) -> Result<(), SimError> {
+    let plant = spec.plant;
+    let (nx, nu) = (plant.nx(), plant.nu());
+    if nu > MAX_CHANNELS || plant.dofs().len() > MAX_CHANNELS {
+        return Err(setting(
+            "plant",
+            format!("at most {MAX_CHANNELS} inputs and DoFs are supported"),
+        ));
+    }
+    if spec.controller.nx() != nx || spec.controller.nu() != nu {
+        return Err(setting(
+            "controller.k",
+            format!(
+                "gain is {}x{}, expected {nu}x{nx} (inputs x states)",
+                spec.controller.nu(),
+                spec.controller.nx()
+            ),
+        ));
+    }
+    if let Some(d) = spec.delta_a
+        && d.shape() != (nx, nx)
+    {
+        return Err(setting("adaptation.m", format!("must be {nx}x{nx}")));
+    }
+    for f in spec.forces {
+        let dof = plant
+            .dofs()
+            .get(f.dof)
+            .ok_or_else(|| setting("adaptation.dof", "out of range"))?;
+        if !dof.accepts_force {
+            return Err(setting(
+                "adaptation.dof",
+                format!(
+                    "a force cannot act at DoF {:?} of a state_space plant without its force_input vector",
+                    dof.name
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Output steps per control update of a sampled controller.
+fn control_ratio(c: &Controller, s: &SimSettings) -> Result<Option<usize>, SimError> {
+    let Some(h) = c.sample_period else {
+        return Ok(None);
+    };
+    let r = h / s.dt;
+    let ri = r.round();
+    if ri < 1.0 || (r - ri).abs() > 1e-6 * r.max(1.0) {
+        return Err(setting(
+            "controller.sample_rate",
+            format!(
+                "the sample period {h} s must be a whole multiple of simulation.dt = {} s",
+                s.dt
+            ),
+        ));
+    }
+    Ok(Some(ri as usize))
+}
+
+/// The integration path [`Method::Auto`] (or the user) picks for this loop.
+fn resolve_path(
+    spec: &LoopSpec<'_>,
+    s: &SimSettings,
+    ratio: Option<usize>,
+) -> Result<Path, SimError> {
+    let linear = spec.plant.is_linear() && spec.forces.iter().all(|f| f.law.is_linear());
+    let linear_feedback = spec.controller.is_linear() || ratio.is_some();
+    let method = match s.method {
+        Method::Auto if linear && linear_feedback => Method::Exact,
+        Method::Auto if ratio.is_some() => Method::Rk4,
+        Method::Auto => Method::Dopri5,
+        m => m,
+    };
+    match method {
+        Method::Exact if !(linear && linear_feedback) => Err(setting(
+            "simulation.method",
+            "\"exact\" needs a linear plant, linear components and linear (unsaturated or sampled) feedback",
+        )),
+        Method::Exact => Ok(Path::Exact(Box::new(exact::ExactLoop::new(
+            spec,
+            s,
+            ratio.is_some(),
+        )?))),
+        Method::Dopri5 if ratio.is_some() => Err(setting(
+            "simulation.method",
+            "a sampled controller (controller.sample_rate) runs with \"rk4\" or \"exact\", not \"dopri5\"",
+        )),
+        Method::Rk4 | Method::Dopri5 => Ok(Path::Nonlinear(Box::new(
+            nonlinear::NonlinearLoop::new(spec, s, method == Method::Rk4)?,
+        ))),
+        Method::Auto => Err(setting(
+            "simulation.method",
+            "internal: method not resolved",
+        )),
     }
 }

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 
 /// Noise of one measured state: additive Gaussian, then quantisation.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct StateNoise {
     /// Standard deviation of the additive Gaussian noise (state units).
     pub std: f64,
@@ -18,7 +18,7 @@ pub struct StateNoise {
 }
 
 /// Noise on every state the controller measures.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct NoiseModel {
     /// Per state; empty means noiseless.
     pub states: Vec<StateNoise>,
@@ -88,11 +88,19 @@ impl NoiseSampler<'_> {
     }
 }
 
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+/// The golden-ratio increment of SplitMix64.
+pub const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's output function (Steele, Lea and Flood 2014): a bijective 64-bit mixer.
+pub fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// One SplitMix64 step from state `z`.
+pub fn splitmix64(z: u64) -> u64 {
+    mix64(z.wrapping_add(GOLDEN))
 }
 
 /// The seed of trial `trial` of disturbance `disturbance` under problem seed `seed`.

@@ -1,13 +1,13 @@
 //! The result document of a run (`result.json`, `--json`): one study per adapted DoF.
 //! Everything here is deterministic for identical input; timings live under `timing` only.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::evaluate::DisturbanceStats;
 use crate::fit::Family;
 
 /// The controller as reported.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
     /// `lqr` or `given`.
     pub kind: String,
@@ -16,12 +16,12 @@ pub struct ControllerSummary {
     /// Eigenvalues of the nominal linearised closed loop, `[re, im]`.
     pub closed_loop_eigenvalues: Vec<[f64; 2]>,
     /// Riccati residual (LQR only).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residual_rel: Option<f64>,
 }
 
 /// The baseline (unadapted) system of a study.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Baseline {
     /// Parameter value(s) of the baseline (0 where inside the bounds).
     pub value: Vec<f64>,
@@ -34,15 +34,18 @@ pub struct Baseline {
     /// The paper's rule (argmin C).
     pub paper_argmin: Option<Family>,
     /// Mean J.
+    #[serde(rename = "J")]
     pub j: Option<f64>,
     /// Mean RMS u.
     pub rms_u: Option<f64>,
     /// Classes per disturbance.
     pub classes: Vec<Option<Family>>,
+    /// What each disturbance's averaged portrait is made of (from the portrait stage on).
+    pub portraits: Vec<crate::portrait::PortraitSummary>,
 }
 
 /// One row of the sweep (Table 5 style).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SweepRow {
     /// The first parameter's value.
     pub value: f64,
@@ -67,12 +70,12 @@ pub struct SweepRow {
     /// Per disturbance (Table 5's cells).
     pub per_disturbance: Vec<DisturbanceStats>,
     /// Co-design: J with the LQR re-designed at this value.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_codesign: Option<f64>,
 }
 
 /// The optimum.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Optimum {
     /// First parameter's value.
     pub value: f64,
@@ -92,12 +95,12 @@ pub struct Optimum {
     /// How the search ended.
     pub method: String,
     /// Co-design J at the optimum.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_codesign: Option<f64>,
 }
 
 /// The best grid value per disturbance (Table 5's rows).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DisturbanceOptimum {
     /// Disturbance name.
     pub disturbance: String,
@@ -109,7 +112,7 @@ pub struct DisturbanceOptimum {
 }
 
 /// One study's result.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StudyResult {
     /// DoF name.
     pub dof: String,
@@ -133,14 +136,16 @@ pub struct StudyResult {
     pub acceptable_range: Option<[f64; 2]>,
     /// Best grid value per disturbance.
     pub per_disturbance_optimum: Vec<DisturbanceOptimum>,
-    /// The optimum re-checked: feasible, class preserved, J below the baseline.
+    /// The optimum re-checked by simulations the search never saw (see `verification`).
     pub verified: bool,
+    /// The verification stage's checks (`null` before that stage or without an optimum).
+    pub verification: Option<super::verify::Verification>,
     /// Number of candidate evaluations.
     pub evaluations: usize,
 }
 
 /// The whole result document.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunResult {
     /// Problem name.
     pub problem: String,
@@ -149,6 +154,6 @@ pub struct RunResult {
     /// Studies.
     pub studies: Vec<StudyResult>,
     /// Wall-clock timings (s): the only part that varies between runs.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<std::collections::BTreeMap<String, f64>>,
 }

@@ -1,0 +1,131 @@
+//! Step 1's output, the portrait a fit sees: the trial-averaged trajectory `(q(t), qdot(t))`
+//! of one DoF, from simulated trials or from recordings.
+//!
+//! The paper classifies the portrait averaged over the trials of one disturbance (section V: 20
+//! trials per disturbance); studies and `codesign fit` both build it here, so the fit sees the
+//! same thing whichever way the data came in.
+
+use serde::{Deserialize, Serialize};
+
+use crate::fit::{FitSettings, Portrait, Window};
+use crate::sim::{Disturbance, Trial};
+
+/// A trial-averaged portrait of one DoF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AveragedPortrait {
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Mean position.
+    pub q: Vec<f64>,
+    /// Mean velocity.
+    pub qdot: Vec<f64>,
+}
+
+impl AveragedPortrait {
+    /// The borrowed view the fit takes.
+    pub fn view(&self) -> Portrait<'_> {
+        Portrait::new(&self.t, &self.q, &self.qdot)
+    }
+
+    /// Its size and extent, for reports.
+    pub fn summary(&self, disturbance: &str, trials: usize) -> PortraitSummary {
+        let peak = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        PortraitSummary {
+            disturbance: disturbance.to_string(),
+            trials,
+            samples: self.t.len(),
+            duration: match (self.t.first(), self.t.last()) {
+                (Some(a), Some(b)) => b - a,
+                _ => 0.0,
+            },
+            q_peak: peak(&self.q),
+            qdot_peak: peak(&self.qdot),
+        }
+    }
+}
+
+/// What a portrait is made of (reported from the portrait stage on).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PortraitSummary {
+    /// The disturbance whose trials were averaged.
+    pub disturbance: String,
+    /// Trials averaged (the completed ones).
+    pub trials: usize,
+    /// Samples.
+    pub samples: usize,
+    /// Time covered (s).
+    pub duration: f64,
+    /// Peak absolute value of the averaged position (state units).
+    pub q_peak: f64,
+    /// Peak |qdot| of the averaged velocity.
+    pub qdot_peak: f64,
+}
+
+/// The average over `trials` (all completed, equally long) of the DoF's position and velocity
+/// states, on the output grid `grid`; `None` without trials.
+pub fn average_trials(
+    trials: &[&Trial],
+    position: usize,
+    velocity: usize,
+    grid: &[f64],
+) -> Option<AveragedPortrait> {
+    let first = trials.first()?;
+    let rows = first.rows;
+    let mut q = vec![0.0; rows];
+    let mut qd = vec![0.0; rows];
+    for tr in trials {
+        for k in 0..rows {
+            q[k] += tr.x[k * tr.nx + position];
+            qd[k] += tr.x[k * tr.nx + velocity];
+        }
+    }
+    let inv = 1.0 / trials.len() as f64;
+    q.iter_mut().for_each(|v| *v *= inv);
+    qd.iter_mut().for_each(|v| *v *= inv);
+    Some(AveragedPortrait {
+        t: grid[..rows].to_vec(),
+        q,
+        qdot: qd,
+    })
+}
+
+/// The fit settings for one disturbance's portrait: the problem's, with the paper's rule for
+/// pulse experiments (fit from the peak velocity on) where the window is left at "whole".
+pub fn fit_settings_for(fit: &FitSettings, disturbance: &Disturbance) -> FitSettings {
+    let mut fs = fit.clone();
+    if fs.window == Window::Whole && !disturbance.pulses.is_empty() {
+        fs.window = Window::FromPeakVelocity;
+    }
+    fs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::TrialStatus;
+
+    fn trial(x: Vec<f64>) -> Trial {
+        Trial {
+            status: TrialStatus::Completed,
+            rows: x.len() / 2,
+            nx: 2,
+            nu: 1,
+            u: vec![0.0; x.len() / 2],
+            x,
+        }
+    }
+
+    #[test]
+    fn averages_position_and_velocity_states() {
+        let a = trial(vec![1.0, 10.0, 2.0, 20.0]);
+        let b = trial(vec![3.0, 30.0, 4.0, 40.0]);
+        let p = average_trials(&[&a, &b], 0, 1, &[0.0, 0.5, 1.0]).unwrap();
+        assert_eq!(p.t, vec![0.0, 0.5]);
+        assert_eq!(p.q, vec![2.0, 3.0]);
+        assert_eq!(p.qdot, vec![20.0, 30.0]);
+        let s = p.summary("d", 2);
+        assert_eq!((s.samples, s.trials), (2, 2));
+        assert!((s.duration - 0.5).abs() < 1e-15 && s.q_peak == 3.0 && s.qdot_peak == 30.0);
+        assert!(average_trials(&[], 0, 1, &[0.0]).is_none());
+    }
+}

@@ -1,0 +1,377 @@
+//! `[[study]]` -> [`StudyDef`]: the DoF, the adaptation (a matrix, or a library component
+//! resolved here), the tuned parameters checked against the component's bounds, and the search
+//! settings.
+
+use toml::Spanned;
+
+use super::error::{ProblemError, Source};
+use super::matrix::{Flat, count, matrix, number};
+use super::model::{AdaptationDef, ParamDef, SearchDef, StudyDef};
+use super::spec::{AdaptationSpec, ParameterSpec, StudySpec};
+use crate::components::{Component, Library};
+use crate::plant::Plant;
+
+/// Most values in one parameter's grid.
+pub const MAX_GRID: usize = 10_000;
+/// Most tuned parameters of one study.
+pub const MAX_PARAMS: usize = 4;
+
+/// Builds one study, resolving its component in `library`.
+pub fn build_study(
+    src: &Source<'_>,
+    plant: &Plant,
+    library: &Library,
+    si: usize,
+    st: &StudySpec,
+) -> Result<StudyDef, ProblemError> {
+    let base = format!("study[{si}]");
+    let dof = dof_index(src, plant, &base, &st.dof)?;
+    let adaptation = adaptation(src, plant, library, &base, dof, st)?;
+    let params = params(src, &base, st)?;
+    if let AdaptationDef::Component { component, fixed } = &adaptation {
+        check_component_params(src, &base, st, component, fixed, &params)?;
+    }
+    if matches!(adaptation, AdaptationDef::Matrix(_)) && params.len() != 1 {
+        return Err(src.key(
+            format!("{base}.parameters"),
+            "a matrix adaptation has exactly one parameter",
+        ));
+    }
+    let search = search(src, &base, st, &params[0])?;
+    Ok(StudyDef {
+        dof,
+        dof_name: st.dof.get_ref().clone(),
+        adaptation,
+        params,
+        search,
+        codesign: st.codesign.unwrap_or(false),
+    })
+}
+
+fn dof_index(
+    src: &Source<'_>,
+    plant: &Plant,
+    base: &str,
+    dof: &Spanned<String>,
+) -> Result<usize, ProblemError> {
+    let name = dof.get_ref();
+    plant.dof_index(name).ok_or_else(|| {
+        let names: Vec<&str> = plant.dofs().iter().map(|d| d.name.as_str()).collect();
+        src.at(
+            dof.span(),
+            format!("{base}.dof"),
+            if names.is_empty() {
+                format!("unknown DoF {name:?}: the plant declares no DoFs (plant.dofs)")
+            } else {
+                format!("unknown DoF {name:?} (DoFs: {})", names.join(", "))
+            },
+        )
+    })
+}
+
+fn adaptation(
+    src: &Source<'_>,
+    plant: &Plant,
+    library: &Library,
+    base: &str,
+    dof: usize,
+    st: &StudySpec,
+) -> Result<AdaptationDef, ProblemError> {
+    match (&st.component, &st.adaptation) {
+        (Some(_), Some(_)) => Err(src.key(
+            format!("{base}.adaptation"),
+            "give either component or adaptation, not both",
+        )),
+        (None, None) => Err(src.key(
+            format!("{base}.component"),
+            "missing: give a component name or a matrix adaptation",
+        )),
+        (None, Some(a)) => matrix_adaptation(src, plant, base, st, a),
+        (Some(c), None) => component_adaptation(src, plant, library, base, dof, st, c),
+    }
+}
+
+fn matrix_adaptation(
+    src: &Source<'_>,
+    plant: &Plant,
+    base: &str,
+    st: &StudySpec,
+    a: &AdaptationSpec,
+) -> Result<AdaptationDef, ProblemError> {
+    if a.kind.get_ref() != "matrix" {
+        return Err(src.at(
+            a.kind.span(),
+            format!("{base}.adaptation.kind"),
+            "expected \"matrix\"",
+        ));
+    }
+    if !st.fixed.is_empty() {
+        return Err(src.key(format!("{base}.fixed"), "applies to components only"));
+    }
+    let n = plant.nx();
+    Ok(AdaptationDef::Matrix(matrix(
+        src,
+        &a.m,
+        &format!("{base}.adaptation.m"),
+        (Some(n), Some(n)),
+        Flat::Diagonal,
+    )?))
+}
+
+fn component_adaptation(
+    src: &Source<'_>,
+    plant: &Plant,
+    library: &Library,
+    base: &str,
+    dof: usize,
+    st: &StudySpec,
+    c: &Spanned<String>,
+) -> Result<AdaptationDef, ProblemError> {
+    let key = format!("{base}.component");
+    let name = c.get_ref();
+    if !plant.dofs()[dof].accepts_force {
+        return Err(src.at(
+            c.span(),
+            &key,
+            format!(
+                "a component cannot act at DoF {:?} of a state_space plant without plant.force_input.{}",
+                st.dof.get_ref(),
+                st.dof.get_ref()
+            ),
+        ));
+    }
+    let component = library.get(name).ok_or_else(|| {
+        src.at(
+            c.span(),
+            &key,
+            format!(
+                "unknown component {name:?} (known: {})",
+                library.names().join(", ")
+            ),
+        )
+    })?;
+    let mut fixed = Vec::new();
+    for (k, v) in &st.fixed {
+        let fkey = format!("{base}.fixed.{k}");
+        let value = number(src, v, &fkey, |_| true, "")?;
+        let Some(p) = component.param(k) else {
+            return Err(src.at(
+                v.span(),
+                fkey,
+                format!(
+                    "component {name:?} has no parameter {k:?} (its parameters: {})",
+                    param_names(component)
+                ),
+            ));
+        };
+        if !p.admits(value) {
+            return Err(src.at(
+                v.span(),
+                fkey,
+                format!(
+                    "is {value}, outside the component's bounds [{}, {}] {}",
+                    p.bounds.0, p.bounds.1, p.unit
+                ),
+            ));
+        }
+        fixed.push((k.clone(), value));
+    }
+    Ok(AdaptationDef::Component {
+        component: Box::new(component.clone()),
+        fixed,
+    })
+}
+
+fn param_names(c: &Component) -> String {
+    c.params()
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Each tuned parameter must be one of the component's, not also fixed, with its grid and
+/// bounds inside the component's bounds (a value outside them has no physical meaning: the
+/// component's law would refuse it).
+fn check_component_params(
+    src: &Source<'_>,
+    base: &str,
+    st: &StudySpec,
+    component: &Component,
+    fixed: &[(String, f64)],
+    params: &[ParamDef],
+) -> Result<(), ProblemError> {
+    let specs: Vec<(&ParameterSpec, String)> = match (&st.parameter, &st.parameters) {
+        (Some(p), _) => vec![(p, format!("{base}.parameter"))],
+        (None, Some(ps)) => ps
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p, format!("{base}.parameters[{i}]")))
+            .collect(),
+        (None, None) => Vec::new(),
+    };
+    for ((spec, key), def) in specs.iter().zip(params) {
+        let Some(cp) = component.param(&def.name) else {
+            return Err(src.at(
+                spec.name.span(),
+                format!("{key}.name"),
+                format!(
+                    "component {:?} has no tunable parameter {:?} (its parameters: {})",
+                    component.name(),
+                    def.name,
+                    param_names(component)
+                ),
+            ));
+        };
+        if fixed.iter().any(|(n, _)| *n == def.name) {
+            return Err(src.at(
+                spec.name.span(),
+                format!("{key}.name"),
+                format!("{:?} is also held fixed in {base}.fixed", def.name),
+            ));
+        }
+        let (lo, hi) = cp.bounds;
+        let outside = |x: f64| x < lo || x > hi;
+        let msg = |what: &str| {
+            format!(
+                "{what} must lie inside the bounds of component {:?}'s parameter {:?}: [{lo}, {hi}] {}",
+                component.name(),
+                def.name,
+                cp.unit
+            )
+        };
+        if let Some(g) = &spec.grid
+            && g.get_ref().iter().any(|&x| outside(x))
+        {
+            return Err(src.at(g.span(), format!("{key}.grid"), msg("grid values")));
+        }
+        if outside(def.bounds.0) || outside(def.bounds.1) {
+            return Err(match &spec.bounds {
+                Some(b) => src.at(b.span(), format!("{key}.bounds"), msg("the bounds")),
+                None => src.key(format!("{key}.bounds"), msg("the bounds")),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn params(src: &Source<'_>, base: &str, st: &StudySpec) -> Result<Vec<ParamDef>, ProblemError> {
+    match (&st.parameter, &st.parameters) {
+        (Some(_), Some(_)) => Err(src.key(
+            format!("{base}.parameters"),
+            "give parameter or parameters, not both",
+        )),
+        (Some(p), None) => Ok(vec![param(src, &format!("{base}.parameter"), p)?]),
+        (None, Some(ps)) if !ps.is_empty() && ps.len() <= MAX_PARAMS => ps
+            .iter()
+            .enumerate()
+            .map(|(i, p)| param(src, &format!("{base}.parameters[{i}]"), p))
+            .collect(),
+        (None, Some(_)) => Err(src.key(
+            format!("{base}.parameters"),
+            format!("expected 1 to {MAX_PARAMS} parameters"),
+        )),
+        (None, None) => Err(src.key(
+            format!("{base}.parameter"),
+            "missing: the tuned parameter (name, grid, bounds)",
+        )),
+    }
+}
+
+fn param(src: &Source<'_>, key: &str, p: &ParameterSpec) -> Result<ParamDef, ProblemError> {
+    let bounds = match &p.bounds {
+        Some(b) => {
+            let v = b.get_ref();
+            if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] >= v[1] {
+                return Err(src.at(
+                    b.span(),
+                    format!("{key}.bounds"),
+                    "expected [lo, hi] with finite lo < hi",
+                ));
+            }
+            Some((v[0], v[1]))
+        }
+        None => None,
+    };
+    let grid = match &p.grid {
+        Some(g) => grid(src, key, g, bounds)?,
+        None => match bounds {
+            Some((lo, hi)) => (0..7).map(|i| lo + (hi - lo) * i as f64 / 6.0).collect(),
+            None => {
+                return Err(src.key(
+                    format!("{key}.grid"),
+                    "missing: give a grid, bounds, or both",
+                ));
+            }
+        },
+    };
+    let bounds = bounds.unwrap_or((grid[0], grid[grid.len() - 1]));
+    Ok(ParamDef {
+        name: p.name.get_ref().clone(),
+        grid,
+        bounds,
+    })
+}
+
+fn grid(
+    src: &Source<'_>,
+    key: &str,
+    g: &Spanned<Vec<f64>>,
+    bounds: Option<(f64, f64)>,
+) -> Result<Vec<f64>, ProblemError> {
+    let v = g.get_ref();
+    let gkey = format!("{key}.grid");
+    if v.is_empty() || v.len() > MAX_GRID {
+        return Err(src.at(g.span(), gkey, format!("expected 1 to {MAX_GRID} values")));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(src.at(g.span(), gkey, "expected finite values"));
+    }
+    if v.windows(2).any(|w| w[0] >= w[1]) {
+        return Err(src.at(g.span(), gkey, "expected strictly increasing values"));
+    }
+    if let Some((lo, hi)) = bounds
+        && (v[0] < lo || v[v.len() - 1] > hi)
+    {
+        return Err(src.at(
+            g.span(),
+            gkey,
+            format!("values must lie inside bounds [{lo}, {hi}]"),
+        ));
+    }
+    Ok(v.clone())
+}
+
+fn search(
+    src: &Source<'_>,
+    base: &str,
+    st: &StudySpec,
+    first: &ParamDef,
+) -> Result<SearchDef, ProblemError> {
+    let continuous = match &st.search.method {
+        None => true,
+        Some(m) if m.get_ref() == "continuous" => true,
+        Some(m) if m.get_ref() == "grid" => false,
+        Some(m) => {
+            return Err(src.at(
+                m.span(),
+                format!("{base}.search.method"),
+                "expected \"grid\" or \"continuous\"",
+            ));
+        }
+    };
+    let width = first.bounds.1 - first.bounds.0;
+    let tol = match &st.search.tol {
+        Some(t) => number(src, t, &format!("{base}.search.tol"), |x| x > 0.0, "> 0")?,
+        None => 1e-3 * width,
+    };
+    let max_evals = match &st.search.max_evals {
+        Some(m) => count(src, m, &format!("{base}.search.max_evals"), 1, 100_000)?,
+        None => 40,
+    };
+    Ok(SearchDef {
+        continuous,
+        tol,
+        max_evals,
+    })
+}

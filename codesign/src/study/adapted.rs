@@ -1,0 +1,188 @@
+//! A study's system at a candidate parameter value `p`: the adaptation (the matrix `p M` of
+//! eq 2, or the component's force law at the DoF), the loop it makes with a controller, its
+//! linearised closed loop and stability, and the co-design controller re-designed on it.
+
+use nalgebra::DMatrix;
+
+use super::StudyError;
+use crate::component_law::{AppliedForce, ForceLaw};
+use crate::control::{Controller, ControllerOrigin, design_lqr, spectral_abscissa};
+use crate::problem::{AdaptationDef, Problem, StudyDef};
+use crate::sim::{LoopSpec, Method, Prepared, SimSettings};
+
+/// The adapted system of one study.
+#[derive(Debug, Clone, Copy)]
+pub struct Adapted<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// The study.
+    pub study: &'a StudyDef,
+    /// Index of the study.
+    pub index: usize,
+}
+
+/// The adaptation at one candidate: a matrix delta `p M` and/or forces at DoFs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Adaptation {
+    /// `A + delta` (matrix adaptations).
+    pub delta: Option<DMatrix<f64>>,
+    /// Component forces.
+    pub forces: Vec<AppliedForce>,
+}
+
+impl<'a> Adapted<'a> {
+    /// The adapted system of study `index` of `problem`.
+    pub fn new(problem: &'a Problem, index: usize) -> Self {
+        Adapted {
+            problem,
+            study: &problem.studies[index],
+            index,
+        }
+    }
+
+    /// The component's force law at parameter values `p` (`None` for a matrix adaptation).
+    /// The loader checked every grid value and bound against the component's bounds, so this
+    /// fails only for a value outside them (an error, never "no force").
+    pub fn law(&self, p: &[f64]) -> Result<Option<ForceLaw>, StudyError> {
+        let AdaptationDef::Component { component, fixed } = &self.study.adaptation else {
+            return Ok(None);
+        };
+        let mut values = fixed.clone();
+        for (d, v) in self.study.params.iter().zip(p) {
+            values.push((d.name.clone(), *v));
+        }
+        component
+            .force_law(&values)
+            .map(Some)
+            .map_err(|e| StudyError::Law {
+                study: self.index,
+                source: e,
+            })
+    }
+
+    /// The adaptation at `p`.
+    pub fn at(&self, p: &[f64]) -> Result<Adaptation, StudyError> {
+        match &self.study.adaptation {
+            AdaptationDef::Matrix(m) => Ok(Adaptation {
+                delta: Some(m * p[0]),
+                forces: Vec::new(),
+            }),
+            AdaptationDef::Component { .. } => {
+                let dof = &self.problem.plant.dofs()[self.study.dof];
+                let law = self.law(p)?.into_iter();
+                Ok(Adaptation {
+                    delta: None,
+                    forces: law
+                        .map(|law| AppliedForce {
+                            dof: self.study.dof,
+                            position: dof.position,
+                            velocity: dof.velocity,
+                            law,
+                        })
+                        .collect(),
+                })
+            }
+        }
+    }
+
+    /// The loop of the adapted plant with controller `c` (`with_limits`: the problem's
+    /// feasibility limits, which the linear analysis does not need).
+    pub fn loop_spec<'s>(
+        &'s self,
+        a: &'s Adaptation,
+        c: &'s Controller,
+        with_limits: bool,
+    ) -> LoopSpec<'s> {
+        LoopSpec {
+            plant: &self.problem.plant,
+            controller: c,
+            delta_a: a.delta.as_ref(),
+            forces: &a.forces,
+            limits: if with_limits {
+                &self.problem.limits
+            } else {
+                &[]
+            },
+            x_eq: &self.problem.x_eq,
+        }
+    }
+
+    /// `(A, B)` of the adapted plant's linearisation (components folded into `A`).
+    pub fn linear(&self, p: &[f64]) -> Result<(DMatrix<f64>, DMatrix<f64>), StudyError> {
+        let a = self.at(p)?;
+        let c = &self.problem.controller;
+        let (am, bm, _, _) = crate::sim::effective_linear(&self.loop_spec(&a, c, false));
+        Ok((am, bm))
+    }
+
+    /// Spectral abscissa of the linearised closed loop at `p` with controller `c` (for a
+    /// sampled controller, `ln(max |eig(Ad - Bd K)|) / T`); `+inf` where it cannot be formed.
+    pub fn spectral_abscissa(&self, p: &[f64], c: &Controller) -> f64 {
+        let Ok((a, b)) = self.linear(p) else {
+            return f64::INFINITY;
+        };
+        match c.sample_period {
+            None => spectral_abscissa(&(&a - &b * &c.k)),
+            Some(h) => match solvers::ode::zoh(&a, &b, h) {
+                Ok((ad, bd)) => {
+                    let m = ad - bd * &c.k;
+                    let r = m
+                        .complex_eigenvalues()
+                        .iter()
+                        .map(|e| e.norm())
+                        .fold(0.0, f64::max);
+                    r.ln() / h
+                }
+                Err(_) => f64::INFINITY,
+            },
+        }
+    }
+
+    /// The co-design controller at `p`: an LQR with the problem's weights re-designed on the
+    /// adapted linearisation (`None` for given gains, or where the design fails).
+    pub fn redesigned(&self, p: &[f64]) -> Option<Controller> {
+        let ControllerOrigin::Lqr(d) = &self.problem.controller.origin else {
+            return None;
+        };
+        let (a, b) = self.linear(p).ok()?;
+        let design = design_lqr(&a, &b, &d.spec).ok()?;
+        let c0 = &self.problem.controller;
+        Controller::new(
+            design.k.clone(),
+            c0.x_ref.clone(),
+            c0.u_ref.clone(),
+            c0.saturation.clone(),
+            c0.sample_period,
+            ControllerOrigin::Lqr(Box::new(design)),
+        )
+        .ok()
+    }
+
+    /// The simulation settings, with the integration method overridden where asked.
+    pub fn sim_settings(&self, method: Option<(Method, f64)>) -> SimSettings {
+        let mut s = self.problem.sim.clone();
+        if let Some((m, tighten)) = method {
+            s.method = m;
+            s.rtol = (s.rtol * tighten).max(1e-13);
+            s.atol = (s.atol * tighten).max(1e-15);
+            if m == Method::Rk4 {
+                s.substeps = (s.substeps * 2).min(SimSettings::MAX_SUBSTEPS);
+            }
+        }
+        s
+    }
+
+    /// The loop at `p` with controller `c`, prepared to run trials.
+    pub fn prepare(
+        &self,
+        p: &[f64],
+        c: &Controller,
+        settings: &SimSettings,
+    ) -> Result<Prepared, StudyError> {
+        let a = self.at(p)?;
+        Prepared::new(&self.loop_spec(&a, c, true), settings).map_err(|e| StudyError::Simulation {
+            study: self.index,
+            source: e,
+        })
+    }
+}

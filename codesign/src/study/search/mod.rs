@@ -1,0 +1,117 @@
+//! The magnitude-search stage (step 4 under step 5's constraint): from the best admissible
+//! sweep point, minimise the objective (mean J) over admissible candidates inside the bounds.
+//!
+//! A search is a [`MagnitudeSearch`]: it receives a [`SearchCtx`] (the runner, the sweep, the
+//! stability boundaries, an evaluation log shared by every stage that evaluates) and returns a
+//! [`SearchOutcome`]. One parameter: [`Bracketed`] (bracket the admissible interval, then Brent
+//! or the active-constraint edge; the acceptable range). Several: [`TrustRegion`] (clarabel QP
+//! subproblems with the linearised stability margin as a smooth constraint).
+
+mod acceptable;
+mod bracketed;
+mod trust_region;
+
+use std::cell::RefCell;
+
+pub use bracketed::Bracketed;
+pub use trust_region::TrustRegion;
+
+use super::STABILITY_TOL;
+use super::evaluate::{EvalPoint, StudyRunner};
+use super::sweep::Sweep;
+
+/// What a search works with.
+pub struct SearchCtx<'r, 'a> {
+    /// The runner.
+    pub runner: &'r StudyRunner<'a>,
+    /// The sweep stage's state.
+    pub sweep: &'r Sweep,
+    /// Stability boundaries along the first parameter.
+    pub boundaries: &'r [f64],
+    /// Every candidate evaluated, as (first value, J, admissible), sweep points first.
+    log: RefCell<Vec<(f64, Option<f64>, bool)>>,
+}
+
+impl<'r, 'a> SearchCtx<'r, 'a> {
+    /// A context whose log starts with the sweep's points.
+    pub fn new(runner: &'r StudyRunner<'a>, sweep: &'r Sweep, boundaries: &'r [f64]) -> Self {
+        let log = sweep
+            .all()
+            .map(|p| (p.values[0], p.j_mean, sweep.admissibility.ok(p)))
+            .collect();
+        SearchCtx {
+            runner,
+            sweep,
+            boundaries,
+            log: RefCell::new(log),
+        }
+    }
+
+    /// Evaluates one candidate (through the cache) and logs it.
+    pub fn eval(&self, x: &[f64]) -> EvalPoint {
+        let p = self.runner.evaluate(x, false);
+        self.log
+            .borrow_mut()
+            .push((p.values[0], p.j_mean, self.admissible(&p)));
+        p
+    }
+
+    /// Whether `p` is admissible (feasible, class kept).
+    pub fn admissible(&self, p: &EvalPoint) -> bool {
+        self.sweep.admissibility.ok(p)
+    }
+
+    /// The objective of an admissible point (mean J), `None` otherwise.
+    pub fn objective(&self, p: &EvalPoint) -> Option<f64> {
+        if self.admissible(p) { p.j_mean } else { None }
+    }
+
+    /// Whether the linearised loop is stable at first-parameter value `x` (no simulation).
+    pub fn stable(&self, x: f64) -> bool {
+        self.runner
+            .spectral_abscissa(&[x], &self.runner.problem.controller)
+            < STABILITY_TOL
+    }
+
+    /// A copy of the log.
+    pub fn logged(&self) -> Vec<(f64, Option<f64>, bool)> {
+        self.log.borrow().clone()
+    }
+
+    /// Candidates evaluated so far (sweep included).
+    pub fn evaluations(&self) -> usize {
+        self.log.borrow().len()
+    }
+
+    /// The best admissible point of `points` if it beats `than`.
+    pub fn best_of<'p>(&self, points: &'p [EvalPoint], than: &EvalPoint) -> Option<&'p EvalPoint> {
+        points
+            .iter()
+            .filter(|p| self.admissible(p))
+            .min_by(|x, y| {
+                x.j_mean
+                    .partial_cmp(&y.j_mean)
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .filter(|c| c.j_mean < than.j_mean)
+    }
+}
+
+/// What a search found.
+#[derive(Debug, Clone, Default)]
+pub struct SearchOutcome {
+    /// A better admissible point than the sweep's best, if found.
+    pub improved: Option<EvalPoint>,
+    /// How the search ended, in words.
+    pub method: String,
+    /// The admissible interval bracketed around the start (one parameter).
+    pub admissible_interval: Option<[f64; 2]>,
+}
+
+/// A magnitude search.
+pub trait MagnitudeSearch {
+    /// Searches from `start` (the best admissible sweep point).
+    fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome;
+}
+
+pub use acceptable::acceptable_range;

@@ -1,0 +1,64 @@
+//! Several parameters: a trust-region method whose QP subproblems clarabel solves
+//! ([`solvers::optim::TrustQp`]), with the linearised stability margin as a smooth constraint.
+
+use solvers::optim::{TrustQp, TrustQpSettings};
+
+use super::{MagnitudeSearch, SearchCtx, SearchOutcome};
+use crate::study::evaluate::EvalPoint;
+
+/// Margin the constraint keeps the spectral abscissa below 0 by.
+const STABILITY_MARGIN: f64 = 1e-3;
+
+/// The several-parameter search.
+#[derive(Debug, Clone, Copy)]
+pub struct TrustRegion {
+    /// Evaluation budget.
+    pub max_evals: usize,
+}
+
+impl MagnitudeSearch for TrustRegion {
+    fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome {
+        let r = ctx.runner;
+        let lo: Vec<f64> = r.study.params.iter().map(|p| p.bounds.0).collect();
+        let hi: Vec<f64> = r.study.params.iter().map(|p| p.bounds.1).collect();
+        let evaluated = std::cell::RefCell::new(Vec::<EvalPoint>::new());
+        let f = |x: &[f64]| -> Option<f64> {
+            let p = ctx.eval(x);
+            let v = ctx.objective(&p);
+            evaluated.borrow_mut().push(p);
+            v
+        };
+        let c = &r.problem.controller;
+        let cons = |x: &[f64], out: &mut [f64]| {
+            out[0] = r.spectral_abscissa(x, c) + STABILITY_MARGIN;
+        };
+        let tq = TrustQp {
+            settings: TrustQpSettings {
+                max_evals: self.max_evals,
+                ..Default::default()
+            },
+        };
+        let res = tq.minimise(
+            f,
+            cons,
+            1,
+            &start.values,
+            start.j_mean.unwrap_or(f64::INFINITY),
+            &lo,
+            &hi,
+        );
+        let method = format!(
+            "trust-region QP (clarabel): {} steps, {} QPs, {} evaluations{}",
+            res.steps,
+            res.qps,
+            res.evals,
+            if res.converged { ", converged" } else { "" }
+        );
+        let evaluated = evaluated.into_inner();
+        SearchOutcome {
+            improved: ctx.best_of(&evaluated, start).cloned(),
+            method,
+            admissible_interval: None,
+        }
+    }
+}

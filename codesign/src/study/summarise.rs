@@ -1,0 +1,212 @@
+//! From a candidate's trials to what is known about it ([`EvalPoint`]): the cost J of eq (6)
+//! per trial, per-disturbance statistics (Table 5's cells), each disturbance's trial-averaged
+//! portrait ([`crate::portrait`]) and its class (steps 1-2), and feasibility.
+
+use super::Stage;
+use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mean_std};
+use crate::cost::TrialCost;
+use crate::fit::{Classification, Family, classify};
+use crate::portrait::{AveragedPortrait, PortraitSummary, average_trials, fit_settings_for};
+use crate::sim::{Trial, TrialStatus};
+
+/// A candidate's trials as summarised: the trials of one (disturbance, trial) list, `None`
+/// where the candidate's loop could not be set up (with the reason).
+pub struct TrialsOf<'t> {
+    /// `(disturbance, trial index)` of each entry.
+    pub jobs: &'t [(usize, usize)],
+    /// The trials.
+    pub trials: Vec<Option<&'t Trial>>,
+    /// Why there are none.
+    pub setup_error: Option<String>,
+}
+
+/// One disturbance's portrait stage and fit stage.
+struct PortraitOutcome {
+    portrait: Option<AveragedPortrait>,
+    summary: Option<PortraitSummary>,
+    classification: Option<Classification>,
+    class: Option<Family>,
+}
+
+impl StudyRunner<'_> {
+    /// The cost of one trial (settling judged on the studied DoF's position by default).
+    pub fn cost_of(&self, tr: &Trial) -> TrialCost {
+        let dof = &self.problem.plant.dofs()[self.study.dof];
+        self.problem.cost.evaluate(
+            &tr.x,
+            &tr.u,
+            tr.nx,
+            tr.nu,
+            self.problem.sim.dt,
+            &[dof.position],
+        )
+    }
+
+    fn record(
+        &self,
+        (d, t): (usize, usize),
+        tr: Option<&Trial>,
+        setup: &Option<String>,
+    ) -> TrialRecord {
+        let Some(tr) = tr else {
+            return TrialRecord {
+                disturbance: d,
+                trial: t,
+                cost: None,
+                peak_error: vec![],
+                failure: Some(setup.clone().unwrap_or_else(|| "setup failed".into())),
+                failed_at: Some(0.0),
+            };
+        };
+        let reference = &self.problem.cost.reference;
+        let peak_error = (0..tr.nx)
+            .map(|i| {
+                tr.state(i)
+                    .map(|v| (v - reference[i]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let (cost, failure, failed_at) = match &tr.status {
+            TrialStatus::Completed => (Some(self.cost_of(tr)), None, None),
+            TrialStatus::Failed { reason, t: tf } => (None, Some(reason.to_string()), Some(*tf)),
+        };
+        TrialRecord {
+            disturbance: d,
+            trial: t,
+            cost,
+            peak_error,
+            failure,
+            failed_at,
+        }
+    }
+
+    /// Steps 1-2 for one disturbance: the averaged portrait of its completed trials, then (from
+    /// the fit stage on) the template fits, and (from the classify stage on) the class.
+    fn portrait_of(&self, d: usize, ok: &[&Trial]) -> PortraitOutcome {
+        let none = PortraitOutcome {
+            portrait: None,
+            summary: None,
+            classification: None,
+            class: None,
+        };
+        if ok.is_empty() || self.until < Stage::Portrait {
+            return none;
+        }
+        let prob = self.problem;
+        let dof = &prob.plant.dofs()[self.study.dof];
+        let grid = prob.sim.grid();
+        let Some(portrait) = average_trials(ok, dof.position, dof.velocity, &grid) else {
+            return none;
+        };
+        let dist = &prob.disturbances[d].0;
+        let summary = Some(portrait.summary(&dist.name, ok.len()));
+        let classification = (self.until >= Stage::Fit)
+            .then(|| classify(&portrait.view(), &fit_settings_for(&self.fit, dist)).ok())
+            .flatten();
+        let class = classification
+            .as_ref()
+            .filter(|_| self.until >= Stage::Classify)
+            .map(|c| c.best);
+        PortraitOutcome {
+            portrait: Some(portrait),
+            summary,
+            classification,
+            class,
+        }
+    }
+
+    /// Summarises one candidate's trials.
+    pub fn summarise(&self, p: &[f64], of: &TrialsOf<'_>, keep_portraits: bool) -> EvalPoint {
+        let prob = self.problem;
+        let records: Vec<TrialRecord> = of
+            .jobs
+            .iter()
+            .zip(&of.trials)
+            .map(|(&job, tr)| self.record(job, *tr, &of.setup_error))
+            .collect();
+        let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
+        let mut portraits = Vec::with_capacity(prob.disturbances.len());
+        let mut summaries = Vec::new();
+        let mut first_classification = None;
+        for d in 0..prob.disturbances.len() {
+            let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
+            let ok: Vec<&Trial> = idx
+                .iter()
+                .filter_map(|&i| of.trials[i])
+                .filter(|tr| tr.status.is_ok())
+                .collect();
+            let out = self.portrait_of(d, &ok);
+            per_disturbance.push(disturbance_stats(
+                &prob.disturbances[d].0.name,
+                &idx,
+                &records,
+                out.class,
+            ));
+            if d == 0 {
+                first_classification = out.classification;
+            }
+            summaries.extend(out.summary);
+            portraits.push(if keep_portraits { out.portrait } else { None });
+        }
+        let all: Vec<&TrialCost> = records.iter().filter_map(|r| r.cost.as_ref()).collect();
+        let all_ok = all.len() == records.len() && !records.is_empty();
+        let (j_mean, j_std, rms_u) = moments(all_ok, &all);
+        let sa = self.adapted().spectral_abscissa(p, &prob.controller);
+        EvalPoint {
+            values: p.to_vec(),
+            j_mean,
+            j_std,
+            rms_u,
+            class: per_disturbance.first().and_then(|d| d.class),
+            per_disturbance,
+            spectral_abscissa: sa,
+            feasible: all_ok && sa < super::STABILITY_TOL,
+            trials: records,
+            portraits,
+            portrait_summaries: summaries,
+            classification: first_classification,
+            j_codesign: None,
+        }
+    }
+}
+
+/// `(mean J, std J, mean RMS u)` when every trial completed.
+fn moments(all_ok: bool, costs: &[&TrialCost]) -> (Option<f64>, Option<f64>, Option<f64>) {
+    if !all_ok || costs.is_empty() {
+        return (None, None, None);
+    }
+    let (m, s) = mean_std(costs.iter().map(|c| c.j));
+    let (r, _) = mean_std(costs.iter().map(|c| c.rms_u));
+    (Some(m), Some(s), Some(r))
+}
+
+/// Table 5's cell of one disturbance: J over its trials (N/A if any failed), the reasons.
+fn disturbance_stats(
+    name: &str,
+    idx: &[usize],
+    records: &[TrialRecord],
+    class: Option<Family>,
+) -> DisturbanceStats {
+    let costs: Vec<&TrialCost> = idx
+        .iter()
+        .filter_map(|&i| records[i].cost.as_ref())
+        .collect();
+    let failures = idx.len() - costs.len();
+    let (j_mean, j_std, rms_u) = moments(failures == 0, &costs);
+    let mut reasons: Vec<String> = idx
+        .iter()
+        .filter_map(|&i| records[i].failure.clone())
+        .collect();
+    reasons.sort();
+    reasons.dedup();
+    DisturbanceStats {
+        name: name.to_string(),
+        j_mean,
+        j_std,
+        rms_u,
+        failures,
+        trials: idx.len(),
+        class,
+        reasons,
+    }
+}

@@ -1,0 +1,278 @@
+//! The verification stage: the optimum re-checked by simulations the search never saw, so that
+//! the check can fail.
+//!
+//! 1. **Re-simulation**: the optimum's own trials simulated again without the cache; J must
+//!    agree with the search's to [`RESIM_TOL`] and the point stay admissible.
+//! 2. **Out of sample**: the optimum and the baseline on fresh noise seeds (trial indices the
+//!    search never used, [`OOS_FACTOR`] times as many); the optimum must stay admissible and
+//!    beat the baseline there too. Without sensor noise every seed gives the same trial, so the
+//!    re-simulation stands for it.
+//! 3. **Second integration route**: the optimum's trials integrated another way (Dormand-Prince
+//!    at tightened tolerances for continuous feedback, RK4 with twice the sub-steps, a 16x
+//!    smaller step error, for sampled feedback); J must agree to [`ROUTE_TOL`].
+
+use serde::{Deserialize, Serialize};
+
+use super::evaluate::{EvalPoint, StudyRunner};
+use super::simulate::TrialSet;
+use super::summarise::TrialsOf;
+use super::sweep::Sweep;
+use crate::sim::{Method, Trial};
+
+/// Relative agreement of the re-simulated J with the search's.
+pub const RESIM_TOL: f64 = 1e-9;
+/// Relative agreement of J by the second integration route.
+pub const ROUTE_TOL: f64 = 1e-3;
+/// Out-of-sample trials per in-sample trial (noisy problems).
+pub const OOS_FACTOR: usize = 2;
+/// Tolerance factor of the second Dormand-Prince route.
+pub const ROUTE_TIGHTEN: f64 = 1e-2;
+
+/// The out-of-sample check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutOfSample {
+    /// Trials per candidate.
+    pub trials: usize,
+    /// Which seeds.
+    pub seeds: String,
+    /// Mean J of the optimum on them (`null`: a trial failed).
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// Mean J of the baseline on them.
+    #[serde(rename = "J_baseline")]
+    pub j_baseline: Option<f64>,
+    /// `J - J_in_sample` of the optimum.
+    pub difference: Option<f64>,
+    /// The optimum stays admissible (every trial feasible, class kept).
+    pub admissible: bool,
+}
+
+/// The second-route check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RouteCheck {
+    /// The route, in words.
+    pub route: String,
+    /// Mean J by that route.
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// `|J_route - J| / |J|`.
+    pub rel_diff: Option<f64>,
+}
+
+/// The verification stage's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Verification {
+    /// Every check passed.
+    pub verified: bool,
+    /// The checks that failed, in words (empty when verified).
+    pub failures: Vec<String>,
+    /// Mean J of the optimum re-simulated without the cache (same seeds).
+    #[serde(rename = "J_resimulated")]
+    pub j_resimulated: Option<f64>,
+    /// Its relative difference from the search's J.
+    pub resimulation_rel_diff: Option<f64>,
+    /// On fresh seeds.
+    pub out_of_sample: OutOfSample,
+    /// By the second integration route.
+    pub integration: RouteCheck,
+}
+
+/// A J for a message: the number, or N/A.
+fn show(j: Option<f64>) -> String {
+    j.map_or_else(|| "N/A (a trial failed)".into(), |v| format!("{v}"))
+}
+
+fn rel(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some((a - b).abs() / b.abs().max(f64::MIN_POSITIVE)),
+        _ => None,
+    }
+}
+
+/// Summarises fresh trials of `p` (or the reason they could not be run).
+fn judge(
+    r: &StudyRunner<'_>,
+    p: &[f64],
+    set: &TrialSet,
+    sims: &Result<Vec<Trial>, super::StudyError>,
+) -> EvalPoint {
+    let of = match sims {
+        Ok(v) => TrialsOf {
+            jobs: &set.jobs,
+            trials: v.iter().map(Some).collect(),
+            setup_error: None,
+        },
+        Err(e) => TrialsOf {
+            jobs: &set.jobs,
+            trials: vec![None; set.jobs.len()],
+            setup_error: Some(e.to_string()),
+        },
+    };
+    r.summarise(p, &of, false)
+}
+
+/// The second route: its method, tolerance factor and description.
+fn second_route(r: &StudyRunner<'_>) -> (Method, f64, String) {
+    let s = &r.problem.sim;
+    if r.problem.controller.sample_period.is_some() {
+        let sub = (s.substeps * 2).min(crate::sim::SimSettings::MAX_SUBSTEPS);
+        (
+            Method::Rk4,
+            1.0,
+            format!("rk4, {sub} sub-steps per output step"),
+        )
+    } else {
+        let rtol = (s.rtol * ROUTE_TIGHTEN).max(1e-13);
+        (
+            Method::Dopri5,
+            ROUTE_TIGHTEN,
+            format!("dopri5, rtol {rtol:e}"),
+        )
+    }
+}
+
+/// Verifies `optimum` (a point the search evaluated) against the sweep's baseline.
+pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verification {
+    let adm = &sweep.admissibility;
+    let sim = r.simulator();
+    let c = &r.problem.controller;
+    let x = &optimum.values;
+    let in_set = TrialSet::in_sample(&r.adapted());
+    let mut failures = Vec::new();
+    // 1. re-simulation without the cache
+    let again = judge(r, x, &in_set, &sim.simulate_fresh(x, c, &in_set, None));
+    let resim_diff = rel(again.j_mean, optimum.j_mean);
+    if !adm.ok(&again) {
+        failures.push("the optimum re-simulated is not admissible".to_string());
+    } else if !resim_diff.is_some_and(|d| d <= RESIM_TOL) {
+        failures.push(format!(
+            "the optimum re-simulated gives J = {}, the search had {}",
+            show(again.j_mean),
+            show(optimum.j_mean)
+        ));
+    }
+    // 2. out of sample
+    let noisy = !r.problem.noise.is_noiseless();
+    let (oos, seeds) = if noisy {
+        (
+            TrialSet::out_of_sample(&r.adapted(), OOS_FACTOR),
+            format!(
+                "trial indices n to {}n of each disturbance (n = its trial count)",
+                OOS_FACTOR + 1
+            ),
+        )
+    } else {
+        (
+            in_set.clone(),
+            "noiseless: every seed gives the same trial (the re-simulation)".to_string(),
+        )
+    };
+    let (opt_oos, base_oos) = if noisy {
+        let o = judge(r, x, &oos, &sim.simulate_fresh(x, c, &oos, None));
+        let b0 = &sweep.baseline.values;
+        let b = judge(r, b0, &oos, &sim.simulate_fresh(b0, c, &oos, None));
+        (o, b.j_mean)
+    } else {
+        (again.clone(), sweep.baseline.j_mean)
+    };
+    let is_baseline = *x == sweep.baseline.values;
+    let beats = match (opt_oos.j_mean, base_oos) {
+        (Some(j), Some(b)) => j < b || (is_baseline && j <= b),
+        _ => false,
+    };
+    if !adm.ok(&opt_oos) {
+        failures.push("out of sample, the optimum is not admissible".to_string());
+    } else if !beats {
+        failures.push(format!(
+            "out of sample, the optimum's J = {} does not beat the baseline's {}",
+            show(opt_oos.j_mean),
+            show(base_oos)
+        ));
+    }
+    // 3. second integration route
+    let (method, tighten, route) = second_route(r);
+    let by_route = judge(
+        r,
+        x,
+        &in_set,
+        &sim.simulate_fresh(x, c, &in_set, Some((method, tighten))),
+    );
+    let route_diff = rel(by_route.j_mean, optimum.j_mean);
+    if !route_diff.is_some_and(|d| d <= ROUTE_TOL) {
+        failures.push(format!(
+            "by the second route ({route}) J = {}, the search had {}",
+            show(by_route.j_mean),
+            show(optimum.j_mean)
+        ));
+    }
+    Verification {
+        verified: failures.is_empty(),
+        failures,
+        j_resimulated: again.j_mean,
+        resimulation_rel_diff: resim_diff,
+        out_of_sample: OutOfSample {
+            trials: oos.jobs.len(),
+            seeds,
+            j: opt_oos.j_mean,
+            j_baseline: base_oos,
+            difference: match (opt_oos.j_mean, optimum.j_mean) {
+                (Some(a), Some(b)) => Some(a - b),
+                _ => None,
+            },
+            admissible: adm.ok(&opt_oos),
+        },
+        integration: RouteCheck {
+            route,
+            j: by_route.j_mean,
+            rel_diff: route_diff,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cache::SimCache;
+    use crate::problem::{DEFAULT_PROBLEM, Problem, Source};
+
+    fn paper() -> Problem {
+        let src = Source {
+            name: "embedded",
+            text: DEFAULT_PROBLEM,
+        };
+        Problem::from_source(&src, "paper", None).unwrap()
+    }
+
+    #[test]
+    fn a_true_optimum_verifies_and_a_perturbed_one_does_not() {
+        let prob = paper();
+        let cache = SimCache::new(None);
+        let r = StudyRunner::new(&prob, 0, &cache);
+        let sweep = Sweep::run(&r);
+        let best = sweep.best().unwrap().clone();
+        assert!(best.values[0] > 0.0);
+        let v = verify(&r, &sweep, &best);
+        assert!(v.verified, "{v:?}");
+        // the same point claimed with a J 1 % lower than its trials give
+        let mut claimed = best.clone();
+        claimed.j_mean = claimed.j_mean.map(|j| 0.99 * j);
+        let v = verify(&r, &sweep, &claimed);
+        assert!(!v.verified);
+        assert!(
+            v.failures.iter().any(|f| f.contains("re-simulated")),
+            "{v:?}"
+        );
+        assert!(
+            v.failures.iter().any(|f| f.contains("second route")),
+            "{v:?}"
+        );
+        // a claimed point whose trials fail (k beyond the stability boundary near 17.5)
+        let mut unstable = r.evaluate(&[25.0], false);
+        unstable.j_mean = best.j_mean;
+        let v = verify(&r, &sweep, &unstable);
+        assert!(
+            !v.verified && v.failures.iter().any(|f| f.contains("not admissible")),
+            "{v:?}"
+        );
+    }
+}
