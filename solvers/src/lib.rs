@@ -7,6 +7,8 @@
 //!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
 //! - [`lsq`]: nonlinear least squares (Levenberg-Marquardt, variable projection).
 //! - [`optim`]: bounded scalar minimisation, boundary bracketing and constrained search.
+//! - [`rbd`]: rigid-body dynamics of fixed-base kinematic trees (RNEA, CRBA, ABA and exact
+//!   derivatives of forward dynamics by dual numbers).
 //!
 //! Matrices in the public API are `nalgebra::DMatrix<f64>`; faer is used inside where it earns
 //! its place (dense eigen-decompositions and factorisations of medium and large matrices).
@@ -15,4 +17,5 @@
 pub mod lsq;
 pub mod ode;
 pub mod optim;
+pub mod rbd;
 pub mod riccati;
