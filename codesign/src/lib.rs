@@ -28,3 +28,4 @@ pub mod problem;
 pub mod report;
 pub mod sim;
 pub mod study;
+pub mod urdf;

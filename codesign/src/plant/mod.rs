@@ -4,7 +4,9 @@
 //! monomorphic:
 //! - [`StateSpace`]: `x' = A x + B u (+ E tau)`, with named states and DoFs;
 //! - [`Mechanical`]: `M qdd + D qd + K q = B_u u + tau`, `n` DoFs -> `2n` states `(q, qd)`;
-//! - [`CartPole`]: the nonlinear cart-pole of the paper's eqs (7)-(8).
+//! - [`CartPole`]: the nonlinear cart-pole of the paper's eqs (7)-(8);
+//! - [`UrdfPlant`]: a robot read from URDF (rigid-body dynamics of a fixed-base kinematic tree),
+//!   held at an operating point by a gravity feed-forward.
 //!
 //! Every plant takes, besides the control input `u`, a *generalised force* `tau_i` per DoF: the
 //! force or torque a component (spring, damper, magnet) or a disturbance pulse applies at that
@@ -15,11 +17,13 @@ mod cart_pole;
 mod linearise;
 mod mechanical;
 pub mod state_space;
+pub mod urdf;
 
 pub use cart_pole::{CartPole, CartPoleParams};
 pub use linearise::{Linearisation, linearise_fd};
 pub use mechanical::Mechanical;
 pub use state_space::StateSpace;
+pub use urdf::{UrdfPlant, UrdfPlantSettings, UrdfStateLimit};
 
 use nalgebra::DMatrix;
 
@@ -92,6 +96,8 @@ pub enum Plant {
     Mechanical(Mechanical),
     /// Nonlinear cart-pole.
     CartPole(CartPole),
+    /// A robot from URDF.
+    Urdf(UrdfPlant),
 }
 
 impl Plant {
@@ -101,6 +107,7 @@ impl Plant {
             Plant::StateSpace(p) => p.nx(),
             Plant::Mechanical(p) => p.nx(),
             Plant::CartPole(_) => 4,
+            Plant::Urdf(p) => p.nx(),
         }
     }
 
@@ -110,6 +117,7 @@ impl Plant {
             Plant::StateSpace(p) => p.nu(),
             Plant::Mechanical(p) => p.nu(),
             Plant::CartPole(_) => 1,
+            Plant::Urdf(p) => p.nu(),
         }
     }
 
@@ -119,6 +127,7 @@ impl Plant {
             Plant::StateSpace(p) => &p.states,
             Plant::Mechanical(p) => &p.states,
             Plant::CartPole(p) => &p.states,
+            Plant::Urdf(p) => &p.states,
         }
     }
 
@@ -128,6 +137,7 @@ impl Plant {
             Plant::StateSpace(p) => &p.dofs,
             Plant::Mechanical(p) => &p.dofs,
             Plant::CartPole(p) => &p.dofs,
+            Plant::Urdf(p) => &p.dofs,
         }
     }
 
@@ -145,7 +155,7 @@ impl Plant {
     pub fn is_linear(&self) -> bool {
         match self {
             Plant::StateSpace(_) | Plant::Mechanical(_) => true,
-            Plant::CartPole(_) => false,
+            Plant::CartPole(_) | Plant::Urdf(_) => false,
         }
     }
 
@@ -155,6 +165,7 @@ impl Plant {
             Plant::StateSpace(_) => "state_space",
             Plant::Mechanical(_) => "mechanical",
             Plant::CartPole(_) => "cart_pole",
+            Plant::Urdf(_) => "urdf",
         }
     }
 
@@ -165,11 +176,15 @@ impl Plant {
             Plant::StateSpace(p) => p.rhs(x, u, tau, dx),
             Plant::Mechanical(p) => p.rhs(x, u, tau, dx),
             Plant::CartPole(p) => p.rhs(x, u, tau, dx),
+            Plant::Urdf(p) => p.rhs(x, u, tau, dx),
         }
     }
 
     /// Linearisation about `(x_eq, u_eq)` with zero generalised forces: analytic for every kind
-    /// (for the cart-pole at its equilibria; elsewhere it falls back to central differences).
+    /// (for the cart-pole at its equilibria; elsewhere it falls back to central differences;
+    /// exact for URDF robots, falling back to central differences only where the mass matrix
+    /// is singular). For a URDF robot pass `u_eq = default_feedforward()`: the linearisation
+    /// depends on the input through the accelerations it causes.
     pub fn linearise(&self, x_eq: &[f64], u_eq: &[f64]) -> Linearisation {
         match self {
             Plant::StateSpace(p) => p.linearisation(),
@@ -177,12 +192,29 @@ impl Plant {
             Plant::CartPole(p) => p
                 .linearise_analytic(x_eq, u_eq)
                 .unwrap_or_else(|| linearise_fd(self, x_eq, u_eq)),
+            Plant::Urdf(p) => p
+                .linearisation(x_eq, u_eq)
+                .unwrap_or_else(|_| linearise_fd(self, x_eq, u_eq)),
         }
     }
 
-    /// The default equilibrium state (all zeros: the upright pendulum for the cart-pole).
+    /// The default equilibrium state (all zeros: the upright pendulum for the cart-pole; the
+    /// operating point `(q0, 0)` for a URDF robot).
     pub fn default_equilibrium(&self) -> Vec<f64> {
-        vec![0.0; self.nx()]
+        match self {
+            Plant::Urdf(p) => p.equilibrium(),
+            _ => vec![0.0; self.nx()],
+        }
+    }
+
+    /// The input that holds the plant at [`default_equilibrium`](Self::default_equilibrium):
+    /// zeros, except the gravity feed-forward `u0 = g(q0)` of a URDF robot. A controller built
+    /// for this plant takes it as its `u_ref`, and the linearisation is taken at it.
+    pub fn default_feedforward(&self) -> Vec<f64> {
+        match self {
+            Plant::Urdf(p) => p.u0().to_vec(),
+            _ => vec![0.0; self.nu()],
+        }
     }
 }
 
