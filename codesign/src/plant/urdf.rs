@@ -33,7 +33,7 @@ use std::path::Path;
 use nalgebra::DMatrix;
 use serde::Deserialize;
 use solvers::rbd::{
-    Model, RbdError, Workspace, aba_derivatives, forward_dynamics, gravity_torque,
+    Model, RbdError, Se3, Workspace, aba_derivatives, forward_dynamics, gravity_torque,
     kinetic_energy, potential_energy,
 };
 
@@ -223,7 +223,7 @@ impl UrdfPlant {
         let mut ws = Workspace::new(n);
         let mut g0 = vec![0.0; n];
         gravity_torque(&robot.model, &mut ws, &q0, &mut g0);
-        check_equilibrium(&robot, &actuated, &g0)?;
+        check_equilibrium(&robot, &q0, &actuated, &g0)?;
         // The mass matrix must be positive definite at q0 (a body without mass or inertia about
         // its joint axis would make the dynamics singular).
         aba_derivatives(&robot.model, &q0, &vec![0.0; n], &g0).map_err(|source| {
@@ -455,11 +455,23 @@ fn check_inside_limits(robot: &UrdfRobot, q0: &[f64]) -> Result<(), UrdfError> {
     Ok(())
 }
 
-/// Unactuated joints must carry no gravity torque at the operating point.
-fn check_equilibrium(robot: &UrdfRobot, actuated: &[usize], g0: &[f64]) -> Result<(), UrdfError> {
-    let scale = 1.0 + g0.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+/// Relative tolerance of [`check_equilibrium`]: a fraction of the robot's gravity moment scale
+/// `|g| sum_i m_i |c_i|` (masses times centre-of-mass distances from the root at `q0`). CAD
+/// exports put centres of mass microns off their axes; that should not make an upright
+/// pendulum "no equilibrium".
+pub const EQUILIBRIUM_TOLERANCE: f64 = 1e-4;
+
+/// Unactuated joints must carry no gravity torque at the operating point (up to
+/// [`EQUILIBRIUM_TOLERANCE`] of the gravity moment scale).
+fn check_equilibrium(
+    robot: &UrdfRobot,
+    q0: &[f64],
+    actuated: &[usize],
+    g0: &[f64],
+) -> Result<(), UrdfError> {
+    let scale = gravity_moment_scale(&robot.model, q0);
     for (i, j) in robot.joints.iter().enumerate() {
-        if !actuated.contains(&i) && g0[i].abs() > 1e-9 * scale {
+        if !actuated.contains(&i) && g0[i].abs() > EQUILIBRIUM_TOLERANCE * scale {
             return Err(UrdfError::Setting {
                 file: robot.file.clone(),
                 key: "operating_point".into(),
@@ -472,4 +484,18 @@ fn check_equilibrium(robot: &UrdfRobot, actuated: &[usize], g0: &[f64]) -> Resul
         }
     }
     Ok(())
+}
+
+/// `|g| sum_i m_i |c_i|` at `q`, centres of mass in the root frame.
+fn gravity_moment_scale(model: &Model, q: &[f64]) -> f64 {
+    let mut world: Vec<Se3<f64>> = Vec::with_capacity(model.nv());
+    let mut sum = 0.0;
+    for (i, joint) in model.joints().iter().enumerate() {
+        let local = joint.local_placement(q[i]);
+        let w = joint.parent.map_or(local, |p| world[p] * local);
+        // The first moment about the root origin: m |c| = |h_world|.
+        sum += w.act_inertia(&model.inertias()[i]).h.norm();
+        world.push(w);
+    }
+    model.gravity().norm() * sum
 }

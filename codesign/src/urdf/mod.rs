@@ -17,8 +17,6 @@
 pub mod build;
 pub mod parse;
 
-#[cfg(test)]
-mod tests;
 
 use std::path::{Path, PathBuf};
 

@@ -1,9 +1,10 @@
-//! Parser and tree-builder unit tests on small inline documents (the vendored robots are
-//! tested against Pinocchio in `codesign/tests/urdf_pinocchio.rs`).
+//! URDF parser and tree builder on small inline documents: joint order, merging, ignored
+//! elements, locking, and typed errors naming the file, line, element and joint (the vendored
+//! robots are tested against Pinocchio in `urdf_pinocchio.rs`).
 
 use std::path::Path;
 
-use super::*;
+use codesign::urdf::{BuildOptions, UrdfDoc, UrdfError, UrdfRobot, build_robot};
 
 fn parse(text: &str) -> Result<UrdfRobot, UrdfError> {
     build_robot(&UrdfDoc::parse(text, Path::new("t.urdf"))?, &BuildOptions::default())
