@@ -14,12 +14,17 @@ use nalgebra::{DMatrix, DVector};
 use solvers::ode::{Dopri5, Dopri5Settings, FnSystem, NoEvents};
 
 fn ur5() -> Plant {
-    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems/robots/ur5/ur5_robot.urdf");
+    let file =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems/robots/ur5/ur5_robot.urdf");
     let settings = UrdfPlantSettings {
-        operating_point: [("shoulder_lift_joint", -1.2), ("elbow_joint", 1.4), ("wrist_1_joint", -0.6)]
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v))
-            .collect(),
+        operating_point: [
+            ("shoulder_lift_joint", -1.2),
+            ("elbow_joint", 1.4),
+            ("wrist_1_joint", -0.6),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect(),
         ..UrdfPlantSettings::default()
     };
     Plant::Urdf(UrdfPlant::load(&file, settings).expect("UR5 loads"))
@@ -35,7 +40,15 @@ fn bench(c: &mut Criterion) {
         discrete_period: None,
     };
     let k = design_lqr(&lin.a, &lin.b, &spec).expect("LQR").k;
-    let ctl = Controller::new(k, x0.clone(), u0.clone(), None, None, ControllerOrigin::Given).unwrap();
+    let ctl = Controller::new(
+        k,
+        x0.clone(),
+        u0.clone(),
+        None,
+        None,
+        ControllerOrigin::Given,
+    )
+    .unwrap();
     let mut offset = vec![0.0; 12];
     offset[2] = 0.1;
     offset[6] = 0.5;
@@ -64,7 +77,9 @@ fn bench(c: &mut Criterion) {
     let noise = NoiseModel::default();
     let mut g = c.benchmark_group("urdf_ur5");
     g.sample_size(20);
-    g.bench_function("trial_5s_1ms_sim_prepared", |b| b.iter(|| prepared.run(&d, &noise, 1)));
+    g.bench_function("trial_5s_1ms_sim_prepared", |b| {
+        b.iter(|| prepared.run(&d, &noise, 1))
+    });
 
     let tau = [0.0; 6];
     let sys = FnSystem::new(12, |_t: f64, x: &[f64], dx: &mut [f64]| {
@@ -77,7 +92,11 @@ fn bench(c: &mut Criterion) {
     let mut ode = Dopri5::new(12, Dopri5Settings::default()).unwrap();
     let start: Vec<f64> = x0.iter().zip(&offset).map(|(a, b)| a + b).collect();
     g.bench_function("trial_5s_1ms_dopri5_direct", |b| {
-        b.iter(|| ode.integrate(&sys, 0.0, &start, &grid, &mut out, &NoEvents, &[]).unwrap().stats)
+        b.iter(|| {
+            ode.integrate(&sys, 0.0, &start, &grid, &mut out, &NoEvents, &[])
+                .unwrap()
+                .stats
+        })
     });
     let mut dx = [0.0; 12];
     g.sample_size(100);
@@ -89,7 +108,10 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("linearise", |b| b.iter(|| plant.linearise(&x0, &u0)));
     g.finish();
-    let stats = ode.integrate(&sys, 0.0, &start, &grid, &mut out, &NoEvents, &[]).unwrap().stats;
+    let stats = ode
+        .integrate(&sys, 0.0, &start, &grid, &mut out, &NoEvents, &[])
+        .unwrap()
+        .stats;
     eprintln!("dopri5 direct: {stats:?}");
 }
 

@@ -7,10 +7,14 @@ use std::path::Path;
 use codesign::urdf::{BuildOptions, UrdfDoc, UrdfError, UrdfRobot, build_robot};
 
 fn parse(text: &str) -> Result<UrdfRobot, UrdfError> {
-    build_robot(&UrdfDoc::parse(text, Path::new("t.urdf"))?, &BuildOptions::default())
+    build_robot(
+        &UrdfDoc::parse(text, Path::new("t.urdf"))?,
+        &BuildOptions::default(),
+    )
 }
 
-const LINK: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1"/></inertial>"#;
+const LINK: &str =
+    r#"<inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1"/></inertial>"#;
 
 fn chain(joints: &[(&str, &str, &str, &str)]) -> String {
     let mut links: Vec<&str> = vec![];
@@ -89,21 +93,34 @@ fn err(text: &str) -> String {
 fn errors_name_file_line_element_and_joint() {
     let floating = chain(&[("free", "floating", "base", "b")]);
     let e = err(&floating);
-    assert!(e.starts_with("t.urdf:") && e.contains("\"free\"") && e.contains("floating"), "{e}");
+    assert!(
+        e.starts_with("t.urdf:") && e.contains("\"free\"") && e.contains("floating"),
+        "{e}"
+    );
     let planar = chain(&[("p", "planar", "base", "b")]);
     assert!(err(&planar).contains("planar"));
-    let unknown = chain(&[("j", "revolute", "base", "b")]).replace("<child link=\"b\"/>", "<child link=\"nope\"/>");
+    let unknown = chain(&[("j", "revolute", "base", "b")])
+        .replace("<child link=\"b\"/>", "<child link=\"nope\"/>");
     let e = err(&unknown);
-    assert!(e.contains("<joint name=\"j\">") && e.contains("nope"), "{e}");
+    assert!(
+        e.contains("<joint name=\"j\">") && e.contains("nope"),
+        "{e}"
+    );
     let e = err("<robot name=\"r\"><link name=\"a\"></robot>");
     assert!(e.contains("t.urdf") && e.contains("malformed XML"), "{e}");
     let bad_origin = chain(&[("j", "revolute", "base", "b")])
         .replace("<axis xyz=\"0 0 1\"/>", "<origin xyz=\"0 0\"/>");
     let e = err(&bad_origin);
-    assert!(e.contains("t.urdf:") && e.contains("<joint name=\"j\"> <origin>") && e.contains("xyz"), "{e}");
+    assert!(
+        e.contains("t.urdf:") && e.contains("<joint name=\"j\"> <origin>") && e.contains("xyz"),
+        "{e}"
+    );
     let e = err(&chain(&[("j", "weird", "base", "b")]));
     assert!(e.contains("unknown joint type \"weird\""), "{e}");
-    let e = err(&chain(&[("j", "revolute", "a", "b"), ("k", "revolute", "b", "a")]));
+    let e = err(&chain(&[
+        ("j", "revolute", "a", "b"),
+        ("k", "revolute", "b", "a"),
+    ]));
     assert!(e.contains("cycle") || e.contains("root"), "{e}");
     // A cycle detached from the tree.
     let e = err(&chain(&[
@@ -111,20 +128,33 @@ fn errors_name_file_line_element_and_joint() {
         ("k", "revolute", "c", "d"),
         ("l", "revolute", "d", "c"),
     ]));
-    assert!(e.contains("more than one root") || e.contains("cycle"), "{e}");
-    let e = err(&chain(&[("j", "revolute", "a", "b"), ("k", "revolute", "c", "b")]));
+    assert!(
+        e.contains("more than one root") || e.contains("cycle"),
+        "{e}"
+    );
+    let e = err(&chain(&[
+        ("j", "revolute", "a", "b"),
+        ("k", "revolute", "c", "b"),
+    ]));
     assert!(e.contains("already the child of joint \"j\""), "{e}");
-    let e = err(&chain(&[("j", "revolute", "a", "b"), ("j", "revolute", "b", "c")]));
+    let e = err(&chain(&[
+        ("j", "revolute", "a", "b"),
+        ("j", "revolute", "b", "c"),
+    ]));
     assert!(e.contains("a second <joint name=\"j\">"), "{e}");
     let e = err("<notarobot/>");
     assert!(e.contains("<robot>"), "{e}");
-    let e = err(&chain(&[("j", "revolute", "base", "b")]).replace("axis xyz=\"0 0 1\"", "axis xyz=\"0 0 0\""));
+    let e = err(&chain(&[("j", "revolute", "base", "b")])
+        .replace("axis xyz=\"0 0 1\"", "axis xyz=\"0 0 0\""));
     assert!(e.contains("axis"), "{e}");
 }
 
 #[test]
 fn locked_joints_become_fixed_at_their_position() {
-    let text = chain(&[("j1", "revolute", "base", "b"), ("j2", "revolute", "b", "c")]);
+    let text = chain(&[
+        ("j1", "revolute", "base", "b"),
+        ("j2", "revolute", "b", "c"),
+    ]);
     let doc = UrdfDoc::parse(&text, Path::new("t.urdf")).unwrap();
     let mut opts = BuildOptions::default();
     opts.locked.insert("j1".into(), 0.5);
@@ -133,13 +163,19 @@ fn locked_joints_become_fixed_at_their_position() {
     assert_eq!(r.joints[0].name, "j2");
     opts.locked.insert("zz".into(), 0.0);
     let e = build_robot(&doc, &opts).unwrap_err().to_string();
-    assert!(e.contains("locked") && e.contains("\"zz\"") && e.contains("j1, j2"), "{e}");
+    assert!(
+        e.contains("locked") && e.contains("\"zz\"") && e.contains("j1, j2"),
+        "{e}"
+    );
 }
 
 #[test]
 fn arbitrary_bytes_never_panic() {
     // A cheap fuzz: truncations and byte flips of a valid file all return (Ok or Err).
-    let text = chain(&[("j1", "revolute", "base", "b"), ("j2", "prismatic", "b", "c")]);
+    let text = chain(&[
+        ("j1", "revolute", "base", "b"),
+        ("j2", "prismatic", "b", "c"),
+    ]);
     let bytes = text.as_bytes();
     for cut in (0..bytes.len()).step_by(7) {
         let _ = parse(&String::from_utf8_lossy(&bytes[..cut]));
@@ -148,7 +184,9 @@ fn arbitrary_bytes_never_panic() {
     for _ in 0..300 {
         let mut b = bytes.to_vec();
         for _ in 0..3 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let i = (state >> 33) as usize % b.len();
             b[i] = (state >> 16) as u8;
         }

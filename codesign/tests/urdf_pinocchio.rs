@@ -66,7 +66,9 @@ fn reference(robot: &str) -> Reference {
 }
 
 fn mat(rows: &[Vec<f64>]) -> DMatrix<f64> {
-    DMatrix::from_fn(rows.len(), rows.first().map_or(0, Vec::len), |i, j| rows[i][j])
+    DMatrix::from_fn(rows.len(), rows.first().map_or(0, Vec::len), |i, j| {
+        rows[i][j]
+    })
 }
 
 fn vec_mat(v: &[f64]) -> DMatrix<f64> {
@@ -94,8 +96,14 @@ fn check_robot(robot: &str) -> BTreeMap<&'static str, f64> {
     let model = &robot_model.model;
     let n = model.nv();
     for (i, j) in model.joints().iter().enumerate() {
-        assert!((j.friction.damping - r.damping[i]).abs() < 1e-15, "{robot}: damping");
-        assert!((j.friction.coulomb - r.friction[i]).abs() < 1e-15, "{robot}: friction");
+        assert!(
+            (j.friction.damping - r.damping[i]).abs() < 1e-15,
+            "{robot}: damping"
+        );
+        assert!(
+            (j.friction.coulomb - r.friction[i]).abs() < 1e-15,
+            "{robot}: friction"
+        );
     }
     let mut worst: BTreeMap<&'static str, f64> = BTreeMap::new();
     let mut note = |what: &'static str, e: f64| {
@@ -115,14 +123,22 @@ fn check_robot(robot: &str) -> BTreeMap<&'static str, f64> {
         aba(model, &mut ws, &s.q, &s.v, &s.tau, &mut out);
         note("aba", rel(&vec_mat(&out), &vec_mat(&s.aba)));
         let d = aba_derivatives(model, &s.q, &s.v, &s.tau).expect("derivatives");
-        note("qdd (friction)", rel(&vec_mat(d.qdd.as_slice()), &vec_mat(&s.qdd)));
+        note(
+            "qdd (friction)",
+            rel(&vec_mat(d.qdd.as_slice()), &vec_mat(&s.qdd)),
+        );
         note("ddq_dq", rel(&d.ddq_dq, &mat(&s.ddq_dq)));
         note("ddq_dv", rel(&d.ddq_dv, &mat(&s.ddq_dv)));
         note("Minv", rel(&d.minv, &mat(&s.minv)));
     }
     for op in &r.operating_points {
         let settings = UrdfPlantSettings {
-            operating_point: r.joints.iter().cloned().zip(op.q0.iter().copied()).collect(),
+            operating_point: r
+                .joints
+                .iter()
+                .cloned()
+                .zip(op.q0.iter().copied())
+                .collect(),
             coulomb_smoothing: r.coulomb_smoothing,
             ..UrdfPlantSettings::default()
         };
@@ -135,7 +151,10 @@ fn check_robot(robot: &str) -> BTreeMap<&'static str, f64> {
     }
     println!("{robot} (nv = {n}): {worst:?}");
     for (what, e) in &worst {
-        assert!(*e < TOL, "{robot}: {what} differs from Pinocchio by {e:e} (relative)");
+        assert!(
+            *e < TOL,
+            "{robot}: {what} differs from Pinocchio by {e:e} (relative)"
+        );
     }
     worst
 }

@@ -43,7 +43,9 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn robot_file(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems/robots").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../problems/robots")
+        .join(rel)
 }
 
 fn ur5_file() -> PathBuf {
@@ -91,7 +93,9 @@ fn simulate(
     let mut out = vec![0.0; grid.len() * n];
     let settings = Dopri5Settings::default().with_tolerances(rtol, rtol * 1e-3);
     let mut ode = Dopri5::new(n, settings).unwrap();
-    let res = ode.integrate(&sys, 0.0, x0, &grid, &mut out, &NoEvents, &[]).unwrap();
+    let res = ode
+        .integrate(&sys, 0.0, x0, &grid, &mut out, &NoEvents, &[])
+        .unwrap();
     assert_eq!(res.status, OdeStatus::Completed);
     out
 }
@@ -128,14 +132,22 @@ fn states_inputs_and_dofs_are_named_after_joints() {
     assert_eq!(p.state_names()[2], "elbow_joint");
     assert_eq!(p.state_names()[8], "elbow_joint_dot");
     let d = &p.dofs()[p.dof_index("elbow_joint").unwrap()];
-    assert_eq!((d.position, d.velocity, d.angular, d.accepts_force), (2, 8, true, true));
+    assert_eq!(
+        (d.position, d.velocity, d.angular, d.accepts_force),
+        (2, 8, true, true)
+    );
 }
 
 #[test]
 fn unknown_joint_in_operating_point_names_file_key_and_joint() {
     let e = UrdfPlant::load(&ur5_file(), settings(&[("elbow", 1.0)])).unwrap_err();
     match &e {
-        UrdfError::UnknownJoint { file, key, joint, known } => {
+        UrdfError::UnknownJoint {
+            file,
+            key,
+            joint,
+            known,
+        } => {
             assert_eq!(file, &ur5_file());
             assert_eq!((key.as_str(), joint.as_str()), ("operating_point", "elbow"));
             assert!(known.contains("elbow_joint"));
@@ -143,7 +155,11 @@ fn unknown_joint_in_operating_point_names_file_key_and_joint() {
         other => panic!("{other:?}"),
     }
     let msg = e.to_string();
-    assert!(msg.contains("ur5_robot.urdf") && msg.contains("operating_point") && msg.contains("\"elbow\""));
+    assert!(
+        msg.contains("ur5_robot.urdf")
+            && msg.contains("operating_point")
+            && msg.contains("\"elbow\"")
+    );
     let e = UrdfPlant::load(
         &ur5_file(),
         UrdfPlantSettings {
@@ -174,7 +190,10 @@ fn unsupported_joint_type_names_file_line_and_joint() {
                 kind: kind.into(),
             }
         );
-        assert!(e.to_string().starts_with("robots/ur5.urdf:108: <joint name=\"elbow_joint\">"));
+        assert!(
+            e.to_string()
+                .starts_with("robots/ur5.urdf:108: <joint name=\"elbow_joint\">")
+        );
     }
 }
 
@@ -185,10 +204,23 @@ fn malformed_files_are_errors_naming_the_file() {
     assert!(matches!(e, UrdfError::Xml { .. }));
     assert!(e.to_string().starts_with("half.urdf: malformed XML"), "{e}");
     let bad = text.replacen("<mass value=\"3.7\"/>", "<mass value=\"heavy\"/>", 1);
-    let e = UrdfDoc::parse(&bad, Path::new("m.urdf")).unwrap_err().to_string();
-    assert!(e.contains("m.urdf:") && e.contains("<link name=\"shoulder_link\"> <inertial> <mass>"), "{e}");
-    let e = UrdfPlant::load(Path::new("/no/such/robot.urdf"), UrdfPlantSettings::default()).unwrap_err();
-    assert!(e.to_string().starts_with("/no/such/robot.urdf: cannot read"), "{e}");
+    let e = UrdfDoc::parse(&bad, Path::new("m.urdf"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("m.urdf:") && e.contains("<link name=\"shoulder_link\"> <inertial> <mass>"),
+        "{e}"
+    );
+    let e = UrdfPlant::load(
+        Path::new("/no/such/robot.urdf"),
+        UrdfPlantSettings::default(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("/no/such/robot.urdf: cannot read"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -206,7 +238,9 @@ fn frictionless_free_motion_conserves_energy() {
         let e0 = plant.energy(&x0);
         let p = Plant::Urdf(plant);
         let out = simulate(&p, |_, u| u.fill(0.0), &x0, 3.0, 0.01, 1e-10);
-        let Plant::Urdf(plant) = &p else { unreachable!() };
+        let Plant::Urdf(plant) = &p else {
+            unreachable!()
+        };
         let scale = out
             .chunks(2 * n)
             .map(|x| plant.energy(&[&x[..n], &vec![0.0; n][..]].concat()) - e0)
@@ -216,7 +250,10 @@ fn frictionless_free_motion_conserves_energy() {
             .chunks(2 * n)
             .map(|x| (plant.energy(x) - e0).abs())
             .fold(0.0, f64::max);
-        assert!(drift < 1e-6 * scale, "nv = {n}: energy drift {drift:e} vs exchange {scale:e}");
+        assert!(
+            drift < 1e-6 * scale,
+            "nv = {n}: energy drift {drift:e} vs exchange {scale:e}"
+        );
     }
 }
 
@@ -233,29 +270,50 @@ fn damping_dissipates_energy() {
 
 #[test]
 fn gravity_feedforward_and_lqr_hold_the_ur5_at_a_pose() {
-    let op = [("shoulder_lift_joint", -1.2), ("elbow_joint", 1.4), ("wrist_1_joint", -0.6)];
+    let op = [
+        ("shoulder_lift_joint", -1.2),
+        ("elbow_joint", 1.4),
+        ("wrist_1_joint", -0.6),
+    ];
     let p = Plant::Urdf(UrdfPlant::load(&ur5_file(), settings(&op)).unwrap());
     let (x0, u0) = (p.default_equilibrium(), p.default_feedforward());
-    assert!(u0[1].abs() > 10.0, "the shoulder carries the arm: {}", u0[1]);
+    assert!(
+        u0[1].abs() > 10.0,
+        "the shoulder carries the arm: {}",
+        u0[1]
+    );
     // At (x0, u0) the plant is at rest.
     let mut dx = vec![1.0; 12];
     p.rhs(&x0, &u0, &[0.0; 6], &mut dx);
     assert!(dx.iter().all(|d| d.abs() < 1e-10), "{dx:?}");
     let lin = p.linearise(&x0, &u0);
     let spec = LqrSpec {
-        q: DMatrix::from_diagonal(&nalgebra::DVector::from_fn(12, |i, _| if i < 6 { 1e4 } else { 1.0 })),
+        q: DMatrix::from_diagonal(&nalgebra::DVector::from_fn(12, |i, _| {
+            if i < 6 { 1e4 } else { 1.0 }
+        })),
         r: DMatrix::identity(6, 6) * 0.01,
         discrete_period: None,
     };
     let design = design_lqr(&lin.a, &lin.b, &spec).unwrap();
     let hold = |u_ref: Vec<f64>| {
-        let c = Controller::new(design.k.clone(), x0.clone(), u_ref, None, None, ControllerOrigin::Given).unwrap();
+        let c = Controller::new(
+            design.k.clone(),
+            x0.clone(),
+            u_ref,
+            None,
+            None,
+            ControllerOrigin::Given,
+        )
+        .unwrap();
         let mut start = x0.clone();
         start[2] += 0.1;
         start[6] = 0.5;
         let out = simulate(&p, |x, u| c.control(x, u), &start, 5.0, 0.001, 1e-8);
         let last = &out[out.len() - 12..];
-        last.iter().zip(&x0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+        last.iter()
+            .zip(&x0)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     };
     let with_ff = hold(u0.clone());
     let without_ff = hold(vec![0.0; 6]);
@@ -280,7 +338,10 @@ fn operating_point_of_an_unactuated_joint_must_be_an_equilibrium() {
     assert_eq!((p.nu(), p.u0().len()), (1, 1));
     assert!(p.gravity_at_operating_point()[0].abs() < 1e-4);
     let e = acrobot(&[("joint1", 0.3)]).unwrap_err().to_string();
-    assert!(e.contains("not an equilibrium") && e.contains("\"joint1\""), "{e}");
+    assert!(
+        e.contains("not an equilibrium") && e.contains("\"joint1\""),
+        "{e}"
+    );
     let lin = Plant::Urdf(p).linearise(&[0.0; 4], &[0.0]);
     assert_eq!(lin.b.shape(), (4, 1));
     // Upright is unstable: A has an eigenvalue with positive real part.
@@ -299,7 +360,10 @@ fn limits_are_opt_in_and_checked() {
         ..UrdfPlantSettings::default()
     };
     let p = UrdfPlant::load(&ur5_file(), on.clone()).unwrap();
-    assert_eq!(p.input_saturation().unwrap(), Some(vec![150.0, 150.0, 150.0, 28.0, 28.0, 28.0]));
+    assert_eq!(
+        p.input_saturation().unwrap(),
+        Some(vec![150.0, 150.0, 150.0, 28.0, 28.0, 28.0])
+    );
     let lim = p.state_limits();
     assert_eq!(lim.len(), 6);
     assert_eq!((lim[2].name.as_str(), lim[2].state), ("elbow_joint", 2));
@@ -308,8 +372,13 @@ fn limits_are_opt_in_and_checked() {
         operating_point: BTreeMap::from([("elbow_joint".into(), 4.0)]),
         ..on.clone()
     };
-    let e = UrdfPlant::load(&ur5_file(), outside).unwrap_err().to_string();
-    assert!(e.contains("operating_point.elbow_joint") && e.contains("outside"), "{e}");
+    let e = UrdfPlant::load(&ur5_file(), outside)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("operating_point.elbow_joint") && e.contains("outside"),
+        "{e}"
+    );
     // The double pendulum writes effort = 0 and lower = upper = 0: no usable limits.
     let dp = UrdfPlant::load(&pendulum_file(), on).unwrap();
     assert!(dp.state_limits().is_empty());
@@ -335,7 +404,10 @@ fn locked_joints_leave_the_state() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("operating_point.wrist_3_joint") && e.contains("locked"), "{e}");
+    assert!(
+        e.contains("operating_point.wrist_3_joint") && e.contains("locked"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -370,7 +442,9 @@ fn coulomb_friction_is_left_out_of_the_linearisation_unless_asked() {
 #[test]
 fn rhs_does_not_allocate_after_the_first_call() {
     let p = Plant::Urdf(UrdfPlant::load(&ur5_file(), UrdfPlantSettings::default()).unwrap());
-    let x = [0.1, -0.7, 1.2, 0.3, -0.4, 0.9, 0.5, -0.2, 0.1, 0.3, 0.0, -0.6];
+    let x = [
+        0.1, -0.7, 1.2, 0.3, -0.4, 0.9, 0.5, -0.2, 0.1, 0.3, 0.0, -0.6,
+    ];
     let u = [1.0, 20.0, 5.0, 0.5, 0.1, 0.0];
     let tau = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
     let mut dx = [0.0; 12];

@@ -20,13 +20,27 @@ fn bench(c: &mut Criterion) {
     let mut out = [0.0; 6];
     c.bench_function("rbd/aba_ur5", |b| {
         b.iter(|| {
-            aba(&model, &mut ws, black_box(&q), black_box(&v), black_box(&tau), &mut out);
+            aba(
+                &model,
+                &mut ws,
+                black_box(&q),
+                black_box(&v),
+                black_box(&tau),
+                &mut out,
+            );
             black_box(out[0])
         })
     });
     c.bench_function("rbd/rnea_ur5", |b| {
         b.iter(|| {
-            rnea(&model, &mut ws, black_box(&q), black_box(&v), black_box(&tau), &mut out);
+            rnea(
+                &model,
+                &mut ws,
+                black_box(&q),
+                black_box(&v),
+                black_box(&tau),
+                &mut out,
+            );
             black_box(out[0])
         })
     });
@@ -38,7 +52,10 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("rbd/aba_derivatives_ur5", |b| {
-        b.iter(|| aba_derivatives(&model, black_box(&q), black_box(&v), black_box(&tau)).map(|d| d.ddq_dq[(0, 0)]))
+        b.iter(|| {
+            aba_derivatives(&model, black_box(&q), black_box(&v), black_box(&tau))
+                .map(|d| d.ddq_dq[(0, 0)])
+        })
     });
 }
 

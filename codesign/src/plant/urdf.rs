@@ -102,7 +102,10 @@ impl UrdfPlantSettings {
                 format!("{} must be finite and > 0", self.coulomb_smoothing),
             ));
         }
-        for (key, map) in [("operating_point", &self.operating_point), ("locked", &self.locked)] {
+        for (key, map) in [
+            ("operating_point", &self.operating_point),
+            ("locked", &self.locked),
+        ] {
             for (j, v) in map {
                 if !v.is_finite() {
                     return Err(bad(format!("{key}.{j}"), format!("{v} is not finite")));
@@ -139,10 +142,11 @@ pub struct UrdfStateLimit {
 /// A URDF robot as a plant.
 #[derive(Debug, Clone)]
 pub struct UrdfPlant {
-    robot: UrdfRobot,
+    // Boxed: keeps `Plant` small (the hot path reads `robot.model` through one pointer).
+    robot: Box<UrdfRobot>,
     /// The model the linearisation differentiates (Coulomb friction removed unless kept).
-    lin_model: Option<Model>,
-    settings: UrdfPlantSettings,
+    lin_model: Option<Box<Model>>,
+    settings: Box<UrdfPlantSettings>,
     actuated: Vec<usize>,
     inputs: Vec<String>,
     q0: Vec<f64>,
@@ -233,14 +237,17 @@ impl UrdfPlant {
             }
         })?;
         let u0 = actuated.iter().map(|&i| g0[i]).collect();
-        let inputs = actuated.iter().map(|&i| robot.joints[i].name.clone()).collect();
+        let inputs = actuated
+            .iter()
+            .map(|&i| robot.joints[i].name.clone())
+            .collect();
         let (states, dofs) = names(&robot);
         let lin_model = (robot.model.has_coulomb() && !settings.coulomb_in_linearisation)
-            .then(|| robot.model.without_coulomb());
+            .then(|| Box::new(robot.model.without_coulomb()));
         Ok(UrdfPlant {
-            robot,
+            robot: Box::new(robot),
             lin_model,
-            settings,
+            settings: Box::new(settings),
             actuated,
             inputs,
             q0,
@@ -319,7 +326,8 @@ impl UrdfPlant {
             .iter()
             .map(|&i| {
                 let j = &self.robot.joints[i];
-                j.effort_limit().ok_or_else(|| self.limit_error(j, "effort_limits", "effort > 0"))
+                j.effort_limit()
+                    .ok_or_else(|| self.limit_error(j, "effort_limits", "effort > 0"))
             })
             .collect::<Result<Vec<_>, _>>()
             .map(Some)
@@ -391,7 +399,7 @@ impl UrdfPlant {
         for (&i, &ui) in self.actuated.iter().zip(u_eq) {
             tau[i] += ui;
         }
-        let model = self.lin_model.as_ref().unwrap_or(&self.robot.model);
+        let model = self.lin_model.as_deref().unwrap_or(&self.robot.model);
         let d = aba_derivatives(model, q, v, &tau)?;
         let mut a = DMatrix::zeros(2 * n, 2 * n);
         let mut b = DMatrix::zeros(2 * n, m);
@@ -415,7 +423,8 @@ impl UrdfPlant {
         let n = self.robot.joints.len();
         let mut ws = Workspace::new(n);
         let (q, v) = x.split_at(n);
-        kinetic_energy(&self.robot.model, &mut ws, q, v) + potential_energy(&self.robot.model, &mut ws, q)
+        kinetic_energy(&self.robot.model, &mut ws, q, v)
+            + potential_energy(&self.robot.model, &mut ws, q)
     }
 }
 

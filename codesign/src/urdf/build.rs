@@ -14,8 +14,8 @@ use solvers::rbd::{
     Frame, Joint, JointFriction, JointKind, Model, ModelBuilder, RigidInertia, Se3, spatial,
 };
 
-use super::parse::{InertialSpec, JointSpec, JointType, OriginSpec, UrdfDoc};
 use super::UrdfError;
+use super::parse::{InertialSpec, JointSpec, JointType, OriginSpec, UrdfDoc};
 
 /// Options that change the model a URDF builds into.
 #[derive(Debug, Clone, PartialEq)]
@@ -258,13 +258,16 @@ impl<'a> Tree<'a> {
                 });
             }
             let lookup = |role: &'static str, link: &str| {
-                link_index.get(link).copied().ok_or_else(|| UrdfError::UnknownLink {
-                    file: file(),
-                    line: j.line,
-                    joint: j.name.clone(),
-                    role,
-                    link: link.to_string(),
-                })
+                link_index
+                    .get(link)
+                    .copied()
+                    .ok_or_else(|| UrdfError::UnknownLink {
+                        file: file(),
+                        line: j.line,
+                        joint: j.name.clone(),
+                        role,
+                        link: link.to_string(),
+                    })
             };
             let p = lookup("parent", &j.parent)?;
             let c = lookup("child", &j.child)?;
@@ -283,7 +286,9 @@ impl<'a> Tree<'a> {
         for c in &mut children {
             c.sort_by(|&a, &b| doc.joints[a].name.cmp(&doc.joints[b].name));
         }
-        let roots: Vec<usize> = (0..doc.links.len()).filter(|&l| parent_of[l].is_none()).collect();
+        let roots: Vec<usize> = (0..doc.links.len())
+            .filter(|&l| parent_of[l].is_none())
+            .collect();
         match roots.as_slice() {
             [root] => Ok(Tree {
                 link_index,
@@ -292,7 +297,11 @@ impl<'a> Tree<'a> {
             }),
             [] => Err(UrdfError::Cycle {
                 file: file(),
-                joint: doc.joints.first().map(|j| j.name.clone()).unwrap_or_default(),
+                joint: doc
+                    .joints
+                    .first()
+                    .map(|j| j.name.clone())
+                    .unwrap_or_default(),
             }),
             many => Err(UrdfError::MultipleRoots {
                 file: file(),
@@ -324,7 +333,11 @@ fn joint_of(spec: &JointSpec, placement: Se3<f64>) -> Joint {
     Joint {
         name: spec.name.clone(),
         kind: joint_kind(spec.kind),
-        axis: if norm > 0.0 { axis / norm } else { Vector3::x() },
+        axis: if norm > 0.0 {
+            axis / norm
+        } else {
+            Vector3::x()
+        },
         placement,
         parent: None,
         friction: JointFriction::default(),

@@ -17,7 +17,6 @@
 pub mod build;
 pub mod parse;
 
-
 use std::path::{Path, PathBuf};
 
 pub use build::{BuildOptions, UrdfJoint, UrdfRobot, build_robot};

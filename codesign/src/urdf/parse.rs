@@ -270,7 +270,10 @@ impl Cx<'_, '_> {
                 }
                 let mut inertia = [0.0; 6];
                 if let Some(i) = self.child(inr, "inertia") {
-                    for (k, attr) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].iter().enumerate() {
+                    for (k, attr) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]
+                        .iter()
+                        .enumerate()
+                    {
                         inertia[k] = self.number(i, attr)?.unwrap_or(0.0);
                     }
                 }

@@ -15,7 +15,12 @@ pub fn aba(
     qdd: &mut [f64],
 ) {
     let n = model.nv();
-    for (what, len) in [("q", q.len()), ("v", v.len()), ("tau", tau.len()), ("qdd", qdd.len())] {
+    for (what, len) in [
+        ("q", q.len()),
+        ("v", v.len()),
+        ("tau", tau.len()),
+        ("qdd", qdd.len()),
+    ] {
         check_len(what, n, len);
     }
     ws.ensure(n);

@@ -99,7 +99,9 @@ pub enum RbdError {
     },
     /// The mass matrix is not positive definite (a body without mass or inertia about its
     /// joint's axis).
-    #[error("the mass matrix is not positive definite (a body without mass or inertia about its joint axis?)")]
+    #[error(
+        "the mass matrix is not positive definite (a body without mass or inertia about its joint axis?)"
+    )]
     MassMatrixNotPositiveDefinite,
     /// A slice has the wrong length.
     #[error("{what}: expected {expected} entries, got {got}")]

@@ -266,7 +266,11 @@ impl ModelBuilder {
         {
             return Err(RbdError::InvalidParent { joint: name });
         }
-        let finite = placement.rot.iter().chain(placement.trans.iter()).chain(axis.iter());
+        let finite = placement
+            .rot
+            .iter()
+            .chain(placement.trans.iter())
+            .chain(axis.iter());
         if !finite.copied().all(f64::is_finite) {
             return Err(RbdError::NonFinite {
                 what: format!("joint {name}: placement or axis"),
@@ -276,7 +280,10 @@ impl ModelBuilder {
         if norm < 1e-12 {
             return Err(RbdError::ZeroAxis { joint: name });
         }
-        for (what, v) in [("damping", friction.damping), ("friction", friction.coulomb)] {
+        for (what, v) in [
+            ("damping", friction.damping),
+            ("friction", friction.coulomb),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(RbdError::InvalidParameter {
                     what: format!("joint {name}: {what}"),

@@ -10,7 +10,10 @@ use super::{Force, Model, Motion, Real, RigidInertia, Workspace};
 /// Checks slice lengths against the model (programmer errors: panics).
 #[inline]
 pub(crate) fn check_len(what: &str, n: usize, got: usize) {
-    assert_eq!(got, n, "rbd: {what} has length {got}, the model has {n} DoFs");
+    assert_eq!(
+        got, n,
+        "rbd: {what} has length {got}, the model has {n} DoFs"
+    );
 }
 
 /// The base's spatial acceleration: `-g` (so gravity needs no separate term).
@@ -30,7 +33,12 @@ pub fn rnea<T: Real>(
     tau: &mut [T],
 ) {
     let n = model.nv();
-    for (what, len) in [("q", q.len()), ("v", v.len()), ("a", a.len()), ("tau", tau.len())] {
+    for (what, len) in [
+        ("q", q.len()),
+        ("v", v.len()),
+        ("a", a.len()),
+        ("tau", tau.len()),
+    ] {
         check_len(what, n, len);
     }
     ws.ensure(n);

@@ -53,7 +53,11 @@ fn random_tree(n: usize, seed: u64, friction: bool) -> Model {
 
 fn random_state(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut r = |s: f64| (0..n).map(|_| s * (2.0 * rng.random::<f64>() - 1.0)).collect();
+    let mut r = |s: f64| {
+        (0..n)
+            .map(|_| s * (2.0 * rng.random::<f64>() - 1.0))
+            .collect()
+    };
     (r(2.0), r(1.5), r(3.0))
 }
 
@@ -129,18 +133,35 @@ fn derivatives_match_central_differences() {
         let (mut qp, mut qm) = (q.clone(), q.clone());
         qp[j] += h;
         qm[j] -= h;
-        num_q.set_column(j, &((fd(&qp, &v, &tau, &mut ws) - fd(&qm, &v, &tau, &mut ws)) / (2.0 * h)));
+        num_q.set_column(
+            j,
+            &((fd(&qp, &v, &tau, &mut ws) - fd(&qm, &v, &tau, &mut ws)) / (2.0 * h)),
+        );
         let (mut vp, mut vm) = (v.clone(), v.clone());
         vp[j] += h;
         vm[j] -= h;
-        num_v.set_column(j, &((fd(&q, &vp, &tau, &mut ws) - fd(&q, &vm, &tau, &mut ws)) / (2.0 * h)));
+        num_v.set_column(
+            j,
+            &((fd(&q, &vp, &tau, &mut ws) - fd(&q, &vm, &tau, &mut ws)) / (2.0 * h)),
+        );
         let (mut tp, mut tm) = (tau.clone(), tau.clone());
         tp[j] += h;
         tm[j] -= h;
-        num_t.set_column(j, &((fd(&q, &v, &tp, &mut ws) - fd(&q, &v, &tm, &mut ws)) / (2.0 * h)));
+        num_t.set_column(
+            j,
+            &((fd(&q, &v, &tp, &mut ws) - fd(&q, &v, &tm, &mut ws)) / (2.0 * h)),
+        );
     }
-    assert!(rel(&d.ddq_dq, &num_q) < 1e-7, "dq {}", rel(&d.ddq_dq, &num_q));
-    assert!(rel(&d.ddq_dv, &num_v) < 1e-7, "dv {}", rel(&d.ddq_dv, &num_v));
+    assert!(
+        rel(&d.ddq_dq, &num_q) < 1e-7,
+        "dq {}",
+        rel(&d.ddq_dq, &num_q)
+    );
+    assert!(
+        rel(&d.ddq_dv, &num_v) < 1e-7,
+        "dv {}",
+        rel(&d.ddq_dv, &num_v)
+    );
     assert!(rel(&d.minv, &num_t) < 1e-7, "dtau {}", rel(&d.minv, &num_t));
     assert!(rel(&(&d.minv * &d.mass_matrix), &DMatrix::identity(n, n)) < 1e-12);
 }
@@ -161,7 +182,14 @@ fn damping_enters_the_velocity_jacobian_as_minus_minv_d() {
         for (i, j) in joints.iter().enumerate() {
             let parent = j.parent.map_or(Frame::base(), |p| frames[p]);
             let f = b
-                .add_joint(&parent, j.name.clone(), j.kind, j.placement, j.axis, JointFriction::default())
+                .add_joint(
+                    &parent,
+                    j.name.clone(),
+                    j.kind,
+                    j.placement,
+                    j.axis,
+                    JointFriction::default(),
+                )
                 .unwrap();
             b.add_inertia(&f, &m.inertias()[i]).unwrap();
             frames.push(f);
@@ -198,7 +226,10 @@ fn power_balance_along_the_flow() {
     };
     let de = (energy(h, &mut ws) - energy(-h, &mut ws)) / (2.0 * h);
     let power: f64 = v.iter().zip(&tau).map(|(a, b)| a * b).sum();
-    assert!((de - power).abs() < 1e-6 * power.abs().max(1.0), "{de} vs {power}");
+    assert!(
+        (de - power).abs() < 1e-6 * power.abs().max(1.0),
+        "{de} vs {power}"
+    );
     let mut m = DMatrix::zeros(n, n);
     crba(&model, &mut ws, &q, &mut m);
     let vv = DVector::from_vec(v.clone());
@@ -217,7 +248,14 @@ fn fixed_joints_merge_into_the_parent() {
     let build = |merged: bool| {
         let mut b = ModelBuilder::new();
         let f = b
-            .add_joint(&Frame::base(), "a", JointKind::Revolute, joint, Vector3::y(), JointFriction::default())
+            .add_joint(
+                &Frame::base(),
+                "a",
+                JointKind::Revolute,
+                joint,
+                Vector3::y(),
+                JointFriction::default(),
+            )
             .unwrap();
         b.add_inertia(&f, &i1).unwrap();
         if merged {
@@ -227,7 +265,14 @@ fn fixed_joints_merge_into_the_parent() {
         }
         let tip = f.fixed(&off);
         let g = b
-            .add_joint(&tip, "b", JointKind::Prismatic, Se3::identity(), Vector3::x(), JointFriction::default())
+            .add_joint(
+                &tip,
+                "b",
+                JointKind::Prismatic,
+                Se3::identity(),
+                Vector3::x(),
+                JointFriction::default(),
+            )
             .unwrap();
         b.add_inertia(&g, &i1).unwrap();
         b.build().unwrap()
@@ -245,7 +290,14 @@ fn fixed_joints_merge_into_the_parent() {
 fn builder_rejects_bad_input() {
     let mut b = ModelBuilder::new();
     let e = b
-        .add_joint(&Frame::base(), "z", JointKind::Revolute, Se3::identity(), Vector3::zeros(), JointFriction::default())
+        .add_joint(
+            &Frame::base(),
+            "z",
+            JointKind::Revolute,
+            Se3::identity(),
+            Vector3::zeros(),
+            JointFriction::default(),
+        )
         .unwrap_err();
     assert_eq!(e, RbdError::ZeroAxis { joint: "z".into() });
     let e = b
@@ -255,7 +307,10 @@ fn builder_rejects_bad_input() {
             JointKind::Revolute,
             Se3::identity(),
             Vector3::z(),
-            JointFriction { damping: -1.0, coulomb: 0.0 },
+            JointFriction {
+                damping: -1.0,
+                coulomb: 0.0,
+            },
         )
         .unwrap_err();
     assert!(matches!(e, RbdError::InvalidParameter { .. }));
@@ -263,7 +318,14 @@ fn builder_rejects_bad_input() {
     assert!(b.add_inertia(&Frame::base(), &bad).is_err());
     // A massless body makes M singular: an error, not a NaN.
     let f = b
-        .add_joint(&Frame::base(), "m", JointKind::Revolute, Se3::identity(), Vector3::z(), JointFriction::default())
+        .add_joint(
+            &Frame::base(),
+            "m",
+            JointKind::Revolute,
+            Se3::identity(),
+            Vector3::z(),
+            JointFriction::default(),
+        )
         .unwrap();
     let _ = f;
     let model = b.build().unwrap();
@@ -285,10 +347,19 @@ fn one_workspace_serves_models_of_any_size() {
     let mut qdd = vec![0.0; 10];
     aba(&big, &mut ws, &[0.1; 10], &[0.0; 10], &[0.0; 10], &mut qdd);
     let cap = ws.capacity();
-    aba(&small, &mut ws, &[0.1; 2], &[0.0; 2], &[0.0; 2], &mut qdd[..2]);
+    aba(
+        &small,
+        &mut ws,
+        &[0.1; 2],
+        &[0.0; 2],
+        &[0.0; 2],
+        &mut qdd[..2],
+    );
     assert_eq!(ws.capacity(), cap);
     let mut fresh = Workspace::new(2);
     let mut qdd2 = vec![0.0; 2];
-    aba(&small, &mut fresh, &[0.1; 2], &[0.0; 2], &[0.0; 2], &mut qdd2);
+    aba(
+        &small, &mut fresh, &[0.1; 2], &[0.0; 2], &[0.0; 2], &mut qdd2,
+    );
     assert!((qdd[0] - qdd2[0]).abs() < 1e-15 && (qdd[1] - qdd2[1]).abs() < 1e-15);
 }
