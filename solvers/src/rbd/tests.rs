@@ -115,10 +115,29 @@ fn aba_inverts_rnea() {
 #[test]
 fn derivatives_match_central_differences() {
     let n = 7;
-    let model = random_tree(n, 7, true);
+    let model = random_tree(n, 9, true);
+    // Exercise the articulated-inertia transfer through a revolute parent (prismatic parents
+    // never read the angular block of what their children pass up).
+    let joints = model.joints();
+    assert!(joints.iter().any(|j| {
+        j.kind == JointKind::Revolute
+            && j.parent
+                .is_some_and(|p| joints[p].kind == JointKind::Revolute)
+    }));
     let (q, v, tau) = random_state(n, 30);
     let d = aba_derivatives(&model, &q, &v, &tau).unwrap();
     let mut ws = Workspace::new(n);
+    // qdd solves M qdd + b = tau + passive.
+    let mut passive = vec![0.0; n];
+    model.passive_torque(&v, &mut passive);
+    let mut back = vec![0.0; n];
+    rnea(&model, &mut ws, &q, &v, d.qdd.as_slice(), &mut back);
+    for i in 0..n {
+        assert!(
+            (back[i] - tau[i] - passive[i]).abs() < 1e-10,
+            "rnea(aba) at {i}"
+        );
+    }
     let fd = |q: &[f64], v: &[f64], t: &[f64], ws: &mut Workspace| {
         let mut out = vec![0.0; n];
         forward_dynamics(&model, ws, q, v, t, &mut out);
@@ -170,16 +189,11 @@ fn derivatives_match_central_differences() {
 fn damping_enters_the_velocity_jacobian_as_minus_minv_d() {
     let n = 5;
     let model = random_tree(n, 8, true).without_coulomb();
+    // The same tree with the damping removed.
     let bare = {
-        let mut b = ModelBuilder::new();
-        let _ = &mut b;
-        let mut m = model.clone();
-        m = m.without_coulomb();
-        // Same model with damping removed.
-        let joints: Vec<_> = m.joints().to_vec();
-        let mut b = ModelBuilder::new().with_gravity(m.gravity());
+        let mut b = ModelBuilder::new().with_gravity(model.gravity());
         let mut frames: Vec<Frame> = vec![];
-        for (i, j) in joints.iter().enumerate() {
+        for (i, j) in model.joints().iter().enumerate() {
             let parent = j.parent.map_or(Frame::base(), |p| frames[p]);
             let f = b
                 .add_joint(
@@ -191,7 +205,7 @@ fn damping_enters_the_velocity_jacobian_as_minus_minv_d() {
                     JointFriction::default(),
                 )
                 .unwrap();
-            b.add_inertia(&f, &m.inertias()[i]).unwrap();
+            b.add_inertia(&f, &model.inertias()[i]).unwrap();
             frames.push(f);
         }
         b.build().unwrap()
