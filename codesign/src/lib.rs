@@ -29,3 +29,4 @@ pub mod problem;
 pub mod report;
 pub mod sim;
 pub mod study;
+pub mod urdf;
