@@ -1,16 +1,22 @@
-//! `codesign fit DATA.csv`: classify one DoF's recorded or simulated trajectory (steps 1-2).
+//! `codesign fit DATA...`: classify one DoF's recorded or simulated trajectory (steps 1-2).
 //!
-//! Reads a CSV with a header row, takes the time, position and (optionally) velocity columns,
-//! estimates the velocity with a Savitzky-Golay derivative when there is no velocity column,
-//! fits the six template families and prints a table like the paper's Table 4 or, with
-//! `--json`, a JSON object with sorted keys.
+//! Reads each recording through [`crate::data::read`] (delimited text, MATLAB v5, ROS 2 bag
+//! folder or `.mcap`), selects the time, position and (optionally) velocity channels, prepares
+//! them ([`crate::data::prepare`]: degrees, unwrap, equilibrium, `--to`, repeated samples),
+//! estimates the velocity with a Savitzky-Golay derivative when there is none, fits the six
+//! template families and prints a table like the paper's Table 4 or, with `--json`, a JSON
+//! object with sorted keys. With several files each is fitted; `--average` adds the
+//! trial-averaged portrait ([`crate::data::average_trials`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use serde_json::json;
+use serde_json::{Value, json};
 
 use super::{CliError, CliResult};
-use crate::data::Table;
+use crate::data::{
+    self, AngleUnit, AverageSettings, Averaged, ColumnRef, Equilibrium, PrepareSettings, Prepared,
+    ReadOptions, Recording, Selection, Series, Trial,
+};
 use crate::fit::{
     Classification, DecisionRule, FitError, FitSettings, Portrait, SavitzkyGolay, Window, classify,
     derivative,
@@ -19,24 +25,52 @@ use crate::fit::{
 /// Arguments of `codesign fit`.
 #[derive(Debug, clap::Args)]
 pub struct FitArgs {
-    /// CSV file with a header row.
-    pub data: PathBuf,
-    /// Time column (s).
-    #[arg(long, default_value = "t")]
-    pub time: String,
-    /// Position column.
-    #[arg(long, default_value = "q")]
-    pub q: String,
+    /// Recordings: CSV or other delimited text, MATLAB v5 `.mat`, a ROS 2 bag folder or `.mcap`.
+    #[arg(required = true)]
+    pub data: Vec<PathBuf>,
+    /// With several files: also fit the trial-averaged portrait (each file aligned at its
+    /// window start, resampled on a common grid).
+    #[arg(long)]
+    pub average: bool,
+    /// Time column or variable, by name or 1-based index (default: `t`, `time` or `timestamp`;
+    /// column 1 without a header).
+    #[arg(long)]
+    pub time: Option<String>,
+    /// Position column or variable, by name or 1-based index; a matrix column as `NAME:J`
+    /// (default `q`; column 2 without a header).
+    #[arg(long)]
+    pub q: Option<String>,
     /// Velocity column (default `qdot` if present; otherwise the velocity is estimated by a
     /// Savitzky-Golay derivative of the position).
     #[arg(long)]
     pub qdot: Option<String>,
+    /// ROS 2 bags: the `sensor_msgs/msg/JointState` topic (default `/joint_states`).
+    #[arg(long)]
+    pub topic: Option<String>,
+    /// ROS 2 bags: the joint (default: the only one).
+    #[arg(long)]
+    pub joint: Option<String>,
+    /// The position is in degrees (default: when its unit or name says `deg`).
+    #[arg(long, conflicts_with = "radians")]
+    pub degrees: bool,
+    /// The position is not in degrees, whatever its name says.
+    #[arg(long)]
+    pub radians: bool,
+    /// Remove wraps of the angle at +-pi (+-180 degrees when the position is in degrees).
+    #[arg(long)]
+    pub unwrap: bool,
+    /// Subtract the equilibrium: a value in the file's unit, or `auto` (the settled tail).
+    #[arg(long, value_name = "VALUE|auto")]
+    pub equilibrium: Option<String>,
     /// Fit from the sample of peak |velocity| on (the paper's rule for experiments).
     #[arg(long, conflicts_with = "from")]
     pub from_peak_velocity: bool,
-    /// Fit from this time (s) on.
+    /// Fit from this many seconds after the record's start.
     #[arg(long)]
     pub from: Option<f64>,
+    /// Use the record up to this many seconds after its start.
+    #[arg(long)]
+    pub to: Option<f64>,
     /// Divide q and qdot by the peak |q| in the window before fitting.
     #[arg(long)]
     pub normalise: bool,
@@ -58,15 +92,22 @@ pub struct FitArgs {
 enum Velocity {
     Column(String),
     Estimated { half_width: usize, degree: usize },
+    Averaged,
 }
 
-fn input(path: &std::path::Path, msg: impl std::fmt::Display) -> CliError {
+fn input(path: &Path, msg: impl std::fmt::Display) -> CliError {
     CliError::input(format!("{}: {msg}", path.display()))
 }
 
-/// Runs `codesign fit`.
-pub fn run(args: &FitArgs) -> CliResult {
-    let path = args.data.as_path();
+/// Arguments resolved once, before any file is read.
+struct Resolved {
+    settings: FitSettings,
+    selection: Selection,
+    read: ReadOptions,
+    prepare: PrepareSettings,
+}
+
+fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
     let rule = match args.rule.as_str() {
         "bic" => DecisionRule::Bic,
         "aic" => DecisionRule::Aic,
@@ -77,48 +118,125 @@ pub fn run(args: &FitArgs) -> CliResult {
             )));
         }
     };
-    if let Some(t) = args.from
-        && !t.is_finite()
+    for (flag, v) in [("--from", args.from), ("--to", args.to)] {
+        if let Some(t) = v
+            && !(t.is_finite() && t >= 0.0)
+        {
+            return Err(CliError::input(format!(
+                "{flag}: must be a finite number of seconds from the record's start, not {t}"
+            )));
+        }
+    }
+    if let (Some(f), Some(t)) = (args.from, args.to)
+        && t <= f
     {
-        return Err(CliError::input("--from: the start time must be finite"));
+        return Err(CliError::input(format!(
+            "--to {t} must come after --from {f}"
+        )));
     }
     if args.sg_half_width == Some(0) {
         return Err(CliError::input("--sg-half-width: must be at least 1"));
     }
-    let table = Table::read(path).map_err(|e| input(path, e))?;
-    let t = table.time_column(&args.time).map_err(|e| input(path, e))?;
-    let q = table.column(&args.q).map_err(|e| input(path, e))?;
-    let settings = FitSettings {
-        window: match (args.from_peak_velocity, args.from) {
-            (true, _) => Window::FromPeakVelocity,
-            (false, Some(t0)) => Window::From(t0),
-            (false, None) => Window::Whole,
+    if args.average && args.data.len() < 2 {
+        return Err(CliError::input("--average: needs at least two files"));
+    }
+    let equilibrium = match args.equilibrium.as_deref() {
+        None => None,
+        Some("auto") => Some(Equilibrium::Auto),
+        Some(v) => match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Some(Equilibrium::Value(x)),
+            _ => {
+                return Err(CliError::input(format!(
+                    "--equilibrium: '{v}' is neither a number nor 'auto'"
+                )));
+            }
         },
-        normalise: args.normalise,
-        include_unstable: args.unstable,
-        rule,
-        ..FitSettings::default()
     };
-    if table.rows() < settings.min_samples {
+    let col = |s: &Option<String>| s.as_ref().map(|s| s.parse::<ColumnRef>().unwrap_or_else(|e| match e {}));
+    Ok(Resolved {
+        settings: FitSettings {
+            normalise: args.normalise,
+            include_unstable: args.unstable,
+            rule,
+            ..FitSettings::default()
+        },
+        selection: Selection {
+            time: col(&args.time),
+            q: col(&args.q),
+            qdot: col(&args.qdot),
+        },
+        read: ReadOptions {
+            topic: args.topic.clone(),
+            joint: args.joint.clone(),
+        },
+        prepare: PrepareSettings {
+            angle_unit: match (args.degrees, args.radians) {
+                (true, _) => AngleUnit::Degrees,
+                (_, true) => AngleUnit::Radians,
+                _ => AngleUnit::Auto,
+            },
+            unwrap: args.unwrap,
+            equilibrium,
+            to: args.to,
+        },
+    })
+}
+
+/// One file read, selected and prepared.
+struct Loaded {
+    path: PathBuf,
+    recording: Recording,
+    series: Series,
+    prepared: Prepared,
+}
+
+fn load(path: &Path, r: &Resolved) -> Result<Loaded, CliError> {
+    let recording = data::read(path, &r.read).map_err(|e| input(path, e))?;
+    let series = recording
+        .select(&r.selection)
+        .map_err(|e| input(path, e))?;
+    let prepared = data::prepare(&series, &r.prepare).map_err(|e| input(path, e))?;
+    if prepared.t.len() < r.settings.min_samples {
         return Err(input(
             path,
             format!(
                 "only {} data rows in column '{}', at least {} are needed",
-                table.rows(),
-                args.q,
-                settings.min_samples
+                prepared.t.len(),
+                series.q_name,
+                r.settings.min_samples
             ),
         ));
     }
-    let qdot_name = args
-        .qdot
-        .clone()
-        .or_else(|| table.has("qdot").then(|| "qdot".to_string()));
-    let (qdot, velocity): (Vec<f64>, Velocity) = match &qdot_name {
-        Some(name) => (
-            table.column(name).map_err(|e| input(path, e))?.to_vec(),
-            Velocity::Column(name.clone()),
-        ),
+    Ok(Loaded {
+        path: path.to_path_buf(),
+        recording,
+        series,
+        prepared,
+    })
+}
+
+/// One file's result.
+struct Fitted {
+    loaded: Loaded,
+    velocity: Velocity,
+    qdot: Vec<f64>,
+    c: Classification,
+}
+
+/// Velocity (measured, or estimated by Savitzky-Golay) and classification of one series: the
+/// part issue 11 replaces by one library call on (t, q, optional qdot, settings).
+fn estimate_and_classify(
+    path: &Path,
+    t: &[f64],
+    q: &[f64],
+    qdot: Option<(&[f64], &str)>,
+    settings: &FitSettings,
+    args: &FitArgs,
+    names: (&str, &str),
+) -> Result<(Vec<f64>, Velocity, Classification), CliError> {
+    let (time_name, q_name) = names;
+    let (qdot, velocity): (Vec<f64>, Velocity) = match qdot {
+        Some((d, name)) => (d.to_vec(), Velocity::Column(name.to_string())),
         None => {
             let sg = SavitzkyGolay {
                 half_width: Some(
@@ -128,7 +246,7 @@ pub fn run(args: &FitArgs) -> CliResult {
                 degree: 3,
             };
             let d = derivative(t, q, &sg)
-                .map_err(|e| input(path, format!("column '{}': {e}", args.q)))?;
+                .map_err(|e| input(path, format!("column '{q_name}': {e}")))?;
             (
                 d,
                 Velocity::Estimated {
@@ -139,48 +257,182 @@ pub fn run(args: &FitArgs) -> CliResult {
         }
     };
     let portrait = Portrait::new(t, q, &qdot);
-    let c = classify(&portrait, &settings).map_err(|e| {
+    let c = classify(&portrait, settings).map_err(|e| {
         let msg = match e {
             FitError::ConstantSignal { .. } => {
-                format!(
-                    "column '{}' is constant in the fit window: nothing to fit",
-                    args.q
-                )
+                format!("column '{q_name}' is constant in the fit window: nothing to fit")
             }
             FitError::TooFewSamples { found, needed } => format!(
-                "column '{}': the fit window has {found} rows, at least {needed} are needed",
-                args.q
+                "column '{q_name}': the fit window has {found} rows, at least {needed} are needed"
             ),
-            FitError::WindowOutside { start, first, last } => format!(
-                "--from {start}: outside column '{}' ({first} to {last})",
-                args.time
+            FitError::WindowOutside { first, last, .. } => format!(
+                "--from {}: outside column '{time_name}' (0 to {} s from its start)",
+                args.from.unwrap_or(0.0),
+                last - first
             ),
             other => other.to_string(),
         };
         input(path, msg)
     })?;
+    Ok((qdot, velocity, c))
+}
+
+fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliError> {
+    let p = &loaded.prepared;
+    let mut settings = r.settings.clone();
+    settings.window = match (args.from_peak_velocity, args.from) {
+        (true, _) => Window::FromPeakVelocity,
+        (false, Some(from)) => Window::From(p.t[0] + from),
+        (false, None) => Window::Whole,
+    };
+    let measured = match (&p.qdot, &loaded.series.qdot_name) {
+        (Some(d), Some(n)) => Some((d.as_slice(), n.as_str())),
+        _ => None,
+    };
+    let (qdot, velocity, c) = estimate_and_classify(
+        &loaded.path,
+        &p.t,
+        &p.q,
+        measured,
+        &settings,
+        args,
+        (&loaded.series.time_name, &loaded.series.q_name),
+    )?;
+    Ok(Fitted {
+        loaded,
+        velocity,
+        qdot,
+        c,
+    })
+}
+
+fn average(fits: &[Fitted], r: &Resolved, args: &FitArgs) -> Result<(Averaged, Classification), CliError> {
+    let trials: Vec<Trial<'_>> = fits
+        .iter()
+        .map(|f| Trial {
+            t: &f.loaded.prepared.t,
+            q: &f.loaded.prepared.q,
+            qdot: &f.qdot,
+            start: f.c.window.start_index,
+        })
+        .collect();
+    let m = data::average_trials(&trials, &AverageSettings::default())
+        .map_err(|e| CliError::input(format!("--average: {e}")))?;
+    let settings = FitSettings {
+        window: Window::Whole,
+        ..r.settings.clone()
+    };
+    let c = classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings)
+        .map_err(|e| CliError::input(format!("--average: the averaged portrait: {e}")))?;
+    let _ = args;
+    Ok((m, c))
+}
+
+/// Runs `codesign fit`.
+pub fn run(args: &FitArgs) -> CliResult {
+    let r = resolve(args)?;
+    let mut fits = Vec::with_capacity(args.data.len());
+    for path in &args.data {
+        let loaded = load(path, &r)?;
+        fits.push(fit_one(loaded, &r, args)?);
+    }
+    let avg = if args.average {
+        Some(average(&fits, &r, args)?)
+    } else {
+        None
+    };
     if args.json {
-        let mut v = c.to_json();
-        let vel = match &velocity {
-            Velocity::Column(n) => json!({"source": "column", "column": n}),
-            Velocity::Estimated { half_width, degree } => json!({
-                "source": "savitzky_golay", "of": args.q, "half_width": half_width, "degree": degree
-            }),
+        let v = if fits.len() == 1 {
+            file_json(&fits[0])
+        } else {
+            let mut o = json!({"files": fits.iter().map(file_json).collect::<Vec<_>>()});
+            if let Some((m, c)) = &avg {
+                o["average"] = average_json(m, c, &fits, args);
+            }
+            o
         };
-        if let Some(o) = v.as_object_mut() {
-            o.insert(
-                "input".to_string(),
-                json!({"file": path.display().to_string(), "time": args.time, "q": args.q, "qdot": vel}),
-            );
-        }
         println!(
             "{}",
             serde_json::to_string_pretty(&v).map_err(anyhow::Error::from)?
         );
     } else {
-        print!("{}", human(path, args, &velocity, &c));
+        let many = fits.len() > 1;
+        for f in &fits {
+            if many {
+                println!("== {} ==", f.loaded.path.display());
+            }
+            print!("{}", human(f));
+            if many {
+                println!();
+            }
+        }
+        if many {
+            print!("{}", summary(&fits));
+        }
+        if let Some((m, c)) = &avg {
+            print!("{}", human_average(m, c, args));
+        }
     }
     Ok(())
+}
+
+fn velocity_json(v: &Velocity, q: &str) -> Value {
+    match v {
+        Velocity::Column(n) => json!({"source": "column", "column": n}),
+        Velocity::Estimated { half_width, degree } => json!({
+            "source": "savitzky_golay", "of": q, "half_width": half_width, "degree": degree
+        }),
+        Velocity::Averaged => json!({"source": "trial_average"}),
+    }
+}
+
+fn file_json(f: &Fitted) -> Value {
+    let mut v = f.c.to_json();
+    let l = &f.loaded;
+    let s = &l.series;
+    if let Some(o) = v.as_object_mut() {
+        o.insert(
+            "input".to_string(),
+            json!({
+                "file": l.path.display().to_string(),
+                "format": l.recording.format().name(),
+                "time": s.time_name,
+                "q": s.q_name,
+                "q_unit": s.q_unit,
+                "qdot": velocity_json(&f.velocity, &s.q_name),
+                "notes": l.recording.notes(),
+                "preparation": l.prepared.report.to_json(),
+            }),
+        );
+    }
+    v
+}
+
+fn average_json(m: &Averaged, c: &Classification, fits: &[Fitted], args: &FitArgs) -> Value {
+    let mut v = c.to_json();
+    if let Some(o) = v.as_object_mut() {
+        o.insert(
+            "input".to_string(),
+            json!({
+                "files": fits.iter().map(|f| f.loaded.path.display().to_string()).collect::<Vec<_>>(),
+                "trials": m.trials,
+                "alignment": alignment(args),
+                "starts": m.starts,
+                "grid": {"dt": m.dt, "samples": m.t.len(), "duration": m.duration},
+                "spread": m.spread,
+                "qdot": velocity_json(&Velocity::Averaged, ""),
+            }),
+        );
+    }
+    v
+}
+
+fn alignment(args: &FitArgs) -> String {
+    match (args.from_peak_velocity, args.from) {
+        (true, _) => "from_peak_velocity".into(),
+        (false, Some(f)) => format!("from {f} s"),
+        (false, None) => "record start".into(),
+    }
 }
 
 fn eig(e: &[num_complex::Complex64; 2]) -> String {
@@ -191,32 +443,81 @@ fn eig(e: &[num_complex::Complex64; 2]) -> String {
     }
 }
 
-/// The human-readable report (a table like the paper's Table 4).
-fn human(
-    path: &std::path::Path,
-    args: &FitArgs,
-    velocity: &Velocity,
-    c: &Classification,
-) -> String {
+fn human(f: &Fitted) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let vel = match velocity {
+    let l = &f.loaded;
+    let vel = match &f.velocity {
         Velocity::Column(n) => format!("column '{n}'"),
         Velocity::Estimated { half_width, degree } => format!(
             "estimated: Savitzky-Golay derivative of '{}' (degree {degree}, {} samples)",
-            args.q,
+            l.series.q_name,
             2 * half_width + 1
         ),
+        Velocity::Averaged => "the trials' mean velocity".into(),
     };
-    let w = &c.window;
     let _ = writeln!(
         s,
-        "data:     {} (time '{}', q '{}')",
-        path.display(),
-        args.time,
-        args.q
+        "data:     {} ({}; time '{}', q '{}')",
+        l.path.display(),
+        l.recording.format().name(),
+        l.series.time_name,
+        l.series.q_name
     );
+    for n in l.recording.notes() {
+        let _ = writeln!(s, "read:     {n}");
+    }
+    for n in l.prepared.report.lines() {
+        let _ = writeln!(s, "prepared: {n}");
+    }
     let _ = writeln!(s, "velocity: {vel}");
+    s.push_str(&table(&f.c));
+    s
+}
+
+fn human_average(m: &Averaged, c: &Classification, args: &FitArgs) -> String {
+    let mut s = format!(
+        "== average of {} trials (aligned at {}; grid dt = {:.6} s, {} samples, {:.4} s; spread {:.4}) ==\n",
+        m.trials,
+        alignment(args),
+        m.dt,
+        m.t.len(),
+        m.duration,
+        m.spread
+    );
+    s.push_str("velocity: the trials' mean velocity\n");
+    s.push_str(&table(c));
+    s
+}
+
+fn summary(fits: &[Fitted]) -> String {
+    use std::fmt::Write;
+    let mut s = String::from("file                                      class     chi        w\n");
+    for f in fits {
+        let b = f.c.best_fit();
+        let p = |n| {
+            b.param(n)
+                .map(|v| format!("{v:.5}"))
+                .unwrap_or_else(|| "-".into())
+        };
+        let _ = writeln!(
+            s,
+            "{:<41} {:<9} {:<10} {}",
+            f.loaded.path.display(),
+            f.c.best.name(),
+            p("chi"),
+            p("w")
+        );
+    }
+    s.push('\n');
+    s
+}
+
+/// The fit window, the table like the paper's Table 4, the decision and the linear model.
+fn table(c: &Classification) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let w = &c.window;
     let _ = writeln!(
         s,
         "window:   t = {:.4} .. {:.4} s, {} samples ({}), w_min = {:.4} rad/s, delta = {:.4} 1/s{}",

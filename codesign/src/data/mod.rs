@@ -1,332 +1,397 @@
-//! Loading recorded data: a small CSV reader with errors that name the line and column.
+//! Loading recorded data: one [`Recording`] interface over delimited text, MATLAB v5 `.mat`
+//! files and ROS 2 bags, then one DoF's series selected, prepared and (for several trials)
+//! averaged.
 //!
-//! The format is a header row of column names followed by rows of numbers, comma-separated;
-//! whitespace around fields, a UTF-8 byte-order mark, `\r\n` line ends, blank lines and header
-//! names in double quotes are accepted. Every cell must be a finite number.
+//! - [`read`]: the entry point. The format is chosen by content first (MCAP magic, MATLAB
+//!   header, a folder with `metadata.yaml`), then by extension, and text otherwise:
+//!   - [`text`]: comma, semicolon, tab or whitespace separated, sniffed; decimal commas with
+//!     `;`, tab or whitespace separators; `#`, `%` and `//` comment lines anywhere; title or
+//!     preamble lines before the header found automatically; CRLF; a UTF-8 BOM (other bytes
+//!     read as Latin-1); headers with units (`Time ( s )`, `angle [deg]`), an optional units row;
+//!     files without a header (columns are then named `1`, `2`, ...).
+//!   - [`mat`]: MATLAB v5 (`save -v7`, `-v6`, `scipy.io.savemat`): every real numeric vector is
+//!     a channel named like the variable; an `N x k` matrix gives channels `name:1` ..
+//!     `name:k` (its columns; the rows of a wide `k x N` matrix). v7.3 (HDF5) files get a
+//!     "save with -v7" error.
+//!   - [`ros2`]: a bag folder (`metadata.yaml` + `.mcap`) or a bare `.mcap`;
+//!     `sensor_msgs/msg/JointState` on a topic ([`ReadOptions::topic`], default
+//!     `/joint_states`), one joint ([`ReadOptions::joint`]); channels `t` (header stamp, or log
+//!     time where the stamps are zero, s from the first message), `q` (position, rad), `qdot`
+//!     (velocity, rad/s, where every message has one) and `log_time`.
+//! - [`select`]: a [`Selection`] of time, position and optional velocity channels by name or
+//!   1-based index gives a [`Series`] (validated: finite, time not going back).
+//! - [`prepare`]: degrees to radians, `--unwrap`, `--equilibrium`, `--to`, repeated samples
+//!   merged, the sampling described ([`Prepared`], [`PrepareReport`]).
+//! - [`average`]: several trials aligned at their window starts and averaged on a common grid
+//!   ([`average_trials`]), as the paper averages 20 trials.
 //!
 //! ```
-//! use codesign::data::Table;
-//! let t = Table::parse("t,q\n0.0,1.0\n0.1,0.5\n").unwrap();
-//! assert_eq!(t.column("q").unwrap(), &[1.0, 0.5]);
-//! assert!(t.column("qdot").is_err());
+//! use codesign::data::{ColumnRef, Recording, Selection};
+//! let r = Recording::parse_text("demo.csv", b"# logger v2\nt;angle [deg]\n0,0;1,5\n0,1;0,5\n").unwrap();
+//! let s = r.select(&Selection { q: Some(ColumnRef::Index(2)), ..Selection::default() }).unwrap();
+//! assert_eq!(s.q, vec![1.5, 0.5]);
+//! assert_eq!(s.q_unit.as_deref(), Some("deg"));
 //! ```
 
 use std::fmt;
 use std::path::Path;
 
-/// Why a table cannot be loaded or a column used. Lines are 1-based file lines (the header is
-/// line 1).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum DataError {
-    /// The file cannot be read.
-    #[error("cannot read {path}: {reason}")]
-    Io {
-        /// The path.
-        path: String,
-        /// The operating system's reason.
-        reason: String,
-    },
-    /// The file is not text (NUL bytes or invalid UTF-8).
-    #[error("not a CSV text file: binary data at byte {offset}")]
-    NotText {
-        /// Byte offset of the first non-text byte.
-        offset: usize,
-    },
-    /// There is no header row.
-    #[error("the file is empty: no header row")]
-    Empty,
-    /// A header name is empty.
-    #[error("line 1: column {index} has an empty name")]
-    EmptyName {
-        /// 1-based column position.
-        index: usize,
-    },
-    /// A header name appears twice.
-    #[error("line 1: column '{name}' appears twice")]
-    DuplicateColumn {
-        /// The name.
-        name: String,
-    },
-    /// The header is followed by no data.
-    #[error("no data rows after the header")]
-    NoRows,
-    /// A row has the wrong number of fields.
-    #[error("line {line}: {found} fields, the header has {expected}")]
-    Ragged {
-        /// File line.
-        line: usize,
-        /// Fields in the header.
-        expected: usize,
-        /// Fields in this row.
-        found: usize,
-    },
-    /// A cell is not a number.
-    #[error("line {line}, column '{column}': '{text}' is not a number")]
-    BadNumber {
-        /// File line.
-        line: usize,
-        /// Column name.
-        column: String,
-        /// The cell.
-        text: String,
-    },
-    /// A cell is NaN or infinite.
-    #[error("line {line}, column '{column}': '{text}' is not finite")]
-    NonFinite {
-        /// File line.
-        line: usize,
-        /// Column name.
-        column: String,
-        /// The cell.
-        text: String,
-    },
-    /// A requested column is absent.
-    #[error("no column '{name}' (columns: {available})")]
-    MissingColumn {
-        /// The requested name.
-        name: String,
-        /// The header, comma-separated.
-        available: String,
-    },
-    /// A time column does not strictly increase.
-    #[error("line {line}, column '{column}': time {value} does not increase (previous {previous})")]
-    TimeNotIncreasing {
-        /// File line.
-        line: usize,
-        /// Column name.
-        column: String,
-        /// The value.
-        value: f64,
-        /// The value on the previous data row.
-        previous: f64,
-    },
+pub mod average;
+mod cdr;
+mod error;
+pub mod mat;
+pub mod prepare;
+pub mod ros2;
+pub mod select;
+pub mod text;
+
+pub use average::{AverageSettings, Averaged, Trial, average_trials};
+pub use error::DataError;
+pub use prepare::{AngleUnit, Equilibrium, PrepareReport, PrepareSettings, Prepared, prepare};
+pub use select::{ColumnRef, Selection, Series};
+
+/// Options of the readers that need more than the file (ROS 2 bags).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReadOptions {
+    /// Topic of `sensor_msgs/msg/JointState` messages (default `/joint_states`).
+    pub topic: Option<String>,
+    /// Joint name (default: the only joint; an error listing them where there are several).
+    pub joint: Option<String>,
 }
 
-/// A numeric table read from CSV, stored by column.
+/// The delimiter of a text table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delimiter {
+    /// `,`
+    Comma,
+    /// `;`
+    Semicolon,
+    /// a tab
+    Tab,
+    /// runs of spaces or tabs
+    Whitespace,
+}
+
+impl Delimiter {
+    /// The name used in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Delimiter::Comma => "comma",
+            Delimiter::Semicolon => "semicolon",
+            Delimiter::Tab => "tab",
+            Delimiter::Whitespace => "whitespace",
+        }
+    }
+}
+
+/// Where the time of a ROS 2 message came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TimeSource {
+    /// `header.stamp`.
+    HeaderStamp,
+    /// The bag's log (receive) time, where every header stamp is zero.
+    LogTime,
+}
+
+/// The format a recording was read from, with what the reader found.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    names: Vec<String>,
-    columns: Vec<Vec<f64>>,
-    lines: Vec<usize>,
+pub enum Format {
+    /// Delimited text.
+    Text {
+        /// The separator.
+        delimiter: Delimiter,
+        /// Whether numbers use a decimal comma.
+        decimal_comma: bool,
+        /// The header's line (`None`: no header, columns by index).
+        header_line: Option<usize>,
+        /// The units row's line, where there is one.
+        units_line: Option<usize>,
+        /// Title or preamble lines before the header (not comments).
+        preamble_lines: usize,
+        /// Comment lines (`#`, `%`, `//`).
+        comment_lines: usize,
+    },
+    /// MATLAB v5.
+    Mat {
+        /// Whether the variables were compressed (`-v7`).
+        compressed: bool,
+    },
+    /// A ROS 2 bag folder or a bare MCAP file.
+    Ros2 {
+        /// Whether it was a bag folder (else a bare `.mcap`).
+        folder: bool,
+        /// The topic read.
+        topic: String,
+        /// The joint read.
+        joint: String,
+        /// Where the time came from.
+        time: TimeSource,
+        /// Messages used.
+        messages: usize,
+    },
 }
 
-fn unquote(s: &str) -> &str {
-    let s = s.trim();
-    if s.len() >= 2 && s.starts_with('"') && s.ends_with('"') {
-        &s[1..s.len() - 1]
-    } else {
-        s
+impl Format {
+    /// The format's name in reports and JSON: `text`, `mat`, `ros2_bag` or `mcap`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Format::Text { .. } => "text",
+            Format::Mat { .. } => "mat",
+            Format::Ros2 { folder: true, .. } => "ros2_bag",
+            Format::Ros2 { folder: false, .. } => "mcap",
+        }
     }
 }
 
-impl Table {
-    /// Reads and parses a CSV file.
-    pub fn read(path: &Path) -> Result<Table, DataError> {
-        let bytes = std::fs::read(path).map_err(|e| DataError::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        Table::parse_bytes(&bytes)
-    }
+/// The first unusable value of a channel (reported only when the channel is selected).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct BadCell {
+    pub row: usize,
+    pub problem: String,
+}
 
-    /// Parses CSV bytes (rejecting binary data).
-    pub fn parse_bytes(bytes: &[u8]) -> Result<Table, DataError> {
-        if let Some(offset) = bytes.iter().position(|&b| b == 0) {
-            return Err(DataError::NotText { offset });
+/// One named series of a recording: a column, a variable, a message field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// The name to select it by: the header without its unit (`Time` for `Time ( s )`), the
+    /// variable name (`data:2` for a matrix column), or `t`, `q`, `qdot`, `log_time` in bags.
+    pub name: String,
+    /// The header as written, where it differs from the name (`Time ( s )`).
+    pub label: Option<String>,
+    /// The unit, where the file says (`s`, `deg`, `rad`).
+    pub unit: Option<String>,
+    /// The values (NaN where a cell could not be read).
+    pub(crate) values: Vec<f64>,
+    pub(crate) bad: Option<BadCell>,
+}
+
+impl Channel {
+    /// A channel of good values.
+    pub(crate) fn new(name: impl Into<String>, unit: Option<&str>, values: Vec<f64>) -> Self {
+        Self {
+            name: name.into(),
+            label: None,
+            unit: unit.map(str::to_string),
+            values,
+            bad: None,
         }
-        let text = std::str::from_utf8(bytes).map_err(|e| DataError::NotText {
-            offset: e.valid_up_to(),
-        })?;
-        Table::parse(text)
     }
 
-    /// Parses CSV text.
-    pub fn parse(text: &str) -> Result<Table, DataError> {
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
-        let header = loop {
-            match lines.next() {
-                Some((_, l)) if l.trim().is_empty() => continue,
-                Some((n, l)) => break (n, l),
-                None => return Err(DataError::Empty),
-            }
-        };
-        let names: Vec<String> = header
-            .1
-            .split(',')
-            .map(|s| unquote(s).to_string())
-            .collect();
-        for (i, n) in names.iter().enumerate() {
-            if n.is_empty() {
-                return Err(DataError::EmptyName { index: i + 1 });
-            }
-            if names[..i].contains(n) {
-                return Err(DataError::DuplicateColumn { name: n.clone() });
-            }
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Whether it has no values.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}
+
+/// How rows are named in errors.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Locator {
+    /// File line of each row.
+    Lines(Vec<u32>),
+    /// Element index within a variable.
+    Elements,
+    /// Message index (1-based, among the topic's messages) of each row.
+    Messages { topic: String, index: Vec<u32> },
+}
+
+/// A recording read from a file: named channels with units, what the reader found, and where
+/// each value came from (for errors). See the [module docs](self).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    source: String,
+    format: Format,
+    channels: Vec<Channel>,
+    locator: Locator,
+    notes: Vec<String>,
+}
+
+impl Recording {
+    pub(crate) fn new(
+        source: impl Into<String>,
+        format: Format,
+        channels: Vec<Channel>,
+        locator: Locator,
+        notes: Vec<String>,
+    ) -> Self {
+        Self {
+            source: source.into(),
+            format,
+            channels,
+            locator,
+            notes,
         }
-        let k = names.len();
-        let mut columns = vec![Vec::new(); k];
-        let mut line_numbers = Vec::new();
-        for (line, l) in lines {
-            if l.trim().is_empty() {
-                continue;
+    }
+
+    /// Parses delimited text (see [`text`]); `source` names it in notes.
+    pub fn parse_text(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
+        text::parse(source, bytes)
+    }
+
+    /// The file it was read from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The format, with what the reader found.
+    pub fn format(&self) -> &Format {
+        &self.format
+    }
+
+    /// The channels in file order.
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// What the reader did that a user should know (skipped title lines, decimal commas, ...).
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// Whether channels have names from the file (false for text without a header).
+    pub fn has_names(&self) -> bool {
+        !matches!(
+            self.format,
+            Format::Text {
+                header_line: None,
+                ..
             }
-            let fields: Vec<&str> = l.split(',').collect();
-            if fields.len() != k {
-                return Err(DataError::Ragged {
-                    line,
-                    expected: k,
-                    found: fields.len(),
-                });
-            }
-            for (j, f) in fields.iter().enumerate() {
-                let text = f.trim();
-                let v: f64 = text.parse().map_err(|_| DataError::BadNumber {
-                    line,
-                    column: names[j].clone(),
-                    text: text.to_string(),
-                })?;
-                if !v.is_finite() {
-                    return Err(DataError::NonFinite {
-                        line,
-                        column: names[j].clone(),
-                        text: text.to_string(),
-                    });
-                }
-                columns[j].push(v);
-            }
-            line_numbers.push(line);
+        )
+    }
+
+    /// What a channel is called in messages: "column", "variable" or "channel".
+    pub fn kind(&self) -> &'static str {
+        match self.format {
+            Format::Text { .. } => "column",
+            Format::Mat { .. } => "variable",
+            Format::Ros2 { .. } => "channel",
         }
-        if line_numbers.is_empty() {
-            return Err(DataError::NoRows);
+    }
+
+    /// Where value `row` (0-based) of channel `ch` came from: "line 17, column 'q'",
+    /// "variable 'q', element 4", "message 9 on /joint_states, channel 'q'".
+    pub fn location(&self, ch: usize, row: usize) -> String {
+        let name = self.channels.get(ch).map(|c| c.name.as_str()).unwrap_or("?");
+        match &self.locator {
+            Locator::Lines(lines) => format!(
+                "line {}, column '{name}'",
+                lines.get(row).copied().unwrap_or(0)
+            ),
+            Locator::Elements => format!("variable '{name}', element {}", row + 1),
+            Locator::Messages { topic, index } => format!(
+                "message {} on {topic}, channel '{name}'",
+                index.get(row).copied().unwrap_or(0)
+            ),
         }
-        Ok(Table {
-            names,
-            columns,
-            lines: line_numbers,
-        })
     }
 
-    /// Column names in file order.
-    pub fn names(&self) -> &[String] {
-        &self.names
-    }
-
-    /// Number of data rows.
-    pub fn rows(&self) -> usize {
-        self.lines.len()
-    }
-
-    /// The file line of data row `i` (0-based).
-    pub fn line_of(&self, i: usize) -> usize {
-        self.lines.get(i).copied().unwrap_or(0)
-    }
-
-    /// Whether a column exists.
-    pub fn has(&self, name: &str) -> bool {
-        self.names.iter().any(|n| n == name)
-    }
-
-    /// A column by name.
-    pub fn column(&self, name: &str) -> Result<&[f64], DataError> {
-        match self.names.iter().position(|n| n == name) {
-            Some(j) => Ok(&self.columns[j]),
-            None => Err(DataError::MissingColumn {
-                name: name.to_string(),
-                available: self.names.join(", "),
+    /// The values of channel `ch`, or the error of its first unusable value.
+    pub fn values(&self, ch: usize) -> Result<&[f64], DataError> {
+        let c = &self.channels[ch];
+        match &c.bad {
+            Some(b) => Err(DataError::BadValue {
+                at: self.location(ch, b.row),
+                problem: b.problem.clone(),
             }),
+            None => Ok(&c.values),
         }
     }
 
-    /// A column that must strictly increase (a time column).
-    pub fn time_column(&self, name: &str) -> Result<&[f64], DataError> {
-        let c = self.column(name)?;
-        if let Some(i) = c.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(DataError::TimeNotIncreasing {
-                line: self.lines[i + 1],
-                column: name.to_string(),
-                value: c[i + 1],
-                previous: c[i],
-            });
-        }
-        Ok(c)
+    /// The channels' names, comma-separated (for messages).
+    pub fn available(&self) -> String {
+        let names: Vec<String> = self
+            .channels
+            .iter()
+            .map(|c| match &c.label {
+                Some(l) => format!("{} '{l}'", c.name),
+                None => c.name.clone(),
+            })
+            .collect();
+        names.join(", ")
     }
 }
 
-impl fmt::Display for Table {
+impl fmt::Display for Recording {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let rows = self.channels.iter().map(Channel::len).max().unwrap_or(0);
         write!(
             f,
-            "{} rows x {} columns ({})",
-            self.rows(),
-            self.names.len(),
-            self.names.join(", ")
+            "{} ({}): {rows} rows x {} channels ({})",
+            self.source,
+            self.format.name(),
+            self.channels.len(),
+            self.available()
         )
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// The kind of file a path holds, by content first and then by extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Mcap,
+    Mat,
+    Text,
+}
 
-    #[test]
-    fn parses_with_quirks() {
-        let t = Table::parse("\u{feff}\"t\", q \r\n0, 1\r\n\r\n1e-3,-2.5\n").unwrap();
-        assert_eq!(t.names(), &["t".to_string(), "q".to_string()]);
-        assert_eq!(t.column("t").unwrap(), &[0.0, 1e-3]);
-        assert_eq!(t.rows(), 2);
-        assert_eq!(t.line_of(1), 4);
+fn kind_of(path: &Path, bytes: &[u8]) -> Result<Kind, DataError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if bytes.starts_with(ros2::MCAP_MAGIC) {
+        return Ok(Kind::Mcap);
     }
+    if mat::looks_like_mat(bytes) || ext == "mat" {
+        return Ok(Kind::Mat);
+    }
+    if bytes.starts_with(b"#ROSBAG") {
+        return Err(DataError::Bag(
+            "a ROS 1 bag: not supported; convert it to a ROS 2 MCAP bag (e.g. with `rosbags-convert`)"
+                .into(),
+        ));
+    }
+    if bytes.starts_with(b"SQLite format 3\0") || ext == "db3" {
+        return Err(DataError::Bag(ros2::SQLITE_MESSAGE.into()));
+    }
+    if ext == "mcap" {
+        return Ok(Kind::Mcap);
+    }
+    Ok(Kind::Text)
+}
 
-    #[test]
-    fn errors_name_line_and_column() {
-        let e = Table::parse("t,q\n0,1\n1,2,3\n").unwrap_err();
-        assert_eq!(
-            e,
-            DataError::Ragged {
-                line: 3,
-                expected: 2,
-                found: 3
-            }
-        );
-        let e = Table::parse("t,q\n0,1\n1,abc\n").unwrap_err();
-        assert!(e.to_string().contains("line 3, column 'q'"), "{e}");
-        let e = Table::parse("t,q\n0,NaN\n").unwrap_err();
-        assert!(matches!(e, DataError::NonFinite { line: 2, .. }));
-        let e = Table::parse("t,q\n0,inf\n").unwrap_err();
-        assert!(matches!(e, DataError::NonFinite { .. }));
-        assert_eq!(Table::parse("").unwrap_err(), DataError::Empty);
-        assert_eq!(Table::parse("t,q\n").unwrap_err(), DataError::NoRows);
-        assert!(matches!(
-            Table::parse("t,t\n1,2\n").unwrap_err(),
-            DataError::DuplicateColumn { .. }
-        ));
-        assert!(matches!(
-            Table::parse("t,,q\n1,2,3\n").unwrap_err(),
-            DataError::EmptyName { index: 2 }
-        ));
-        assert!(matches!(
-            Table::parse_bytes(b"t,q\n\x00\x01").unwrap_err(),
-            DataError::NotText { offset: 4 }
-        ));
-        assert!(matches!(
-            Table::parse_bytes(b"t,q\n\xff\xfe").unwrap_err(),
-            DataError::NotText { .. }
-        ));
-        let t = Table::parse("t,q\n0,1\n0.1,2\n0.1,3\n").unwrap();
-        let e = t.time_column("t").unwrap_err();
-        assert!(
-            matches!(e, DataError::TimeNotIncreasing { line: 4, .. }),
-            "{e}"
-        );
-        assert!(
-            t.column("x")
-                .unwrap_err()
-                .to_string()
-                .contains("no column 'x' (columns: t, q)")
-        );
+fn io_error(path: &Path, e: std::io::Error) -> DataError {
+    DataError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Reads a recording from a file or a ROS 2 bag folder, choosing the format by content and
+/// extension (see the [module docs](self)).
+pub fn read(path: &Path, options: &ReadOptions) -> Result<Recording, DataError> {
+    let source = path.display().to_string();
+    if path.is_dir() {
+        return ros2::read_folder(path, options);
+    }
+    let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
+    match kind_of(path, &bytes)? {
+        Kind::Mcap => ros2::parse_mcap(&source, &bytes, options),
+        Kind::Mat => mat::parse(&source, &bytes),
+        Kind::Text => text::parse(&source, &bytes),
+    }
+}
+
+/// Parses a file's bytes as [`read`] does, with `name` standing for the path (its extension
+/// counts). Folders cannot be parsed this way.
+pub fn parse(name: &str, bytes: &[u8], options: &ReadOptions) -> Result<Recording, DataError> {
+    match kind_of(Path::new(name), bytes)? {
+        Kind::Mcap => ros2::parse_mcap(name, bytes, options),
+        Kind::Mat => mat::parse(name, bytes),
+        Kind::Text => text::parse(name, bytes),
     }
 }

@@ -1,0 +1,278 @@
+//! Choosing one DoF's time, position and velocity channels from a [`Recording`].
+//!
+//! Channels are chosen by name or by 1-based index ([`ColumnRef`]). A name matches a channel's
+//! name (`Time` for a header `Time ( s )`) or its full header text, exactly, or else ignoring
+//! case if only one channel matches. Defaults ([`Selection`] fields left `None`):
+//! - time: the first channel named `t`, `time`, `timestamp` or `times` (any case); in text
+//!   without a header, column 1;
+//! - position: the channel `q`; in text without a header, column 2;
+//! - velocity: the channel `qdot` if there is one, else none (the caller estimates it).
+
+use std::str::FromStr;
+
+use super::{DataError, Recording};
+
+/// A channel by name or by 1-based index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ColumnRef {
+    /// By name (or full header text).
+    Name(String),
+    /// By 1-based position.
+    Index(usize),
+}
+
+impl FromStr for ColumnRef {
+    type Err = std::convert::Infallible;
+
+    /// A positive integer is an index, anything else a name.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s.trim().parse::<usize>() {
+            Ok(i) if i >= 1 => ColumnRef::Index(i),
+            _ => ColumnRef::Name(s.to_string()),
+        })
+    }
+}
+
+impl std::fmt::Display for ColumnRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ColumnRef::Name(n) => write!(f, "{n}"),
+            ColumnRef::Index(i) => write!(f, "{i}"),
+        }
+    }
+}
+
+/// Which channels make the series (see the [module docs](self) for the defaults).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Selection {
+    /// Time (s).
+    pub time: Option<ColumnRef>,
+    /// Position.
+    pub q: Option<ColumnRef>,
+    /// Velocity.
+    pub qdot: Option<ColumnRef>,
+}
+
+/// One DoF's series as recorded: validated (finite values, equal lengths, time never going
+/// back; equal times are allowed here and merged by [`super::prepare`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Positions, in the file's unit.
+    pub q: Vec<f64>,
+    /// Velocities, where a channel was chosen.
+    pub qdot: Option<Vec<f64>>,
+    /// The time channel's name.
+    pub time_name: String,
+    /// The position channel's name.
+    pub q_name: String,
+    /// The velocity channel's name.
+    pub qdot_name: Option<String>,
+    /// The position's unit, where the file says.
+    pub q_unit: Option<String>,
+    /// The velocity's unit, where the file says.
+    pub qdot_unit: Option<String>,
+}
+
+const TIME_NAMES: [&str; 4] = ["t", "time", "timestamp", "times"];
+
+impl Recording {
+    /// The index of a channel by name or 1-based index.
+    pub fn find(&self, r: &ColumnRef) -> Result<usize, DataError> {
+        let missing = |name: String| DataError::MissingChannel {
+            kind: self.kind(),
+            name,
+            available: self.available(),
+        };
+        match r {
+            ColumnRef::Index(i) => {
+                if *i >= 1 && *i <= self.channels().len() {
+                    Ok(i - 1)
+                } else {
+                    Err(missing(format!("{i} (index)")))
+                }
+            }
+            ColumnRef::Name(n) => {
+                let chans = self.channels();
+                let exact: Vec<usize> = (0..chans.len())
+                    .filter(|&i| chans[i].name == *n || chans[i].label.as_deref() == Some(n))
+                    .collect();
+                let found = if exact.is_empty() {
+                    (0..chans.len())
+                        .filter(|&i| {
+                            chans[i].name.eq_ignore_ascii_case(n)
+                                || chans[i]
+                                    .label
+                                    .as_deref()
+                                    .is_some_and(|l| l.eq_ignore_ascii_case(n))
+                        })
+                        .collect()
+                } else {
+                    exact
+                };
+                match found.as_slice() {
+                    [] => Err(missing(n.clone())),
+                    [i] => Ok(*i),
+                    many => Err(DataError::AmbiguousChannel {
+                        kind: self.kind(),
+                        name: n.clone(),
+                        positions: many
+                            .iter()
+                            .map(|i| (i + 1).to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    }),
+                }
+            }
+        }
+    }
+
+    fn default_time(&self) -> Result<usize, DataError> {
+        if !self.has_names() {
+            return self.find(&ColumnRef::Index(1));
+        }
+        for want in TIME_NAMES {
+            if let Some(i) = self
+                .channels()
+                .iter()
+                .position(|c| c.name.eq_ignore_ascii_case(want))
+            {
+                return Ok(i);
+            }
+        }
+        Err(DataError::MissingChannel {
+            kind: self.kind(),
+            name: "t".into(),
+            available: format!("{}; choose the time with --time", self.available()),
+        })
+    }
+
+    /// The series of a selection (see the [module docs](self)).
+    pub fn select(&self, sel: &Selection) -> Result<Series, DataError> {
+        let ti = match &sel.time {
+            Some(r) => self.find(r)?,
+            None => self.default_time()?,
+        };
+        let qi = match &sel.q {
+            Some(r) => self.find(r)?,
+            None if !self.has_names() => self.find(&ColumnRef::Index(2))?,
+            None => self.find(&ColumnRef::Name("q".into()))?,
+        };
+        let di = match &sel.qdot {
+            Some(r) => Some(self.find(r)?),
+            None => self.channels().iter().position(|c| c.name == "qdot"),
+        };
+        let t = self.values(ti)?;
+        let q = self.values(qi)?;
+        let chans = self.channels();
+        let same_length = |a: usize, b: usize| {
+            if chans[a].len() == chans[b].len() {
+                Ok(())
+            } else {
+                Err(DataError::LengthMismatch {
+                    kind: self.kind(),
+                    a: chans[b].name.clone(),
+                    na: chans[b].len(),
+                    b: chans[a].name.clone(),
+                    nb: chans[a].len(),
+                })
+            }
+        };
+        same_length(ti, qi)?;
+        let qdot = match di {
+            Some(d) => {
+                same_length(ti, d)?;
+                Some(self.values(d)?.to_vec())
+            }
+            None => None,
+        };
+        if let Some(i) = t.windows(2).position(|w| w[1] < w[0]) {
+            return Err(DataError::TimeNotIncreasing {
+                at: self.location(ti, i + 1),
+                value: t[i + 1],
+                previous: t[i],
+            });
+        }
+        Ok(Series {
+            t: t.to_vec(),
+            q: q.to_vec(),
+            qdot,
+            time_name: chans[ti].name.clone(),
+            q_name: chans[qi].name.clone(),
+            qdot_name: di.map(|d| chans[d].name.clone()),
+            q_unit: chans[qi].unit.clone(),
+            qdot_unit: di.and_then(|d| chans[d].unit.clone()),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(s: &str) -> Recording {
+        Recording::parse_text("x", s.as_bytes()).unwrap()
+    }
+
+    #[test]
+    fn names_indices_and_defaults() {
+        let r = rec("Time ( s ),Q,qdot\n0,1,0\n1,2,0\n2,3,0\n3,4,0\n");
+        let s = r.select(&Selection::default()).unwrap();
+        assert_eq!(s.time_name, "Time");
+        assert_eq!(s.q, vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(s.qdot_name.as_deref(), Some("qdot"));
+        let s = r
+            .select(&Selection {
+                time: Some("Time ( s )".parse().unwrap()),
+                q: Some("2".parse().unwrap()),
+                qdot: None,
+            })
+            .unwrap();
+        assert_eq!(s.q_name, "Q");
+        let e = r
+            .select(&Selection {
+                q: Some("angle".parse().unwrap()),
+                ..Selection::default()
+            })
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "no column 'angle' (columns: Time 'Time ( s )', Q, qdot)"
+        );
+        let e = r
+            .select(&Selection {
+                q: Some(ColumnRef::Index(7)),
+                ..Selection::default()
+            })
+            .unwrap_err();
+        assert!(e.to_string().contains("no column '7 (index)'"), "{e}");
+    }
+
+    #[test]
+    fn time_going_back_and_ambiguity() {
+        let r = rec("t,q\n0,1\n0.1,2\n0.1,3\n0.05,3\n0.3,3\n");
+        let e = r.select(&Selection::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "line 5, column 't': time 0.05 does not increase (previous 0.1)"
+        );
+        let r = rec("t,q,Q\n0,1,1\n1,2,1\n2,3,1\n3,3,1\n");
+        assert!(r.select(&Selection::default()).is_ok());
+        let e = r
+            .select(&Selection {
+                q: Some(ColumnRef::Name("Q".into())),
+                ..Selection::default()
+            })
+            .map(|s| s.q_name);
+        assert_eq!(e.unwrap(), "Q");
+        let r = rec("t,a,a\n0,1,1\n1,2,1\n2,3,1\n3,3,1\n");
+        let e = r
+            .select(&Selection {
+                q: Some(ColumnRef::Name("a".into())),
+                ..Selection::default()
+            })
+            .unwrap_err();
+        assert!(matches!(e, DataError::AmbiguousChannel { .. }), "{e}");
+    }
+}
