@@ -234,7 +234,7 @@ fn not_a_csv() {
     std::fs::write(&g, "this is not a table\nat all\n").unwrap();
     assert_input_error(
         &run(&["fit", g.to_str().unwrap()]),
-        &["line 2", "not a number"],
+        &["prose.csv", "no rows of numbers", "this is not a table"],
     );
 }
 
@@ -256,5 +256,315 @@ fn errors_are_one_line() {
         let o = run(&["fit", &path(name)]);
         let err = crate::common::stderr(&o);
         assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+    }
+}
+
+fn rec(name: &str) -> String {
+    path(&format!("recordings/{name}"))
+}
+
+fn spiral(v: &serde_json::Value, k: &str) -> f64 {
+    v["params"]["spiral"][k].as_f64().unwrap()
+}
+
+/// The real free-swing recording converted by independent tools (scipy, rosbags,
+/// mcap-ros2-support; see tests/fixtures/recordings/README.md) gives the same class and w.
+#[test]
+fn same_recording_in_every_format() {
+    let csv = path("fit_free_swing_01.csv");
+    let reference = json(&["fit", &csv, "--q", "angle_deg", "--from", "0.356", "--json"]);
+    let w0 = spiral(&reference, "w");
+    assert_eq!(
+        reference["input"]["preparation"]["degrees"],
+        "name 'angle_deg'"
+    );
+    let cases: [(&str, &[&str], &str); 7] = [
+        ("free_swing_01.mat", &["--q", "angle_deg"], "mat"),
+        ("free_swing_01_rows.mat", &["--q", "angle_deg"], "mat"),
+        (
+            "free_swing_01.mat",
+            &["--time", "data:1", "--q", "data:2", "--degrees"],
+            "mat",
+        ),
+        ("free_swing_01_semicolon.csv", &["--q", "angle_deg"], "text"),
+        ("free_swing_01_datastudio.txt", &["--q", "2"], "text"),
+        ("free_swing_01_bag", &["--joint", "pendulum"], "ros2_bag"),
+        ("free_swing_01.mcap", &[], "mcap"),
+    ];
+    for (file, extra, format) in cases {
+        let f = rec(file);
+        let mut args = vec!["fit", f.as_str(), "--from", "0.356", "--json"];
+        args.extend_from_slice(extra);
+        let v = json(&args);
+        assert_eq!(v["best"], reference["best"], "{file}");
+        assert_eq!(v["input"]["format"], format, "{file}");
+        let w = spiral(&v, "w");
+        assert!((w / w0 - 1.0).abs() < 0.01, "{file}: w {w} vs {w0}");
+        assert_eq!(v["window"]["start_index"], 356, "{file}");
+    }
+}
+
+#[test]
+fn datastudio_export_loads_without_editing() {
+    let f = rec("datastudio_voltage.txt");
+    for sel in [
+        ["--time", "1", "--q", "2"],
+        ["--time", "Time", "--q", "Voltage ( V )"],
+    ] {
+        let mut args = vec!["fit", f.as_str(), "--json"];
+        args.extend_from_slice(&sel);
+        let v = json(&args);
+        assert_eq!(v["best"], "spiral");
+        assert!((spiral(&v, "w") / 3.9 - 1.0).abs() < 0.01);
+        assert!((spiral(&v, "chi") + 0.05).abs() < 0.005);
+        let notes = v["input"]["notes"].to_string();
+        assert!(
+            notes.contains("tab-separated") && notes.contains("line 1"),
+            "{notes}"
+        );
+    }
+    // The human report says what was skipped.
+    let s = stdout(&run(&["fit", &f, "--time", "1", "--q", "2"]));
+    assert!(s.contains("title/preamble line skipped (line 1)"), "{s}");
+}
+
+#[test]
+fn logger_with_comments_repeated_rows_and_wrapped_angle() {
+    let f = rec("cartpole_logger.csv");
+    let v = json(&[
+        "fit",
+        &f,
+        "--q",
+        "angle",
+        "--qdot",
+        "angleD",
+        "--unwrap",
+        "--equilibrium",
+        "auto",
+        "--json",
+    ]);
+    assert_eq!(v["best"], "spiral");
+    assert!((spiral(&v, "w") / 6.0 - 1.0).abs() < 0.01);
+    assert!((spiral(&v, "chi") / -0.25 - 1.0).abs() < 0.05);
+    let p = &v["input"]["preparation"];
+    assert_eq!(p["repeated_merged"], 60);
+    assert_eq!(p["uneven"], true);
+    assert!(p["unwrapped"].as_u64().unwrap() > 0);
+    let e = p["equilibrium"]["value"].as_f64().unwrap();
+    assert!((e.abs() - std::f64::consts::PI).abs() < 0.05, "{e}");
+    assert!(v["input"]["notes"].to_string().contains("42 comment lines"));
+    // A given equilibrium on either branch of the wrap gives the same fit.
+    let v2 = json(&[
+        "fit",
+        &f,
+        "--q",
+        "angle",
+        "--qdot",
+        "angleD",
+        "--unwrap",
+        "--equilibrium",
+        "3.14159265",
+        "--json",
+    ]);
+    assert!((spiral(&v2, "w") / 6.0 - 1.0).abs() < 0.01);
+    // Without --unwrap the file still loads (the wraps make it a poor fit).
+    assert_eq!(
+        run(&["fit", &f, "--q", "angle", "--qdot", "angleD"])
+            .status
+            .code(),
+        Some(0)
+    );
+}
+
+#[test]
+fn several_files_and_their_average() {
+    let a = path("fit_free_swing_01.csv");
+    let b = rec("free_swing_01_semicolon.csv");
+    let v = json(&["fit", &a, &b, "--q", "angle_deg", "--json"]);
+    let files = v["files"].as_array().unwrap();
+    assert_eq!(files.len(), 2);
+    assert_eq!(files[1]["input"]["file"], b);
+    assert!(v.get("average").is_none());
+    let v = json(&[
+        "fit",
+        &a,
+        &b,
+        "--q",
+        "angle_deg",
+        "--from-peak-velocity",
+        "--average",
+        "--json",
+    ]);
+    let m = &v["average"];
+    assert_eq!(m["best"], "spiral");
+    assert_eq!(m["input"]["trials"], 2);
+    assert_eq!(m["input"]["alignment"], "from_peak_velocity");
+    let w = spiral(m, "w");
+    let w1 = spiral(&v["files"][0], "w");
+    assert!((w / w1 - 1.0).abs() < 0.01, "{w} vs {w1}");
+    let s = stdout(&run(&["fit", &a, &b, "--q", "angle_deg", "--average"]));
+    assert!(s.contains("== average of 2 trials"), "{s}");
+    assert_input_error(
+        &run(&["fit", &a, "--q", "angle_deg", "--average"]),
+        &["--average"],
+    );
+}
+
+#[test]
+fn bags_choose_topic_and_joint() {
+    let v = json(&[
+        "fit",
+        &rec("joint_states_velocity.mcap"),
+        "--topic",
+        "/robot/joint_states",
+        "--joint",
+        "elbow",
+        "--json",
+    ]);
+    assert_eq!(v["best"], "spiral");
+    assert_eq!(v["input"]["qdot"]["source"], "column");
+    assert!((spiral(&v, "w") - 7.0).abs() < 1e-4);
+    assert!((spiral(&v, "chi") + 0.6).abs() < 1e-4);
+    let v = json(&["fit", &rec("joint_states_no_stamp.mcap"), "--json"]);
+    assert!(
+        v["input"]["notes"]
+            .to_string()
+            .contains("time from the log time")
+    );
+    assert!((spiral(&v, "w") - 5.0).abs() < 1e-3);
+    let bag = rec("free_swing_01_bag");
+    assert_input_error(
+        &run(&["fit", &bag]),
+        &[
+            "free_swing_01_bag",
+            "several joints on /joint_states (arm, pendulum)",
+            "--joint",
+        ],
+    );
+    assert_input_error(
+        &run(&["fit", &bag, "--joint", "elbow"]),
+        &["no joint 'elbow' on /joint_states (joints: arm, pendulum)"],
+    );
+    assert_input_error(
+        &run(&["fit", &rec("joint_states_velocity.mcap")]),
+        &[
+            "no messages on /joint_states",
+            "/robot/joint_states (sensor_msgs/msg/JointState)",
+        ],
+    );
+    assert_input_error(
+        &run(&[
+            "fit",
+            &bag,
+            "--joint",
+            "pendulum",
+            "--topic",
+            "/rosout_text",
+        ]),
+        &["/rosout_text carries std_msgs/msg/String"],
+    );
+    // A folder that is not a bag, and a bag in sqlite3 storage.
+    let d = temp_dir("fit_bag_folders");
+    assert_input_error(&run(&["fit", d.to_str().unwrap()]), &["without metadata.yaml", "not a ROS 2 bag folder"]);
+    std::fs::write(
+        d.join("metadata.yaml"),
+        "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - a_0.db3\n",
+    )
+    .unwrap();
+    assert_input_error(
+        &run(&["fit", d.to_str().unwrap()]),
+        &["sqlite3", "ros2 bag convert"],
+    );
+}
+
+#[test]
+fn mat_files() {
+    assert_input_error(
+        &run(&["fit", &rec("v73_header_only.mat")]),
+        &["v73_header_only.mat", "v7.3 (HDF5)", "save it with -v7"],
+    );
+    assert_input_error(
+        &run(&["fit", &rec("free_swing_01.mat")]),
+        &["no variable 'q' (variables: t, angle_deg, data:1, data:2)"],
+    );
+    assert_input_error(
+        &run(&["fit", &rec("free_swing_01_rows.mat"), "--q", "note"]),
+        &["no variable 'note'"],
+    );
+    let v = json(&[
+        "fit",
+        &rec("free_swing_01_rows.mat"),
+        "--q",
+        "angle_deg",
+        "--json",
+    ]);
+    assert!(
+        v["input"]["notes"]
+            .to_string()
+            .contains("skipped: note (char")
+    );
+}
+
+#[test]
+fn preparation_options() {
+    let f = path("fit_free_swing_01.csv");
+    let v = json(&[
+        "fit",
+        &f,
+        "--q",
+        "angle_deg",
+        "--from",
+        "0.356",
+        "--to",
+        "3",
+        "--radians",
+        "--json",
+    ]);
+    let p = &v["input"]["preparation"];
+    assert_eq!(p["degrees"], serde_json::Value::Null);
+    assert!(p["cropped"].as_u64().unwrap() > 900);
+    assert!((v["window"]["end_time"].as_f64().unwrap() - 3.0).abs() < 1e-9);
+    assert_input_error(
+        &run(&["fit", &f, "--q", "angle_deg", "--to", "9"]),
+        &["--to", "after the record's end"],
+    );
+    assert_input_error(
+        &run(&["fit", &f, "--q", "angle_deg", "--equilibrium", "rest"]),
+        &["--equilibrium", "'rest'"],
+    );
+    assert_input_error(
+        &run(&["fit", &f, "--q", "angle_deg", "--from", "2", "--to", "1"]),
+        &["--to 1"],
+    );
+}
+
+/// Damaged copies of every fixture format: exit 0 or 2, one line, never a panic.
+#[test]
+fn damaged_files_never_panic() {
+    let d = temp_dir("fit_damaged");
+    let sources = [
+        ("free_swing_01.mat", "x.mat"),
+        ("free_swing_01.mcap", "x.mcap"),
+        ("free_swing_01_semicolon.csv", "x.csv"),
+        ("cartpole_logger.csv", "y.csv"),
+    ];
+    for (src, name) in sources {
+        let bytes = std::fs::read(fixture(&format!("recordings/{src}"))).unwrap();
+        for (k, cut) in [0.0, 0.1, 0.37, 0.5, 0.93].iter().enumerate() {
+            let mut b = bytes[..(bytes.len() as f64 * cut) as usize].to_vec();
+            if k % 2 == 1 && b.len() > 300 {
+                b[200..260].fill(0xff);
+            }
+            let f = d.join(format!("{k}_{name}"));
+            std::fs::write(&f, &b).unwrap();
+            let o = run(&["fit", f.to_str().unwrap(), "--q", "2"]);
+            let err = crate::common::stderr(&o);
+            assert!(
+                matches!(o.status.code(), Some(0) | Some(2)),
+                "{src} {cut}: {err}"
+            );
+            assert!(!err.contains("panicked"), "{src} {cut}: {err}");
+            assert!(err.trim_end().lines().count() <= 1, "{src} {cut}: {err}");
+        }
     }
 }

@@ -152,7 +152,10 @@ fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
             }
         },
     };
-    let col = |s: &Option<String>| s.as_ref().map(|s| s.parse::<ColumnRef>().unwrap_or_else(|e| match e {}));
+    let col = |s: &Option<String>| {
+        s.as_ref()
+            .map(|s| s.parse::<ColumnRef>().unwrap_or_else(|e| match e {}))
+    };
     Ok(Resolved {
         settings: FitSettings {
             normalise: args.normalise,
@@ -192,9 +195,7 @@ struct Loaded {
 
 fn load(path: &Path, r: &Resolved) -> Result<Loaded, CliError> {
     let recording = data::read(path, &r.read).map_err(|e| input(path, e))?;
-    let series = recording
-        .select(&r.selection)
-        .map_err(|e| input(path, e))?;
+    let series = recording.select(&r.selection).map_err(|e| input(path, e))?;
     let prepared = data::prepare(&series, &r.prepare).map_err(|e| input(path, e))?;
     if prepared.t.len() < r.settings.min_samples {
         return Err(input(
@@ -306,7 +307,11 @@ fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliEr
     })
 }
 
-fn average(fits: &[Fitted], r: &Resolved, args: &FitArgs) -> Result<(Averaged, Classification), CliError> {
+fn average(
+    fits: &[Fitted],
+    r: &Resolved,
+    args: &FitArgs,
+) -> Result<(Averaged, Classification), CliError> {
     let trials: Vec<Trial<'_>> = fits
         .iter()
         .map(|f| Trial {

@@ -190,9 +190,15 @@ mod tests {
         // The same signal, recorded with different lead-ins and rates.
         let f = |x: f64| (-0.5 * x).exp() * (4.0 * x).cos();
         let t1: Vec<f64> = (0..300).map(|i| i as f64 * 0.01).collect();
-        let q1: Vec<f64> = t1.iter().map(|&t| if t < 0.5 { 1.0 } else { f(t - 0.5) }).collect();
+        let q1: Vec<f64> = t1
+            .iter()
+            .map(|&t| if t < 0.5 { 1.0 } else { f(t - 0.5) })
+            .collect();
         let t2: Vec<f64> = (0..500).map(|i| 0.3 + i as f64 * 0.004).collect();
-        let q2: Vec<f64> = t2.iter().map(|&t| if t < 0.7 { 1.0 } else { f(t - 0.7) }).collect();
+        let q2: Vec<f64> = t2
+            .iter()
+            .map(|&t| if t < 0.7 { 1.0 } else { f(t - 0.7) })
+            .collect();
         let (d1, d2) = (vec![0.0; 300], vec![0.0; 500]);
         let trials = [
             Trial {
@@ -216,10 +222,13 @@ mod tests {
             assert!((q - f(*t)).abs() < 2e-4, "{t} {q}");
         }
         assert!(m.spread < 1e-3);
-        let e = average_trials(&trials[..1], &AverageSettings {
-            dt: Some(0.0),
-            ..Default::default()
-        });
+        let e = average_trials(
+            &trials[..1],
+            &AverageSettings {
+                dt: Some(0.0),
+                ..Default::default()
+            },
+        );
         assert!(e.is_err());
         let short = [Trial {
             t: &t1,

@@ -111,7 +111,9 @@ pub enum DataError {
         reason: String,
     },
     /// A MATLAB file in a version we do not read.
-    #[error("{found}: not supported; save it with -v7 (save('file.mat', ..., '-v7')) or scipy.io.savemat")]
+    #[error(
+        "{found}: not supported; save it with -v7 (save('file.mat', ..., '-v7')) or scipy.io.savemat"
+    )]
     MatVersion {
         /// What the file is ("MATLAB v7.3 (HDF5) file").
         found: String,

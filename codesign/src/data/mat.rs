@@ -191,9 +191,7 @@ fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
     let count = r
         .checked_mul(k)
         .ok_or_else(|| format!("variable '{name}': dimensions {shape_text} overflow"))?;
-    let (ty, real) = c
-        .element()
-        .map_err(|e| format!("variable '{name}': {e}"))?;
+    let (ty, real) = c.element().map_err(|e| format!("variable '{name}': {e}"))?;
     let values = numbers(ty, real, big).map_err(|e| format!("variable '{name}': {e}"))?;
     if values.len() != count {
         return Err(format!(
@@ -208,7 +206,12 @@ fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
         vec![(name.clone(), values)]
     } else if r >= k {
         (0..k)
-            .map(|j| (format!("{name}:{}", j + 1), values[j * r..(j + 1) * r].to_vec()))
+            .map(|j| {
+                (
+                    format!("{name}:{}", j + 1),
+                    values[j * r..(j + 1) * r].to_vec(),
+                )
+            })
             .collect()
     } else {
         (0..r)
@@ -311,7 +314,11 @@ pub fn parse(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
         let result = match &inner {
             None => matrix(inside, big),
             Some(buf) => {
-                let mut ic = Cursor { b: buf, pos: 0, big };
+                let mut ic = Cursor {
+                    b: buf,
+                    pos: 0,
+                    big,
+                };
                 match ic.element() {
                     Ok((MI_MATRIX, d)) => matrix(d, big),
                     Ok((other, _)) => Ok((

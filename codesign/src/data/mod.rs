@@ -275,7 +275,11 @@ impl Recording {
     /// Where value `row` (0-based) of channel `ch` came from: "line 17, column 'q'",
     /// "variable 'q', element 4", "message 9 on /joint_states, channel 'q'".
     pub fn location(&self, ch: usize, row: usize) -> String {
-        let name = self.channels.get(ch).map(|c| c.name.as_str()).unwrap_or("?");
+        let name = self
+            .channels
+            .get(ch)
+            .map(|c| c.name.as_str())
+            .unwrap_or("?");
         match &self.locator {
             Locator::Lines(lines) => format!(
                 "line {}, column '{name}'",

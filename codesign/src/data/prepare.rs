@@ -160,7 +160,8 @@ fn crop(s: &mut Series, to: f64) -> Result<usize, DataError> {
             ),
         ));
     }
-    let end = s.t.partition_point(|&v| v - t0 <= to * (1.0 + 1e-12) + 1e-12);
+    let end =
+        s.t.partition_point(|&v| v - t0 <= to * (1.0 + 1e-12) + 1e-12);
     let dropped = s.t.len() - end;
     s.t.truncate(end);
     s.q.truncate(end);

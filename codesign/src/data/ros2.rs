@@ -71,7 +71,8 @@ fn each_message(
 ) -> Result<(), DataError> {
     use mcap::records::Record;
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-    let bad = |e: mcap::McapError| DataError::malformed(label, format!("not a readable MCAP file: {e}"));
+    let bad =
+        |e: mcap::McapError| DataError::malformed(label, format!("not a readable MCAP file: {e}"));
     let limit = bytes.len().saturating_mul(100).clamp(64 << 20, 1 << 30);
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
@@ -89,28 +90,34 @@ fn each_message(
                 reader.notify_read(n);
                 rest = &rest[n..];
             }
-            LinearReadEvent::Record { data, opcode } => match mcap::parse_record(opcode, data).map_err(bad)? {
-                Record::Schema { header, .. } => {
-                    schemas.insert(header.id, header.name);
+            LinearReadEvent::Record { data, opcode } => {
+                match mcap::parse_record(opcode, data).map_err(bad)? {
+                    Record::Schema { header, .. } => {
+                        schemas.insert(header.id, header.name);
+                    }
+                    Record::Channel(c) => {
+                        channels.insert(c.id, (c.topic, c.message_encoding, c.schema_id));
+                    }
+                    Record::Message { header, data } => {
+                        let Some((topic, encoding, schema_id)) = channels.get(&header.channel_id)
+                        else {
+                            continue;
+                        };
+                        let schema = schemas
+                            .get(schema_id)
+                            .map(String::as_str)
+                            .unwrap_or("(no schema)");
+                        each(Msg {
+                            topic,
+                            schema,
+                            encoding,
+                            log_time: header.log_time,
+                            data: &data,
+                        })?;
+                    }
+                    _ => {}
                 }
-                Record::Channel(c) => {
-                    channels.insert(c.id, (c.topic, c.message_encoding, c.schema_id));
-                }
-                Record::Message { header, data } => {
-                    let Some((topic, encoding, schema_id)) = channels.get(&header.channel_id) else {
-                        continue;
-                    };
-                    let schema = schemas.get(schema_id).map(String::as_str).unwrap_or("(no schema)");
-                    each(Msg {
-                        topic,
-                        schema,
-                        encoding,
-                        log_time: header.log_time,
-                        data: &data,
-                    })?;
-                }
-                _ => {}
-            },
+            }
         }
     }
     Ok(())
@@ -126,7 +133,8 @@ fn scan_file(
     each_message(label, bytes, |m| {
         if m.topic != topic {
             if !scan.topics.contains_key(m.topic) {
-                scan.topics.insert(m.topic.to_string(), m.schema.to_string());
+                scan.topics
+                    .insert(m.topic.to_string(), m.schema.to_string());
             }
             return Ok(());
         }
@@ -169,7 +177,11 @@ fn scan_file(
     })
 }
 
-fn scan_all(files: &[(String, Vec<u8>)], topic: &str, joint: Option<&str>) -> Result<Scan, DataError> {
+fn scan_all(
+    files: &[(String, Vec<u8>)],
+    topic: &str,
+    joint: Option<&str>,
+) -> Result<Scan, DataError> {
     let mut scan = Scan::default();
     for (label, bytes) in files {
         scan_file(label, bytes, topic, joint, &mut scan)?;
@@ -472,7 +484,11 @@ mod tests {
         }
         let bytes = buf.into_inner();
         let e = parse_mcap("x.mcap", &bytes, &ReadOptions::default()).unwrap_err();
-        assert!(e.to_string().contains("several joints on /joint_states (a, b)"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("several joints on /joint_states (a, b)"),
+            "{e}"
+        );
         let opts = ReadOptions {
             joint: Some("a".into()),
             ..Default::default()
@@ -491,7 +507,10 @@ mod tests {
             },
         )
         .unwrap_err();
-        assert_eq!(e.to_string(), "no joint 'elbow' on /joint_states (joints: a, b)");
+        assert_eq!(
+            e.to_string(),
+            "no joint 'elbow' on /joint_states (joints: a, b)"
+        );
         let e = parse_mcap(
             "x.mcap",
             &bytes,
@@ -501,7 +520,11 @@ mod tests {
             },
         )
         .unwrap_err();
-        assert!(e.to_string().contains("topics: /joint_states (sensor_msgs/msg/JointState)"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("topics: /joint_states (sensor_msgs/msg/JointState)"),
+            "{e}"
+        );
         // Corruptions: never a panic.
         let mut x: u64 = 88172645463325252;
         for _ in 0..3000 {

@@ -615,7 +615,11 @@ mod tests {
 
     #[test]
     fn comma_with_quirks() {
-        let r = parse("x", "\u{feff}\"t\", q \r\n0, 1\r\n\r\n1e-3,-2.5\n".as_bytes()).unwrap();
+        let r = parse(
+            "x",
+            "\u{feff}\"t\", q \r\n0, 1\r\n\r\n1e-3,-2.5\n".as_bytes(),
+        )
+        .unwrap();
         assert_eq!(col(&r, "t"), &[0.0, 1e-3]);
         assert_eq!(col(&r, "q"), &[1.0, -2.5]);
         assert_eq!(r.location(1, 1), "line 4, column 'q'");
@@ -655,7 +659,11 @@ mod tests {
         assert_eq!(r.channels()[0].name, "Time");
         assert_eq!(r.channels()[0].unit.as_deref(), Some("s"));
         assert_eq!(col(&r, "Voltage"), &[0.1, 0.2, 0.3, 0.1]);
-        assert!(r.notes().iter().any(|n| n.contains("line 1")), "{:?}", r.notes());
+        assert!(
+            r.notes().iter().any(|n| n.contains("line 1")),
+            "{:?}",
+            r.notes()
+        );
         assert_eq!(r.location(1, 0), "line 3, column 'Voltage'");
     }
 
