@@ -465,7 +465,10 @@ fn bags_choose_topic_and_joint() {
     );
     // A folder that is not a bag, and a bag in sqlite3 storage.
     let d = temp_dir("fit_bag_folders");
-    assert_input_error(&run(&["fit", d.to_str().unwrap()]), &["without metadata.yaml", "not a ROS 2 bag folder"]);
+    assert_input_error(
+        &run(&["fit", d.to_str().unwrap()]),
+        &["without metadata.yaml", "not a ROS 2 bag folder"],
+    );
     std::fs::write(
         d.join("metadata.yaml"),
         "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths:\n  - a_0.db3\n",

@@ -15,7 +15,7 @@ use serde_json::{Value, json};
 use super::{CliError, CliResult};
 use crate::data::{
     self, AngleUnit, AverageSettings, Averaged, ColumnRef, Equilibrium, PrepareSettings, Prepared,
-    ReadOptions, Recording, Selection, Series, Trial,
+    ReadOptions, Selection, Trial,
 };
 use crate::fit::{
     Classification, DecisionRule, FitError, FitSettings, Portrait, SavitzkyGolay, Window, classify,
@@ -185,33 +185,51 @@ fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
     })
 }
 
-/// One file read, selected and prepared.
+/// One file read, selected and prepared (the recording's data dropped, its notes kept).
 struct Loaded {
     path: PathBuf,
-    recording: Recording,
-    series: Series,
+    format: &'static str,
+    notes: Vec<String>,
+    names: Names,
     prepared: Prepared,
+}
+
+/// The selected channels' names.
+struct Names {
+    time: String,
+    q: String,
+    q_unit: Option<String>,
+    qdot: Option<String>,
 }
 
 fn load(path: &Path, r: &Resolved) -> Result<Loaded, CliError> {
     let recording = data::read(path, &r.read).map_err(|e| input(path, e))?;
     let series = recording.select(&r.selection).map_err(|e| input(path, e))?;
-    let prepared = data::prepare(&series, &r.prepare).map_err(|e| input(path, e))?;
+    let names = Names {
+        time: series.time_name.clone(),
+        q: series.q_name.clone(),
+        q_unit: series.q_unit.clone(),
+        qdot: series.qdot_name.clone(),
+    };
+    let (format, notes) = (recording.format().name(), recording.notes().to_vec());
+    drop(recording);
+    let prepared = data::prepare(series, &r.prepare).map_err(|e| input(path, e))?;
     if prepared.t.len() < r.settings.min_samples {
         return Err(input(
             path,
             format!(
                 "only {} data rows in column '{}', at least {} are needed",
                 prepared.t.len(),
-                series.q_name,
+                names.q,
                 r.settings.min_samples
             ),
         ));
     }
     Ok(Loaded {
         path: path.to_path_buf(),
-        recording,
-        series,
+        format,
+        notes,
+        names,
         prepared,
     })
 }
@@ -286,7 +304,7 @@ fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliEr
         (false, Some(from)) => Window::From(p.t[0] + from),
         (false, None) => Window::Whole,
     };
-    let measured = match (&p.qdot, &loaded.series.qdot_name) {
+    let measured = match (&p.qdot, &loaded.names.qdot) {
         (Some(d), Some(n)) => Some((d.as_slice(), n.as_str())),
         _ => None,
     };
@@ -297,7 +315,7 @@ fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliEr
         measured,
         &settings,
         args,
-        (&loaded.series.time_name, &loaded.series.q_name),
+        (&loaded.names.time, &loaded.names.q),
     )?;
     Ok(Fitted {
         loaded,
@@ -394,18 +412,18 @@ fn velocity_json(v: &Velocity, q: &str) -> Value {
 fn file_json(f: &Fitted) -> Value {
     let mut v = f.c.to_json();
     let l = &f.loaded;
-    let s = &l.series;
+    let n = &l.names;
     if let Some(o) = v.as_object_mut() {
         o.insert(
             "input".to_string(),
             json!({
                 "file": l.path.display().to_string(),
-                "format": l.recording.format().name(),
-                "time": s.time_name,
-                "q": s.q_name,
-                "q_unit": s.q_unit,
-                "qdot": velocity_json(&f.velocity, &s.q_name),
-                "notes": l.recording.notes(),
+                "format": l.format,
+                "time": n.time,
+                "q": n.q,
+                "q_unit": n.q_unit,
+                "qdot": velocity_json(&f.velocity, &n.q),
+                "notes": l.notes,
                 "preparation": l.prepared.report.to_json(),
             }),
         );
@@ -456,7 +474,7 @@ fn human(f: &Fitted) -> String {
         Velocity::Column(n) => format!("column '{n}'"),
         Velocity::Estimated { half_width, degree } => format!(
             "estimated: Savitzky-Golay derivative of '{}' (degree {degree}, {} samples)",
-            l.series.q_name,
+            l.names.q,
             2 * half_width + 1
         ),
         Velocity::Averaged => "the trials' mean velocity".into(),
@@ -465,11 +483,11 @@ fn human(f: &Fitted) -> String {
         s,
         "data:     {} ({}; time '{}', q '{}')",
         l.path.display(),
-        l.recording.format().name(),
-        l.series.time_name,
-        l.series.q_name
+        l.format,
+        l.names.time,
+        l.names.q
     );
-    for n in l.recording.notes() {
+    for n in &l.notes {
         let _ = writeln!(s, "read:     {n}");
     }
     for n in l.prepared.report.lines() {

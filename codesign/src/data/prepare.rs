@@ -134,12 +134,13 @@ fn unit_says(name: &str, unit: Option<&str>) -> Option<(bool, String)> {
 }
 
 fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
     let n = v.len();
+    let (lo, &mut mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
     if n % 2 == 1 {
-        v[n / 2]
+        mid
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        let below = lo.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (below + mid)
     }
 }
 
@@ -224,7 +225,12 @@ fn tail(t: &[f64], q: &[f64]) -> (usize, f64, f64) {
     let from = n - len;
     let mut v = q[from..].to_vec();
     let med = median(&mut v);
-    let range = v[v.len() - 1] - v[0];
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let range = hi - lo;
     let _ = t;
     (from, med, range)
 }
@@ -243,8 +249,8 @@ fn sampling(t: &[f64]) -> ([f64; 3], (usize, f64)) {
 }
 
 /// Prepares a selected series for fitting (see the [module docs](self)).
-pub fn prepare(series: &Series, settings: &PrepareSettings) -> Result<Prepared, DataError> {
-    let mut s = series.clone();
+pub fn prepare(series: Series, settings: &PrepareSettings) -> Result<Prepared, DataError> {
+    let mut s = series;
     if s.t.is_empty() {
         return Err(DataError::setting("data", "no samples"));
     }
@@ -442,12 +448,12 @@ mod tests {
     #[test]
     fn degrees_from_name_or_unit() {
         let s = series(vec![0.0, 1.0], vec![180.0, 90.0], "angle_deg", None);
-        let p = prepare(&s, &PrepareSettings::default()).unwrap();
+        let p = prepare(s.clone(), &PrepareSettings::default()).unwrap();
         assert!((p.q[0] - PI).abs() < 1e-12);
         assert_eq!(p.report.degrees.as_deref(), Some("name 'angle_deg'"));
         let s = series(vec![0.0, 1.0], vec![180.0, 90.0], "Angle", Some("°"));
         assert!(
-            prepare(&s, &PrepareSettings::default())
+            prepare(s.clone(), &PrepareSettings::default())
                 .unwrap()
                 .report
                 .degrees
@@ -455,12 +461,12 @@ mod tests {
         );
         for name in ["angleD", "degrade", "q"] {
             let s = series(vec![0.0, 1.0], vec![1.0, 2.0], name, None);
-            let p = prepare(&s, &PrepareSettings::default()).unwrap();
+            let p = prepare(s.clone(), &PrepareSettings::default()).unwrap();
             assert_eq!(p.q, vec![1.0, 2.0], "{name}");
         }
         let s = series(vec![0.0, 1.0], vec![180.0, 90.0], "angle_deg", None);
         let p = prepare(
-            &s,
+            s.clone(),
             &PrepareSettings {
                 angle_unit: AngleUnit::Radians,
                 ..Default::default()
@@ -484,7 +490,7 @@ mod tests {
             .collect();
         let s = series(t, wrapped, "angle", Some("rad"));
         let p = prepare(
-            &s,
+            s.clone(),
             &PrepareSettings {
                 unwrap: true,
                 equilibrium: Some(Equilibrium::Auto),
@@ -501,7 +507,7 @@ mod tests {
         }
         // A given value on the other branch lands on the same deviation.
         let p2 = prepare(
-            &s,
+            s.clone(),
             &PrepareSettings {
                 unwrap: true,
                 equilibrium: Some(Equilibrium::Value(PI)),
@@ -522,13 +528,13 @@ mod tests {
             "q",
             None,
         );
-        let p = prepare(&s, &PrepareSettings::default()).unwrap();
+        let p = prepare(s.clone(), &PrepareSettings::default()).unwrap();
         assert_eq!(p.report.repeated, 1);
         assert_eq!(p.q, vec![1.0, 3.0, 3.0, 4.0, 5.0, 6.0]);
         assert_eq!(p.report.gaps.0, 1);
         assert!(p.report.uneven());
         let p = prepare(
-            &s,
+            s.clone(),
             &PrepareSettings {
                 to: Some(0.05),
                 ..Default::default()
@@ -538,7 +544,7 @@ mod tests {
         assert_eq!(p.t, vec![0.0, 0.02, 0.04]);
         assert_eq!(p.report.cropped, 3);
         let e = prepare(
-            &s,
+            s.clone(),
             &PrepareSettings {
                 to: Some(1.0),
                 ..Default::default()

@@ -109,25 +109,51 @@ fn index_lines(text: &str) -> Vec<Line<'_>> {
     out
 }
 
-/// Splits one line into trimmed, unquoted fields.
+/// Splits one line into trimmed, unquoted fields (`"a, b"` is one field, `""` a quote).
 fn split(line: &str, d: Delimiter) -> Vec<String> {
-    match d {
-        Delimiter::Whitespace => line
+    if d == Delimiter::Whitespace {
+        return line
             .split_ascii_whitespace()
             .map(|f| unquote(f).to_string())
-            .collect(),
-        _ => {
-            let mut r = csv::ReaderBuilder::new()
-                .has_headers(false)
-                .flexible(true)
-                .trim(csv::Trim::All)
-                .delimiter(byte(d))
-                .from_reader(line.as_bytes());
-            let mut rec = csv::StringRecord::new();
-            match r.read_record(&mut rec) {
-                Ok(true) => rec.iter().map(str::to_string).collect(),
-                _ => vec![line.trim().to_string()],
+            .collect();
+    }
+    let sep = byte(d) as char;
+    let mut fields = Vec::new();
+    let mut chars = line.chars().peekable();
+    loop {
+        while chars
+            .peek()
+            .is_some_and(|c| *c == ' ' || (*c == '\t' && sep != '\t'))
+        {
+            chars.next();
+        }
+        let mut f = String::new();
+        if chars.peek() == Some(&'"') {
+            chars.next();
+            while let Some(c) = chars.next() {
+                if c == '"' {
+                    if chars.peek() == Some(&'"') {
+                        chars.next();
+                        f.push('"');
+                    } else {
+                        break;
+                    }
+                } else {
+                    f.push(c);
+                }
             }
+        }
+        let mut ended = true;
+        for c in chars.by_ref() {
+            if c == sep {
+                ended = false;
+                break;
+            }
+            f.push(c);
+        }
+        fields.push(f.trim().to_string());
+        if ended {
+            return fields;
         }
     }
 }
@@ -221,7 +247,11 @@ fn sniff(content: &[&Line<'_>]) -> Option<Sniff> {
         let mut split_lines: Vec<Vec<String>> = Vec::new();
         let mut kinds: Vec<RowKind> = Vec::new();
         let mut found = None;
-        for (i, l) in content.iter().enumerate() {
+        // Once one separator has a run, the others need not look much further.
+        let horizon = best.as_ref().map_or(content.len(), |b| {
+            (b.run_start + RUN + 8).min(content.len())
+        });
+        for (i, l) in content.iter().enumerate().take(horizon) {
             let f = split(l.text, d);
             kinds.push(row_kind(&f, comma_decimal));
             split_lines.push(f);
@@ -356,6 +386,14 @@ impl Columns {
     }
 
     fn push_cell(&mut self, j: usize, field: &[u8], comma_decimal: bool) {
+        // The common case first: a plain finite number.
+        if let Ok(v) = std::str::from_utf8(field.trim_ascii()).map(str::parse::<f64>)
+            && let Ok(v) = v
+            && v.is_finite()
+        {
+            self.values[j].push(v);
+            return;
+        }
         let row = self.lines.len();
         let text = String::from_utf8_lossy(field);
         let v = match number(&text, false) {
@@ -402,6 +440,9 @@ fn read_table(
     let comma_decimal = s.delimiter != Delimiter::Comma;
     let mut cols = Columns::new(k);
     let body = &text[first.start..];
+    let rows = body.len() / (first.text.len() + 1) + 16;
+    cols.values.iter_mut().for_each(|v| v.reserve(rows));
+    cols.lines.reserve(rows);
     let line0 = first.no;
     let mut comments = lines[..lines.iter().position(|l| l.no == first.no).unwrap_or(0)]
         .iter()
@@ -442,7 +483,6 @@ fn read_table(
             let mut r = csv::ReaderBuilder::new()
                 .has_headers(false)
                 .flexible(true)
-                .trim(csv::Trim::All)
                 .delimiter(byte(s.delimiter))
                 .from_reader(body.as_bytes());
             let mut rec = csv::ByteRecord::new();
@@ -473,7 +513,7 @@ fn read_table(
                     }
                 }
                 let line = line_of(rec.position().map(|p| p.byte() as usize).unwrap_or(0));
-                let first_field = rec.get(0).unwrap_or(b"");
+                let first_field = rec.get(0).unwrap_or(b"").trim_ascii();
                 if rec.len() == 1 && first_field.is_empty() {
                     continue;
                 }
@@ -485,7 +525,7 @@ fn read_table(
                     continue;
                 }
                 let mut n = rec.len();
-                if n == k + 1 && rec.get(k).is_some_and(<[u8]>::is_empty) {
+                if n == k + 1 && rec.get(k).is_some_and(|f| f.trim_ascii().is_empty()) {
                     n = k;
                 }
                 if n != k {
