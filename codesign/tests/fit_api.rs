@@ -1,7 +1,7 @@
 //! The library API of steps 1-2: settings as a `[fit]` table, typed errors, determinism, the
 //! fitted template's evaluation, and the real recording.
 
-use codesign::data::Table;
+use codesign::data::{ColumnRef, Selection};
 use codesign::fit::{
     DecisionRule, Family, FitError, FitSettings, Portrait, SavitzkyGolay, Window, classify,
     derivative,
@@ -240,10 +240,14 @@ fn unstable_variants_when_asked() {
 fn real_free_swing_recording() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../tests/fixtures/fit_free_swing_01.csv");
-    let table = Table::read(&path).unwrap();
-    let t = table.time_column("t").unwrap();
-    let q = table.column("angle_deg").unwrap();
-    assert_eq!(table.rows(), 4000);
+    let rec = codesign::data::read(&path, &Default::default()).unwrap();
+    let sel = Selection {
+        q: Some(ColumnRef::Name("angle_deg".into())),
+        ..Selection::default()
+    };
+    let s = rec.select(&sel).unwrap();
+    let (t, q) = (&s.t[..], &s.q[..]);
+    assert_eq!(t.len(), 4000);
     let qd = derivative(t, q, &SavitzkyGolay::default()).unwrap();
     let c = classify(
         &Portrait::new(t, q, &qd),

@@ -117,7 +117,7 @@ pub fn average_trials(
             ));
         }
         let t = &tr.t[tr.start..];
-        if t.windows(2).any(|w| !(w[1] > w[0])) || t.iter().any(|v| !v.is_finite()) {
+        if t.windows(2).any(|w| w[1] <= w[0]) || t.iter().any(|v| !v.is_finite()) {
             return Err(bad(k, "time must be finite and strictly increasing"));
         }
         duration = duration.min(t[t.len() - 1] - t[0]);

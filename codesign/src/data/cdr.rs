@@ -146,7 +146,7 @@ pub(crate) mod tests {
     pub(crate) fn encode(stamp: (i32, u32), names: &[&str], pos: &[f64], vel: &[f64]) -> Vec<u8> {
         let mut b = vec![0u8, 1, 0, 0];
         let align = |b: &mut Vec<u8>, n: usize| {
-            while (b.len() - 4) % n != 0 {
+            while !(b.len() - 4).is_multiple_of(n) {
                 b.push(0);
             }
         };

@@ -80,7 +80,7 @@ impl<'a> Cursor<'a> {
         self.pos = if first == MI_COMPRESSED {
             end
         } else {
-            (end + 7) / 8 * 8
+            end.div_ceil(8) * 8
         };
         Ok((first, d))
     }
@@ -382,7 +382,7 @@ mod tests {
                 e.extend(ty.to_le_bytes());
                 e.extend((d.len() as u32).to_le_bytes());
                 e.extend(d);
-                while e.len() % 8 != 0 {
+                while !e.len().is_multiple_of(8) {
                     e.push(0);
                 }
             };

@@ -482,7 +482,7 @@ mod tests {
         let t: Vec<f64> = (0..400).map(|i| i as f64 * 0.01).collect();
         let dev: Vec<f64> = t
             .iter()
-            .map(|&t| 0.8 * (-1.0 * t).exp() * (6.0 * t).cos())
+            .map(|&t| 0.8 * (-t).exp() * (6.0 * t).cos())
             .collect();
         let wrapped: Vec<f64> = dev
             .iter()
