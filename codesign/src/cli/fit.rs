@@ -14,8 +14,8 @@ use serde_json::{Value, json};
 
 use super::{CliError, CliResult};
 use crate::data::{
-    self, AngleUnit, AverageSettings, Averaged, ColumnRef, Equilibrium, PrepareSettings, Prepared,
-    ReadOptions, Selection, Trial,
+    self, AngleUnit, AverageSettings, Averaged, ColumnRef, Equilibrium, LoadSettings,
+    PrepareSettings, ReadOptions, Selection, Trial,
 };
 use crate::fit::{
     Classification, DecisionRule, FitError, FitSettings, Portrait, SavitzkyGolay, Window, classify,
@@ -102,9 +102,7 @@ fn input(path: &Path, msg: impl std::fmt::Display) -> CliError {
 /// Arguments resolved once, before any file is read.
 struct Resolved {
     settings: FitSettings,
-    selection: Selection,
-    read: ReadOptions,
-    prepare: PrepareSettings,
+    load: LoadSettings,
 }
 
 fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
@@ -163,74 +161,52 @@ fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
             rule,
             ..FitSettings::default()
         },
-        selection: Selection {
-            time: col(&args.time),
-            q: col(&args.q),
-            qdot: col(&args.qdot),
-        },
-        read: ReadOptions {
-            topic: args.topic.clone(),
-            joint: args.joint.clone(),
-        },
-        prepare: PrepareSettings {
-            angle_unit: match (args.degrees, args.radians) {
-                (true, _) => AngleUnit::Degrees,
-                (_, true) => AngleUnit::Radians,
-                _ => AngleUnit::Auto,
+        load: LoadSettings {
+            selection: Selection {
+                time: col(&args.time),
+                q: col(&args.q),
+                qdot: col(&args.qdot),
             },
-            unwrap: args.unwrap,
-            equilibrium,
-            to: args.to,
+            read: ReadOptions {
+                topic: args.topic.clone(),
+                joint: args.joint.clone(),
+            },
+            prepare: PrepareSettings {
+                angle_unit: match (args.degrees, args.radians) {
+                    (true, _) => AngleUnit::Degrees,
+                    (_, true) => AngleUnit::Radians,
+                    _ => AngleUnit::Auto,
+                },
+                unwrap: args.unwrap,
+                equilibrium,
+                to: args.to,
+            },
         },
     })
 }
 
-/// One file read, selected and prepared (the recording's data dropped, its notes kept).
+/// One file loaded.
 struct Loaded {
     path: PathBuf,
-    format: &'static str,
-    notes: Vec<String>,
-    names: Names,
-    prepared: Prepared,
-}
-
-/// The selected channels' names.
-struct Names {
-    time: String,
-    q: String,
-    q_unit: Option<String>,
-    qdot: Option<String>,
+    data: data::Loaded,
 }
 
 fn load(path: &Path, r: &Resolved) -> Result<Loaded, CliError> {
-    let recording = data::read(path, &r.read).map_err(|e| input(path, e))?;
-    let series = recording.select(&r.selection).map_err(|e| input(path, e))?;
-    let names = Names {
-        time: series.time_name.clone(),
-        q: series.q_name.clone(),
-        q_unit: series.q_unit.clone(),
-        qdot: series.qdot_name.clone(),
-    };
-    let (format, notes) = (recording.format().name(), recording.notes().to_vec());
-    drop(recording);
-    let prepared = data::prepare(series, &r.prepare).map_err(|e| input(path, e))?;
-    if prepared.t.len() < r.settings.min_samples {
+    let data = data::load(path, &r.load).map_err(|e| input(path, e))?;
+    if data.prepared.t.len() < r.settings.min_samples {
         return Err(input(
             path,
             format!(
                 "only {} data rows in column '{}', at least {} are needed",
-                prepared.t.len(),
-                names.q,
+                data.prepared.t.len(),
+                data.q_name,
                 r.settings.min_samples
             ),
         ));
     }
     Ok(Loaded {
         path: path.to_path_buf(),
-        format,
-        notes,
-        names,
-        prepared,
+        data,
     })
 }
 
@@ -297,14 +273,14 @@ fn estimate_and_classify(
 }
 
 fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliError> {
-    let p = &loaded.prepared;
+    let p = &loaded.data.prepared;
     let mut settings = r.settings.clone();
     settings.window = match (args.from_peak_velocity, args.from) {
         (true, _) => Window::FromPeakVelocity,
         (false, Some(from)) => Window::From(p.t[0] + from),
         (false, None) => Window::Whole,
     };
-    let measured = match (&p.qdot, &loaded.names.qdot) {
+    let measured = match (&p.qdot, &loaded.data.qdot_name) {
         (Some(d), Some(n)) => Some((d.as_slice(), n.as_str())),
         _ => None,
     };
@@ -315,7 +291,7 @@ fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliEr
         measured,
         &settings,
         args,
-        (&loaded.names.time, &loaded.names.q),
+        (&loaded.data.time_name, &loaded.data.q_name),
     )?;
     Ok(Fitted {
         loaded,
@@ -325,16 +301,12 @@ fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliEr
     })
 }
 
-fn average(
-    fits: &[Fitted],
-    r: &Resolved,
-    args: &FitArgs,
-) -> Result<(Averaged, Classification), CliError> {
+fn average(fits: &[Fitted], r: &Resolved) -> Result<(Averaged, Classification), CliError> {
     let trials: Vec<Trial<'_>> = fits
         .iter()
         .map(|f| Trial {
-            t: &f.loaded.prepared.t,
-            q: &f.loaded.prepared.q,
+            t: &f.loaded.data.prepared.t,
+            q: &f.loaded.data.prepared.q,
             qdot: &f.qdot,
             start: f.c.window.start_index,
         })
@@ -347,7 +319,6 @@ fn average(
     };
     let c = classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings)
         .map_err(|e| CliError::input(format!("--average: the averaged portrait: {e}")))?;
-    let _ = args;
     Ok((m, c))
 }
 
@@ -360,7 +331,7 @@ pub fn run(args: &FitArgs) -> CliResult {
         fits.push(fit_one(loaded, &r, args)?);
     }
     let avg = if args.average {
-        Some(average(&fits, &r, args)?)
+        Some(average(&fits, &r)?)
     } else {
         None
     };
@@ -412,19 +383,19 @@ fn velocity_json(v: &Velocity, q: &str) -> Value {
 fn file_json(f: &Fitted) -> Value {
     let mut v = f.c.to_json();
     let l = &f.loaded;
-    let n = &l.names;
+    let n = &l.data;
     if let Some(o) = v.as_object_mut() {
         o.insert(
             "input".to_string(),
             json!({
                 "file": l.path.display().to_string(),
-                "format": l.format,
-                "time": n.time,
-                "q": n.q,
+                "format": n.format,
+                "time": n.time_name,
+                "q": n.q_name,
                 "q_unit": n.q_unit,
-                "qdot": velocity_json(&f.velocity, &n.q),
-                "notes": l.notes,
-                "preparation": l.prepared.report.to_json(),
+                "qdot": velocity_json(&f.velocity, &n.q_name),
+                "notes": n.notes,
+                "preparation": n.prepared.report.to_json(),
             }),
         );
     }
@@ -474,7 +445,7 @@ fn human(f: &Fitted) -> String {
         Velocity::Column(n) => format!("column '{n}'"),
         Velocity::Estimated { half_width, degree } => format!(
             "estimated: Savitzky-Golay derivative of '{}' (degree {degree}, {} samples)",
-            l.names.q,
+            l.data.q_name,
             2 * half_width + 1
         ),
         Velocity::Averaged => "the trials' mean velocity".into(),
@@ -483,14 +454,14 @@ fn human(f: &Fitted) -> String {
         s,
         "data:     {} ({}; time '{}', q '{}')",
         l.path.display(),
-        l.format,
-        l.names.time,
-        l.names.q
+        l.data.format,
+        l.data.time_name,
+        l.data.q_name
     );
-    for n in &l.notes {
+    for n in &l.data.notes {
         let _ = writeln!(s, "read:     {n}");
     }
-    for n in l.prepared.report.lines() {
+    for n in l.data.prepared.report.lines() {
         let _ = writeln!(s, "prepared: {n}");
     }
     let _ = writeln!(s, "velocity: {vel}");

@@ -294,16 +294,20 @@ pub fn parse(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
     };
     let (mut channels, mut skipped) = (Vec::new(), Vec::new());
     let mut compressed = false;
+    let mut index = 0;
     while c.pos + 8 <= bytes.len() {
         let at = c.pos;
+        index += 1;
         let (ty, d) = c
             .element()
-            .map_err(|e| DataError::malformed(format!("byte {at}"), e))?;
+            .map_err(|e| DataError::malformed(format!("variable {index} at byte {at}"), e))?;
         let (inner, inside) = match ty {
             MI_MATRIX => (None, d),
             MI_COMPRESSED => {
                 compressed = true;
-                let buf = inflate(d).map_err(|e| DataError::malformed(format!("byte {at}"), e))?;
+                let buf = inflate(d).map_err(|e| {
+                    DataError::malformed(format!("variable {index} at byte {at}"), e)
+                })?;
                 (Some(buf), &[][..])
             }
             other => {
@@ -329,11 +333,10 @@ pub fn parse(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
                 }
             }
         };
-        let where_ = if inner.is_some() {
-            format!("byte {at} (compressed variable)")
-        } else {
-            format!("byte {at}")
-        };
+        let where_ = format!(
+            "variable {index} at byte {at}{}",
+            if inner.is_some() { " (compressed)" } else { "" }
+        );
         match result.map_err(|e| DataError::malformed(where_, e))? {
             (_, Var::Channels(cs)) => channels.extend(cs),
             (_, Var::Skipped(s)) => skipped.push(s),
@@ -422,7 +425,7 @@ mod tests {
     fn errors() {
         let b = mat(&[("t", 1, 3, &[0.0, 0.1, 0.2])]);
         let e = parse("x.mat", &b[..b.len() - 5]).unwrap_err();
-        assert!(e.to_string().contains("byte 128"), "{e}");
+        assert!(e.to_string().contains("variable 1 at byte 128"), "{e}");
         let e = parse("x.mat", b"MATLAB 7.3 MAT-file").unwrap_err();
         assert!(e.to_string().contains("save it with -v7"), "{e}");
         let e = parse("x.mat", b"\x00\x00\x00\x00garbage").unwrap_err();

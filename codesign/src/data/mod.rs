@@ -22,6 +22,7 @@
 //!   1-based index gives a [`Series`] (validated: finite, time not going back).
 //! - [`prepare`]: degrees to radians, `--unwrap`, `--equilibrium`, `--to`, repeated samples
 //!   merged, the sampling described ([`Prepared`], [`PrepareReport`]).
+//! - [`load`]: the three steps above in one call ([`LoadSettings`] -> [`Loaded`]).
 //! - [`average`]: several trials aligned at their window starts and averaged on a common grid
 //!   ([`average_trials`]), as the paper averages 20 trials.
 //!
@@ -388,6 +389,56 @@ pub fn read(path: &Path, options: &ReadOptions) -> Result<Recording, DataError> 
         Kind::Mat => mat::parse(&source, &bytes),
         Kind::Text => text::parse(&source, &bytes),
     }
+}
+
+/// Everything needed to load one recording: reader options, channel selection, preparation.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadSettings {
+    /// Reader options (bags: topic and joint).
+    pub read: ReadOptions,
+    /// Which channels.
+    pub selection: Selection,
+    /// Degrees, unwrap, equilibrium, `to`.
+    pub prepare: PrepareSettings,
+}
+
+/// One recording read, selected and prepared ([`load`]); the recording's other channels are
+/// dropped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded {
+    /// The series to fit.
+    pub prepared: Prepared,
+    /// The time channel's name.
+    pub time_name: String,
+    /// The position channel's name.
+    pub q_name: String,
+    /// The position's unit, where the file says.
+    pub q_unit: Option<String>,
+    /// The velocity channel's name, where one was used.
+    pub qdot_name: Option<String>,
+    /// The format's name ([`Format::name`]).
+    pub format: &'static str,
+    /// What the reader found ([`Recording::notes`]).
+    pub notes: Vec<String>,
+}
+
+/// Reads, selects and prepares one recording: [`read`], [`Recording::select`], [`prepare`].
+pub fn load(path: &Path, settings: &LoadSettings) -> Result<Loaded, DataError> {
+    let recording = read(path, &settings.read)?;
+    let series = recording.select(&settings.selection)?;
+    let (format, notes) = (recording.format().name(), recording.notes().to_vec());
+    drop(recording);
+    let (time_name, q_name) = (series.time_name.clone(), series.q_name.clone());
+    let (q_unit, qdot_name) = (series.q_unit.clone(), series.qdot_name.clone());
+    Ok(Loaded {
+        prepared: prepare(series, &settings.prepare)?,
+        time_name,
+        q_name,
+        q_unit,
+        qdot_name,
+        format,
+        notes,
+    })
 }
 
 /// Parses a file's bytes as [`read`] does, with `name` standing for the path (its extension

@@ -219,7 +219,7 @@ fn unwrap(q: &mut [f64]) -> usize {
     wraps
 }
 
-fn tail(t: &[f64], q: &[f64]) -> (usize, f64, f64) {
+fn tail(q: &[f64]) -> (usize, f64, f64) {
     let n = q.len();
     let len = (n / 10).max(5).min(n);
     let from = n - len;
@@ -231,7 +231,6 @@ fn tail(t: &[f64], q: &[f64]) -> (usize, f64, f64) {
             (a.min(x), b.max(x))
         });
     let range = hi - lo;
-    let _ = t;
     (from, med, range)
 }
 
@@ -291,14 +290,14 @@ pub fn prepare(series: Series, settings: &PrepareSettings) -> Result<Prepared, D
                         format!("{v}: must be finite"),
                     ));
                 }
-                Equilibrium::Auto => (tail(&s.t, &s.q).1, true),
+                Equilibrium::Auto => (tail(&s.q).1, true),
             };
             s.q.iter_mut().for_each(|v| *v -= value);
             if settings.unwrap {
-                let shift = (tail(&s.t, &s.q).1 / TAU).round() * TAU;
+                let shift = (tail(&s.q).1 / TAU).round() * TAU;
                 s.q.iter_mut().for_each(|v| *v -= shift);
             }
-            let (from, _, range) = tail(&s.t, &s.q);
+            let (from, _, range) = tail(&s.q);
             let (lo, hi) =
                 s.q.iter()
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {

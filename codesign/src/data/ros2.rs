@@ -71,8 +71,13 @@ fn each_message(
 ) -> Result<(), DataError> {
     use mcap::records::Record;
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-    let bad =
-        |e: mcap::McapError| DataError::malformed(label, format!("not a readable MCAP file: {e}"));
+    let bad = |e: mcap::McapError, fed: usize, messages: usize| {
+        DataError::malformed(
+            format!("{label}byte {fed}"),
+            format!("not a readable MCAP file after {messages} messages: {e}"),
+        )
+    };
+    let mut messages = 0;
     let limit = bytes.len().saturating_mul(100).clamp(64 << 20, 1 << 30);
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
@@ -83,7 +88,8 @@ fn each_message(
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     let mut channels: BTreeMap<u16, (String, String, u16)> = BTreeMap::new();
     while let Some(event) = reader.next_event() {
-        match event.map_err(bad)? {
+        let fed = bytes.len() - rest.len();
+        match event.map_err(|e| bad(e, fed, messages))? {
             LinearReadEvent::ReadRequest(need) => {
                 let n = need.min(rest.len());
                 reader.insert(n).copy_from_slice(&rest[..n]);
@@ -91,7 +97,7 @@ fn each_message(
                 rest = &rest[n..];
             }
             LinearReadEvent::Record { data, opcode } => {
-                match mcap::parse_record(opcode, data).map_err(bad)? {
+                match mcap::parse_record(opcode, data).map_err(|e| bad(e, fed, messages))? {
                     Record::Schema { header, .. } => {
                         schemas.insert(header.id, header.name);
                     }
@@ -107,6 +113,7 @@ fn each_message(
                             .get(schema_id)
                             .map(String::as_str)
                             .unwrap_or("(no schema)");
+                        messages += 1;
                         each(Msg {
                             topic,
                             schema,
@@ -149,7 +156,7 @@ fn scan_file(
         }
         scan.messages += 1;
         let js: JointState = cdr::joint_state(m.data).map_err(|e| {
-            DataError::malformed(format!("{label}: message {} on {topic}", scan.messages), e)
+            DataError::malformed(format!("{label}message {} on {topic}", scan.messages), e)
         })?;
         for n in &js.name {
             if !scan.joints.contains(n) {
@@ -361,7 +368,7 @@ pub fn parse_mcap(
     bytes: &[u8],
     options: &ReadOptions,
 ) -> Result<Recording, DataError> {
-    let files = [(source.to_string(), bytes.to_vec())];
+    let files = [(String::new(), bytes.to_vec())];
     read_bag(source, &files, options, false)
 }
 
@@ -428,7 +435,7 @@ pub fn read_folder(path: &Path, options: &ReadOptions) -> Result<Recording, Data
     for n in names {
         let p = path.join(&n);
         let bytes = std::fs::read(&p).map_err(|e| io(&p, e))?;
-        files.push((n, bytes));
+        files.push((format!("{n}, "), bytes));
     }
     read_bag(&source, &files, options, true)
 }

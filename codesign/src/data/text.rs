@@ -47,7 +47,7 @@ pub fn parse(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
     let sniff = sniff(&content).ok_or_else(|| DataError::NoNumbers {
         first: shorten(content[0].text),
     })?;
-    let layout = layout(&content, &sniff);
+    let layout = layout(&sniff);
     read_table(source, &text, &lines, &sniff, &layout)
 }
 
@@ -297,7 +297,7 @@ struct Layout {
     data_start: usize,
 }
 
-fn layout(content: &[&Line<'_>], s: &Sniff) -> Layout {
+fn layout(s: &Sniff) -> Layout {
     let comma_decimal = s.delimiter != Delimiter::Comma;
     let mut data_start = s.run_start;
     let mut header = None;
@@ -325,7 +325,6 @@ fn layout(content: &[&Line<'_>], s: &Sniff) -> Layout {
         units = Some(h);
         header = Some(h - 1);
     }
-    let _ = content;
     Layout {
         header,
         units,
