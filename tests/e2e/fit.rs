@@ -571,3 +571,12 @@ fn damaged_files_never_panic() {
         }
     }
 }
+
+/// The committed fixture is the real recording in shared/data, unchanged.
+#[test]
+fn fixture_is_the_shared_recording() {
+    let shared = crate::common::shared_data("free_swing_01.csv");
+    if let Ok(b) = std::fs::read(&shared) {
+        assert_eq!(b, std::fs::read(fixture("fit_free_swing_01.csv")).unwrap());
+    }
+}
