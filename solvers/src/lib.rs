@@ -5,6 +5,8 @@
 //! - [`riccati`]: continuous- and discrete-time algebraic Riccati equations (LQR design).
 //! - [`ode`]: adaptive Dormand-Prince 5(4) with dense output and stop events, fixed-step RK4,
 //!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
+//! - [`expr`]: scalar expressions parsed once, compiled to a postfix program with constants
+//!   folded, evaluated with exact forward-mode derivatives.
 //! - [`lsq`]: nonlinear least squares (Levenberg-Marquardt, variable projection).
 //! - [`optim`]: bounded scalar minimisation, boundary bracketing and constrained search.
 //!
@@ -12,6 +14,7 @@
 //! its place (dense eigen-decompositions and factorisations of medium and large matrices).
 #![warn(missing_docs)]
 
+pub mod expr;
 pub mod lsq;
 pub mod ode;
 pub mod optim;
