@@ -7,6 +7,7 @@
 //!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
 //! - [`expr`]: scalar expressions parsed once, compiled to a postfix program with constants
 //!   folded, evaluated with exact forward-mode derivatives.
+//! - [`interp`]: monotone cubic (Fritsch-Carlson) interpolation of tables, 1-D and 2-D.
 //! - [`lsq`]: nonlinear least squares (Levenberg-Marquardt, variable projection).
 //! - [`optim`]: bounded scalar minimisation, boundary bracketing and constrained search.
 //!
@@ -15,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod expr;
+pub mod interp;
 pub mod lsq;
 pub mod ode;
 pub mod optim;
