@@ -6,15 +6,19 @@
 //!    otherwise), then the other mechanical domain (it needs a transmission to act on the DoF),
 //!    then electrical analogues;
 //! 2. the class's position in the component's list (its primary class first);
-//! 3. then, to break ties: the simpler law (linear, Duffing, magnet), fewer tunable parameters
-//!    (step 4 searches fewer dimensions), and the name.
+//! 3. then, to break ties: the simpler law (linear or an affine expression, then Duffing, then
+//!    a magnet, a nonlinear expression or a table), fewer tunable parameters (step 4 searches
+//!    fewer dimensions), and the name.
 //!
 //! The score follows the same keys: `w_domain * (1 - position / 12) * (1 - 0.02 law - 0.01
-//! (n_params - 1))`, with `w_domain` = 1, 0.5, 0.25 for the three domain tiers, `law` = 0, 1, 2
-//! for linear, Duffing, magnet and `n_params` the number of tunable parameters (at most 3: every
-//! law has at most three free fields). A class has at most six positions, so the score never
-//! reorders the domain tiers, and the law/parameter factor (at least 0.94) never outweighs one
-//! class position; the order is the score, descending, with equal scores by name.
+//! (min(n_params, 3) - 1))`, with `w_domain` = 1, 0.5, 0.25 for the three domain tiers, `law` =
+//! 0, 1, 2 as in key 3 and `n_params` the number of tunable parameters. A class has at most six
+//! positions, so the score never reorders the domain tiers, and the law/parameter factor (at
+//! least 0.94) never outweighs one class position; the order is the score, descending, with
+//! equal scores by name.
+//!
+//! Where a component's classes were derived from its law (the file omits them), the reason
+//! says so and gives the derivation.
 //!
 //! Linear laws rank before nonlinear ones of the same class because their portrait class does
 //! not depend on the disturbance amplitude (a Duffing spring or a magnet renders its class only
@@ -22,7 +26,7 @@
 
 use serde::Serialize;
 
-use super::{Component, Domain, LawKind, Library};
+use super::{ClassOrigin, Component, Domain, LawKind, Library};
 use crate::fit::Family;
 
 /// A ranked candidate component for a class.
@@ -47,12 +51,20 @@ fn tier(d: Domain, angular: bool) -> usize {
 
 const TIER_WEIGHT: [f64; 3] = [1.0, 0.5, 0.25];
 
-fn law_rank(l: LawKind) -> usize {
-    match l {
+/// The law's simplicity rank: 0 affine, 1 Duffing, 2 any other nonlinear law.
+fn law_rank(c: &Component) -> usize {
+    match c.law() {
         LawKind::Linear => 0,
         LawKind::Duffing => 1,
-        LawKind::Magnet => 2,
+        LawKind::Magnet | LawKind::Table => 2,
+        LawKind::Expression if c.default_law().is_linear() => 0,
+        LawKind::Expression => 2,
     }
+}
+
+/// The number of tunable parameters, as the score counts them (at most 3).
+fn n_params(c: &Component) -> usize {
+    c.params().len().min(3)
 }
 
 fn ordinal(n: usize) -> &'static str {
@@ -80,8 +92,8 @@ impl Library {
             })
             .collect();
         cands.sort_by(|a, b| {
-            (a.0, a.1, law_rank(a.2.law()), a.2.params().len())
-                .cmp(&(b.0, b.1, law_rank(b.2.law()), b.2.params().len()))
+            (a.0, a.1, law_rank(a.2), a.2.params().len())
+                .cmp(&(b.0, b.1, law_rank(b.2), b.2.params().len()))
                 .then_with(|| a.2.name().cmp(b.2.name()))
         });
         let dof = if angular {
@@ -104,12 +116,16 @@ impl Library {
                 } else {
                     format!("{class} is its {} class after {}", ordinal(pos), c.primary_class())
                 };
+                let origin = match c.class_origin() {
+                    ClassOrigin::Derived(d) => format!("; classes derived from its law: {}", d.explanation),
+                    ClassOrigin::Declared => String::new(),
+                };
                 Suggestion {
                     component: c.name().to_string(),
                     score: TIER_WEIGHT[t]
                         * (1.0 - pos as f64 / 12.0)
-                        * (1.0 - 0.02 * law_rank(c.law()) as f64 - 0.01 * (c.params().len() as f64 - 1.0)),
-                    reason: format!("{domain}; {role}; {}", c.energy()),
+                        * (1.0 - 0.02 * law_rank(c) as f64 - 0.01 * (n_params(c) as f64 - 1.0)),
+                    reason: format!("{domain}; {role}; {}{origin}", c.energy()),
                 }
             })
             .collect()

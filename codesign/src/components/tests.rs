@@ -2,6 +2,8 @@
 
 use super::library::EMBEDDED_NAME;
 use super::*;
+use crate::component_law::ForceLaw;
+use crate::fit::Family;
 
 /// A valid one-component library whose component table is `body` (after the name line).
 fn one(body: &str) -> String {
@@ -42,6 +44,8 @@ fn every_embedded_component_builds_its_law_at_defaults_and_bounds() {
             ForceLaw::Linear { .. } => LawKind::Linear,
             ForceLaw::Duffing { .. } => LawKind::Duffing,
             ForceLaw::Magnet { .. } => LawKind::Magnet,
+            ForceLaw::Expression(_) => LawKind::Expression,
+            ForceLaw::Table(_) => LawKind::Table,
         };
         assert_eq!(kind, c.law(), "{}", c.name());
         for p in c.params() {
@@ -303,8 +307,16 @@ fn syntax_and_type_errors_are_located() {
     let e = invalid_err(&one(&SPRING.replace("default = 1.0", "default = \"one\"")));
     assert!(e.contains("component[0].parameter[0].default"), "{e}");
 
-    let e = invalid_err(&one(&SPRING.replace("energy = \"k q^2 / 2\"\n", "")));
-    assert!(e.contains("energy"), "{e}");
+    // an omitted energy form is derived from the law
+    let lib = Library::from_toml(
+        "my.toml",
+        &one(&SPRING.replace("energy = \"k q^2 / 2\"\n", "")),
+    )
+    .unwrap();
+    assert_eq!(
+        lib.get("foo").unwrap().energy(),
+        "elastic potential (a well) (derived from the law)"
+    );
 
     let e = invalid_err("[[component]\nname = 1");
     assert!(e.starts_with("my.toml:1:"), "{e}");

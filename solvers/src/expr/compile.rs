@@ -288,9 +288,7 @@ fn push(ops: &mut Vec<Op>, depth: &mut (usize, usize), op: Op, delta: isize) {
 /// A call on constant arguments (min and max of any count).
 fn fold_call(f: Func, c: &[f64]) -> f64 {
     match f {
-        Func::Min | Func::Max => c[1..]
-            .iter()
-            .fold(c[0], |acc, x| apply_call(f, &[acc, *x])),
+        Func::Min | Func::Max => c[1..].iter().fold(c[0], |acc, x| apply_call(f, &[acc, *x])),
         _ => apply_call(f, c),
     }
 }

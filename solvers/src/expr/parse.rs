@@ -1,8 +1,7 @@
 //! Lexer and Pratt parser for [`Expr`].
 
 use super::{
-    Bin, Expr, ExprError, ExprErrorKind, Func, MAX_DEPTH, MAX_NODES, Node, Span, Symbol, Un,
-    column,
+    Bin, Expr, ExprError, ExprErrorKind, Func, MAX_DEPTH, MAX_NODES, Node, Span, Symbol, Un, column,
 };
 
 #[derive(Debug, Clone, PartialEq)]
@@ -107,64 +106,79 @@ fn lex(src: &str) -> Result<Vec<(Tok, Span)>, ExprError> {
             i += 1;
             continue;
         }
-        let tok = if c.is_ascii_digit() || (c == b'.' && b.get(i + 1).is_some_and(u8::is_ascii_digit))
-        {
-            i = number_end(src, i)?;
-            let text = &src[start..i];
-            let span = Span { start, end: i };
-            match text.parse::<f64>() {
-                Ok(x) if x.is_finite() => Tok::Num(x),
-                Ok(_) => {
-                    return Err(error(src, ExprErrorKind::Syntax, span, format!("the number {text} is out of range")));
+        let tok =
+            if c.is_ascii_digit() || (c == b'.' && b.get(i + 1).is_some_and(u8::is_ascii_digit)) {
+                i = number_end(src, i)?;
+                let text = &src[start..i];
+                let span = Span { start, end: i };
+                match text.parse::<f64>() {
+                    Ok(x) if x.is_finite() => Tok::Num(x),
+                    Ok(_) => {
+                        return Err(error(
+                            src,
+                            ExprErrorKind::Syntax,
+                            span,
+                            format!("the number {text} is out of range"),
+                        ));
+                    }
+                    Err(_) => {
+                        return Err(error(
+                            src,
+                            ExprErrorKind::Syntax,
+                            span,
+                            format!("malformed number {text:?}"),
+                        ));
+                    }
                 }
-                Err(_) => {
-                    return Err(error(src, ExprErrorKind::Syntax, span, format!("malformed number {text:?}")));
+            } else if c.is_ascii_alphabetic() || c == b'_' {
+                while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                    i += 1;
                 }
-            }
-        } else if c.is_ascii_alphabetic() || c == b'_' {
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
-                i += 1;
-            }
-            Tok::Ident(src[start..i].to_string())
-        } else {
-            let two = b.get(i + 1).copied();
-            let (t, n) = match (c, two) {
-                (b'*', Some(b'*')) => (Tok::Caret, 2),
-                (b'<', Some(b'=')) => (Tok::Le, 2),
-                (b'>', Some(b'=')) => (Tok::Ge, 2),
-                (b'=', Some(b'=')) => (Tok::EqEq, 2),
-                (b'!', Some(b'=')) => (Tok::Ne, 2),
-                (b'&', Some(b'&')) => (Tok::AndAnd, 2),
-                (b'|', Some(b'|')) => (Tok::OrOr, 2),
-                (b'+', _) => (Tok::Plus, 1),
-                (b'-', _) => (Tok::Minus, 1),
-                (b'*', _) => (Tok::Star, 1),
-                (b'/', _) => (Tok::Slash, 1),
-                (b'^', _) => (Tok::Caret, 1),
-                (b'(', _) => (Tok::LParen, 1),
-                (b')', _) => (Tok::RParen, 1),
-                (b',', _) => (Tok::Comma, 1),
-                (b'<', _) => (Tok::Lt, 1),
-                (b'>', _) => (Tok::Gt, 1),
-                (b'!', _) => (Tok::Bang, 1),
-                _ => {
-                    let ch = src[i..].chars().next().unwrap_or('?');
-                    let span = Span {
-                        start: i,
-                        end: i + ch.len_utf8(),
-                    };
-                    let hint = match ch {
-                        '=' => ": write == for a comparison",
-                        '&' => ": write && for 'and'",
-                        '|' => ": write || for 'or'",
-                        _ => "",
-                    };
-                    return Err(error(src, ExprErrorKind::Syntax, span, format!("unexpected character {ch:?}{hint}")));
-                }
+                Tok::Ident(src[start..i].to_string())
+            } else {
+                let two = b.get(i + 1).copied();
+                let (t, n) = match (c, two) {
+                    (b'*', Some(b'*')) => (Tok::Caret, 2),
+                    (b'<', Some(b'=')) => (Tok::Le, 2),
+                    (b'>', Some(b'=')) => (Tok::Ge, 2),
+                    (b'=', Some(b'=')) => (Tok::EqEq, 2),
+                    (b'!', Some(b'=')) => (Tok::Ne, 2),
+                    (b'&', Some(b'&')) => (Tok::AndAnd, 2),
+                    (b'|', Some(b'|')) => (Tok::OrOr, 2),
+                    (b'+', _) => (Tok::Plus, 1),
+                    (b'-', _) => (Tok::Minus, 1),
+                    (b'*', _) => (Tok::Star, 1),
+                    (b'/', _) => (Tok::Slash, 1),
+                    (b'^', _) => (Tok::Caret, 1),
+                    (b'(', _) => (Tok::LParen, 1),
+                    (b')', _) => (Tok::RParen, 1),
+                    (b',', _) => (Tok::Comma, 1),
+                    (b'<', _) => (Tok::Lt, 1),
+                    (b'>', _) => (Tok::Gt, 1),
+                    (b'!', _) => (Tok::Bang, 1),
+                    _ => {
+                        let ch = src[i..].chars().next().unwrap_or('?');
+                        let span = Span {
+                            start: i,
+                            end: i + ch.len_utf8(),
+                        };
+                        let hint = match ch {
+                            '=' => ": write == for a comparison",
+                            '&' => ": write && for 'and'",
+                            '|' => ": write || for 'or'",
+                            _ => "",
+                        };
+                        return Err(error(
+                            src,
+                            ExprErrorKind::Syntax,
+                            span,
+                            format!("unexpected character {ch:?}{hint}"),
+                        ));
+                    }
+                };
+                i += n;
+                t
             };
-            i += n;
-            t
-        };
         out.push((tok, Span { start, end: i }));
     }
     out.push((
@@ -204,7 +218,10 @@ fn number_end(src: &str, mut i: usize) -> Result<usize, ExprError> {
                 src,
                 ExprErrorKind::Syntax,
                 span,
-                format!("malformed number {:?}: the exponent has no digits", &src[start..j]),
+                format!(
+                    "malformed number {:?}: the exponent has no digits",
+                    &src[start..j]
+                ),
             ));
         }
         i = j;
@@ -285,7 +302,9 @@ impl Parser<'_> {
                 self.src,
                 ExprErrorKind::TooComplex,
                 span,
-                format!("the expression is too complex (at most {MAX_NODES} terms nested at most {MAX_DEPTH} deep)"),
+                format!(
+                    "the expression is too complex (at most {MAX_NODES} terms nested at most {MAX_DEPTH} deep)"
+                ),
             ));
         }
         self.nodes.push(node);

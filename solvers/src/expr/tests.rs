@@ -203,11 +203,31 @@ fn errors_name_the_column_and_kind() {
     let cases: [(&str, ExprErrorKind, usize, &str); 16] = [
         ("", ExprErrorKind::Syntax, 1, "empty"),
         ("-k * ", ExprErrorKind::Syntax, 6, "expected a number"),
-        ("-k * q)", ExprErrorKind::Syntax, 7, "after a complete expression"),
-        ("(q + 1", ExprErrorKind::Syntax, 7, "close the '(' at column 1"),
-        ("sine(q)", ExprErrorKind::UnknownFunction, 1, "unknown function \"sine\""),
+        (
+            "-k * q)",
+            ExprErrorKind::Syntax,
+            7,
+            "after a complete expression",
+        ),
+        (
+            "(q + 1",
+            ExprErrorKind::Syntax,
+            7,
+            "close the '(' at column 1",
+        ),
+        (
+            "sine(q)",
+            ExprErrorKind::UnknownFunction,
+            1,
+            "unknown function \"sine\"",
+        ),
         ("2 * sin", ExprErrorKind::Arity, 5, "sin is a function"),
-        ("atan2(q)", ExprErrorKind::Arity, 1, "takes 2 argument(s), given 1"),
+        (
+            "atan2(q)",
+            ExprErrorKind::Arity,
+            1,
+            "takes 2 argument(s), given 1",
+        ),
         ("if(q, 1)", ExprErrorKind::Arity, 1, "takes 3"),
         ("min(q)", ExprErrorKind::Arity, 1, "at least 2"),
         ("q = 1", ExprErrorKind::Syntax, 3, "write =="),
@@ -235,7 +255,10 @@ fn deep_or_long_text_is_an_error_not_a_crash() {
         ExprErrorKind::TooComplex
     );
     let neg = format!("{}q", "-".repeat(5000));
-    assert_eq!(Expr::parse(&neg).unwrap_err().kind, ExprErrorKind::TooComplex);
+    assert_eq!(
+        Expr::parse(&neg).unwrap_err().kind,
+        ExprErrorKind::TooComplex
+    );
     let long = vec!["q"; 20_000].join(" + ");
     assert_eq!(
         Expr::parse(&long).unwrap_err().kind,
@@ -256,20 +279,29 @@ fn random_text_never_panics() {
         .collect();
     let mut s: u64 = 0x2545_f491_4f6c_dd1d;
     for _ in 0..20_000 {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let len = (s >> 59) as usize + 1;
         let mut text = String::new();
         for _ in 0..len {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             text.push(alphabet[(s >> 33) as usize % alphabet.len()]);
         }
         if let Ok(e) = Expr::parse(&text) {
-            let bind: Vec<Binding> = (0..e.symbols().len()).map(|i| Binding::Var(i % 2)).collect();
+            let bind: Vec<Binding> = (0..e.symbols().len())
+                .map(|i| Binding::Var(i % 2))
+                .collect();
             let p = e.compile(&bind, 2);
             let _ = p.eval(&[0.3, -0.2]);
             let _ = p.gradient::<2>(&[0.3, -0.2]);
         } else if let Err(e) = Expr::parse(&text) {
-            assert!(e.span.start <= text.len() && e.column >= 1, "{text:?}: {e:?}");
+            assert!(
+                e.span.start <= text.len() && e.column >= 1,
+                "{text:?}: {e:?}"
+            );
         }
     }
 }

@@ -48,7 +48,9 @@ pub enum InterpError {
         got: usize,
     },
     /// An abscissa is not greater than the one before it.
-    #[error("{axis}[{index}] = {value} is not greater than the previous value {previous}: the abscissae must be strictly increasing")]
+    #[error(
+        "{axis}[{index}] = {value} is not greater than the previous value {previous}: the abscissae must be strictly increasing"
+    )]
     NotIncreasing {
         /// Which axis.
         axis: &'static str,

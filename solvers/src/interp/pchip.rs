@@ -33,10 +33,7 @@ struct Grid {
 impl Grid {
     fn new(axis: &'static str, x: Vec<f64>) -> Result<Grid, InterpError> {
         if x.len() < 2 {
-            return Err(InterpError::TooFewPoints {
-                axis,
-                got: x.len(),
-            });
+            return Err(InterpError::TooFewPoints { axis, got: x.len() });
         }
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(InterpError::NonFinite {
@@ -244,7 +241,10 @@ impl Pchip2 {
             });
         }
         check_finite("values", &z)?;
-        let dzy = z.chunks_exact(ny).flat_map(|row| slopes(&gy.x, row)).collect();
+        let dzy = z
+            .chunks_exact(ny)
+            .flat_map(|row| slopes(&gy.x, row))
+            .collect();
         Ok(Pchip2 { gx, gy, z, dzy })
     }
 

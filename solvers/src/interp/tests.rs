@@ -49,7 +49,10 @@ fn no_overshoot_and_monotone_where_the_data_are() {
             let (v, _) = p.eval(t, Extrapolation::Error).unwrap();
             assert!(v >= lo - 1e-15 && v <= hi + 1e-15, "overshoot at {t}: {v}");
             // monotone between the nodes, in the data's direction
-            assert!((v - prev) * (y[i + 1] - y[i]) >= -1e-15, "not monotone at {t}");
+            assert!(
+                (v - prev) * (y[i + 1] - y[i]) >= -1e-15,
+                "not monotone at {t}"
+            );
             prev = v;
         }
     }
@@ -102,7 +105,11 @@ fn bad_data_are_typed_errors() {
     ));
     assert!(matches!(
         Pchip::new(vec![0.0, 1.0], vec![1.0, f64::NAN]).unwrap_err(),
-        InterpError::NonFinite { what: "y", index: 1, .. }
+        InterpError::NonFinite {
+            what: "y",
+            index: 1,
+            ..
+        }
     ));
     assert!(matches!(
         Pchip::new(vec![0.0, 1.0], vec![1.0]).unwrap_err(),
@@ -110,19 +117,58 @@ fn bad_data_are_typed_errors() {
     ));
     assert!(matches!(
         Pchip2::new(vec![0.0, 1.0], vec![0.0, 1.0], vec![1.0, 2.0, 3.0]).unwrap_err(),
-        InterpError::Shape { expected: 4, got: 3 }
+        InterpError::Shape {
+            expected: 4,
+            got: 3
+        }
     ));
 }
 
 /// scipy `RegularGridInterpolator(method="pchip")`: (s, t, value, d/ds, d/dt), derivatives by
 /// central differences with h = 1e-6.
 const REF_2D: [(f64, f64, f64, f64, f64); 6] = [
-    (-0.9, -1.5, -2.5645535406490283, -0.30796695415172093, 0.8216666669956627),
-    (-0.5, 0.0, -2.377375060459887, 2.04065337361188, -0.11111111120065686),
-    (0.3, 1.1, 2.506112465904654, 5.548546241500269, 1.4781768241762048),
-    (0.95, -1.99, -0.9741416711225663, -1.9080643790531977, 2.8736939102912844),
-    (0.0, 0.5, 0.2379238688166565, 5.7504774105821, 0.61152320363017),
-    (1.0, 2.0, 6.892082740227452, 1.7156331341756246, 2.6666664532077866),
+    (
+        -0.9,
+        -1.5,
+        -2.5645535406490283,
+        -0.30796695415172093,
+        0.8216666669956627,
+    ),
+    (
+        -0.5,
+        0.0,
+        -2.377375060459887,
+        2.04065337361188,
+        -0.11111111120065686,
+    ),
+    (
+        0.3,
+        1.1,
+        2.506112465904654,
+        5.548546241500269,
+        1.4781768241762048,
+    ),
+    (
+        0.95,
+        -1.99,
+        -0.9741416711225663,
+        -1.9080643790531977,
+        2.8736939102912844,
+    ),
+    (
+        0.0,
+        0.5,
+        0.2379238688166565,
+        5.7504774105821,
+        0.61152320363017,
+    ),
+    (
+        1.0,
+        2.0,
+        6.892082740227452,
+        1.7156331341756246,
+        2.6666664532077866,
+    ),
 ];
 
 fn data_2d() -> Pchip2 {

@@ -1,11 +1,30 @@
 //! Force laws of physical components: the generalised force a component applies at a DoF as a
 //! function of the DoF's position and velocity. The component library (names, units, bounds,
 //! the classes each renders) maps onto these laws.
+//!
+//! Three laws are built in (linear, Duffing, magnet); a user's law is an expression
+//! ([`ExpressionLaw`], e.g. `-k * sin(q) - c * qd`) or a measured table ([`TableLaw`]). Every law
+//! gives its force on the trial's hot path, its exact linearisation (for the exact path and the
+//! linearised loop) and whether it is affine (then the exact path applies).
+//!
+//! A law's serde form is canonical (it is what a cache key hashes): the built-in laws by their
+//! fields, an expression by its source text and constants, a table by its contents and scale,
+//! each tagged `"law"`.
+//!
+//! An undefined force (`ln` of a negative number, a position outside a table without
+//! extrapolation) is NaN: the integrator then reports a non-finite state and the trial fails as
+//! diverged; [`ForceLaw::diagnose`] says why.
+
+mod expression;
+mod table;
 
 use serde::{Deserialize, Serialize};
 
+pub use expression::{ExpressionLaw, VARIABLES};
+pub use table::{ForceTable, TableExtrapolation, TableLaw};
+
 /// A generalised force law `F(q, qd)` at one DoF. `q` is the DoF's position, `qd` its velocity.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ForceLaw {
     /// Kelvin-Voigt visco-elastic element: `F = -k (q - q0) - c qd` (a spring when `c = 0`, a
@@ -41,16 +60,20 @@ pub enum ForceLaw {
         /// `+1` attracting, `-1` repelling.
         polarity: f64,
     },
+    /// A formula in `q`, `qd` and constants.
+    Expression(ExpressionLaw),
+    /// A measured curve or surface times a scale.
+    Table(TableLaw),
 }
 
 impl ForceLaw {
     /// The generalised force.
     #[inline]
     pub fn force(&self, q: f64, qd: f64) -> f64 {
-        match *self {
-            ForceLaw::Linear { k, c, q0 } => -k * (q - q0) - c * qd,
-            ForceLaw::Duffing { k, k3, c } => -k * q - k3 * q * q * q - c * qd,
-            ForceLaw::Magnet {
+        match self {
+            &ForceLaw::Linear { k, c, q0 } => -k * (q - q0) - c * qd,
+            &ForceLaw::Duffing { k, k3, c } => -k * q - k3 * q * q * q - c * qd,
+            &ForceLaw::Magnet {
                 f_max,
                 d,
                 q0,
@@ -59,22 +82,70 @@ impl ForceLaw {
                 let u = (q - q0) / d;
                 -polarity * f_max * 2.0 * u / (1.0 + u * u)
             }
+            ForceLaw::Expression(e) => e.force(q, qd),
+            ForceLaw::Table(t) => t.force(q, qd),
         }
     }
 
-    /// Whether the law is affine in `(q, qd)`: then `F = f0 - k q - c qd` exactly.
+    /// Whether the law is affine in `(q, qd)`: then `F = f0 - k q - c qd` exactly. An
+    /// expression is affine when its folded form is (decided soundly) and its linearisation is
+    /// finite; a table never is.
     pub fn is_linear(&self) -> bool {
-        match *self {
+        match self {
             ForceLaw::Linear { .. } => true,
-            ForceLaw::Duffing { k3, .. } => k3 == 0.0,
-            ForceLaw::Magnet { f_max, .. } => f_max == 0.0,
+            ForceLaw::Duffing { k3, .. } => *k3 == 0.0,
+            ForceLaw::Magnet { f_max, .. } => *f_max == 0.0,
+            ForceLaw::Expression(e) => {
+                let (f0, k, c) = self.linearise(0.0);
+                e.is_affine() && f0.is_finite() && k.is_finite() && c.is_finite()
+            }
+            ForceLaw::Table(_) => false,
         }
+    }
+
+    /// The law's tag in files and JSON.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ForceLaw::Linear { .. } => "linear",
+            ForceLaw::Duffing { .. } => "duffing",
+            ForceLaw::Magnet { .. } => "magnet",
+            ForceLaw::Expression(_) => "expression",
+            ForceLaw::Table(_) => "table",
+        }
+    }
+
+    /// Why the force at `(q, qd)` is not a finite number, if it is not: for a table outside its
+    /// range, the range; otherwise the value and where it was evaluated.
+    pub fn diagnose(&self, q: f64, qd: f64) -> Option<String> {
+        let f = self.force(q, qd);
+        if f.is_finite() {
+            return None;
+        }
+        if let ForceLaw::Table(t) = self
+            && let Some(why) = t.table().out_of_range(q, qd)
+        {
+            return Some(why);
+        }
+        let what = match self {
+            ForceLaw::Expression(e) => format!("the force {:?}", e.source()),
+            _ => format!("the {} force", self.name()),
+        };
+        Some(format!("{what} is {f} at q = {q}, qd = {qd}"))
     }
 
     /// Linearisation about `q = q_eq, qd = 0`: `(f0, k_eff, c_eff)` with
-    /// `F ~ f0 - k_eff (q - q_eq) - c_eff qd`.
+    /// `F ~ f0 - k_eff (q - q_eq) - c_eff qd`. Exact for every law: analytic for the built-in
+    /// ones, forward-mode derivatives for expressions, the interpolant's slopes for tables.
     pub fn linearise(&self, q_eq: f64) -> (f64, f64, f64) {
         match *self {
+            ForceLaw::Expression(ref e) => {
+                let (f, dq, dqd) = e.force_and_gradient(q_eq, 0.0);
+                (f, -dq, -dqd)
+            }
+            ForceLaw::Table(ref t) => {
+                let (f, dq, dqd) = t.force_and_gradient(q_eq, 0.0);
+                (f, -dq, -dqd)
+            }
             ForceLaw::Linear { k, c, .. } => (self.force(q_eq, 0.0), k, c),
             ForceLaw::Duffing { k, k3, c } => {
                 (self.force(q_eq, 0.0), k + 3.0 * k3 * q_eq * q_eq, c)
@@ -94,8 +165,20 @@ impl ForceLaw {
     }
 }
 
+impl From<ExpressionLaw> for ForceLaw {
+    fn from(e: ExpressionLaw) -> ForceLaw {
+        ForceLaw::Expression(e)
+    }
+}
+
+impl From<TableLaw> for ForceLaw {
+    fn from(t: TableLaw) -> ForceLaw {
+        ForceLaw::Table(t)
+    }
+}
+
 /// A force law attached to one DoF of a plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AppliedForce {
     /// DoF index in the plant's DoF list.
     pub dof: usize,
