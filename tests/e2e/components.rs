@@ -218,3 +218,321 @@ fn bad_arguments_are_usage_errors() {
     );
     assert_input_error(&run(&["components", "--angular"]), &["--class"]);
 }
+
+// ------------------------------------------------------------------ user-defined force laws
+
+/// The user library of the fixtures (absolute, so a generated problem can name it).
+fn user_library() -> String {
+    fixture("user_laws/library.toml").display().to_string()
+}
+
+/// `problems/paper-simulation-physical.toml` with the user library and `edits` applied (text
+/// replacements), written to a scratch folder.
+fn physical_with(test: &str, edits: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(
+        crate::common::root().join("problems/paper-simulation-physical.toml"),
+    )
+    .unwrap();
+    text = text.replacen(
+        "seed = 1\n",
+        &format!("seed = 1\ncomponents = {:?}\n", user_library()),
+        1,
+    );
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from:?} not in the problem");
+        text = text.replace(from, to);
+    }
+    let dir = temp_dir(test);
+    let path = dir.join(format!("{test}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn study(path: &str) -> serde_json::Value {
+    let v = json(&["run", path, "--json", "--no-write", "--quiet"]);
+    v["studies"][0].clone()
+}
+
+fn rel(a: &serde_json::Value, b: &serde_json::Value) -> f64 {
+    let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+    (a - b).abs() / b.abs().max(1.0)
+}
+
+/// Asserts two studies agree: the sweep's numbers and classes, the boundaries, the optimum and
+/// the acceptable range, to `tol` relative.
+fn assert_same_study(a: &serde_json::Value, b: &serde_json::Value, tol: f64) {
+    let (sa, sb) = (
+        a["sweep"].as_array().unwrap(),
+        b["sweep"].as_array().unwrap(),
+    );
+    assert_eq!(sa.len(), sb.len());
+    for (x, y) in sa.iter().zip(sb) {
+        for key in ["value", "J", "rms_u", "spectral_abscissa"] {
+            assert!(
+                rel(&x[key], &y[key]) <= tol,
+                "{key}: {} vs {}",
+                x[key],
+                y[key]
+            );
+        }
+        for key in ["class", "feasible", "class_preserved"] {
+            assert_eq!(x[key], y[key], "{key}");
+        }
+    }
+    for (x, y) in a["stability_boundaries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(b["stability_boundaries"].as_array().unwrap())
+    {
+        assert!(rel(x, y) <= tol, "boundary {x} vs {y}");
+    }
+    for key in ["value", "J", "rms_u"] {
+        assert!(
+            rel(&a["optimum"][key], &b["optimum"][key]) <= tol,
+            "optimum {key}"
+        );
+    }
+    assert_eq!(a["optimum"]["class"], b["optimum"]["class"]);
+    for i in 0..2 {
+        assert!(rel(&a["acceptable_range"][i], &b["acceptable_range"][i]) <= tol);
+    }
+    assert_eq!(a["verified"], b["verified"]);
+}
+
+#[test]
+fn an_expression_restating_the_torsional_spring_reproduces_its_physical_study() {
+    let builtin = study("problems/paper-simulation-physical.toml");
+    let p = physical_with(
+        "expr_spring",
+        &[(
+            "component = \"torsional_spring\"",
+            "component = \"spring_expr\"",
+        )],
+    );
+    let user = study(p.to_str().unwrap());
+    assert_eq!(user["component"], "spring_expr");
+    assert_same_study(&user, &builtin, 1e-9);
+}
+
+#[test]
+fn a_401_point_table_of_the_unit_spring_reproduces_the_physical_study() {
+    let builtin = study("problems/paper-simulation-physical.toml");
+    let p = physical_with(
+        "table_spring",
+        &[
+            (
+                "component = \"torsional_spring\"",
+                "component = \"spring_table\"",
+            ),
+            (
+                "parameter = { name = \"k\",",
+                "parameter = { name = \"scale\",",
+            ),
+        ],
+    );
+    // the table is not affine, so its trials are integrated (Dormand-Prince) rather than
+    // discretised exactly: 1e-5 is the integrator's tolerance, not the interpolant's
+    assert_same_study(&study(p.to_str().unwrap()), &builtin, 1e-5);
+}
+
+/// tests/reference/sine_spring_reference.py (scipy DOP853, rtol 1e-12): J at k with c = 0.05.
+const SINE_SPRING_J: [(f64, f64); 4] = [
+    (0.0, 15.337115773859518),
+    (0.5, 11.849115464243294),
+    (1.0, 9.717742936693998),
+    (1.5, 8.395331680718273),
+];
+
+#[test]
+fn a_nonlinear_expression_matches_an_independent_integration() {
+    let p = physical_with(
+        "sine_spring",
+        &[
+            (
+                "component = \"torsional_spring\"",
+                "component = \"sine_spring\"\nfixed = { c = 0.05 }",
+            ),
+            (
+                "grid = [0.0, 0.5, 1.0, 1.5, 2.0]",
+                "grid = [0.0, 0.5, 1.0, 1.5]",
+            ),
+        ],
+    );
+    let st = study(p.to_str().unwrap());
+    let sweep = st["sweep"].as_array().unwrap();
+    for (row, (k, j)) in sweep.iter().zip(SINE_SPRING_J) {
+        assert_eq!(row["value"].as_f64().unwrap(), k);
+        let got = row["J"].as_f64().unwrap();
+        assert!((got - j).abs() < 1e-7 * j, "k = {k}: J {got} vs scipy {j}");
+        assert_eq!(row["feasible"], true);
+    }
+    assert_eq!(st["verified"], true);
+}
+
+#[test]
+fn a_user_law_with_two_parameters_runs_in_co_design_mode() {
+    let p = physical_with(
+        "sine_codesign",
+        &[
+            (
+                "component = \"torsional_spring\"",
+                "component = \"sine_spring\"\nparameters = [{ name = \"k\", grid = [0.0, 1.0], bounds = [0.0, 3.0] }, { name = \"c\", grid = [0.0, 0.2], bounds = [0.0, 1.0] }]\ncodesign = true",
+            ),
+            (
+                "parameter = { name = \"k\", grid = [0.0, 0.5, 1.0, 1.5, 2.0], bounds = [0.0, 3.0] }\n",
+                "",
+            ),
+        ],
+    );
+    let st = study(p.to_str().unwrap());
+    assert_eq!(st["sweep"].as_array().unwrap().len(), 4);
+    let opt = &st["optimum"];
+    assert_eq!(opt["values"].as_array().unwrap().len(), 2);
+    assert!(opt["J"].as_f64().unwrap() < st["baseline"]["j"].as_f64().unwrap());
+    assert!(opt["j_codesign"].is_number(), "{opt}");
+}
+
+#[test]
+fn user_laws_list_with_derived_classes_and_contradictions_warn() {
+    let lib = user_library();
+    let o = run(&["components", "--library", &lib]);
+    assert!(o.status.success());
+    let out = stdout(&o);
+    for needle in [
+        "F = -k * q",
+        "F = -k * sin(q) - c * qd",
+        "unit_spring_401.csv (401 points)",
+        "(derived from the law)",
+        "Classes derived from the law",
+        "sine_spring: dF/dq = -1 < 0 and dF/dqd = -0.05 < 0 at q = 0, qd = 0: elastic potential with dissipation -> spiral, improper, node",
+    ] {
+        assert!(out.contains(needle), "lacks {needle:?}:\n{out}");
+    }
+    let err = crate::common::stderr(&o);
+    assert!(
+        err.contains("warning: ")
+            && err.contains("\"declared_saddle_spring\": classes: declared primary class saddle"),
+        "{err}"
+    );
+    let v = json(&["components", "--library", &lib, "--json"]);
+    let comps = v["components"].as_array().unwrap();
+    let table = comps.iter().find(|c| c["name"] == "spring_table").unwrap();
+    assert_eq!(table["law"], "table");
+    assert_eq!(table["classes_derived"], true);
+    assert_eq!(table["class_derivation"]["form"], "elastic");
+    assert_eq!(table["default_law"]["q"].as_array().unwrap().len(), 401);
+    let sine = comps.iter().find(|c| c["name"] == "sine_spring").unwrap();
+    assert_eq!(sine["force"], "-k * sin(q) - c * qd");
+    assert_eq!(sine["default_law"]["constants"]["c"], 0.05);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1);
+    // the ranking says where derived classes come from
+    let r = json(&[
+        "components",
+        "--library",
+        &lib,
+        "--class",
+        "spiral",
+        "--angular",
+        "--json",
+    ]);
+    let s = r["suggestions"].as_array().unwrap();
+    let spring = s.iter().find(|x| x["component"] == "spring_expr").unwrap();
+    assert!(
+        spring["reason"]
+            .as_str()
+            .unwrap()
+            .contains("classes derived from its law (dF/dq = -1 < 0"),
+        "{spring}"
+    );
+}
+
+/// Writes a one-component user library with `law` lines (and an optional table file).
+fn bad_library(test: &str, law: &str, table: Option<&str>) -> String {
+    let dir = temp_dir(test);
+    if let Some(t) = table {
+        std::fs::write(dir.join("curve.csv"), t).unwrap();
+    }
+    let text = format!(
+        "[[component]]\nname = \"bad_law\"\ndomain = \"rotational\"\ndescription = \"d\"\n{law}\n\n[[component.parameter]]\nname = \"k\"\nunit = \"1\"\ndefault = 1.0\nbounds = [0.0, 2.0]\n"
+    );
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn malformed_expressions_and_tables_exit_2_naming_the_component_or_file() {
+    let cases: [(&str, &str, Option<&str>, &[&str]); 6] = [
+        (
+            "syntax",
+            "law = \"expression\"\nforce = \"-k * (q\"",
+            None,
+            &[
+                "bad.toml:6:",
+                "component[0] \"bad_law\"",
+                "force, column 8",
+                "expected ')'",
+            ],
+        ),
+        (
+            "function",
+            "law = \"expression\"\nforce = \"-k * sinh2(q)\"",
+            None,
+            &[
+                "bad.toml:6:",
+                "\"bad_law\"",
+                "column 6",
+                "unknown function \"sinh2\"",
+            ],
+        ),
+        (
+            "variable",
+            "law = \"expression\"\nforce = \"-k * q - c * qd\"",
+            None,
+            &["\"bad_law\"", "column 10", "unknown variable \"c\""],
+        ),
+        (
+            "unused",
+            "law = \"expression\"\nforce = \"-3 * q\"",
+            None,
+            &["\"bad_law\"", "parameter k", "declared but not used"],
+        ),
+        (
+            "monotone",
+            "law = \"table\"\ntable = \"curve.csv\"\n[[component.parameter]]\nname = \"scale\"\nunit = \"1\"\ndefault = 1.0\nbounds = [0.0, 2.0]\n[[component.parameter]]\nname = \"k2\"\nunit = \"1\"\ndefault = 1.0\nbounds = [0.0, 2.0]\nfield = \"scale\"",
+            Some("q,force\n0,0\n1,-1\n1,-2\n"),
+            &["curve.csv:4:", "strictly increasing in q", "\"bad_law\""],
+        ),
+        (
+            "cells",
+            "law = \"table\"\ntable = \"curve.csv\"",
+            Some("q,force\n0,0\n1,inf\n"),
+            &[
+                "curve.csv:3:",
+                "force: inf is not finite",
+                "\"bad_law\"",
+                "bad.toml",
+            ],
+        ),
+    ];
+    for (test, law, table, needles) in cases {
+        let lib = bad_library(&format!("bad_law_{test}"), law, table);
+        assert_input_error(&run(&["components", "--library", &lib]), needles);
+    }
+    // the same through a study: the problem's library is loaded before any work
+    let lib = bad_library(
+        "bad_law_study",
+        "law = \"expression\"\nforce = \"-k * (q\"",
+        None,
+    );
+    let p = physical_with("bad_law_problem", &[]);
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace(&user_library(), &lib);
+    std::fs::write(&p, text).unwrap();
+    assert_input_error(
+        &run(&["run", p.to_str().unwrap(), "--no-write", "--quiet"]),
+        &["bad.toml:6:", "\"bad_law\"", "force, column 8"],
+    );
+}

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use serde_json::{Value, json};
 
 use super::{CliError, CliResult};
-use crate::components::{Component, Library};
+use crate::components::{ClassOrigin, Component, Library};
 use crate::fit::Family;
 
 /// Arguments of `codesign components`.
@@ -93,7 +93,11 @@ fn component_json(c: &Component) -> Value {
             })
         })
         .collect();
-    json!({
+    let derivation = match c.class_origin() {
+        ClassOrigin::Derived(d) => json!(d),
+        ClassOrigin::Declared => Value::Null,
+    };
+    let mut v = json!({
         "name": c.name(),
         "domain": c.domain(),
         "law": c.law(),
@@ -102,9 +106,71 @@ fn component_json(c: &Component) -> Value {
         "fixed": fixed,
         "parameters": params,
         "classes": c.classes(),
+        "classes_derived": !derivation.is_null(),
+        "class_derivation": derivation,
         "default_law": c.default_law(),
         "source": c.source(),
-    })
+    });
+    if let Some(f) = c.force_expression() {
+        v["force"] = json!(f);
+    }
+    if let (Some((file, path)), Some(t)) = (c.table_file(), c.table()) {
+        v["table"] = json!(file);
+        v["table_path"] = json!(path.display().to_string());
+        v["extrapolate"] = json!(t.extrapolate());
+    }
+    v
+}
+
+/// The law column: its kind, then the formula or the table file.
+fn law_cell(c: &Component) -> Vec<String> {
+    let mut cell = vec![c.law().to_string()];
+    if let Some(f) = c.force_expression() {
+        cell.push(format!("F = {f}"));
+    }
+    if let (Some((file, _)), Some(t)) = (c.table_file(), c.table()) {
+        let size = match t.qd().len() {
+            0 => format!("{} points", t.q().len()),
+            n => format!("{} x {n} points", t.q().len()),
+        };
+        cell.push(format!("{file} ({size})"));
+    }
+    cell
+}
+
+/// The classes column, marked when derived from the law.
+fn classes_cell(c: &Component) -> Vec<String> {
+    let classes: Vec<&str> = c.classes().iter().map(|f| f.name()).collect();
+    let mut cell = vec![classes.join(", ")];
+    if matches!(c.class_origin(), ClassOrigin::Derived(_)) {
+        cell.push("(derived from the law)".into());
+    }
+    cell
+}
+
+/// The explanation of every derived class list, one paragraph each.
+fn derivations_text(lib: &Library) -> String {
+    let mut out = String::new();
+    for c in lib.components() {
+        if let ClassOrigin::Derived(d) = c.class_origin() {
+            if out.is_empty() {
+                out.push_str(
+                    "\nClasses derived from the law (linearised at the DoF's zero with default parameters;\n\
+                     dF/dq < 0 elastic: spiral, centre; dF/dqd < 0 dissipative: node, improper, star;\n\
+                     both: spiral, improper, node; dF/dq > 0 negative stiffness: saddle):\n",
+                );
+            }
+            let _ = writeln!(out, "  {}: {}", c.name(), d.explanation);
+        }
+    }
+    out
+}
+
+/// Prints the library's warnings on stderr.
+fn warn(lib: &Library) {
+    for w in lib.warnings() {
+        eprintln!("warning: {w}");
+    }
 }
 
 /// Writes the output in one piece; a closed pipe (`codesign components | head`) is not an error.
@@ -175,6 +241,7 @@ pub fn run(args: &ComponentsArgs) -> CliResult {
         lib.extend(user);
     }
 
+    warn(&lib);
     if let Some(class) = args.class {
         let suggestions = lib.rank(class, args.angular);
         let dof = if args.angular {
@@ -221,23 +288,23 @@ pub fn run(args: &ComponentsArgs) -> CliResult {
 
     if args.json {
         let comps: Vec<Value> = lib.components().iter().map(component_json).collect();
-        return emit_json(&json!({ "components": comps }));
+        return emit_json(&json!({ "components": comps, "warnings": lib.warnings() }));
     }
     let rows: Vec<Vec<Vec<String>>> = lib
         .components()
         .iter()
         .map(|c| {
-            let classes: Vec<String> = c.classes().iter().map(|f| f.name().to_string()).collect();
             vec![
                 vec![c.name().to_string()],
                 vec![c.domain().to_string()],
-                vec![c.law().to_string()],
-                vec![classes.join(", ")],
+                law_cell(c),
+                classes_cell(c),
                 (0..c.params().len()).map(|j| param_text(c, j)).collect(),
             ]
         })
         .collect();
     let mut out = table(&["name", "domain", "law", "classes", "parameters"], &rows);
+    out.push_str(&derivations_text(&lib));
     let _ = writeln!(
         out,
         "\n{} components ({origin}); classes are listed primary first.",

@@ -111,21 +111,15 @@ pub fn derive_classes(law: &ForceLaw, q_eq: f64) -> Result<ClassDerivation, Stri
     };
     let classes = form.classes().to_vec();
     let names: Vec<&str> = classes.iter().map(|f| f.name()).collect();
-    let sign = |x: f64| {
-        if x > 0.0 {
-            ">"
-        } else if x < 0.0 {
-            "<"
-        } else {
-            "="
-        }
+    let term = |name: &str, x: f64| match x {
+        x if x > 0.0 => format!("{name} = {} > 0", num(x)),
+        x if x < 0.0 => format!("{name} = {} < 0", num(x)),
+        _ => format!("{name} = 0"),
     };
     let explanation = format!(
-        "dF/dq = {} {} 0 and dF/dqd = {} {} 0 {at}: {} -> {}",
-        num(df_dq),
-        sign(df_dq),
-        num(df_dqd),
-        sign(df_dqd),
+        "{} and {} {at}: {} -> {}",
+        term("dF/dq", df_dq),
+        term("dF/dqd", df_dqd),
         form.describe(),
         names.join(", ")
     );

@@ -117,7 +117,10 @@ impl Library {
                     format!("{class} is its {} class after {}", ordinal(pos), c.primary_class())
                 };
                 let origin = match c.class_origin() {
-                    ClassOrigin::Derived(d) => format!("; classes derived from its law: {}", d.explanation),
+                    ClassOrigin::Derived(d) => format!(
+                        "; classes derived from its law ({})",
+                        d.explanation.split(':').next().unwrap_or_default()
+                    ),
                     ClassOrigin::Declared => String::new(),
                 };
                 Suggestion {

@@ -205,7 +205,7 @@ fn classes_are_derived_from_the_law_and_explained() {
     };
     assert_eq!(
         d.explanation,
-        "dF/dq = -2 < 0 and dF/dqd = 0 = 0 at q = 0, qd = 0: elastic potential (a well) -> spiral, centre"
+        "dF/dq = -2 < 0 and dF/dqd = 0 at q = 0, qd = 0: elastic potential (a well) -> spiral, centre"
     );
     // nothing to derive from: an error that asks for classes
     let e = err(
