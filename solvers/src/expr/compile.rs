@@ -1,6 +1,6 @@
 //! Binding symbols, constant folding, the affine analysis, and emission of the postfix program.
 
-use super::eval::{Op, Program, apply_bin, apply_call, apply_un};
+use super::eval::{LARGE_STACK, Op, Program, apply_bin, apply_call, apply_un};
 use super::{Bin, Expr, Func, Node, Un};
 
 /// What a symbol of an [`Expr`] stands for when it is compiled.
@@ -72,6 +72,14 @@ impl Expr {
         let mut ops = Vec::new();
         let mut depth = (0usize, 0usize);
         f.emit(root, &mut ops, &mut depth);
+        let ops = peephole(ops);
+        // the parser bounds the tree's depth, and so the stack's height
+        assert!(
+            depth.1 <= LARGE_STACK,
+            "stack height {} of {:?}",
+            depth.1,
+            self.source()
+        );
         Program {
             ops,
             nvars,
@@ -221,7 +229,7 @@ impl Folder<'_> {
     fn emit(&self, n: usize, ops: &mut Vec<Op>, depth: &mut (usize, usize)) {
         match &self.out[n].0 {
             F::C(x) => push(ops, depth, Op::Const(*x), 1),
-            F::Var(v) => push(ops, depth, Op::Var(*v), 1),
+            F::Var(v) => push(ops, depth, Op::Var(*v as u32), 1),
             F::Unary(op, a) => {
                 self.emit(*a, ops, depth);
                 let op = if *op == Un::Neg { Op::Neg } else { Op::Not };
@@ -237,7 +245,14 @@ impl Folder<'_> {
                 }
                 self.emit(a, ops, depth);
                 self.emit(b, ops, depth);
-                push(ops, depth, Op::Bin(op), -1);
+                let op = match op {
+                    Bin::Add => Op::Add,
+                    Bin::Sub => Op::Sub,
+                    Bin::Mul => Op::Mul,
+                    Bin::Div => Op::Div,
+                    other => Op::Bin(other),
+                };
+                push(ops, depth, op, -1);
             }
             F::Call(f, args) => {
                 self.emit(args[0], ops, depth);
@@ -270,12 +285,37 @@ impl Folder<'_> {
             (Bin::Mul, Some(c), _) => (b, Op::MulC(c)),
             (Bin::Div, _, Some(c)) => (a, Op::DivC(c)),
             (Bin::Div, Some(c), _) => (b, Op::RDivC(c)),
+            (Bin::Pow, _, Some(n)) if n == 2.0 => (a, Op::Sq),
+            (Bin::Pow, _, Some(n)) if n == 3.0 => (a, Op::Cube),
             (Bin::Pow, _, Some(n)) if n.fract() == 0.0 && n.abs() <= 1024.0 => {
                 (a, Op::Powi(n as i32))
             }
             _ => return None,
         })
     }
+}
+
+/// Fuses `Var(i), MulC(c)` into `VarMulC(i, c)`, and that followed by `Add` or `Sub` into
+/// `AddVarMulC` or `SubVarMulC` (sums of variables times parameters are the common terms of
+/// force laws). Each fusion computes the same operations in the same order.
+fn peephole(ops: Vec<Op>) -> Vec<Op> {
+    let mut out: Vec<Op> = Vec::with_capacity(ops.len());
+    for op in ops {
+        let fused = match (out.last(), op) {
+            (Some(&Op::Var(i)), Op::MulC(c)) => Some(Op::VarMulC(i, c)),
+            (Some(&Op::VarMulC(i, c)), Op::Add) => Some(Op::AddVarMulC(i, c)),
+            (Some(&Op::VarMulC(i, c)), Op::Sub) => Some(Op::SubVarMulC(i, c)),
+            _ => None,
+        };
+        match fused {
+            Some(f) => {
+                out.pop();
+                out.push(f);
+            }
+            None => out.push(op),
+        }
+    }
+    out
 }
 
 /// Appends `op`, which changes the stack height by `delta`; tracks the height and its maximum.

@@ -397,9 +397,24 @@ impl Scalar for Complex64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Op {
     Const(f64),
-    Var(usize),
+    Var(u32),
+    /// `x_i * c`
+    VarMulC(u32, f64),
+    /// `top + x_i * c`
+    AddVarMulC(u32, f64),
+    /// `top - x_i * c`
+    SubVarMulC(u32, f64),
     Neg,
     Not,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    /// `x * x`
+    Sq,
+    /// `x * x * x`
+    Cube,
+    /// Any other binary operator.
     Bin(Bin),
     /// `x + c`
     AddC(f64),
@@ -425,8 +440,11 @@ pub struct Program {
     pub(crate) lin: Lin,
 }
 
-/// Stack slots kept on the machine stack; deeper programs use a heap buffer.
-const INLINE_STACK: usize = 16;
+/// Stack slots of a shallow program.
+const SMALL_STACK: usize = 16;
+/// Stack slots of any program: the height never exceeds `2 * MAX_DEPTH + 1` (each level of the
+/// tree leaves at most two pending operands, for `if`).
+pub(crate) const LARGE_STACK: usize = 512;
 
 impl Program {
     /// Number of variable slots.
@@ -471,11 +489,11 @@ impl Program {
     /// The value on any [`Scalar`].
     #[inline]
     pub fn eval_with<S: Scalar>(&self, vars: &[S]) -> S {
-        if self.depth <= INLINE_STACK {
-            let mut st = [S::cst(0.0); INLINE_STACK];
+        if self.depth <= SMALL_STACK {
+            let mut st = [S::cst(0.0); SMALL_STACK];
             run(&self.ops, vars, &mut st)
         } else {
-            let mut st = vec![S::cst(0.0); self.depth];
+            let mut st = [S::cst(0.0); LARGE_STACK];
             run(&self.ops, vars, &mut st)
         }
     }
@@ -498,39 +516,71 @@ impl Program {
     }
 }
 
+/// Runs a postfix program with the top of the stack cached in a local. The stack index is
+/// taken modulo `N` (a power of two), so no access is out of bounds; [`Program`]'s depth is at
+/// most `N`, so none wraps.
 #[inline(always)]
-fn run<S: Scalar>(ops: &[Op], vars: &[S], st: &mut [S]) -> S {
+fn run<S: Scalar, const N: usize>(ops: &[Op], vars: &[S], st: &mut [S; N]) -> S {
+    // `st[..sp]` holds the values below `top`; the first push stores a dummy
     let mut sp = 0usize;
+    let mut top = S::cst(0.0);
+    macro_rules! push {
+        ($v:expr) => {{
+            st[sp % N] = $v;
+            sp += 1;
+        }};
+    }
+    macro_rules! pop {
+        () => {{
+            sp -= 1;
+            st[sp % N]
+        }};
+    }
     for op in ops {
         match *op {
             Op::Const(c) => {
-                st[sp] = S::cst(c);
-                sp += 1;
+                push!(top);
+                top = S::cst(c);
             }
             Op::Var(i) => {
-                st[sp] = vars[i];
-                sp += 1;
+                push!(top);
+                top = vars[i as usize];
             }
-            Op::Neg => st[sp - 1] = -st[sp - 1],
-            Op::Not => st[sp - 1] = apply_un(Un::Not, st[sp - 1]),
-            Op::AddC(c) => st[sp - 1] = st[sp - 1] + S::cst(c),
-            Op::RSubC(c) => st[sp - 1] = S::cst(c) - st[sp - 1],
-            Op::MulC(c) => st[sp - 1] = st[sp - 1] * S::cst(c),
-            Op::DivC(c) => st[sp - 1] = st[sp - 1] / S::cst(c),
-            Op::RDivC(c) => st[sp - 1] = S::cst(c) / st[sp - 1],
-            Op::Powi(n) => st[sp - 1] = st[sp - 1].powi(n),
-            Op::Bin(b) => {
-                sp -= 1;
-                st[sp - 1] = apply_bin(b, st[sp - 1], st[sp]);
+            Op::VarMulC(i, c) => {
+                push!(top);
+                top = vars[i as usize] * S::cst(c);
             }
+            Op::AddVarMulC(i, c) => top = top + vars[i as usize] * S::cst(c),
+            Op::SubVarMulC(i, c) => top = top - vars[i as usize] * S::cst(c),
+            Op::Neg => top = -top,
+            Op::Not => top = apply_un(Un::Not, top),
+            Op::AddC(c) => top = top + S::cst(c),
+            Op::RSubC(c) => top = S::cst(c) - top,
+            Op::MulC(c) => top = top * S::cst(c),
+            Op::DivC(c) => top = top / S::cst(c),
+            Op::RDivC(c) => top = S::cst(c) / top,
+            Op::Sq => top = top * top,
+            Op::Cube => top = top * top * top,
+            Op::Powi(n) => top = top.powi(n),
+            Op::Add => top = pop!() + top,
+            Op::Sub => top = pop!() - top,
+            Op::Mul => top = pop!() * top,
+            Op::Div => top = pop!() / top,
+            Op::Bin(b) => top = apply_bin(b, pop!(), top),
             Op::Call(f) => {
-                let (n, _) = f.arity();
-                sp -= n - 1;
-                st[sp - 1] = apply_call(f, &st[sp - 1..sp - 1 + n]);
+                top = match f.arity().0 {
+                    1 => apply_call(f, &[top]),
+                    2 => apply_call(f, &[pop!(), top]),
+                    _ => {
+                        let b = pop!();
+                        let a = pop!();
+                        apply_call(f, &[a, b, top])
+                    }
+                };
             }
         }
     }
-    st[0]
+    top
 }
 
 fn nan<S: Scalar>() -> S {

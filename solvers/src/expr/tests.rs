@@ -183,7 +183,7 @@ fn the_affine_analysis_is_sound_and_folds_parameters() {
     }
     // constants are folded into single instructions
     let p = prog("-k * q - c * qd", &[("k", 2.0), ("c", 0.5)]);
-    assert_eq!(p.len(), 5, "{p:?}");
+    assert_eq!(p.len(), 2, "{p:?}");
     assert_eq!(prog("k * 2 + 1", &[("k", 3.0)]).constant_value(), Some(7.0));
     assert!(prog("k * 2 + 1", &[("k", 3.0)]).is_constant());
 }
@@ -317,4 +317,23 @@ fn symbols_are_listed_once_in_order_with_their_first_column() {
     assert_eq!(s, [("k", 1), ("q", 3), ("qd", 9), ("c_2", 14)]);
     assert_eq!(e.symbol_index("qd"), Some(2));
     assert_eq!(e.source(), "k*q + k*qd + c_2 - pi");
+}
+
+#[test]
+fn nested_branches_stay_within_the_stack() {
+    // each `if` nested in the last argument leaves two operands pending
+    let mut accepted = 0;
+    for n in [10, 60, 99, 150, 199, 250] {
+        let src = format!("{}q{}", "if(q < 0, 0, ".repeat(n), ")".repeat(n));
+        match Expr::parse(&src) {
+            Ok(_) => {
+                let p = prog(&src, &[]);
+                assert_eq!(p.eval(&[0.5, 0.0]), 0.5, "{n}");
+                assert_eq!(p.gradient::<2>(&[0.5, 0.0]).1, [1.0, 0.0], "{n}");
+                accepted = n;
+            }
+            Err(e) => assert_eq!(e.kind, ExprErrorKind::TooComplex, "{n}: {e}"),
+        }
+    }
+    assert!(accepted >= 150, "{accepted}");
 }
