@@ -171,15 +171,15 @@ impl Folder<'_> {
                 match c {
                     // 0 * p is 0 for a polynomial p: it is finite wherever the variables are
                     Some(c) if c == 0.0 && lo <= Lin::Poly => return self.cst(0.0),
-                    Some(c) if c == 1.0 => return other,
-                    Some(c) if c == -1.0 => return self.push(F::Unary(Un::Neg, other), lo),
+                    Some(1.0) => return other,
+                    Some(-1.0) => return self.push(F::Unary(Un::Neg, other), lo),
                     Some(_) => lo,
                     None if top <= Lin::Poly => Lin::Poly,
                     None => Lin::General,
                 }
             }
             Bin::Div => match cb {
-                Some(c) if c == 1.0 => return a,
+                Some(1.0) => return a,
                 Some(c) if c != 0.0 => la,
                 _ => Lin::General,
             },
@@ -193,8 +193,8 @@ impl Folder<'_> {
     fn power(&mut self, a: usize, b: usize) -> usize {
         let la = self.lin(a);
         let lin = match self.as_const(b) {
-            Some(n) if n == 0.0 => return self.cst(1.0),
-            Some(n) if n == 1.0 => return a,
+            Some(0.0) => return self.cst(1.0),
+            Some(1.0) => return a,
             Some(n) if n.fract() == 0.0 && (0.0..=64.0).contains(&n) && la <= Lin::Poly => {
                 Lin::Poly
             }
@@ -285,8 +285,8 @@ impl Folder<'_> {
             (Bin::Mul, Some(c), _) => (b, Op::MulC(c)),
             (Bin::Div, _, Some(c)) => (a, Op::DivC(c)),
             (Bin::Div, Some(c), _) => (b, Op::RDivC(c)),
-            (Bin::Pow, _, Some(n)) if n == 2.0 => (a, Op::Sq),
-            (Bin::Pow, _, Some(n)) if n == 3.0 => (a, Op::Cube),
+            (Bin::Pow, _, Some(2.0)) => (a, Op::Sq),
+            (Bin::Pow, _, Some(3.0)) => (a, Op::Cube),
             (Bin::Pow, _, Some(n)) if n.fract() == 0.0 && n.abs() <= 1024.0 => {
                 (a, Op::Powi(n as i32))
             }

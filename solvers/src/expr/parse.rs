@@ -322,10 +322,7 @@ impl Parser<'_> {
             ));
         }
         let mut lhs = self.prefix()?;
-        loop {
-            let Some((l_bp, r_bp, op)) = self.peek().infix() else {
-                break;
-            };
+        while let Some((l_bp, r_bp, op)) = self.peek().infix() {
             if l_bp < min_bp {
                 break;
             }

@@ -136,12 +136,11 @@ fn dual_derivatives_match_complex_step() {
         for x in points {
             let (f, g) = p.gradient::<2>(&x);
             assert!(close(f, p.eval(&x), 1e-15), "{src} at {x:?}");
-            for i in 0..2 {
+            for (i, gi) in g.iter().enumerate() {
                 let cs = complex_step(&p, x, i);
                 assert!(
-                    close(g[i], cs, 1e-12),
-                    "{src} at {x:?}: d/dx{i} = {} vs complex step {cs}",
-                    g[i]
+                    close(*gi, cs, 1e-12),
+                    "{src} at {x:?}: d/dx{i} = {gi} vs complex step {cs}"
                 );
             }
         }
