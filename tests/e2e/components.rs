@@ -536,3 +536,55 @@ fn malformed_expressions_and_tables_exit_2_naming_the_component_or_file() {
         &["bad.toml:6:", "\"bad_law\"", "force, column 8"],
     );
 }
+
+#[test]
+fn outside_a_table_the_trial_fails_not_the_run() {
+    // a unit spring tabulated on [-0.1, 0.1] rad only; the pendulum starts at 0.2 rad
+    let dir = temp_dir("narrow_table");
+    let mut csv = String::from("q,force\n");
+    for i in 0..=20 {
+        let q = -0.1 + 0.01 * i as f64;
+        csv.push_str(&format!("{q:.2},{:.2}\n", -q));
+    }
+    std::fs::write(dir.join("narrow.csv"), csv).unwrap();
+    let lib = dir.join("narrow.toml");
+    std::fs::write(
+        &lib,
+        "[[component]]\nname = \"narrow\"\ndomain = \"rotational\"\ndescription = \"d\"\nlaw = \"table\"\ntable = \"narrow.csv\"\n\
+         [[component.parameter]]\nname = \"scale\"\nunit = \"1\"\ndefault = 1.0\nbounds = [0.0, 3.0]\n",
+    )
+    .unwrap();
+    let p = physical_with(
+        "narrow_problem",
+        &[
+            ("component = \"torsional_spring\"", "component = \"narrow\""),
+            (
+                "parameter = { name = \"k\",",
+                "parameter = { name = \"scale\",",
+            ),
+        ],
+    );
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace(&user_library(), lib.to_str().unwrap());
+    std::fs::write(&p, text).unwrap();
+    let st = study(p.to_str().unwrap());
+    let sweep = st["sweep"].as_array().unwrap();
+    // no springs: no force anywhere, the trial runs
+    assert_eq!(sweep[0]["feasible"], true, "{}", sweep[0]);
+    for row in &sweep[1..] {
+        assert_eq!(row["feasible"], false, "{row}");
+        let d = &row["per_disturbance"][0];
+        assert_eq!(d["failures"], 1);
+        assert_eq!(d["reasons"][0], "diverged", "{d}");
+    }
+    // with linear extrapolation the same table is the unit spring everywhere
+    let text = std::fs::read_to_string(&lib).unwrap().replace(
+        "law = \"table\"\n",
+        "law = \"table\"\nextrapolate = \"linear\"\n",
+    );
+    std::fs::write(&lib, text).unwrap();
+    let st = study(p.to_str().unwrap());
+    let builtin = study("problems/paper-simulation-physical.toml");
+    assert_same_study(&st, &builtin, 1e-5);
+}

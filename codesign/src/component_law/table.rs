@@ -183,9 +183,13 @@ impl TableLaw {
         self.scale
     }
 
-    /// The force; NaN outside the table without extrapolation.
+    /// The force; NaN outside the table without extrapolation (0 everywhere when the scale is
+    /// 0: no springs, no force).
     #[inline]
     pub fn force(&self, q: f64, qd: f64) -> f64 {
+        if self.scale == 0.0 {
+            return 0.0;
+        }
         match self.table.eval(q, qd) {
             Some((v, _, _)) => self.scale * v,
             None => f64::NAN,
@@ -194,6 +198,9 @@ impl TableLaw {
 
     /// `(F, dF/dq, dF/dqd)` from the interpolant; NaN outside the table without extrapolation.
     pub fn force_and_gradient(&self, q: f64, qd: f64) -> (f64, f64, f64) {
+        if self.scale == 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
         match self.table.eval(q, qd) {
             Some((v, dq, dqd)) => (self.scale * v, self.scale * dq, self.scale * dqd),
             None => (f64::NAN, f64::NAN, f64::NAN),
