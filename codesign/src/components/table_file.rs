@@ -180,7 +180,12 @@ fn surface(rows: &[Row], ext: TableExtrapolation) -> Result<ForceTable, TableFil
             _ => groups.push(vec![r]),
         }
     }
-    let qd: Vec<f64> = groups[0].iter().map(|r| r.2).collect();
+    let Some(first) = groups.first() else {
+        return Err(whole(
+            "a rate-dependent table needs at least 2 values of q, found 0",
+        ));
+    };
+    let qd: Vec<f64> = first.iter().map(|r| r.2).collect();
     for g in &groups {
         for (k, r) in g.iter().enumerate() {
             if k > 0 && r.2 <= g[k - 1].2 {

@@ -614,6 +614,13 @@ fn table_library_errors_name_the_table_file_and_component() {
         e.contains("fixed.k: is not a field of the table law (fields: scale)"),
         "{e}"
     );
+    std::fs::write(dir.join("spring.csv"), "q,force\n0.1,0\n1,-1\n").unwrap();
+    let e = table_lib(&dir, "").unwrap_err().to_string();
+    assert!(
+        e.contains("must cover q = 0") && e.contains("q = 0 is outside the table's range [0.1, 1]"),
+        "{e}"
+    );
+    assert!(table_lib(&dir, "extrapolate = \"linear\"").is_ok());
     let e = Library::from_toml(
         "t.toml",
         &lib_text("law = \"table\"", &[("scale", 1.0, 0.0, 2.0)]),
@@ -648,4 +655,29 @@ fn several_parameters_and_scales_bind_an_expression() {
     assert_eq!(c.classes(), [Family::Spiral, Family::Centre]);
     let law = c.force_law(&values(&[("k", 4.0)])).unwrap();
     assert_eq!(law.force(0.5, 0.0), -2.0);
+}
+
+#[test]
+fn random_table_text_never_panics() {
+    let alphabet: Vec<char> = "qdforce,\t\n#.-0123456789einaf \"".chars().collect();
+    let mut s: u64 = 0x1234_5678_9abc_def1;
+    for _ in 0..5000 {
+        let mut text = String::from(if s % 3 == 0 {
+            "q,qd,force\n"
+        } else {
+            "q,force\n"
+        });
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+        for _ in 0..(s >> 58) {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            text.push(alphabet[(s >> 33) as usize % alphabet.len()]);
+        }
+        if let Ok(t) = table_file::parse(&text, TableExtrapolation::Linear) {
+            let _ = (
+                t.eval(0.0, 0.0),
+                t.eval(1e9, -1e9),
+                t.out_of_range(f64::NAN, 0.0),
+            );
+        }
+    }
 }

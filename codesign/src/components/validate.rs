@@ -229,14 +229,24 @@ fn table(ctx: &Ctx<'_>) -> Result<LawDef, ComponentError> {
     };
     let path = ctx.dir.join(file);
     let ext = c.extrapolate.unwrap_or_default();
-    let table = super::table_file::load(&path, ext).map_err(|e| ComponentError::Table {
+    let table_err = |line: Option<usize>, message: String| ComponentError::Table {
         file: ctx.file.to_string(),
         table: path.display().to_string(),
-        line: e.line,
+        line,
         index: ctx.index,
         component: c.name.clone(),
-        message: e.message,
-    })?;
+        message,
+    };
+    let table = super::table_file::load(&path, ext).map_err(|e| table_err(e.line, e.message))?;
+    // the law is linearised at the joint's zero (exact path, stability, classes)
+    if let Some(why) = table.out_of_range(0.0, 0.0) {
+        return Err(table_err(
+            None,
+            format!(
+                "the table must cover q = 0 and qd = 0, where the law is linearised ({why}); extend it or set extrapolate = \"linear\""
+            ),
+        ));
+    }
     Ok(LawDef::Table {
         table: Arc::new(table),
         file: file.clone(),
