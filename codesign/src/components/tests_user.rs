@@ -662,7 +662,7 @@ fn random_table_text_never_panics() {
     let alphabet: Vec<char> = "qdforce,\t\n#.-0123456789einaf \"".chars().collect();
     let mut s: u64 = 0x1234_5678_9abc_def1;
     for _ in 0..5000 {
-        let mut text = String::from(if s % 3 == 0 {
+        let mut text = String::from(if s.is_multiple_of(3) {
             "q,qd,force\n"
         } else {
             "q,force\n"
