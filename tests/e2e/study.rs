@@ -55,7 +55,7 @@ fn paper_simulation_study_reproduces_the_reference() {
     assert!(k > 0.0 && k < 17.52, "{k}");
     let j0 = st["baseline"]["J"]
         .as_f64()
-        .unwrap_or_else(|| st["baseline"]["j"].as_f64().unwrap());
+        .unwrap_or_else(|| st["baseline"]["J"].as_f64().unwrap());
     assert!(opt["J"].as_f64().unwrap() < j0);
     assert!(opt["reduction_pct"].as_f64().unwrap() > 0.0);
     assert_eq!(opt["class"], "spiral");

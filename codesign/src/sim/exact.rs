@@ -36,12 +36,15 @@ pub fn effective_linear(
     let n = a.nrows();
     let mut c0 = vec![0.0; n];
     for f in spec.forces {
-        let (f0, k, c) = f.law.linearise(0.0);
+        // F(q, qd) ~ f0 - k (q - q_eq) - c qd about the equilibrium, in the absolute state:
+        // the constant part is f0 + k q_eq (exact for laws affine in q, qd)
+        let q_eq = spec.x_eq[f.position];
+        let (f0, k, c) = f.law.linearise(q_eq);
         for i in 0..n {
             let e = lin.e[(i, f.dof)];
             a[(i, f.position)] -= e * k;
             a[(i, f.velocity)] -= e * c;
-            c0[i] += e * f0;
+            c0[i] += e * (f0 + k * q_eq);
         }
     }
     (a, lin.b, lin.e, c0)

@@ -56,7 +56,7 @@ impl<'a> Adapted<'a> {
             .map(Some)
             .map_err(|e| StudyError::Law {
                 study: self.index,
-                source: e,
+                source: Box::new(e),
             })
     }
 

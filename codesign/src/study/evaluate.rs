@@ -29,7 +29,7 @@ pub enum StudyError {
         study: usize,
         /// The library's reason.
         #[source]
-        source: ComponentError,
+        source: Box<ComponentError>,
     },
     /// The loop cannot be prepared for simulation.
     #[error("study[{study}]: {source}")]
