@@ -1,7 +1,78 @@
 //! The cost J of eq (6): `J = int_0^T (e^T Gamma e + u^T gamma u) dt + eta * t_settle`,
 //! `e = x - x*`, integrated on the output grid by the trapezoid rule.
+//!
+//! With [`Horizon::Infinite`] the integral runs to infinity: the simulated window plus the
+//! *tail* `z(T)^T P z(T)` of the free response after it ([`Tail`]), `z = x - x_ss`, with `P`
+//! from the Lyapunov equation of the closed loop (continuous feedback:
+//! `Acl^T P + P Acl + Gamma + K^T gamma K = 0`; sampled feedback: the Stein equation of the
+//! sampled loop with Van Loan's exact cost of each hold interval). The tail is exact for linear
+//! loops (no forcing after `T`, no sensor noise in the continuation) and an approximation from
+//! the linearisation for nonlinear plants, refused when the trial ends far from the equilibrium.
 
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Over what time J is integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Horizon {
+    /// The simulated window `[0, T]` (the paper's).
+    #[default]
+    Simulation,
+    /// `[0, inf)`: the window plus the exact (linear) or linearised (nonlinear) tail.
+    Infinite,
+}
+
+/// A trial ending within this fraction of its peak deviation may take the linearised tail.
+pub const TAIL_NEAR: f64 = 0.1;
+
+/// How a tail was formed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TailKind {
+    /// A linear loop: exact.
+    Exact,
+    /// A nonlinear loop: from its linearisation at the equilibrium (an approximation).
+    Linearised,
+}
+
+/// The free response's cost after the window: `z^T P z`, `z = x(T) - x_ss`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tail {
+    /// `P` (`n x n`).
+    pub p: DMatrix<f64>,
+    /// The loop's steady state.
+    pub x_ss: Vec<f64>,
+    /// Exact or linearised.
+    pub kind: TailKind,
+}
+
+impl Tail {
+    /// The tail from end state `x_end`, or why it is refused: for a linearised tail, the trial
+    /// must have come within [`TAIL_NEAR`] of its peak deviation from the steady state.
+    pub fn cost(&self, x_end: &[f64], peak: f64) -> Result<f64, String> {
+        let n = self.x_ss.len();
+        let z: Vec<f64> = (0..n).map(|i| x_end[i] - self.x_ss[i]).collect();
+        if self.kind == TailKind::Linearised {
+            let end = z.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if end > TAIL_NEAR * peak {
+                return Err(format!(
+                    "infinite horizon: the trial ends {end:.3e} from the equilibrium (max |x - x_ss|), \
+                     over {:.0} % of its peak deviation {peak:.3e}: too far for the linearised tail \
+                     (lengthen simulation.horizon or use horizon = \"simulation\")",
+                    100.0 * TAIL_NEAR
+                ));
+            }
+        }
+        let mut acc = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                acc += z[i] * self.p[(i, j)] * z[j];
+            }
+        }
+        Ok(acc)
+    }
+}
 
 /// When a trial counts as settled: every listed state's error stays inside its band from
 /// `t_settle` on.
@@ -28,13 +99,20 @@ pub struct Cost {
     pub settle: Option<SettleRule>,
     /// x*.
     pub reference: Vec<f64>,
+    /// Window or infinite.
+    pub horizon: Horizon,
 }
 
 /// Per-trial figures of merit.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialCost {
-    /// J.
+    /// J (over the configured horizon).
     pub j: f64,
+    /// J over the simulated window alone.
+    pub j_window: f64,
+    /// The tail after the window (`null` where it cannot be formed: an unstable or nonlinear
+    /// loop far from equilibrium, a steady state with a nonzero cost rate).
+    pub j_tail: Option<f64>,
     /// State part `int e^T Gamma e dt`.
     pub j_state: f64,
     /// Input part `int u^T gamma u dt`.
@@ -49,7 +127,8 @@ pub struct TrialCost {
 
 impl Cost {
     /// Evaluates the cost of a trajectory (`x`: `rows x n`, `u`: `rows x m`, step `dt`), with
-    /// `default_settle` the states used when no rule was given.
+    /// `default_settle` the states used when no rule was given and `tail` the loop's tail model.
+    /// An infinite horizon without a usable tail is an error (the trial's reason).
     pub fn evaluate(
         &self,
         x: &[f64],
@@ -58,7 +137,8 @@ impl Cost {
         m: usize,
         dt: f64,
         default_settle: &[usize],
-    ) -> TrialCost {
+        tail: Option<&Tail>,
+    ) -> Result<TrialCost, String> {
         let rows = x.len() / n;
         let mut e = vec![0.0; n];
         let gx = &self.gamma_x;
@@ -105,14 +185,41 @@ impl Cost {
             Some(k) if k + 1 < rows => ((k + 1) as f64 * dt, true),
             Some(_) => (horizon, false),
         };
-        TrialCost {
-            j: js + ju + self.eta * t_settle,
+        let j_window = js + ju + self.eta * t_settle;
+        let tail_cost = tail.map(|t| {
+            let peak = (0..rows)
+                .map(|k| {
+                    (0..n)
+                        .map(|i| (x[k * n + i] - t.x_ss[i]).abs())
+                        .fold(0.0, f64::max)
+                })
+                .fold(0.0, f64::max);
+            t.cost(&x[rows.saturating_sub(1) * n..rows * n], peak)
+        });
+        let j = match self.horizon {
+            Horizon::Simulation => j_window,
+            Horizon::Infinite => match &tail_cost {
+                Some(Ok(t)) => j_window + t,
+                Some(Err(e)) => return Err(e.clone()),
+                None => {
+                    return Err(
+                        "infinite horizon: no tail for this loop (unstable, or it settles with a \
+                         nonzero cost rate)"
+                            .into(),
+                    );
+                }
+            },
+        };
+        Ok(TrialCost {
+            j,
+            j_window,
+            j_tail: tail_cost.and_then(Result::ok),
             j_state: js,
             j_input: ju,
             rms_u,
             t_settle,
             settled,
-        }
+        })
     }
 }
 
@@ -155,8 +262,9 @@ mod tests {
                 relative: true,
             }),
             reference: vec![0.0],
+            horizon: Horizon::Simulation,
         };
-        let r = c.evaluate(&x, &u, 1, 1, dt, &[0]);
+        let r = c.evaluate(&x, &u, 1, 1, dt, &[0], None).unwrap();
         let exact = (1.0 - (-8.0f64).exp()) / 2.0;
         assert!((r.j - exact).abs() < 1e-6, "{} vs {exact}", r.j);
         // settles when e^{-t} < 0.02: t = ln 50

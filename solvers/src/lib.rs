@@ -3,6 +3,7 @@
 //! Numerics for `codesign`, with no knowledge of robots:
 //!
 //! - [`riccati`]: continuous- and discrete-time algebraic Riccati equations (LQR design).
+//! - [`margins`]: gain, phase and delay margins of a loop (continuous or sampled).
 //! - [`ode`]: adaptive Dormand-Prince 5(4) with dense output and stop events, fixed-step RK4,
 //!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
 //! - [`expr`]: scalar expressions parsed once, compiled to a postfix program with constants
@@ -21,6 +22,7 @@
 pub mod expr;
 pub mod interp;
 pub mod lsq;
+pub mod margins;
 pub mod ode;
 pub mod optim;
 pub mod rbd;

@@ -3,8 +3,10 @@
 //! saturation and sample rate (zero-order hold).
 
 mod lqr;
+pub mod margins;
 
 pub use lqr::{LqrDesign, LqrSpec, design_lqr};
+pub use margins::{MarginValue, Margins};
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;

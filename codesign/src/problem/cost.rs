@@ -45,6 +45,7 @@ pub fn build_cost(
         eta,
         settle,
         reference,
+        horizon: c.horizon.as_ref().map(|h| *h.get_ref()).unwrap_or_default(),
     })
 }
 

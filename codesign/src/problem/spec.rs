@@ -184,6 +184,8 @@ pub struct CostSpec {
     pub settle: Option<SettleSpec>,
     /// Reference state x* (default: the equilibrium).
     pub reference: Option<Spanned<Vec<f64>>>,
+    /// `"simulation"` (the window, default) or `"infinite"` (the window plus the tail).
+    pub horizon: Option<Spanned<crate::cost::Horizon>>,
 }
 
 /// When a trial counts as settled.

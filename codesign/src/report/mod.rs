@@ -204,6 +204,8 @@ pub(crate) mod tests {
                     trial: t,
                     cost: (!(failed && t == 1)).then_some(crate::cost::TrialCost {
                         j: 1.0 + t as f64,
+                        j_window: 1.0 + t as f64,
+                        j_tail: None,
                         j_state: 0.5,
                         j_input: 0.5 + t as f64,
                         rms_u: 0.3,
@@ -233,6 +235,22 @@ pub(crate) mod tests {
             portrait_summaries: vec![],
             classification,
             j_codesign: None,
+            margins: sample_margins(0.5),
+            j_window: j,
+            j_infinite: None,
+        }
+    }
+
+    /// Margins of a sample point with decay rate `decay`.
+    pub(crate) fn sample_margins(decay: f64) -> crate::control::Margins {
+        use crate::control::MarginValue;
+        use solvers::margins::Margin;
+        crate::control::Margins {
+            decay_rate: decay,
+            gain_margin_db: MarginValue(Margin::Finite(8.0)),
+            phase_margin_deg: MarginValue(Margin::Finite(55.0)),
+            delay_margin_s: MarginValue(Margin::Unbounded),
+            channels: vec![],
         }
     }
 

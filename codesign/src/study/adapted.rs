@@ -109,10 +109,38 @@ impl<'a> Adapted<'a> {
 
     /// `(A, B)` of the adapted plant's linearisation (components folded into `A`).
     pub fn linear(&self, p: &[f64]) -> Result<(DMatrix<f64>, DMatrix<f64>), StudyError> {
+        let (a, b, _) = self.linear_affine(p)?;
+        Ok((a, b))
+    }
+
+    /// `(A, B, c0)`: the linearisation `x' = A x + B u + c0` (the constant from components).
+    pub fn linear_affine(
+        &self,
+        p: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, Vec<f64>), StudyError> {
         let a = self.at(p)?;
         let c = &self.problem.controller;
-        let (am, bm, _, _) = crate::sim::effective_linear(&self.loop_spec(&a, c, false));
-        Ok((am, bm))
+        let (am, bm, _, c0) = crate::sim::effective_linear(&self.loop_spec(&a, c, false));
+        Ok((am, bm, c0))
+    }
+
+    /// Whether the adapted loop is linear (plant and component laws): its tail is then exact.
+    pub fn is_linear(&self, p: &[f64]) -> bool {
+        self.problem.plant.is_linear()
+            && self
+                .at(p)
+                .is_ok_and(|a| a.forces.iter().all(|f| f.law.is_linear()))
+    }
+
+    /// The linear analysis of the loop at `p` with controller `c`: stability, margins and the
+    /// infinite-horizon tail ([`super::analysis`]).
+    pub fn analysis(&self, p: &[f64], c: &Controller) -> super::analysis::Analysis {
+        match self.linear_affine(p) {
+            Ok((a, b, c0)) => {
+                super::analysis::analyse(self.problem, &a, &b, &c0, c, self.is_linear(p))
+            }
+            Err(_) => super::analysis::Analysis::unavailable(),
+        }
     }
 
     /// Spectral abscissa of the linearised closed loop at `p` with controller `c` (for a

@@ -117,6 +117,12 @@ pub struct EvalPoint {
     pub classification: Option<Classification>,
     /// Co-design: mean J with the LQR re-designed at this candidate.
     pub j_codesign: Option<f64>,
+    /// Stability and robustness margins of the linearised closed loop.
+    pub margins: crate::control::Margins,
+    /// Mean J over the simulated window alone.
+    pub j_window: Option<f64>,
+    /// Mean J over the infinite horizon (window plus tail), where every tail exists.
+    pub j_infinite: Option<f64>,
 }
 
 /// A study ready to evaluate candidates.
@@ -188,11 +194,13 @@ impl<'a> StudyRunner<'a> {
                 let p = &candidates[ci];
                 let of = match &sims[ci] {
                     Ok(v) => TrialsOf {
+                        controller: &self.problem.controller,
                         jobs: &set.jobs,
                         trials: v.iter().map(Some).collect(),
                         setup_error: None,
                     },
                     Err(e) => TrialsOf {
+                        controller: &self.problem.controller,
                         jobs: &set.jobs,
                         trials: vec![None; set.jobs.len()],
                         setup_error: Some(e.to_string()),
@@ -227,12 +235,13 @@ impl<'a> StudyRunner<'a> {
             .simulate_many(&[p.to_vec()], c)
             .pop()?
             .ok()?;
+        let tail = self.adapted().analysis(p, c).tail;
         let mut js = Vec::with_capacity(sims.len());
         for tr in sims.iter() {
             if !tr.status.is_ok() {
                 return None;
             }
-            js.push(self.cost_of(tr).j);
+            js.push(self.cost_of(tr, tail.as_ref()).ok()?.j);
         }
         Some(js.iter().sum::<f64>() / js.len().max(1) as f64)
     }

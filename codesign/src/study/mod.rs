@@ -13,6 +13,7 @@
 //! co-design controller).
 
 pub mod adapted;
+pub mod analysis;
 pub mod assemble;
 pub mod boundaries;
 pub mod evaluate;

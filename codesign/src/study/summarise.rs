@@ -10,8 +10,11 @@ use crate::portrait::{AveragedPortrait, PortraitSummary, average_trials, fit_set
 use crate::sim::{Trial, TrialStatus};
 
 /// A candidate's trials as summarised: the trials of one (disturbance, trial) list, `None`
-/// where the candidate's loop could not be set up (with the reason).
+/// where the candidate's loop could not be set up (with the reason), and the controller they
+/// ran under.
 pub struct TrialsOf<'t> {
+    /// The controller.
+    pub controller: &'t crate::control::Controller,
     /// `(disturbance, trial index)` of each entry.
     pub jobs: &'t [(usize, usize)],
     /// The trials.
@@ -29,8 +32,14 @@ struct PortraitOutcome {
 }
 
 impl StudyRunner<'_> {
-    /// The cost of one trial (settling judged on the studied DoF's position by default).
-    pub fn cost_of(&self, tr: &Trial) -> TrialCost {
+    /// The cost of one trial (settling judged on the studied DoF's position by default), with
+    /// the candidate's tail model; an error is the trial's failure reason (an infinite horizon
+    /// without a usable tail).
+    pub fn cost_of(
+        &self,
+        tr: &Trial,
+        tail: Option<&crate::cost::Tail>,
+    ) -> Result<TrialCost, String> {
         let dof = &self.problem.plant.dofs()[self.study.dof];
         self.problem.cost.evaluate(
             &tr.x,
@@ -39,6 +48,7 @@ impl StudyRunner<'_> {
             tr.nu,
             self.problem.sim.dt,
             &[dof.position],
+            tail,
         )
     }
 
@@ -47,6 +57,7 @@ impl StudyRunner<'_> {
         (d, t): (usize, usize),
         tr: Option<&Trial>,
         setup: &Option<String>,
+        tail: Option<&crate::cost::Tail>,
     ) -> TrialRecord {
         let Some(tr) = tr else {
             return TrialRecord {
@@ -67,7 +78,10 @@ impl StudyRunner<'_> {
             })
             .collect();
         let (cost, failure, failed_at) = match &tr.status {
-            TrialStatus::Completed => (Some(self.cost_of(tr)), None, None),
+            TrialStatus::Completed => match self.cost_of(tr, tail) {
+                Ok(c) => (Some(c), None, None),
+                Err(why) => (None, Some(why), Some(self.problem.sim.horizon)),
+            },
             TrialStatus::Failed { reason, t: tf } => (None, Some(reason.to_string()), Some(*tf)),
         };
         TrialRecord {
@@ -118,11 +132,12 @@ impl StudyRunner<'_> {
     /// Summarises one candidate's trials.
     pub fn summarise(&self, p: &[f64], of: &TrialsOf<'_>, keep_portraits: bool) -> EvalPoint {
         let prob = self.problem;
+        let an = self.adapted().analysis(p, of.controller);
         let records: Vec<TrialRecord> = of
             .jobs
             .iter()
             .zip(&of.trials)
-            .map(|(&job, tr)| self.record(job, *tr, &of.setup_error))
+            .map(|(&job, tr)| self.record(job, *tr, &of.setup_error, an.tail.as_ref()))
             .collect();
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
@@ -151,7 +166,14 @@ impl StudyRunner<'_> {
         let all: Vec<&TrialCost> = records.iter().filter_map(|r| r.cost.as_ref()).collect();
         let all_ok = all.len() == records.len() && !records.is_empty();
         let (j_mean, j_std, rms_u) = moments(all_ok, &all);
-        let sa = self.adapted().spectral_abscissa(p, &prob.controller);
+        let j_window = mean_if(all_ok, &all.iter().map(|c| c.j_window).collect::<Vec<_>>());
+        let j_infinite = mean_if(
+            all_ok && all.iter().all(|c| c.j_tail.is_some()),
+            &all.iter()
+                .map(|c| c.j_window + c.j_tail.unwrap_or(f64::NAN))
+                .collect::<Vec<_>>(),
+        );
+        let sa = an.spectral_abscissa;
         EvalPoint {
             values: p.to_vec(),
             j_mean,
@@ -166,6 +188,9 @@ impl StudyRunner<'_> {
             portrait_summaries: summaries,
             classification: first_classification,
             j_codesign: None,
+            margins: an.margins,
+            j_window,
+            j_infinite,
         }
     }
 }
@@ -178,6 +203,11 @@ fn moments(all_ok: bool, costs: &[&TrialCost]) -> (Option<f64>, Option<f64>, Opt
     let (m, s) = mean_std(costs.iter().map(|c| c.j));
     let (r, _) = mean_std(costs.iter().map(|c| c.rms_u));
     (Some(m), Some(s), Some(r))
+}
+
+/// The mean of `v` when `ok` (and `v` is not empty).
+fn mean_if(ok: bool, v: &[f64]) -> Option<f64> {
+    (ok && !v.is_empty()).then(|| mean_std(v.iter().copied()).0)
 }
 
 /// Table 5's cell of one disturbance: J over its trials (N/A if any failed), the reasons.

@@ -98,11 +98,13 @@ fn judge(
 ) -> EvalPoint {
     let of = match sims {
         Ok(v) => TrialsOf {
+            controller: &r.problem.controller,
             jobs: &set.jobs,
             trials: v.iter().map(Some).collect(),
             setup_error: None,
         },
         Err(e) => TrialsOf {
+            controller: &r.problem.controller,
             jobs: &set.jobs,
             trials: vec![None; set.jobs.len()],
             setup_error: Some(e.to_string()),

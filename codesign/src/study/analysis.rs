@@ -1,0 +1,137 @@
+//! The linear analysis of one candidate's closed loop: spectral abscissa (stability), margins
+//! ([`crate::control::margins`]) and the infinite-horizon tail model ([`crate::cost::Tail`]),
+//! all from the adapted linearisation `x' = A x + B u + c0` and the controller
+//! `u = u* - K (x - x*)`. Computed once per candidate (the tail's `P` is shared by its trials).
+
+use nalgebra::{DMatrix, DVector};
+use solvers::riccati::{lyapunov, stein};
+
+use crate::control::margins::margins;
+use crate::control::{Controller, Margins, spectral_abscissa};
+use crate::cost::{Tail, TailKind};
+use crate::problem::Problem;
+
+/// The analysis.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    /// Spectral abscissa of the closed loop (continuous-equivalent for sampled control).
+    pub spectral_abscissa: f64,
+    /// Margins.
+    pub margins: Margins,
+    /// The tail model (`None`: unstable, or a steady state with a nonzero cost rate).
+    pub tail: Option<Tail>,
+}
+
+impl Analysis {
+    /// For a candidate whose loop cannot be formed.
+    pub fn unavailable() -> Self {
+        Analysis {
+            spectral_abscissa: f64::INFINITY,
+            margins: Margins {
+                decay_rate: f64::NEG_INFINITY,
+                gain_margin_db: crate::control::MarginValue(solvers::margins::Margin::Undefined),
+                phase_margin_deg: crate::control::MarginValue(solvers::margins::Margin::Undefined),
+                delay_margin_s: crate::control::MarginValue(solvers::margins::Margin::Undefined),
+                channels: Vec::new(),
+            },
+            tail: None,
+        }
+    }
+}
+
+/// Analyses the loop `(a, b, c0)` under controller `c`; `linear` says whether the plant and
+/// components are linear (an exact tail) or not (a linearised one).
+pub fn analyse(
+    prob: &Problem,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c0: &[f64],
+    c: &Controller,
+    linear: bool,
+) -> Analysis {
+    let k = &c.k;
+    let (sa, m, phi) = match c.sample_period {
+        None => {
+            let sa = spectral_abscissa(&(a - b * k));
+            (sa, margins(a, b, k, None, sa), None)
+        }
+        Some(h) => match solvers::ode::zoh(a, b, h) {
+            Ok((ad, bd)) => {
+                let phi = &ad - &bd * k;
+                let rho = phi
+                    .complex_eigenvalues()
+                    .iter()
+                    .map(|e| e.norm())
+                    .fold(0.0, f64::max);
+                let sa = rho.ln() / h;
+                (sa, margins(&ad, &bd, k, Some(h), sa), Some((phi, h)))
+            }
+            Err(_) => return Analysis::unavailable(),
+        },
+    };
+    let tail = if sa < 0.0 {
+        tail(prob, a, b, c0, c, phi.as_ref(), linear)
+    } else {
+        None
+    };
+    Analysis {
+        spectral_abscissa: sa,
+        margins: m,
+        tail,
+    }
+}
+
+/// `P` and the steady state of the closed loop; `None` where the steady state has a nonzero
+/// cost rate (its infinite-horizon cost diverges).
+fn tail(
+    prob: &Problem,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c0: &[f64],
+    c: &Controller,
+    sampled: Option<&(DMatrix<f64>, f64)>,
+    linear: bool,
+) -> Option<Tail> {
+    let cost = &prob.cost;
+    let k = &c.k;
+    let n = a.nrows();
+    let acl = a - b * k;
+    // steady state: Acl x + c0 + B (u* + K x*) = 0
+    let xr = DVector::from_column_slice(&c.x_ref);
+    let ur = DVector::from_column_slice(&c.u_ref);
+    let d = DVector::from_column_slice(c0) + b * (&ur + k * &xr);
+    let x_ss = acl.clone().lu().solve(&(-d))?;
+    let e_ss = &x_ss - DVector::from_column_slice(&cost.reference);
+    let u_ss = &ur - k * (&x_ss - &xr);
+    let rate = (e_ss.transpose() * &cost.gamma_x * &e_ss)[(0, 0)]
+        + (u_ss.transpose() * &cost.gamma_u * &u_ss)[(0, 0)];
+    let scale = cost.gamma_x.amax().max(cost.gamma_u.amax()).max(1.0);
+    if !(rate.abs() <= 1e-12 * scale) {
+        return None;
+    }
+    let p = match sampled {
+        None => {
+            let q = &cost.gamma_x + k.transpose() * &cost.gamma_u * k;
+            lyapunov(&acl, &q).ok()?
+        }
+        Some((phi, h)) => {
+            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *h).ok()?;
+            let m = b.ncols();
+            let mut t = DMatrix::zeros(n + m, n);
+            t.view_mut((0, 0), (n, n)).fill_with_identity();
+            t.view_mut((n, 0), (m, n)).copy_from(&(-k));
+            let w = t.transpose() * wd * &t;
+            stein(phi, &w).ok()?
+        }
+    };
+    let p = (&p + p.transpose()) * 0.5;
+    Some(Tail {
+        p,
+        x_ss: x_ss.iter().copied().collect(),
+        kind: if linear {
+            TailKind::Exact
+        } else {
+            TailKind::Linearised
+        },
+    })
+}

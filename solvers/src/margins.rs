@@ -1,0 +1,497 @@
+//! Classical stability margins of a single loop `L = k (sI - A)^{-1} b` under negative
+//! feedback (`u = -y`), continuous-time (`s = jw`) or sampled (`L(z)`, `z = e^{jwh}`, for the
+//! zero-order-hold discretisation `(A, b)` of period `h`).
+//!
+//! - **Gain margins**: the loop with gain `kappa` in it, `1 + kappa L = 0`, loses stability where
+//!   the Nyquist plot of `L` crosses the negative real axis at `-1/kappa`. The upward margin is
+//!   the smallest such `kappa > 1`, the downward margin the largest `kappa < 1` (an open loop that
+//!   is unstable needs a gain above some `kappa < 1`); either is unbounded when there is none.
+//! - **Phase margin**: at every gain crossover `|L(jw_c)| = 1`, `180 deg + arg L(jw_c)`; the worst
+//!   (smallest) is reported, unbounded without a crossover.
+//! - **Delay margin**: the smallest `PM_c / w_c` over the crossovers: the extra input delay the
+//!   loop tolerates.
+//!
+//! The frequency response is evaluated on a logarithmic grid spanning the loop's dynamics, with
+//! `A` reduced once to upper Hessenberg form so that each frequency costs one `O(n^2)` solve;
+//! crossings found on the grid are refined by bisection. The margins are those of the nominal
+//! closed loop, which must be stable (else they are undefined).
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+/// A margin: finite, unbounded (any amount is tolerated), or undefined (the nominal loop is
+/// unstable, or the margin does not apply).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Margin {
+    /// A finite value.
+    Finite(f64),
+    /// No finite limit.
+    Unbounded,
+    /// Not defined.
+    Undefined,
+}
+
+impl Margin {
+    /// The value, if finite.
+    pub fn finite(self) -> Option<f64> {
+        match self {
+            Margin::Finite(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// The value with an unbounded margin as `+inf` (`None` when undefined).
+    pub fn value(self) -> Option<f64> {
+        match self {
+            Margin::Finite(v) => Some(v),
+            Margin::Unbounded => Some(f64::INFINITY),
+            Margin::Undefined => None,
+        }
+    }
+
+    /// The smaller of two margins (undefined wins, unbounded loses).
+    pub fn min(self, other: Margin) -> Margin {
+        match (self.value(), other.value()) {
+            (Some(a), Some(b)) => {
+                let m = a.min(b);
+                if m.is_finite() {
+                    Margin::Finite(m)
+                } else {
+                    Margin::Unbounded
+                }
+            }
+            _ => Margin::Undefined,
+        }
+    }
+}
+
+/// The margins of one loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopMargins {
+    /// Largest factor the loop gain may grow by (> 1), linear.
+    pub gain_up: Margin,
+    /// Smallest factor the loop gain may shrink to (< 1), linear (unbounded: down to 0).
+    pub gain_down: Margin,
+    /// Worst phase margin (degrees).
+    pub phase_deg: Margin,
+    /// Delay margin (s).
+    pub delay_s: Margin,
+    /// The gain-crossover frequency of the worst phase margin (rad/s).
+    pub gain_crossover: Option<f64>,
+}
+
+impl LoopMargins {
+    /// All undefined (an unstable nominal loop).
+    pub fn undefined() -> Self {
+        LoopMargins {
+            gain_up: Margin::Undefined,
+            gain_down: Margin::Undefined,
+            phase_deg: Margin::Undefined,
+            delay_s: Margin::Undefined,
+            gain_crossover: None,
+        }
+    }
+
+    /// The symmetric gain margin in dB: the smaller of `20 log10(gain_up)` and
+    /// `-20 log10(gain_down)` (how far the gain may move either way).
+    pub fn gain_db(&self) -> Margin {
+        let up = match self.gain_up {
+            Margin::Finite(k) => Margin::Finite(20.0 * k.log10()),
+            m => m,
+        };
+        let down = match self.gain_down {
+            Margin::Finite(k) if k > 0.0 => Margin::Finite(-20.0 * k.log10()),
+            Margin::Finite(_) => Margin::Unbounded,
+            m => m,
+        };
+        up.min(down)
+    }
+}
+
+/// Settings of [`loop_margins`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarginSettings {
+    /// Frequencies of the grid (default 600).
+    pub points: usize,
+    /// Decades below the slowest and above the fastest mode covered (default 3).
+    pub decades: f64,
+    /// Bisection steps refining each crossing (default 40).
+    pub refine: usize,
+}
+
+impl Default for MarginSettings {
+    fn default() -> Self {
+        MarginSettings {
+            points: 600,
+            decades: 3.0,
+            refine: 40,
+        }
+    }
+}
+
+/// Errors of [`loop_margins`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MarginError {
+    /// Shapes do not agree.
+    #[error("margins: {0}")]
+    Shape(String),
+    /// A non-finite entry.
+    #[error("margins: the loop has a non-finite entry")]
+    NonFinite,
+}
+
+/// `L(s) = k (sI - A)^{-1} b` evaluated cheaply: `A` in Hessenberg form `H = Q^T A Q`, so
+/// `L = (kQ) (sI - H)^{-1} (Q^T b)`.
+struct Response {
+    h: DMatrix<f64>,
+    qb: DVector<f64>,
+    kq: DVector<f64>,
+}
+
+impl Response {
+    fn new(a: &DMatrix<f64>, b: &[f64], k: &[f64]) -> Self {
+        let hess = a.clone().hessenberg();
+        let q = hess.q();
+        let h = hess.h();
+        let qb = q.transpose() * DVector::from_column_slice(b);
+        let kq = q.transpose() * DVector::from_column_slice(k);
+        Response { h, qb, kq }
+    }
+
+    /// `L(s)` by Gaussian elimination on the Hessenberg matrix `sI - H` (partial pivoting
+    /// between adjacent rows).
+    fn at(&self, s: Complex64) -> Complex64 {
+        let n = self.h.nrows();
+        let mut m: Vec<Complex64> = (0..n * n)
+            .map(|idx| {
+                let (i, j) = (idx / n, idx % n);
+                let v = -Complex64::new(self.h[(i, j)], 0.0);
+                if i == j { v + s } else { v }
+            })
+            .collect();
+        let mut r: Vec<Complex64> = self.qb.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+        for c in 0..n {
+            if c + 1 < n && m[(c + 1) * n + c].norm() > m[c * n + c].norm() {
+                for j in c..n {
+                    m.swap(c * n + j, (c + 1) * n + j);
+                }
+                r.swap(c, c + 1);
+            }
+            let piv = m[c * n + c];
+            if piv.norm() == 0.0 {
+                return Complex64::new(f64::INFINITY, 0.0);
+            }
+            if c + 1 < n {
+                let f = m[(c + 1) * n + c] / piv;
+                if f.norm() != 0.0 {
+                    for j in c..n {
+                        let v = m[c * n + j];
+                        m[(c + 1) * n + j] -= f * v;
+                    }
+                    let rc = r[c];
+                    r[c + 1] -= f * rc;
+                }
+            }
+        }
+        let mut x = vec![Complex64::new(0.0, 0.0); n];
+        for i in (0..n).rev() {
+            let mut acc = r[i];
+            for j in i + 1..n {
+                acc -= m[i * n + j] * x[j];
+            }
+            x[i] = acc / m[i * n + i];
+        }
+        x.iter().zip(self.kq.iter()).map(|(xi, ki)| xi * *ki).sum()
+    }
+}
+
+/// The frequency grid `(w_lo, w_hi)` over the loop's dynamics.
+fn band(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>, decades: f64) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi: f64 = 0.0;
+    for ev in a
+        .complex_eigenvalues()
+        .iter()
+        .chain(closed.complex_eigenvalues().iter())
+    {
+        let r = match period {
+            None => ev.norm(),
+            // the equivalent continuous-time rate of a discrete eigenvalue
+            Some(h) => (ev.ln() / h).norm(),
+        };
+        if r.is_finite() && r > 1e-9 {
+            lo = lo.min(r);
+            hi = hi.max(r);
+        }
+    }
+    if !lo.is_finite() {
+        lo = 1.0;
+        hi = 1.0;
+    }
+    let scale = 10f64.powf(decades);
+    let w_lo = lo / scale;
+    let w_hi = match period {
+        None => hi * scale,
+        Some(h) => std::f64::consts::PI / h,
+    };
+    (w_lo, w_hi.max(w_lo * 10.0))
+}
+
+/// Refines a root of `f` between `a` and `b` (where it changes sign) by bisection.
+fn bisect(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, steps: usize) -> f64 {
+    let mut fa = f(a);
+    for _ in 0..steps {
+        let m = (a * b).sqrt();
+        let fm = f(m);
+        if fm == 0.0 {
+            return m;
+        }
+        if (fm < 0.0) == (fa < 0.0) {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    (a * b).sqrt()
+}
+
+/// The stability margins of `L = k (sI - A)^{-1} b` (or its sampled counterpart with period
+/// `period`, `A` and `b` then being the discrete-time `Ad` and `bd`).
+pub fn loop_margins(
+    a: &DMatrix<f64>,
+    b: &[f64],
+    k: &[f64],
+    period: Option<f64>,
+    settings: &MarginSettings,
+) -> Result<LoopMargins, MarginError> {
+    let n = a.nrows();
+    if a.ncols() != n || b.len() != n || k.len() != n {
+        return Err(MarginError::Shape(format!(
+            "A is {}x{}, b has {} entries, k has {}: expected n x n, n, n",
+            a.nrows(),
+            a.ncols(),
+            b.len(),
+            k.len()
+        )));
+    }
+    if a.iter().chain(b).chain(k).any(|v| !v.is_finite()) {
+        return Err(MarginError::NonFinite);
+    }
+    let closed = a - DVector::from_column_slice(b) * DVector::from_column_slice(k).transpose();
+    let stable = closed.complex_eigenvalues().iter().all(|e| match period {
+        None => e.re < 0.0,
+        Some(_) => e.norm() < 1.0,
+    });
+    if !stable {
+        return Ok(LoopMargins::undefined());
+    }
+    let resp = Response::new(a, b, k);
+    let l_at = |w: f64| -> Complex64 {
+        let s = match period {
+            None => Complex64::new(0.0, w),
+            Some(h) => Complex64::from_polar(1.0, w * h),
+        };
+        resp.at(s)
+    };
+    let (w_lo, w_hi) = band(a, &closed, period, settings.decades);
+    let np = settings.points.max(16);
+    let ws: Vec<f64> = (0..np)
+        .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / (np - 1) as f64))
+        .collect();
+    let ls: Vec<Complex64> = ws.iter().map(|&w| l_at(w)).collect();
+    let mut critical = critical_gains(&ws, &ls, &l_at, &resp, period, settings);
+    critical.sort_by(f64::total_cmp);
+    let gain_up = critical
+        .iter()
+        .copied()
+        .find(|&c| c > 1.0)
+        .map_or(Margin::Unbounded, Margin::Finite);
+    let gain_down = critical
+        .iter()
+        .rev()
+        .copied()
+        .find(|&c| c < 1.0)
+        .map_or(Margin::Unbounded, Margin::Finite);
+    let (phase_deg, delay_s, gain_crossover) = phase_margins(&ws, &ls, &l_at, settings);
+    Ok(LoopMargins {
+        gain_up,
+        gain_down,
+        phase_deg,
+        delay_s,
+        gain_crossover,
+    })
+}
+
+/// The gains `kappa > 0` at which `1 + kappa L` has a root on the stability boundary: crossings
+/// of the negative real axis by the Nyquist plot, at `w = 0` and (sampled) at Nyquist too.
+fn critical_gains(
+    ws: &[f64],
+    ls: &[Complex64],
+    l_at: &dyn Fn(f64) -> Complex64,
+    resp: &Response,
+    period: Option<f64>,
+    settings: &MarginSettings,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut push = |l: Complex64| {
+        if l.re < 0.0 && l.re.is_finite() {
+            out.push(-1.0 / l.re);
+        }
+    };
+    // w = 0 (s = 0 or z = 1): L is real there
+    push(resp.at(match period {
+        None => Complex64::new(0.0, 0.0),
+        Some(_) => Complex64::new(1.0, 0.0),
+    }));
+    if period.is_some() {
+        push(resp.at(Complex64::new(-1.0, 0.0)));
+    }
+    let im = |w: f64| l_at(w).im;
+    for i in 1..ws.len() {
+        let (a, b) = (ls[i - 1].im, ls[i].im);
+        if a.is_finite() && b.is_finite() && (a < 0.0) != (b < 0.0) {
+            let w = bisect(&im, ws[i - 1], ws[i], settings.refine);
+            push(l_at(w));
+        }
+    }
+    out
+}
+
+/// The worst phase margin, the delay margin and the worst margin's crossover frequency.
+fn phase_margins(
+    ws: &[f64],
+    ls: &[Complex64],
+    l_at: &dyn Fn(f64) -> Complex64,
+    settings: &MarginSettings,
+) -> (Margin, Margin, Option<f64>) {
+    let mag = |w: f64| l_at(w).norm() - 1.0;
+    let mut worst: Option<(f64, f64)> = None;
+    let mut delay = f64::INFINITY;
+    for i in 1..ws.len() {
+        let (a, b) = (ls[i - 1].norm() - 1.0, ls[i].norm() - 1.0);
+        if a.is_finite() && b.is_finite() && (a < 0.0) != (b < 0.0) {
+            let w = bisect(&mag, ws[i - 1], ws[i], settings.refine);
+            let l = l_at(w);
+            // 180 + arg L, wrapped into (-180, 180]
+            let mut pm = 180.0 + l.arg().to_degrees();
+            if pm > 180.0 {
+                pm -= 360.0;
+            }
+            if worst.is_none_or(|(p, _)| pm < p) {
+                worst = Some((pm, w));
+            }
+            delay = delay.min(if pm > 0.0 { pm.to_radians() / w } else { 0.0 });
+        }
+    }
+    match worst {
+        None => (Margin::Unbounded, Margin::Unbounded, None),
+        Some((pm, w)) => (Margin::Finite(pm), Margin::Finite(delay), Some(w)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::dmatrix;
+
+    fn m(a: DMatrix<f64>, b: &[f64], k: &[f64]) -> LoopMargins {
+        loop_margins(&a, b, k, None, &MarginSettings::default()).unwrap()
+    }
+
+    #[test]
+    fn first_order_loop_has_unbounded_gain_margins_and_a_closed_form_phase_margin() {
+        // L = K / (s + a): |L| = 1 at w = sqrt(K^2 - a^2); PM = 180 - atan(w / a)
+        let (a, kk) = (1.0, 4.0);
+        let r = m(dmatrix![-a], &[1.0], &[kk]);
+        assert_eq!(r.gain_up, Margin::Unbounded);
+        assert_eq!(r.gain_down, Margin::Unbounded);
+        let wc: f64 = (kk * kk - a * a).sqrt();
+        let pm = 180.0 - (wc / a).atan().to_degrees();
+        assert!((r.phase_deg.finite().unwrap() - pm).abs() < 1e-9, "{r:?}");
+        assert!((r.gain_crossover.unwrap() - wc).abs() < 1e-9);
+        assert!((r.delay_s.finite().unwrap() - pm.to_radians() / wc).abs() < 1e-9);
+    }
+
+    #[test]
+    fn double_integrator_with_pd_has_the_textbook_margins() {
+        // x'' = u, u = -(kp x + kd x'): L = (kd s + kp) / s^2. |L| = 1 at
+        // w^4 = kd^2 w^2 + kp^2; PM = atan(kd w / kp); infinite gain margin up, and down to 0.
+        let (kp, kd) = (1.0, 1.0);
+        let r = m(dmatrix![0.0, 1.0; 0.0, 0.0], &[0.0, 1.0], &[kp, kd]);
+        let w2 = (kd * kd + (kd.powi(4) + 4.0 * kp * kp).sqrt()) / 2.0;
+        let w = w2.sqrt();
+        let pm = (kd * w / kp).atan().to_degrees();
+        assert!(
+            (r.phase_deg.finite().unwrap() - pm).abs() < 1e-8,
+            "{r:?} vs {pm}"
+        );
+        assert_eq!(r.gain_up, Margin::Unbounded);
+        assert_eq!(r.gain_down, Margin::Unbounded);
+        assert_eq!(r.gain_db(), Margin::Unbounded);
+    }
+
+    #[test]
+    fn a_third_order_loop_has_a_finite_upward_gain_margin() {
+        // L = K / (s + 1)^3: phase -180 at w = sqrt(3), |L| = K / 8 there, so GM = 8 / K.
+        let kk = 2.0;
+        // (s+1)^3 = s^3 + 3 s^2 + 3 s + 1 in companion form
+        let a = dmatrix![0.0, 1.0, 0.0; 0.0, 0.0, 1.0; -1.0, -3.0, -3.0];
+        let r = m(a, &[0.0, 0.0, 1.0], &[kk, 0.0, 0.0]);
+        assert!(
+            (r.gain_up.finite().unwrap() - 8.0 / kk).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert_eq!(r.gain_down, Margin::Unbounded);
+        assert!((r.gain_db().finite().unwrap() - 20.0 * (4.0f64).log10()).abs() < 1e-8);
+    }
+
+    #[test]
+    fn an_unstable_open_loop_has_a_downward_gain_margin() {
+        // x' = x + u, u = -k x with k = 3: stable for gains above 1/3, i.e. down to kappa = 1/3.
+        let r = m(dmatrix![1.0], &[1.0], &[3.0]);
+        assert!(
+            (r.gain_down.finite().unwrap() - 1.0 / 3.0).abs() < 1e-12,
+            "{r:?}"
+        );
+        assert_eq!(r.gain_up, Margin::Unbounded);
+        assert!((r.gain_db().finite().unwrap() - 20.0 * 3f64.log10()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_unstable_nominal_loop_has_undefined_margins() {
+        let r = m(dmatrix![1.0], &[1.0], &[0.5]);
+        assert_eq!(r, LoopMargins::undefined());
+        assert!(
+            loop_margins(
+                &dmatrix![1.0],
+                &[1.0, 2.0],
+                &[1.0],
+                None,
+                &MarginSettings::default()
+            )
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn sampled_first_order_loop_matches_the_z_domain_closed_form() {
+        // x_{k+1} = p x_k + u_k, u = -k x: L(z) = k / (z - p); the loop is lost at kappa k = 1 + p
+        // (z = -1): GM up = (1 + p) / k.
+        let (p, k, h) = (0.9, 0.5, 0.01);
+        let r = loop_margins(
+            &dmatrix![p],
+            &[1.0],
+            &[k],
+            Some(h),
+            &MarginSettings::default(),
+        )
+        .unwrap();
+        assert!(
+            (r.gain_up.finite().unwrap() - (1.0 + p) / k).abs() < 1e-12,
+            "{r:?}"
+        );
+        // and down to kappa k = p - 1 < 0: no positive lower limit
+        assert_eq!(r.gain_down, Margin::Unbounded);
+    }
+}
