@@ -103,6 +103,22 @@ pub struct Cost {
     pub horizon: Horizon,
 }
 
+/// A sampled trajectory: states `x` (`rows x n`, row-major) and inputs `u` (`rows x m`) on a
+/// grid of step `dt`.
+#[derive(Debug, Clone, Copy)]
+pub struct Trajectory<'a> {
+    /// States.
+    pub x: &'a [f64],
+    /// Inputs.
+    pub u: &'a [f64],
+    /// Number of states.
+    pub n: usize,
+    /// Number of inputs.
+    pub m: usize,
+    /// Output step (s).
+    pub dt: f64,
+}
+
 /// Per-trial figures of merit.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialCost {
@@ -126,19 +142,16 @@ pub struct TrialCost {
 }
 
 impl Cost {
-    /// Evaluates the cost of a trajectory (`x`: `rows x n`, `u`: `rows x m`, step `dt`), with
-    /// `default_settle` the states used when no rule was given and `tail` the loop's tail model.
-    /// An infinite horizon without a usable tail is an error (the trial's reason).
+    /// Evaluates the cost of a trajectory, with `default_settle` the states used when no rule
+    /// was given and `tail` the loop's tail model. An infinite horizon without a usable tail is
+    /// an error (the trial's reason).
     pub fn evaluate(
         &self,
-        x: &[f64],
-        u: &[f64],
-        n: usize,
-        m: usize,
-        dt: f64,
+        tr: &Trajectory<'_>,
         default_settle: &[usize],
         tail: Option<&Tail>,
     ) -> Result<TrialCost, String> {
+        let Trajectory { x, u, n, m, dt } = *tr;
         let rows = x.len() / n;
         let mut e = vec![0.0; n];
         let gx = &self.gamma_x;
@@ -264,7 +277,14 @@ mod tests {
             reference: vec![0.0],
             horizon: Horizon::Simulation,
         };
-        let r = c.evaluate(&x, &u, 1, 1, dt, &[0], None).unwrap();
+        let tr = Trajectory {
+            x: &x,
+            u: &u,
+            n: 1,
+            m: 1,
+            dt,
+        };
+        let r = c.evaluate(&tr, &[0], None).unwrap();
         let exact = (1.0 - (-8.0f64).exp()) / 2.0;
         assert!((r.j - exact).abs() < 1e-6, "{} vs {exact}", r.j);
         // settles when e^{-t} < 0.02: t = ln 50

@@ -21,6 +21,9 @@ pub struct Adapted<'a> {
     pub index: usize,
 }
 
+/// `(A, B, c0)` of `x' = A x + B u + c0`.
+pub type Affine = (DMatrix<f64>, DMatrix<f64>, Vec<f64>);
+
 /// The adaptation at one candidate: a matrix delta `p M` and/or forces at DoFs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Adaptation {
@@ -114,10 +117,7 @@ impl<'a> Adapted<'a> {
     }
 
     /// `(A, B, c0)`: the linearisation `x' = A x + B u + c0` (the constant from components).
-    pub fn linear_affine(
-        &self,
-        p: &[f64],
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>, Vec<f64>), StudyError> {
+    pub fn linear_affine(&self, p: &[f64]) -> Result<Affine, StudyError> {
         let a = self.at(p)?;
         let c = &self.problem.controller;
         let (am, bm, _, c0) = crate::sim::effective_linear(&self.loop_spec(&a, c, false));

@@ -106,7 +106,7 @@ fn tail(
     let rate = (e_ss.transpose() * &cost.gamma_x * &e_ss)[(0, 0)]
         + (u_ss.transpose() * &cost.gamma_u * &u_ss)[(0, 0)];
     let scale = cost.gamma_x.amax().max(cost.gamma_u.amax()).max(1.0);
-    if !(rate.abs() <= 1e-12 * scale) {
+    if rate.is_nan() || rate.abs() > 1e-12 * scale {
         return None;
     }
     let p = match sampled {

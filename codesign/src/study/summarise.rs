@@ -41,15 +41,14 @@ impl StudyRunner<'_> {
         tail: Option<&crate::cost::Tail>,
     ) -> Result<TrialCost, String> {
         let dof = &self.problem.plant.dofs()[self.study.dof];
-        self.problem.cost.evaluate(
-            &tr.x,
-            &tr.u,
-            tr.nx,
-            tr.nu,
-            self.problem.sim.dt,
-            &[dof.position],
-            tail,
-        )
+        let traj = crate::cost::Trajectory {
+            x: &tr.x,
+            u: &tr.u,
+            n: tr.nx,
+            m: tr.nu,
+            dt: self.problem.sim.dt,
+        };
+        self.problem.cost.evaluate(&traj, &[dof.position], tail)
     }
 
     fn record(
