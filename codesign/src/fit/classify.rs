@@ -1,14 +1,13 @@
 //! Steps 1-2: fit every family to a portrait and decide its class.
 
 use num_complex::Complex64;
-use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
-use super::basis::Grid;
+use super::core::{FamilyRun, Frame, crossing_frequency, fit_families, ranking};
 use super::error::FitError;
-use super::family::{Family, Hints, Scales, Variant, template};
-use super::fitter::{Options, Stage, VariantFit, evaluate, fit_variant};
+use super::family::{Family, Hints, template};
+use super::fitter::{Stage, evaluate};
 use super::linear_model::{LinearModel, fit_linear_model};
 use super::settings::{DecisionRule, FitSettings};
 use super::window::window_start;
@@ -78,13 +77,38 @@ pub struct FamilyFit {
     pub n_params: usize,
     /// The decision rule's score (lower is better; `C` itself for `argmin`).
     pub score: f64,
-    theta: Vec<f64>,
-    c: Vec<f64>,
-    t0: f64,
-    scale: f64,
+    pub(crate) theta: Vec<f64>,
+    pub(crate) c: Vec<f64>,
+    pub(crate) t0: f64,
+    pub(crate) scale: f64,
 }
 
 impl FamilyFit {
+    /// The fit of a family run with its reported cost and score (`t0`: window start time,
+    /// `scale`: normalisation divisor).
+    pub(crate) fn new(run: &FamilyRun, cost: f64, score: f64, t0: f64, scale: f64) -> Self {
+        let r = &run.fit;
+        let tpl = template(run.family);
+        let c_data: Vec<f64> = r.c.iter().map(|c| c * scale).collect();
+        let eigenvalues = tpl.eigenvalues(&r.theta);
+        FamilyFit {
+            family: run.family,
+            cost,
+            params: tpl.params(&r.theta, &c_data),
+            eigenvalues,
+            stable: is_stable(&eigenvalues, run.family),
+            converged: r.status.is_converged(),
+            evaluations: run.evaluations,
+            iterations: run.iterations,
+            n_params: tpl.n_nonlinear() + tpl.n_linear(),
+            score,
+            theta: r.theta.clone(),
+            c: r.c.clone(),
+            t0,
+            scale,
+        }
+    }
+
     /// Value of a named parameter.
     pub fn param(&self, name: &str) -> Option<f64> {
         self.params
@@ -124,6 +148,22 @@ pub struct WindowInfo {
     pub delta: f64,
     /// The normalisation divisor (1 without normalisation).
     pub scale: f64,
+}
+
+impl WindowInfo {
+    /// The window of `frame`, starting at sample `start` (`t`: the window's times).
+    pub(crate) fn new(start: usize, t: &[f64], frame: &Frame) -> Self {
+        WindowInfo {
+            start_index: start,
+            start_time: t[0],
+            end_time: t[frame.n - 1],
+            samples: frame.n,
+            uniform: frame.grid.step.is_some(),
+            w_min: frame.scales.w_min,
+            delta: frame.scales.delta,
+            scale: frame.scale,
+        }
+    }
 }
 
 /// Result of [`classify`].
@@ -214,33 +254,6 @@ pub(crate) fn ser_eigen<S: serde::Serializer>(
     [[ev[0].re, ev[0].im], [ev[1].re, ev[1].im]].serialize(s)
 }
 
-/// Zero-crossing frequency of `q` with a hysteresis of 3% of its peak.
-fn crossing_frequency(t: &[f64], q: &[f64]) -> Option<f64> {
-    let peak = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let thr = 0.03 * peak;
-    let mut state = 0i8;
-    let mut times = Vec::new();
-    for (i, &v) in q.iter().enumerate() {
-        let s = if v > thr {
-            1
-        } else if v < -thr {
-            -1
-        } else {
-            0
-        };
-        if s != 0 && s != state {
-            if state != 0 {
-                times.push(t[i]);
-            }
-            state = s;
-        }
-    }
-    (times.len() >= 2).then(|| {
-        let dt = times[times.len() - 1] - times[0];
-        std::f64::consts::PI * (times.len() - 1) as f64 / dt
-    })
-}
-
 fn is_stable(ev: &[Complex64; 2], family: Family) -> bool {
     family == Family::Centre || ev.iter().all(|e| e.re < 0.0)
 }
@@ -253,109 +266,20 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
     p.validate()?;
     let start = window_start(p.t, p.qdot, s.window)?;
     let (t, q, qd) = (&p.t[start..], &p.q[start..], &p.qdot[start..]);
-    let n = t.len();
-    if n < s.min_samples {
-        return Err(FitError::TooFewSamples {
-            found: n,
-            needed: s.min_samples,
-        });
-    }
-    let (qmin, qmax) = q
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let qpeak = qmin.abs().max(qmax.abs());
-    if qmax - qmin <= 1e-12 * qpeak {
-        return Err(FitError::ConstantSignal { column: "q" });
-    }
-    let scale = if s.normalise { qpeak } else { 1.0 };
+    let frame = Frame::new(t, q, s)?;
+    let (n, scale) = (frame.n, frame.scale);
     let qs: Vec<f64> = q.iter().map(|v| v / scale).collect();
     let qds: Vec<f64> = qd.iter().map(|v| v / scale).collect();
-    let grid = Grid::new(t);
-    let span = grid.span();
-    let mut spacings: Vec<f64> = grid.t.windows(2).map(|w| w[1] - w[0]).collect();
-    spacings.sort_by(f64::total_cmp);
-    let dt = spacings[spacings.len() / 2];
-    let w_min = s.w_min.unwrap_or(std::f64::consts::PI / span);
-    let delta = s.delta.unwrap_or(1.0 / span);
-    let scales = Scales {
-        span,
-        dt,
-        w_min,
-        w_max: std::f64::consts::PI / dt,
-        delta,
-        decay_max: 1.0 / dt,
-        growth_max: 30.0 / span,
-    };
-    if w_min >= scales.w_max {
-        return Err(FitError::Setting {
-            name: "w_min",
-            reason: format!(
-                "{w_min} rad/s is not below the Nyquist frequency {}",
-                scales.w_max
-            ),
-        });
-    }
-    if delta >= 0.5 * scales.decay_max {
-        return Err(FitError::Setting {
-            name: "delta",
-            reason: format!("{delta} 1/s is too large for the sample spacing"),
-        });
-    }
-    let fine = Stage::new(grid.clone(), &qs, &qds);
-    let linear_model = fit_linear_model(&grid.t, &qs, &qds, &fine.w[..n], w_min, delta);
-    let w_cross = crossing_frequency(&grid.t, &qs);
+    let (w_min, delta) = (frame.scales.w_min, frame.scales.delta);
+    let fine = Stage::new(frame.grid.clone(), &qs, &qds);
+    let linear_model = fit_linear_model(&frame.grid.t, &qs, &qds, &fine.w[..n], w_min, delta);
+    let peak = qs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let w_cross = crossing_frequency(&frame.grid.t, &qs, 0.03 * peak);
     let hints = Hints {
         eigenvalues: Some(linear_model.eigenvalues),
         w_crossings: w_cross,
     };
-    let stride = if let Some(by_count) = n.checked_div(s.coarse_samples) {
-        let by_freq = w_cross.map_or(usize::MAX, |w| {
-            ((2.0 * std::f64::consts::PI / w) / (16.0 * dt)) as usize
-        });
-        by_count.min(by_freq).max(1)
-    } else {
-        1
-    };
-    let coarse = (stride >= 2).then(|| fine.decimate(stride));
-    let options = Options {
-        starts: s.starts,
-        max_iterations: s.max_iterations,
-        tolerance: s.tolerance,
-    };
-    let families: Vec<Family> = Family::ALL
-        .iter()
-        .copied()
-        .filter(|f| s.families.contains(f))
-        .collect();
-    let jobs: Vec<(Family, Variant)> = families
-        .iter()
-        .flat_map(|&f| {
-            template(f)
-                .variants()
-                .iter()
-                .copied()
-                .filter(|&v| v == Variant::Stable || s.include_unstable)
-                .map(move |v| (f, v))
-        })
-        .collect();
-    let run = |&(f, v): &(Family, Variant)| {
-        fit_variant(
-            template(f),
-            v,
-            &scales,
-            &hints,
-            &fine,
-            coarse.as_ref(),
-            &options,
-        )
-    };
-    let results: Vec<VariantFit> = if s.parallel {
-        jobs.par_iter().map(run).collect()
-    } else {
-        jobs.iter().map(run).collect()
-    };
+    let runs = fit_families(&frame, s, &hints, &fine, 0);
     let energy = fine
         .y
         .iter()
@@ -364,68 +288,23 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
         .sum::<f64>();
     let floor = s.noise_floor * energy;
     let rows = (2 * n) as f64;
-    let mut fits = Vec::with_capacity(families.len());
-    for &f in &families {
-        let tpl = template(f);
-        let mut best: Option<&VariantFit> = None;
-        let (mut evaluations, mut iterations) = (0, 0);
-        for (j, r) in jobs.iter().zip(&results) {
-            if j.0 == f {
-                evaluations += r.evaluations;
-                iterations += r.iterations;
-                if best.is_none_or(|b| r.cost < b.cost) {
-                    best = Some(r);
-                }
-            }
-        }
-        let r = best.expect("every family has a variant");
-        let k = tpl.n_nonlinear() + tpl.n_linear();
-        let c_data: Vec<f64> = r.c.iter().map(|c| c * scale).collect();
-        let eigenvalues = tpl.eigenvalues(&r.theta);
-        let fit_term = rows * (r.cost + floor).ln();
-        let score = match s.rule {
-            DecisionRule::Bic => fit_term + k as f64 * rows.ln(),
-            DecisionRule::Aic => fit_term + 2.0 * k as f64,
-            DecisionRule::Argmin => r.cost,
-        };
-        let score = if score.is_nan() { f64::INFINITY } else { score };
-        fits.push(FamilyFit {
-            family: f,
-            cost: r.cost,
-            params: tpl.params(&r.theta, &c_data),
-            eigenvalues,
-            stable: is_stable(&eigenvalues, f),
-            converged: r.status.is_converged(),
-            evaluations,
-            iterations,
-            n_params: k,
-            score,
-            theta: r.theta.clone(),
-            c: r.c.clone(),
-            t0: t[0],
-            scale,
-        });
-    }
-    // Ties go to the family with fewer parameters, then to Table 1's order.
-    let order = |a: &&FamilyFit, b: &&FamilyFit| {
-        a.score
-            .total_cmp(&b.score)
-            .then(a.n_params.cmp(&b.n_params))
-    };
-    let mut ranked: Vec<&FamilyFit> = fits.iter().collect();
-    ranked.sort_by(order);
-    let best = ranked[0].family;
-    let runner_up = ranked.get(1).map(|r| (r.family, r.score - ranked[0].score));
-    let paper_argmin = fits
+    let fits: Vec<FamilyFit> = runs
         .iter()
-        .min_by(|a, b| a.cost.total_cmp(&b.cost))
-        .map(|x| x.family)
-        .expect("at least one family");
-    let stable = fits
-        .iter()
-        .find(|x| x.family == best)
-        .map(|x| x.stable)
-        .unwrap_or(false);
+        .map(|run| {
+            let r = &run.fit;
+            let tpl = template(run.family);
+            let k = tpl.n_nonlinear() + tpl.n_linear();
+            let fit_term = rows * (r.cost + floor).ln();
+            let score = match s.rule {
+                DecisionRule::Bic => fit_term + k as f64 * rows.ln(),
+                DecisionRule::Aic => fit_term + 2.0 * k as f64,
+                DecisionRule::Argmin => r.cost,
+            };
+            let score = if score.is_nan() { f64::INFINITY } else { score };
+            FamilyFit::new(run, r.cost, score, t[0], scale)
+        })
+        .collect();
+    let (best, runner_up, paper_argmin, stable) = decide(&fits);
     let agree = linear_model.class == best;
     Ok(Classification {
         fits,
@@ -436,15 +315,24 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
         paper_argmin,
         linear_model,
         agree,
-        window: WindowInfo {
-            start_index: start,
-            start_time: t[0],
-            end_time: t[n - 1],
-            samples: n,
-            uniform: grid.step.is_some(),
-            w_min,
-            delta,
-            scale,
-        },
+        window: WindowInfo::new(start, t, &frame),
     })
+}
+
+/// The decided family under the fits' scores, the runner-up and its margin, the plain
+/// `argmin C`, and whether the decided fit is stable.
+pub(crate) fn decide(fits: &[FamilyFit]) -> (Family, Option<(Family, f64)>, Family, bool) {
+    let scores: Vec<f64> = fits.iter().map(|f| f.score).collect();
+    let k: Vec<usize> = fits.iter().map(|f| f.n_params).collect();
+    let ranked = ranking(&scores, &k);
+    let best = fits[ranked[0]].family;
+    let runner_up = ranked
+        .get(1)
+        .map(|&r| (fits[r].family, scores[r] - scores[ranked[0]]));
+    let paper_argmin = fits
+        .iter()
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .map(|x| x.family)
+        .expect("at least one family");
+    (best, runner_up, paper_argmin, fits[ranked[0]].stable)
 }

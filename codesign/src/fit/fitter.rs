@@ -19,24 +19,64 @@ use solvers::lsq::{
 use super::basis::Grid;
 use super::family::{Hints, Scales, Template, Variant};
 
-/// The window's data as stacked rows: `y = [q; qdot]`, `w = [w; w]`.
+/// How the rows of a stage are weighted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RowWeights {
+    /// Factor of the position rows.
+    pub q: f64,
+    /// Factor of the velocity rows (0: the velocity rows do not count).
+    pub qdot: f64,
+    /// Trapezoid weights (the integral of eq 5) or one per sample (a likelihood).
+    pub trapezoid: bool,
+}
+
+impl RowWeights {
+    /// Eq (5): trapezoid weights, position and velocity alike.
+    pub const EQ5: RowWeights = RowWeights {
+        q: 1.0,
+        qdot: 1.0,
+        trapezoid: true,
+    };
+}
+
+/// The window's data as stacked rows: `y = [q; qdot]`, `w = [w_q; w_qdot]`, or `y = q`,
+/// `w = w_q` when the velocity rows have weight 0 (position only).
 #[derive(Debug, Clone)]
 pub(crate) struct Stage {
     pub grid: Grid,
     pub y: Vec<f64>,
     pub w: Vec<f64>,
+    pub weights: RowWeights,
 }
 
 impl Stage {
+    /// The rows of eq (5) (trapezoid weights, `q` and `qdot` alike).
     pub fn new(grid: Grid, q: &[f64], qdot: &[f64]) -> Self {
-        let wt = grid.trapezoid_weights();
+        Self::weighted(grid, q, qdot, RowWeights::EQ5)
+    }
+
+    /// Rows weighted by `weights` (`qdot` is not read when its weight is 0).
+    pub fn weighted(grid: Grid, q: &[f64], qdot: &[f64], weights: RowWeights) -> Self {
+        let base = if weights.trapezoid {
+            grid.trapezoid_weights()
+        } else {
+            vec![1.0; grid.len()]
+        };
+        let both = !weights.position_only();
         let mut y = Vec::with_capacity(2 * q.len());
         y.extend_from_slice(q);
-        y.extend_from_slice(qdot);
         let mut w = Vec::with_capacity(2 * q.len());
-        w.extend_from_slice(&wt);
-        w.extend_from_slice(&wt);
-        Self { grid, y, w }
+        w.extend(base.iter().map(|v| weights.q * v));
+        if both {
+            y.extend_from_slice(qdot);
+            w.extend(base.iter().map(|v| weights.qdot * v));
+        }
+        Self {
+            grid,
+            y,
+            w,
+            weights,
+        }
     }
 
     /// The decimated stage with every `stride`-th sample.
@@ -44,15 +84,60 @@ impl Stage {
         let n = self.grid.len();
         let (g, idx) = self.grid.decimate(stride);
         let q: Vec<f64> = idx.iter().map(|&i| self.y[i]).collect();
-        let qd: Vec<f64> = idx.iter().map(|&i| self.y[n + i]).collect();
-        Stage::new(g, &q, &qd)
+        let qd: Vec<f64> = if self.weights.position_only() {
+            Vec::new()
+        } else {
+            idx.iter().map(|&i| self.y[n + i]).collect()
+        };
+        Stage::weighted(g, &q, &qd, self.weights)
     }
 }
 
-/// A template on a grid, as a separable model.
+impl RowWeights {
+    /// Whether the velocity rows do not count (and are left out).
+    pub fn position_only(&self) -> bool {
+        self.qdot == 0.0
+    }
+}
+
+/// A template on a grid, as a separable model. With `position_only` the model has the `n`
+/// position rows only: the template's full columns are built in scratch buffers and their
+/// position rows copied.
 struct Columns<'a> {
     template: &'a dyn Template,
     grid: &'a Grid,
+    position_only: bool,
+    full: Vec<f64>,
+    full_theta: Vec<f64>,
+    dfull: Vec<f64>,
+}
+
+impl<'a> Columns<'a> {
+    fn new(template: &'a dyn Template, stage: &'a Stage) -> Self {
+        Self {
+            template,
+            grid: &stage.grid,
+            position_only: stage.weights.position_only(),
+            full: Vec::new(),
+            full_theta: Vec::new(),
+            dfull: Vec::new(),
+        }
+    }
+
+    /// Copies the first `n` of every `2 n` rows of `src` into `dst`.
+    fn copy_position_rows(src: &[f64], dst: &mut [f64], n: usize) {
+        for (d, s) in dst.chunks_exact_mut(n).zip(src.chunks_exact(2 * n)) {
+            d.copy_from_slice(&s[..n]);
+        }
+    }
+
+    fn fill_full(&mut self, theta: &[f64]) {
+        let m = 2 * self.grid.len();
+        self.full.resize(m * self.template.n_linear(), 0.0);
+        self.template.columns(theta, self.grid, &mut self.full);
+        self.full_theta.clear();
+        self.full_theta.extend_from_slice(theta);
+    }
 }
 
 impl SeparableModel for Columns<'_> {
@@ -63,17 +148,38 @@ impl SeparableModel for Columns<'_> {
         self.template.n_linear()
     }
     fn n_rows(&self) -> usize {
-        2 * self.grid.len()
+        if self.position_only {
+            self.grid.len()
+        } else {
+            2 * self.grid.len()
+        }
     }
     fn columns(&mut self, theta: &[f64], phi: &mut [f64]) -> bool {
         if theta.iter().any(|v| !v.is_finite()) {
             return false;
         }
-        self.template.columns(theta, self.grid, phi);
+        if self.position_only {
+            self.fill_full(theta);
+            Self::copy_position_rows(&self.full, phi, self.grid.len());
+        } else {
+            self.template.columns(theta, self.grid, phi);
+        }
         true
     }
     fn derivatives(&mut self, theta: &[f64], phi: &[f64], dphi: &mut [f64]) {
-        self.template.derivatives(theta, self.grid, phi, dphi);
+        if self.position_only {
+            if self.full_theta != theta {
+                self.fill_full(theta);
+            }
+            let m = 2 * self.grid.len();
+            let cols = self.template.n_nonlinear() * self.template.n_linear();
+            self.dfull.resize(m * cols, 0.0);
+            self.template
+                .derivatives(theta, self.grid, &self.full, &mut self.dfull);
+            Self::copy_position_rows(&self.dfull, dphi, self.grid.len());
+        } else {
+            self.template.derivatives(theta, self.grid, phi, dphi);
+        }
     }
 }
 
@@ -95,6 +201,66 @@ pub(crate) struct Options {
     pub starts: usize,
     pub max_iterations: usize,
     pub tolerance: f64,
+    /// Points of a log-spaced scan of the box added to the starts of one-parameter families,
+    /// whose Levenberg-Marquardt runs then start from the local minima of the candidates' cost
+    /// (0: off, the plain best-`starts` ranking).
+    pub scan: usize,
+}
+
+/// `n` log-spaced values with the sign of the box `[lo, hi]` (which contains no zero in its
+/// interior), magnitudes from `small` (or the box edge nearest 0) to the far edge capped at
+/// `large`.
+fn scan_grid(lo: f64, hi: f64, small: f64, large: f64, n: usize) -> Vec<f64> {
+    let (sign, a, b) = if hi <= 0.0 {
+        (-1.0, -hi, -lo)
+    } else {
+        (1.0, lo.max(0.0), hi)
+    };
+    let from = a.max(small);
+    let to = b.min(large);
+    if !(to > from) || n < 2 {
+        return Vec::new();
+    }
+    Scales::log_grid(from, to, n)
+        .into_iter()
+        .map(|v| sign * v)
+        .collect()
+}
+
+/// Indices of the candidates (one parameter each) at local minima of `costs` along the
+/// parameter, cheapest first, up to `k`; topped up from `ranked` when there are fewer.
+fn local_minima(
+    candidates: &[Vec<f64>],
+    costs: &[f64],
+    ranked: &[(f64, usize)],
+    k: usize,
+) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by(|&a, &b| {
+        candidates[a][0]
+            .total_cmp(&candidates[b][0])
+            .then(a.cmp(&b))
+    });
+    let mut minima: Vec<usize> = (0..order.len())
+        .filter(|&p| {
+            let c = costs[order[p]];
+            c.is_finite()
+                && (p == 0 || c <= costs[order[p - 1]])
+                && (p + 1 == order.len() || c <= costs[order[p + 1]])
+        })
+        .map(|p| order[p])
+        .collect();
+    minima.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+    minima.truncate(k);
+    for &(_, i) in ranked {
+        if minima.len() >= k {
+            break;
+        }
+        if !minima.contains(&i) {
+            minima.push(i);
+        }
+    }
+    minima
 }
 
 fn lm(o: &Options) -> LevenbergMarquardt {
@@ -120,16 +286,24 @@ pub(crate) fn fit_variant(
     o: &Options,
 ) -> VariantFit {
     let (lo, hi) = template.bounds(scales, variant);
-    let candidates = template.starts(scales, hints, variant);
+    let mut candidates = template.starts(scales, hints, variant);
+    let scan = o.scan > 0 && template.n_nonlinear() == 1;
+    if scan {
+        let grid = scan_grid(
+            lo[0],
+            hi[0],
+            0.02 / scales.span,
+            (300.0 / scales.span).max(scales.w_min),
+            o.scan,
+        );
+        candidates.extend(grid.into_iter().map(|v| vec![v]));
+    }
     let solver = lm(o);
     let first = coarse.unwrap_or(fine);
     let mut evaluations = 0;
     let mut iterations = 0;
     let mut vp = VarPro::new(
-        Columns {
-            template,
-            grid: &first.grid,
-        },
+        Columns::new(template, first),
         first.y.clone(),
         first.w.clone(),
     )
@@ -143,37 +317,55 @@ pub(crate) fn fit_variant(
             (vp.cost(th).unwrap_or(f64::INFINITY), i)
         })
         .collect();
+    let costs: Vec<f64> = ranked.iter().map(|r| r.0).collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut best: Option<(f64, Vec<f64>, LmStatus)> = None;
-    for &(_, i) in ranked.iter().take(o.starts) {
+    let picks: Vec<usize> = if scan {
+        local_minima(&candidates, &costs, &ranked, o.starts + 1)
+    } else {
+        ranked.iter().take(o.starts).map(|r| r.1).collect()
+    };
+    let mut runs: Vec<(f64, Vec<f64>, LmStatus)> = Vec::new();
+    for &i in &picks {
         let Ok(out) = solver.minimise(&mut vp, &candidates[i], &lo, &hi) else {
             continue;
         };
         evaluations += out.evaluations;
         iterations += out.iterations;
-        if best.as_ref().is_none_or(|b| out.cost < b.0) {
-            best = Some((out.cost, out.x, out.status));
-        }
+        runs.push((out.cost, out.x, out.status));
     }
-    let (_, mut theta, mut status) = best.unwrap_or_else(|| {
-        (
+    let best = runs
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.0.total_cmp(&b.1.0).then(a.0.cmp(&b.0)))
+        .map(|(i, _)| i);
+    let (_, mut theta, mut status) = match best {
+        Some(i) => runs[i].clone(),
+        None => (
             f64::INFINITY,
             candidates[ranked[0].1].clone(),
             LmStatus::NotFinite,
-        )
-    });
+        ),
+    };
     // Whether the model's current point is `theta` (the polish leaves it there).
     let mut at_theta = false;
     let mut fine_vp = if coarse.is_some() {
-        let mut f = VarPro::new(
-            Columns {
-                template,
-                grid: &fine.grid,
-            },
-            fine.y.clone(),
-            fine.w.clone(),
-        )
-        .expect("stage data are validated");
+        let mut f = VarPro::new(Columns::new(template, fine), fine.y.clone(), fine.w.clone())
+            .expect("stage data are validated");
+        if o.scan > 0 && runs.len() > 1 {
+            // The coarse samples may rank two basins the wrong way round: polish the run
+            // that is best on all samples.
+            let mut best_fine = f64::INFINITY;
+            for r in &runs {
+                evaluations += 1;
+                if let Some(c) = f.cost(&r.1)
+                    && c < best_fine
+                {
+                    best_fine = c;
+                    theta = r.1.clone();
+                    status = r.2;
+                }
+            }
+        }
         if let Ok(out) = solver.minimise(&mut f, &theta, &lo, &hi) {
             evaluations += out.evaluations;
             iterations += out.iterations;

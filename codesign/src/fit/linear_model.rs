@@ -7,6 +7,11 @@
 //! first-order model `qdot = c0 + l q` is fitted too: when the second order does not improve on
 //! it by the BIC margin, the portrait is a star (`q` and `qdot` collinear) and the eigenvalue is
 //! the repeated `l`.
+//!
+//! Without a velocity ([`fit_linear_model_position`]) the model is integrated twice,
+//! `q(t) = q0 + c1 t + alpha I2(t) + beta I1(t)` with `I1 = integral_0^t q` and
+//! `I2 = integral_0^t I1` (`c1 = qdot(0) - beta q0`), and the first-order model is
+//! `q(t) = q0 + l I1(t)`: position samples only, no derivative of noisy data at all.
 
 use num_complex::Complex64;
 use serde::Serialize;
@@ -78,6 +83,64 @@ pub fn class_of(
         Family::Saddle
     } else {
         Family::Node
+    }
+}
+
+/// The eigenvalues of `s^2 - beta s - alpha`.
+fn roots(alpha: f64, beta: f64) -> [Complex64; 2] {
+    let disc = beta * beta + 4.0 * alpha;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        [
+            Complex64::new(0.5 * (beta + s), 0.0),
+            Complex64::new(0.5 * (beta - s), 0.0),
+        ]
+    } else {
+        let s = (-disc).sqrt();
+        [
+            Complex64::new(0.5 * beta, 0.5 * s),
+            Complex64::new(0.5 * beta, -0.5 * s),
+        ]
+    }
+}
+
+/// Fits the linear model on a window from the position alone (`t` from the window start, one
+/// weight per sample), in the twice-integrated form of the module docs.
+pub fn fit_linear_model_position(t: &[f64], q: &[f64], w_min: f64, delta: f64) -> LinearModel {
+    let n = t.len();
+    let span = t.last().copied().unwrap_or(0.0);
+    // Time in units of the window keeps the columns of similar size.
+    let unit = if span > 0.0 { span } else { 1.0 };
+    let x: Vec<f64> = t.iter().map(|v| v / unit).collect();
+    let mut i1 = vec![0.0; n];
+    let mut i2 = vec![0.0; n];
+    for i in 1..n {
+        let h = x[i] - x[i - 1];
+        i1[i] = i1[i - 1] + 0.5 * h * (q[i] + q[i - 1]);
+        i2[i] = i2[i - 1] + 0.5 * h * (i1[i] + i1[i - 1]);
+    }
+    let ones = vec![1.0; n];
+    let w = vec![1.0; n];
+    let (c2, rss2) = wls(&[&ones, &x, &i1, &i2], q, &w);
+    let (c1, rss1) = wls(&[&ones, &i1], q, &w);
+    let nn = n as f64;
+    let floor = 1e-24 * q.iter().map(|v| v * v).sum::<f64>();
+    let first_order = nn * (rss1 + floor).ln() <= nn * (rss2 + floor).ln() + 2.0 * nn.ln()
+        || !(c2[2].is_finite() && c2[3].is_finite());
+    let (alpha, beta, eigenvalues) = if first_order {
+        let l = c1[1] / unit;
+        (0.0, l, [Complex64::new(l, 0.0); 2])
+    } else {
+        let (alpha, beta) = (c2[3] / (unit * unit), c2[2] / unit);
+        (alpha, beta, roots(alpha, beta))
+    };
+    let class = class_of(eigenvalues, first_order, span, w_min, delta);
+    LinearModel {
+        alpha,
+        beta,
+        first_order,
+        eigenvalues,
+        class,
     }
 }
 
@@ -162,6 +225,31 @@ mod tests {
         assert!((lm.beta + 1.0).abs() < 1e-3, "{lm:?}");
         assert!((lm.eigenvalues[0].im - 3.0).abs() < 1e-3);
         assert_eq!(lm.class, Family::Spiral);
+    }
+
+    #[test]
+    fn position_only_model_recovers_oscillator_star_and_node() {
+        let (t, _) = grid(2001, 0.005);
+        let q: Vec<f64> = t
+            .iter()
+            .map(|&t| (-0.5 * t).exp() * (3.0 * t).cos())
+            .collect();
+        let lm = fit_linear_model_position(&t, &q, 0.3, 0.1);
+        assert!(
+            (lm.alpha + 9.25).abs() < 1e-3 && (lm.beta + 1.0).abs() < 1e-3,
+            "{lm:?}"
+        );
+        assert_eq!(lm.class, Family::Spiral);
+        let q: Vec<f64> = t.iter().map(|&t| 2.0 * (-1.3 * t).exp()).collect();
+        let lm = fit_linear_model_position(&t, &q, 0.3, 0.1);
+        // (The trapezoid integral's error shows at 1e-5.)
+        assert!(lm.first_order && (lm.beta + 1.3).abs() < 1e-4, "{lm:?}");
+        let q: Vec<f64> = t
+            .iter()
+            .map(|&t| (-t).exp() - 0.5 * (-4.0 * t).exp())
+            .collect();
+        let lm = fit_linear_model_position(&t, &q, 0.3, 0.1);
+        assert_eq!(lm.class, Family::Node, "{lm:?}");
     }
 
     #[test]

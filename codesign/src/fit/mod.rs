@@ -28,6 +28,7 @@
 pub mod basis;
 pub mod centre;
 mod classify;
+mod core;
 pub mod derivative;
 pub mod error;
 pub mod family;
@@ -35,10 +36,14 @@ mod fitter;
 pub mod improper;
 pub mod linear_model;
 pub mod node;
+pub mod noise;
+mod record;
 pub mod saddle;
 pub mod settings;
 pub mod spiral;
 pub mod star;
+pub mod synthetic;
+mod text;
 pub mod window;
 
 pub use classify::{Classification, FamilyFit, Portrait, WindowInfo, classify};
@@ -46,4 +51,8 @@ pub use derivative::{SavitzkyGolay, derivative};
 pub use error::FitError;
 pub use family::{Family, Hints, Scales, Template, Variant, template};
 pub use linear_model::LinearModel;
+pub use record::{
+    Method, NoiseLevels, Record, RecordClassification, RecordSettings, VelocitySource, VelocityUse,
+    classify_record,
+};
 pub use settings::{DecisionRule, FitSettings, Window};

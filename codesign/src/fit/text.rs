@@ -1,0 +1,178 @@
+//! The text form of a record's classification (`codesign fit` without `--json`).
+
+use num_complex::Complex64;
+
+use super::record::{Method, RecordClassification, VelocitySource, line};
+
+/// Eigenvalues as `re ± im i` or `l1, l2`.
+pub(crate) fn eigen_text(e: &[Complex64; 2]) -> String {
+    if e[0].im != 0.0 {
+        format!("{:.4} ± {:.4}i", e[0].re, e[0].im.abs())
+    } else {
+        format!("{:.4}, {:.4}", e[0].re, e[1].re)
+    }
+}
+
+/// Three significant digits.
+fn g(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{v:.digits$}")
+}
+
+pub(crate) fn record_text(r: &RecordClassification) -> String {
+    let mut s = String::new();
+    let c = &r.classification;
+    let w = &c.window;
+    let method = match r.method {
+        Method::PositionTemplate => {
+            "position template: each template fitted to q alone, its velocity from the template"
+        }
+        Method::PositionAndVelocity => {
+            "position and measured velocity, each weighted by its estimated noise"
+        }
+    };
+    line(&mut s, format_args!("method:   {method}"));
+    let vel = match r.velocity {
+        VelocitySource::Measured => "the measured velocity".to_string(),
+        VelocitySource::SavitzkyGolay {
+            half_width,
+            degree,
+            noise_aware,
+        } => format!(
+            "Savitzky-Golay derivative of q (degree {degree}, {} samples, {})",
+            2 * half_width + 1,
+            if noise_aware {
+                "window from the noise level"
+            } else {
+                "window as given"
+            }
+        ),
+    };
+    line(&mut s, format_args!("C of eq (5) against: {vel}"));
+    let n = &r.noise;
+    let mut noise = format!(
+        "noise:    q {} ({:.2} % of the peak) about the best fit, {} before the fit",
+        g(n.q),
+        100.0 * n.q_relative,
+        g(n.q_difference)
+    );
+    if let Some(d) = n.q_quantum {
+        noise.push_str(&format!(", quantised in steps of {}", g(d)));
+    }
+    if let (Some(v), Some(d)) = (n.qdot, n.qdot_difference) {
+        noise.push_str(&format!(
+            "; qdot {} about the best fit, {} before",
+            g(v),
+            g(d)
+        ));
+    }
+    line(&mut s, format_args!("{noise}"));
+    line(
+        &mut s,
+        format_args!(
+            "          residual correlation time {:.1} samples, {:.0} effective samples",
+            n.correlation_time, n.effective_samples
+        ),
+    );
+    line(
+        &mut s,
+        format_args!(
+            "window:   t = {:.4} .. {:.4} s, {} samples ({}), w_min = {:.4} rad/s, delta = {:.4} 1/s{}",
+            w.start_time,
+            w.end_time,
+            w.samples,
+            if w.uniform { "uniform" } else { "uneven" },
+            w.w_min,
+            w.delta,
+            if w.scale != 1.0 {
+                format!(", normalised by {:.6}", w.scale)
+            } else {
+                String::new()
+            }
+        ),
+    );
+    line(&mut s, format_args!(""));
+    line(
+        &mut s,
+        format_args!(
+            "{:<9} {:>14}  {:>7}  {:<62} eigenvalues",
+            "family", "C (eq 5)", "weight", "parameters"
+        ),
+    );
+    for f in &c.fits {
+        let params: Vec<String> = f
+            .params
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:.5}"))
+            .collect();
+        let mark = if f.family == c.best { " <" } else { "" };
+        let conv = if f.converged { "" } else { " (not converged)" };
+        line(
+            &mut s,
+            format_args!(
+                "{:<9} {:>14.6}  {:>7.4}  {:<62} {}{}{}",
+                f.family.name(),
+                f.cost,
+                r.weight(f.family),
+                params.join(", "),
+                eigen_text(&f.eigenvalues),
+                conv,
+                mark
+            ),
+        );
+    }
+    line(&mut s, format_args!(""));
+    let margin = c
+        .runner_up
+        .map(|(f, m)| format!(", margin {m:.2} over {f}"))
+        .unwrap_or_default();
+    line(
+        &mut s,
+        format_args!(
+            "decision: {} ({}), rule {}{margin}, confidence {:.3}; the paper's argmin C: {}",
+            c.best,
+            if c.stable { "stable" } else { "unstable" },
+            c.rule,
+            r.confidence,
+            c.paper_argmin
+        ),
+    );
+    if !r.ambiguous.is_empty() {
+        let names: Vec<String> = r
+            .ambiguous
+            .iter()
+            .map(|f| format!("{f} ({:.2})", r.weight(*f)))
+            .collect();
+        line(
+            &mut s,
+            format_args!(
+                "ambiguous: the record cannot tell {} apart",
+                names.join(", ")
+            ),
+        );
+    }
+    let lm = &c.linear_model;
+    let model = if lm.first_order {
+        format!("qdot = {:.5} q", lm.beta)
+    } else {
+        format!(
+            "qdd = {:.5} q {} {:.5} qdot",
+            lm.alpha,
+            if lm.beta < 0.0 { "-" } else { "+" },
+            lm.beta.abs()
+        )
+    };
+    line(
+        &mut s,
+        format_args!(
+            "linear model: {model}, eigenvalues {} -> {} ({})",
+            eigen_text(&lm.eigenvalues),
+            lm.class,
+            if c.agree { "agrees" } else { "disagrees" }
+        ),
+    );
+    s
+}
