@@ -1,9 +1,9 @@
 //! `codesign fit DATA.csv`: classify one DoF's recorded or simulated trajectory (steps 1-2).
 //!
 //! Reads a CSV with a header row, takes the time, position and (optionally) velocity columns,
-//! estimates the velocity with a Savitzky-Golay derivative when there is no velocity column,
-//! fits the six template families and prints a table like the paper's Table 4 or, with
-//! `--json`, a JSON object with sorted keys.
+//! and classifies the record with [`crate::fit::classify_record`] (without a velocity column
+//! the templates are fitted to the position alone); prints a table like the paper's Table 4 or,
+//! with `--json`, a JSON object with sorted keys.
 
 use std::path::PathBuf;
 
@@ -12,8 +12,8 @@ use serde_json::json;
 use super::{CliError, CliResult};
 use crate::data::Table;
 use crate::fit::{
-    Classification, DecisionRule, FitError, FitSettings, Portrait, SavitzkyGolay, Window, classify,
-    derivative,
+    DecisionRule, FitError, FitSettings, Record, RecordClassification, RecordSettings,
+    SavitzkyGolay, VelocitySource, Window, classify_record,
 };
 
 /// Arguments of `codesign fit`.
@@ -27,8 +27,8 @@ pub struct FitArgs {
     /// Position column.
     #[arg(long, default_value = "q")]
     pub q: String,
-    /// Velocity column (default `qdot` if present; otherwise the velocity is estimated by a
-    /// Savitzky-Golay derivative of the position).
+    /// Velocity column (default `qdot` if present; otherwise the templates are fitted to the
+    /// position alone, and eq (5)'s C uses a Savitzky-Golay derivative of the position).
     #[arg(long)]
     pub qdot: Option<String>,
     /// Fit from the sample of peak |velocity| on (the paper's rule for experiments).
@@ -46,18 +46,12 @@ pub struct FitArgs {
     /// Decision rule: bic (default), aic or argmin (the paper's plain argmin C).
     #[arg(long, default_value = "bic")]
     pub rule: String,
-    /// Half-width in samples of the Savitzky-Golay window (default: from the data).
+    /// Half-width in samples of the Savitzky-Golay window (default: from the noise level).
     #[arg(long)]
     pub sg_half_width: Option<usize>,
     /// Print JSON instead of the table.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Where the velocity came from.
-enum Velocity {
-    Column(String),
-    Estimated { half_width: usize, degree: usize },
 }
 
 fn input(path: &std::path::Path, msg: impl std::fmt::Display) -> CliError {
@@ -114,32 +108,20 @@ pub fn run(args: &FitArgs) -> CliResult {
         .qdot
         .clone()
         .or_else(|| table.has("qdot").then(|| "qdot".to_string()));
-    let (qdot, velocity): (Vec<f64>, Velocity) = match &qdot_name {
-        Some(name) => (
-            table.column(name).map_err(|e| input(path, e))?.to_vec(),
-            Velocity::Column(name.clone()),
-        ),
-        None => {
-            let sg = SavitzkyGolay {
-                half_width: Some(
-                    args.sg_half_width
-                        .unwrap_or_else(|| crate::fit::derivative::auto_half_width(q)),
-                ),
-                degree: 3,
-            };
-            let d = derivative(t, q, &sg)
-                .map_err(|e| input(path, format!("column '{}': {e}", args.q)))?;
-            (
-                d,
-                Velocity::Estimated {
-                    half_width: sg.half_width.unwrap_or(0),
-                    degree: sg.degree,
-                },
-            )
-        }
+    let qdot = match &qdot_name {
+        Some(name) => Some(table.column(name).map_err(|e| input(path, e))?),
+        None => None,
     };
-    let portrait = Portrait::new(t, q, &qdot);
-    let c = classify(&portrait, &settings).map_err(|e| {
+    let record = Record { t, q, qdot };
+    let rs = RecordSettings {
+        fit: settings,
+        derivative: SavitzkyGolay {
+            half_width: args.sg_half_width,
+            ..SavitzkyGolay::default()
+        },
+        ..RecordSettings::default()
+    };
+    let c = classify_record(&record, &rs).map_err(|e| {
         let msg = match e {
             FitError::ConstantSignal { .. } => {
                 format!(
@@ -161,11 +143,12 @@ pub fn run(args: &FitArgs) -> CliResult {
     })?;
     if args.json {
         let mut v = c.to_json();
-        let vel = match &velocity {
-            Velocity::Column(n) => json!({"source": "column", "column": n}),
-            Velocity::Estimated { half_width, degree } => json!({
+        let vel = match (&qdot_name, c.velocity) {
+            (Some(n), _) => json!({"source": "column", "column": n}),
+            (None, VelocitySource::SavitzkyGolay { half_width, degree, .. }) => json!({
                 "source": "savitzky_golay", "of": args.q, "half_width": half_width, "degree": degree
             }),
+            (None, VelocitySource::Measured) => json!({"source": "column"}),
         };
         if let Some(o) = v.as_object_mut() {
             o.insert(
@@ -178,115 +161,27 @@ pub fn run(args: &FitArgs) -> CliResult {
             serde_json::to_string_pretty(&v).map_err(anyhow::Error::from)?
         );
     } else {
-        print!("{}", human(path, args, &velocity, &c));
+        print!("{}", human(path, args, qdot_name.as_deref(), &c));
     }
     Ok(())
 }
 
-fn eig(e: &[num_complex::Complex64; 2]) -> String {
-    if e[0].im != 0.0 {
-        format!("{:.4} ± {:.4}i", e[0].re, e[0].im.abs())
-    } else {
-        format!("{:.4}, {:.4}", e[0].re, e[1].re)
-    }
-}
-
-/// The human-readable report (a table like the paper's Table 4).
+/// The human-readable report: the input, then the library's text (a table like Table 4).
 fn human(
     path: &std::path::Path,
     args: &FitArgs,
-    velocity: &Velocity,
-    c: &Classification,
+    qdot: Option<&str>,
+    c: &RecordClassification,
 ) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let vel = match velocity {
-        Velocity::Column(n) => format!("column '{n}'"),
-        Velocity::Estimated { half_width, degree } => format!(
-            "estimated: Savitzky-Golay derivative of '{}' (degree {degree}, {} samples)",
-            args.q,
-            2 * half_width + 1
-        ),
+    let vel = match qdot {
+        Some(n) => format!("column '{n}'"),
+        None => format!("none: the templates are fitted to '{}' alone", args.q),
     };
-    let w = &c.window;
-    let _ = writeln!(
-        s,
-        "data:     {} (time '{}', q '{}')",
+    format!(
+        "data:     {} (time '{}', q '{}')\nvelocity: {vel}\n{}",
         path.display(),
         args.time,
-        args.q
-    );
-    let _ = writeln!(s, "velocity: {vel}");
-    let _ = writeln!(
-        s,
-        "window:   t = {:.4} .. {:.4} s, {} samples ({}), w_min = {:.4} rad/s, delta = {:.4} 1/s{}",
-        w.start_time,
-        w.end_time,
-        w.samples,
-        if w.uniform { "uniform" } else { "uneven" },
-        w.w_min,
-        w.delta,
-        if w.scale != 1.0 {
-            format!(", normalised by {:.6}", w.scale)
-        } else {
-            String::new()
-        }
-    );
-    let _ = writeln!(s);
-    let _ = writeln!(
-        s,
-        "{:<9} {:>14}  {:<62} eigenvalues",
-        "family", "C (eq 5)", "parameters"
-    );
-    for f in &c.fits {
-        let params: Vec<String> = f
-            .params
-            .iter()
-            .map(|(n, v)| format!("{n} = {v:.5}"))
-            .collect();
-        let mark = if f.family == c.best { " <" } else { "" };
-        let conv = if f.converged { "" } else { " (not converged)" };
-        let _ = writeln!(
-            s,
-            "{:<9} {:>14.6}  {:<62} {}{}{}",
-            f.family.name(),
-            f.cost,
-            params.join(", "),
-            eig(&f.eigenvalues),
-            conv,
-            mark
-        );
-    }
-    let _ = writeln!(s);
-    let margin = c
-        .runner_up
-        .map(|(f, m)| format!(", margin {m:.2} over {f}"))
-        .unwrap_or_default();
-    let _ = writeln!(
-        s,
-        "decision: {} ({}), rule {}{margin}; the paper's argmin C: {}",
-        c.best,
-        if c.stable { "stable" } else { "unstable" },
-        c.rule,
-        c.paper_argmin
-    );
-    let lm = &c.linear_model;
-    let model = if lm.first_order {
-        format!("qdot = {:.5} q", lm.beta)
-    } else {
-        format!(
-            "qdd = {:.5} q {} {:.5} qdot",
-            lm.alpha,
-            if lm.beta < 0.0 { "-" } else { "+" },
-            lm.beta.abs()
-        )
-    };
-    let _ = writeln!(
-        s,
-        "linear model: {model}, eigenvalues {} -> {} ({})",
-        eig(&lm.eigenvalues),
-        lm.class,
-        if c.agree { "agrees" } else { "disagrees" }
-    );
-    s
+        args.q,
+        c.to_text()
+    )
 }

@@ -34,12 +34,12 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 
 use super::classify::{Classification, FamilyFit, Portrait, WindowInfo, decide};
-use super::core::{Frame, crossing_frequency, fit_families};
+use super::core::{FamilyRun, Frame, crossing_frequency, fit_families};
 use super::derivative::{SavitzkyGolay, derivative, noise_aware_half_width};
 use super::error::FitError;
 use super::family::{Family, Hints, template};
 use super::fitter::{RowWeights, Stage, evaluate};
-use super::linear_model::{fit_linear_model, fit_linear_model_position};
+use super::linear_model::{LinearModel, fit_linear_model, fit_linear_model_position};
 use super::noise::{correlation_time, difference_sigma, quantum};
 use super::settings::{DecisionRule, FitSettings, Window};
 use super::window::window_start;
@@ -164,6 +164,9 @@ pub enum Method {
     /// Templates fitted to the position and the measured velocity, each weighted by the
     /// inverse of its estimated noise variance.
     PositionAndVelocity,
+    /// A clean record with a measured velocity (both noise levels below `1e-4` of the
+    /// signals): fitted as eq (5), exactly as [`super::classify`] does.
+    Eq5,
 }
 
 impl Method {
@@ -172,6 +175,7 @@ impl Method {
         match self {
             Method::PositionTemplate => "position_template",
             Method::PositionAndVelocity => "position_and_velocity",
+            Method::Eq5 => "eq5",
         }
     }
 }
@@ -338,18 +342,241 @@ fn velocity_estimate(
     ))
 }
 
-/// Residual sums of one fitted family on the window.
+/// The window as the decision sees it: scaled data, the velocity reference, the row weights
+/// and the pre-fit noise estimates.
+struct Prepared {
+    start: usize,
+    frame: Frame,
+    /// Position over the normalisation divisor.
+    qs: Vec<f64>,
+    /// The velocity reference (measured or estimated) over the divisor.
+    vs: Vec<f64>,
+    method: Method,
+    velocity: VelocitySource,
+    weights: RowWeights,
+    linear_model: LinearModel,
+    /// Pre-fit noise of `q` (difference estimate, at least the quantisation noise), scaled.
+    sigma_q: f64,
+    q_difference: f64,
+    q_quantum: Option<f64>,
+    qdot_difference: Option<f64>,
+}
+
+/// A measured velocity and position whose noise before the fit is below this fraction of
+/// their root mean square are clean: they are fitted as eq (5), as [`super::classify`] does.
+const CLEAN: f64 = 1e-4;
+
+/// The window, its scales, the pre-fit noise, the velocity reference and the row weights.
+fn prepare(r: &Record, s: &RecordSettings) -> Result<Prepared, FitError> {
+    let fs = &s.fit;
+    let measured = match s.velocity {
+        VelocityUse::Auto => r.qdot,
+        VelocityUse::PositionOnly => None,
+    };
+    // The peak-velocity rule needs a velocity before the window is known.
+    let start = match (fs.window, measured) {
+        (Window::FromPeakVelocity, Some(v)) => window_start(r.t, v, fs.window)?,
+        (Window::FromPeakVelocity, None) => {
+            let whole = FitSettings {
+                normalise: false,
+                ..fs.clone()
+            };
+            let frame = Frame::new(r.t, r.q, &whole)?;
+            let (sigma, amp, mode) = pre_fit(r.q, &frame);
+            let (v, _) = velocity_estimate(r, s, &frame, sigma, amp, mode)?;
+            window_start(r.t, &v, fs.window)?
+        }
+        (w, _) => window_start(r.t, r.q, w)?,
+    };
+    let (t, q) = (&r.t[start..], &r.q[start..]);
+    let frame = Frame::new(t, q, fs)?;
+    let scale = frame.scale;
+    let (w_min, delta) = (frame.scales.w_min, frame.scales.delta);
+    let qs: Vec<f64> = q.iter().map(|v| v / scale).collect();
+    let q_difference = difference_sigma(&frame.grid.t, &qs);
+    let q_quantum = quantum(q).map(|d| d / scale);
+    let sigma_q = q_difference.max(q_quantum.map_or(0.0, |d| d / 12f64.sqrt()));
+    let wt = frame.grid.trapezoid_weights();
+    let (vs, velocity, method, weights, linear_model, qdot_difference) = match measured {
+        Some(v) => {
+            let vs: Vec<f64> = v[start..].iter().map(|x| x / scale).collect();
+            let sd = difference_sigma(&frame.grid.t, &vs);
+            let lm = fit_linear_model(&frame.grid.t, &qs, &vs, &wt, w_min, delta);
+            let (method, weights) = if sigma_q <= CLEAN * rms(&qs) && sd <= CLEAN * rms(&vs) {
+                (Method::Eq5, RowWeights::EQ5)
+            } else {
+                // Inverse noise variances, floored so that a clean column is not infinitely
+                // sure of itself.
+                let floor = CLEAN * (rms(&qs).powi(2) + rms(&vs).powi(2)).sqrt();
+                let w = RowWeights {
+                    q: 1.0 / sigma_q.max(floor).powi(2),
+                    qdot: 1.0 / sd.max(floor).powi(2),
+                    trapezoid: false,
+                };
+                (Method::PositionAndVelocity, w)
+            };
+            (vs, VelocitySource::Measured, method, weights, lm, Some(sd))
+        }
+        None => {
+            let lm = fit_linear_model_position(&frame.grid.t, &qs, w_min, delta);
+            let mode = dominant_mode(&lm.eigenvalues, &frame);
+            let (v, source) = velocity_estimate(r, s, &frame, sigma_q * scale, rms(q), mode)?;
+            let vs: Vec<f64> = v[start..].iter().map(|x| x / scale).collect();
+            let weights = RowWeights {
+                q: 1.0,
+                qdot: 0.0,
+                trapezoid: false,
+            };
+            (vs, source, Method::PositionTemplate, weights, lm, None)
+        }
+    };
+    let mut frame = frame;
+    if method != Method::Eq5 {
+        let sc = &mut frame.scales;
+        sc.growth_max = sc.growth_max.min(s.growth_max / sc.span);
+    }
+    Ok(Prepared {
+        start,
+        frame,
+        qs,
+        vs,
+        method,
+        velocity,
+        weights,
+        linear_model,
+        sigma_q,
+        q_difference,
+        q_quantum,
+        qdot_difference,
+    })
+}
+
+/// Residuals of one fitted family on the window.
 struct Residuals {
     /// `sum (q - qhat)^2` over the samples.
     q: f64,
-    /// `sum (qdot - qhatdot)^2` against the measured velocity (0 without one).
+    /// `sum (v - qhatdot)^2` against the velocity reference.
     qdot: f64,
     /// eq (5): `integral (q - qhat)^2 + (v - qhatdot)^2 dt` against the velocity reference.
     c: f64,
     /// The position residual series.
     series: Vec<f64>,
-    /// The velocity residual series (measured velocity only).
+    /// The velocity residual series.
     vseries: Vec<f64>,
+}
+
+fn residuals(p: &Prepared, runs: &[FamilyRun]) -> Vec<Residuals> {
+    let trapezoid = p.frame.grid.trapezoid_weights();
+    runs.iter()
+        .map(|run| {
+            let (qh, qdh) = evaluate(
+                template(run.family),
+                &run.fit.theta,
+                &run.fit.c,
+                &p.frame.grid.t,
+            );
+            let series: Vec<f64> = p.qs.iter().zip(&qh).map(|(a, b)| a - b).collect();
+            let vseries: Vec<f64> = p.vs.iter().zip(&qdh).map(|(a, b)| a - b).collect();
+            let c = if p.method == Method::Eq5 {
+                // The fit's own cost: eq (5) exactly as classify reports it.
+                run.fit.cost
+            } else {
+                (0..series.len())
+                    .map(|i| trapezoid[i] * (series[i] * series[i] + vseries[i] * vseries[i]))
+                    .sum()
+            };
+            Residuals {
+                q: series.iter().map(|x| x * x).sum(),
+                qdot: vseries.iter().map(|x| x * x).sum(),
+                c,
+                series,
+                vseries,
+            }
+        })
+        .collect()
+}
+
+/// The statistics of the decision: `chi2` per family, the BIC, and the noise behind them.
+struct Evidence {
+    chi2: Vec<f64>,
+    bic: Vec<f64>,
+    /// Parameters per family.
+    k: Vec<usize>,
+    var_q: f64,
+    var_v: Option<f64>,
+    tau: f64,
+    effective: f64,
+}
+
+fn evidence(p: &Prepared, runs: &[FamilyRun], res: &[Residuals], fs: &FitSettings) -> Evidence {
+    let n = p.frame.n;
+    let k: Vec<usize> = runs
+        .iter()
+        .map(|r| {
+            let t = template(r.family);
+            t.n_nonlinear() + t.n_linear()
+        })
+        .collect();
+    // The noise about the best-fitting family (lowest fit cost, ties to fewer parameters).
+    let reference = (0..runs.len())
+        .min_by(|&a, &b| {
+            runs[a]
+                .fit
+                .cost
+                .total_cmp(&runs[b].fit.cost)
+                .then(k[a].cmp(&k[b]))
+        })
+        .expect("at least one family");
+    let r0 = &res[reference];
+    let with_velocity = p.method != Method::PositionTemplate;
+    let dof = (n.saturating_sub(k[reference])).max(1) as f64;
+    let var_q = (r0.q / dof).max(fs.noise_floor * rms(&p.qs).powi(2));
+    let var_v = (r0.qdot / dof).max(fs.noise_floor * rms(&p.vs).powi(2));
+    let mut tau = correlation_time(&r0.series);
+    if with_velocity {
+        tau = tau.max(correlation_time(&r0.vseries));
+    }
+    let rows = if with_velocity { 2 * n } else { n } as f64;
+    let effective = (rows / tau).max(2.0);
+    // eq (5)'s rows share one variance: C over the reference's C per row.
+    let c_row = if p.method == Method::Eq5 {
+        let energy: f64 = p
+            .frame
+            .grid
+            .trapezoid_weights()
+            .iter()
+            .enumerate()
+            .map(|(i, w)| w * (p.qs[i] * p.qs[i] + p.vs[i] * p.vs[i]))
+            .sum();
+        r0.c.max(fs.noise_floor * energy) / (rows - k[reference] as f64).max(1.0)
+    } else {
+        1.0
+    };
+    let chi2: Vec<f64> = res
+        .iter()
+        .map(|r| {
+            let x = match p.method {
+                Method::PositionTemplate => r.q / var_q,
+                Method::PositionAndVelocity => r.q / var_q + r.qdot / var_v,
+                Method::Eq5 => r.c / c_row,
+            };
+            if x.is_nan() { f64::INFINITY } else { x }
+        })
+        .collect();
+    let bic = chi2
+        .iter()
+        .zip(&k)
+        .map(|(x, &k)| x / tau + k as f64 * effective.ln())
+        .collect();
+    Evidence {
+        chi2,
+        bic,
+        k,
+        var_q,
+        var_v: with_velocity.then_some(var_v),
+        tau,
+        effective,
+    }
 }
 
 /// Classifies a record (steps 1-2): see the module documentation for the method.
@@ -375,187 +602,69 @@ pub fn classify_record(r: &Record, s: &RecordSettings) -> Result<RecordClassific
     s.validate()?;
     r.validate()?;
     let fs = &s.fit;
-    let measured = match s.velocity {
-        VelocityUse::Auto => r.qdot,
-        VelocityUse::PositionOnly => None,
-    };
-    // The window; the peak-velocity rule needs a velocity first.
-    let start = match (fs.window, measured) {
-        (Window::FromPeakVelocity, Some(v)) => window_start(r.t, v, fs.window)?,
-        (Window::FromPeakVelocity, None) => {
-            let frame = Frame::new(
-                r.t,
-                r.q,
-                &FitSettings {
-                    normalise: false,
-                    ..fs.clone()
-                },
-            )?;
-            let (sigma, amp, mode) = pre_fit(r.q, &frame);
-            let (v, _) = velocity_estimate(r, s, &frame, sigma, amp, mode)?;
-            window_start(r.t, &v, fs.window)?
-        }
-        (w, _) => window_start(r.t, r.q, w)?,
-    };
-    let (t, q) = (&r.t[start..], &r.q[start..]);
-    let mut frame = Frame::new(t, q, fs)?;
-    frame.scales.growth_max = frame
-        .scales
-        .growth_max
-        .min(s.growth_max / frame.scales.span);
-    let (n, scale) = (frame.n, frame.scale);
-    let (w_min, delta) = (frame.scales.w_min, frame.scales.delta);
-    let qs: Vec<f64> = q.iter().map(|v| v / scale).collect();
-    let q_difference = difference_sigma(&frame.grid.t, &qs);
-    let q_quantum = quantum(q).map(|d| d / scale);
-    let sigma_q = q_difference.max(q_quantum.map_or(0.0, |d| d / 12f64.sqrt()));
-    let lm_position = fit_linear_model_position(&frame.grid.t, &qs, w_min, delta);
-    // The velocity reference of eq (5) and the decision's row weights.
-    let (vs, velocity, weights, method, qdot_difference, linear_model) = match measured {
-        Some(v) => {
-            let vs: Vec<f64> = v[start..].iter().map(|x| x / scale).collect();
-            let sd = difference_sigma(&frame.grid.t, &vs);
-            let floor = 1e-4 * (rms(&qs).powi(2) + rms(&vs).powi(2)).sqrt();
-            let weights = RowWeights {
-                q: 1.0 / sigma_q.max(floor).powi(2),
-                qdot: 1.0 / sd.max(floor).powi(2),
-                trapezoid: false,
-            };
-            let wt = frame.grid.trapezoid_weights();
-            let lm = fit_linear_model(&frame.grid.t, &qs, &vs, &wt, w_min, delta);
-            (
-                vs,
-                VelocitySource::Measured,
-                weights,
-                Method::PositionAndVelocity,
-                Some(sd * scale),
-                lm,
-            )
-        }
-        None => {
-            let mode = dominant_mode(&lm_position.eigenvalues, &frame);
-            let (v, source) = velocity_estimate(r, s, &frame, sigma_q * scale, rms(q), mode)?;
-            let vs: Vec<f64> = v[start..].iter().map(|x| x / scale).collect();
-            let weights = RowWeights {
-                q: 1.0,
-                qdot: 0.0,
-                trapezoid: false,
-            };
-            (
-                vs,
-                source,
-                weights,
-                Method::PositionTemplate,
-                None,
-                lm_position.clone(),
-            )
-        }
-    };
-    let fine = Stage::weighted(frame.grid.clone(), &qs, &vs, weights);
-    let peak = qs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let p = prepare(r, s)?;
+    let (n, scale) = (p.frame.n, p.frame.scale);
+    let fine = Stage::weighted(p.frame.grid.clone(), &p.qs, &p.vs, p.weights);
+    let peak = p.qs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let hints = Hints {
-        eigenvalues: Some(linear_model.eigenvalues),
-        w_crossings: crossing_frequency(&frame.grid.t, &qs, (0.03 * peak).max(3.0 * sigma_q)),
+        eigenvalues: Some(p.linear_model.eigenvalues),
+        w_crossings: crossing_frequency(
+            &p.frame.grid.t,
+            &p.qs,
+            (0.03 * peak).max(3.0 * p.sigma_q),
+        ),
     };
-    let runs = fit_families(&frame, fs, &hints, &fine, SCAN);
-    let trapezoid = frame.grid.trapezoid_weights();
-    let with_velocity = measured.is_some();
-    let residuals: Vec<Residuals> = runs
+    let eq5 = p.method == Method::Eq5;
+    let runs = fit_families(&p.frame, fs, &hints, &fine, if eq5 { 0 } else { SCAN });
+    let res = residuals(&p, &runs);
+    let ev = evidence(&p, &runs, &res, fs);
+    let energy = fine
+        .y
         .iter()
-        .map(|run| {
-            let (qh, qdh) = evaluate(
-                template(run.family),
-                &run.fit.theta,
-                &run.fit.c,
-                &frame.grid.t,
-            );
-            let series: Vec<f64> = qs.iter().zip(&qh).map(|(a, b)| a - b).collect();
-            let dv: Vec<f64> = vs.iter().zip(&qdh).map(|(a, b)| a - b).collect();
-            let c = (0..n)
-                .map(|i| trapezoid[i] * (series[i] * series[i] + dv[i] * dv[i]))
-                .sum();
-            Residuals {
-                q: series.iter().map(|x| x * x).sum(),
-                qdot: if with_velocity {
-                    dv.iter().map(|x| x * x).sum()
-                } else {
-                    0.0
-                },
-                c,
-                series,
-                vseries: if with_velocity { dv } else { Vec::new() },
-            }
-        })
-        .collect();
-    let k: Vec<usize> = runs
-        .iter()
-        .map(|r| {
-            let t = template(r.family);
-            t.n_nonlinear() + t.n_linear()
-        })
-        .collect();
-    // The noise about the best-fitting family (lowest weighted cost, ties to fewer parameters).
-    let reference = (0..runs.len())
-        .min_by(|&a, &b| {
-            runs[a]
-                .fit
-                .cost
-                .total_cmp(&runs[b].fit.cost)
-                .then(k[a].cmp(&k[b]))
-        })
-        .expect("at least one family");
-    let dof = (n.saturating_sub(k[reference])).max(1) as f64;
-    let res = &residuals[reference];
-    let var_q = (res.q / dof).max(fs.noise_floor * rms(&qs).powi(2));
-    let var_v = (res.qdot / dof).max(fs.noise_floor * rms(&vs).powi(2));
-    let mut tau = correlation_time(&res.series);
-    if with_velocity {
-        tau = tau.max(correlation_time(&res.vseries));
-    }
-    let rows = if with_velocity { 2 * n } else { n } as f64;
-    let effective = (rows / tau).max(2.0);
-    let chi2: Vec<f64> = residuals
-        .iter()
-        .map(|r| {
-            let x = r.q / var_q + if with_velocity { r.qdot / var_v } else { 0.0 };
-            if x.is_nan() { f64::INFINITY } else { x }
-        })
-        .collect();
-    let bic: Vec<f64> = chi2
-        .iter()
-        .zip(&k)
-        .map(|(x, &k)| x / tau + k as f64 * effective.ln())
-        .collect();
+        .zip(&fine.w)
+        .map(|(y, w)| w * y * y)
+        .sum::<f64>();
+    let t0 = r.t[p.start];
     let fits: Vec<FamilyFit> = runs
         .iter()
         .enumerate()
         .map(|(j, run)| {
-            let score = match fs.rule {
-                DecisionRule::Bic => bic[j],
-                DecisionRule::Aic => chi2[j] / tau + 2.0 * k[j] as f64,
-                DecisionRule::Argmin => chi2[j],
+            let k = ev.k[j] as f64;
+            let score = match (fs.rule, eq5) {
+                // The clean eq (5) fit decides as classify does.
+                (DecisionRule::Bic, true) | (DecisionRule::Aic, true) => {
+                    let rows = (2 * n) as f64;
+                    let fit = rows * (run.fit.cost + fs.noise_floor * energy).ln();
+                    let pen = if fs.rule == DecisionRule::Bic { rows.ln() } else { 2.0 };
+                    fit + k * pen
+                }
+                (DecisionRule::Argmin, true) => run.fit.cost,
+                (DecisionRule::Bic, false) => ev.bic[j],
+                (DecisionRule::Aic, false) => ev.chi2[j] / ev.tau + 2.0 * k,
+                (DecisionRule::Argmin, false) => ev.chi2[j],
             };
-            FamilyFit::new(run, residuals[j].c, score, t[0], scale)
+            let score = if score.is_nan() { f64::INFINITY } else { score };
+            FamilyFit::new(run, res[j].c, score, t0, scale)
         })
         .collect();
     let (best, runner_up, paper_argmin, stable) = decide(&fits);
-    let weights = bic_weights(&fits, &bic);
+    let weights = bic_weights(&fits, &ev.bic);
     let confidence = weights
         .iter()
         .find(|(f, _)| *f == best)
         .map_or(0.0, |(_, w)| *w);
     let ambiguous = credible_set(&weights, confidence, s.credible);
-    let agree = linear_model.class == best;
     let noise = NoiseLevels {
-        q: var_q.sqrt() * scale,
-        q_relative: var_q.sqrt() / peak,
-        q_difference: q_difference * scale,
-        q_quantum: q_quantum.map(|d| d * scale),
-        qdot: with_velocity.then(|| var_v.sqrt() * scale),
-        qdot_difference,
-        correlation_time: tau,
-        effective_samples: effective,
+        q: ev.var_q.sqrt() * scale,
+        q_relative: ev.var_q.sqrt() / peak,
+        q_difference: p.q_difference * scale,
+        q_quantum: p.q_quantum.map(|d| d * scale),
+        qdot: ev.var_v.map(|v| v.sqrt() * scale),
+        qdot_difference: p.qdot_difference.map(|d| d * scale),
+        correlation_time: ev.tau,
+        effective_samples: ev.effective,
     };
+    let agree = p.linear_model.class == best;
     Ok(RecordClassification {
         classification: Classification {
             fits,
@@ -564,12 +673,12 @@ pub fn classify_record(r: &Record, s: &RecordSettings) -> Result<RecordClassific
             rule: fs.rule.name().to_string(),
             runner_up,
             paper_argmin,
-            linear_model,
+            linear_model: p.linear_model,
             agree,
-            window: WindowInfo::new(start, t, &frame),
+            window: WindowInfo::new(p.start, &r.t[p.start..], &p.frame),
         },
-        method,
-        velocity,
+        method: p.method,
+        velocity: p.velocity,
         noise,
         weights,
         confidence,

@@ -33,6 +33,7 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
         Method::PositionAndVelocity => {
             "position and measured velocity, each weighted by its estimated noise"
         }
+        Method::Eq5 => "eq (5): position and measured velocity alike (both clean)",
     };
     line(&mut s, format_args!("method:   {method}"));
     let vel = match r.velocity {
@@ -61,6 +62,12 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
     );
     if let Some(d) = n.q_quantum {
         noise.push_str(&format!(", quantised in steps of {}", g(d)));
+    }
+    let floor = n
+        .q_difference
+        .max(n.q_quantum.map_or(0.0, |d| d / 12f64.sqrt()));
+    if n.q > 3.0 * floor {
+        noise.push_str(" (the residual is mostly the templates' misfit, not noise)");
     }
     if let (Some(v), Some(d)) = (n.qdot, n.qdot_difference) {
         noise.push_str(&format!(
