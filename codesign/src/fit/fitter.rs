@@ -227,39 +227,45 @@ fn scan_grid(lo: f64, hi: f64, small: f64, large: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Indices of the candidates (one parameter each) at local minima of `costs` along the
-/// parameter, cheapest first, up to `k`; topped up from `ranked` when there are fewer.
+/// The candidates (one parameter each) at local minima of `costs` along the parameter,
+/// cheapest first, up to `k`, each with its basin: from the nearest local maximum on the left
+/// to the nearest on the right (or the box `[lo, hi]`). A Levenberg-Marquardt run held inside
+/// the basin cannot jump to another one.
 fn local_minima(
     candidates: &[Vec<f64>],
     costs: &[f64],
-    ranked: &[(f64, usize)],
     k: usize,
-) -> Vec<usize> {
+    lo: f64,
+    hi: f64,
+) -> Vec<(usize, f64, f64)> {
     let mut order: Vec<usize> = (0..candidates.len()).collect();
     order.sort_by(|&a, &b| {
         candidates[a][0]
             .total_cmp(&candidates[b][0])
             .then(a.cmp(&b))
     });
-    let mut minima: Vec<usize> = (0..order.len())
+    let c = |p: usize| costs[order[p]];
+    let last = order.len() - 1;
+    let mut minima: Vec<(usize, f64, f64)> = (0..order.len())
         .filter(|&p| {
-            let c = costs[order[p]];
-            c.is_finite()
-                && (p == 0 || c <= costs[order[p - 1]])
-                && (p + 1 == order.len() || c <= costs[order[p + 1]])
+            c(p).is_finite() && (p == 0 || c(p) <= c(p - 1)) && (p == last || c(p) <= c(p + 1))
         })
-        .map(|p| order[p])
+        .map(|p| {
+            let mut l = p;
+            while l > 0 && c(l - 1) >= c(l) {
+                l -= 1;
+            }
+            let mut r = p;
+            while r < last && c(r + 1) >= c(r) {
+                r += 1;
+            }
+            let left = if l == 0 { lo } else { candidates[order[l]][0] };
+            let right = if r == last { hi } else { candidates[order[r]][0] };
+            (order[p], left.max(lo), right.min(hi))
+        })
         .collect();
-    minima.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+    minima.sort_by(|a, b| costs[a.0].total_cmp(&costs[b.0]).then(a.0.cmp(&b.0)));
     minima.truncate(k);
-    for &(_, i) in ranked {
-        if minima.len() >= k {
-            break;
-        }
-        if !minima.contains(&i) {
-            minima.push(i);
-        }
-    }
     minima
 }
 
@@ -319,31 +325,40 @@ pub(crate) fn fit_variant(
         .collect();
     let costs: Vec<f64> = ranked.iter().map(|r| r.0).collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let picks: Vec<usize> = if scan {
-        local_minima(&candidates, &costs, &ranked, o.starts + 1)
+    // Each start with the bounds of its run: the box, or the start's bracket in a scan.
+    let picks: Vec<(usize, Vec<f64>, Vec<f64>)> = if scan {
+        local_minima(&candidates, &costs, o.starts + 2, lo[0], hi[0])
+            .into_iter()
+            .map(|(i, a, b)| (i, vec![a], vec![b]))
+            .collect()
     } else {
-        ranked.iter().take(o.starts).map(|r| r.1).collect()
+        ranked
+            .iter()
+            .take(o.starts)
+            .map(|r| (r.1, lo.clone(), hi.clone()))
+            .collect()
     };
-    let mut runs: Vec<(f64, Vec<f64>, LmStatus)> = Vec::new();
-    for &i in &picks {
-        let Ok(out) = solver.minimise(&mut vp, &candidates[i], &lo, &hi) else {
+    let mut runs: Vec<(f64, Vec<f64>, LmStatus, usize)> = Vec::new();
+    for (j, (i, a, b)) in picks.iter().enumerate() {
+        let Ok(out) = solver.minimise(&mut vp, &candidates[*i], a, b) else {
             continue;
         };
         evaluations += out.evaluations;
         iterations += out.iterations;
-        runs.push((out.cost, out.x, out.status));
+        runs.push((out.cost, out.x, out.status, j));
     }
     let best = runs
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.0.total_cmp(&b.1.0).then(a.0.cmp(&b.0)))
         .map(|(i, _)| i);
-    let (_, mut theta, mut status) = match best {
+    let (_, mut theta, mut status, _) = match best {
         Some(i) => runs[i].clone(),
         None => (
             f64::INFINITY,
             candidates[ranked[0].1].clone(),
             LmStatus::NotFinite,
+            usize::MAX,
         ),
     };
     // Whether the model's current point is `theta` (the polish leaves it there).
@@ -351,22 +366,39 @@ pub(crate) fn fit_variant(
     let mut fine_vp = if coarse.is_some() {
         let mut f = VarPro::new(Columns::new(template, fine), fine.y.clone(), fine.w.clone())
             .expect("stage data are validated");
-        if o.scan > 0 && runs.len() > 1 {
-            // The coarse samples may rank two basins the wrong way round: polish the run
-            // that is best on all samples.
+        if scan && runs.len() > 1 {
+            // The coarse samples may rank two basins the wrong way round, and their optimum
+            // lies off the fine one: polish the two runs best on all samples, each inside its
+            // basin, and keep the better.
+            let mut order: Vec<(f64, usize)> = runs
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    evaluations += 1;
+                    (f.cost(&r.1).unwrap_or(f64::INFINITY), i)
+                })
+                .collect();
+            order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let mut best_fine = f64::INFINITY;
-            for r in &runs {
-                evaluations += 1;
-                if let Some(c) = f.cost(&r.1)
-                    && c < best_fine
-                {
-                    best_fine = c;
-                    theta = r.1.clone();
-                    status = r.2;
+            for &(_, i) in order.iter().take(2) {
+                let (_, x0, _, j) = &runs[i];
+                let (_, a, b) = &picks[*j];
+                if let Ok(out) = solver.minimise(&mut f, x0, a, b) {
+                    evaluations += out.evaluations;
+                    iterations += out.iterations;
+                    if out.cost < best_fine {
+                        best_fine = out.cost;
+                        theta = out.x;
+                        status = out.status;
+                    }
                 }
             }
-        }
-        if let Ok(out) = solver.minimise(&mut f, &theta, &lo, &hi) {
+            // Leave the model at the winner.
+            at_theta = best_fine.is_finite() && {
+                evaluations += 1;
+                f.cost(&theta).is_some()
+            };
+        } else if let Ok(out) = solver.minimise(&mut f, &theta, &lo, &hi) {
             evaluations += out.evaluations;
             iterations += out.iterations;
             at_theta = out.cost.is_finite();
