@@ -60,7 +60,12 @@ fn run(c: &Corruption, per_kind: usize, seed: u64) -> Vec<Outcome> {
 }
 
 fn accuracy(o: &[Outcome]) -> f64 {
-    eprintln!("TALLY {} right {}/{}", tally(o), o.iter().filter(|x| x.right()).count(), o.len());
+    eprintln!(
+        "TALLY {} right {}/{}",
+        tally(o),
+        o.iter().filter(|x| x.right()).count(),
+        o.len()
+    );
     o.iter().filter(|x| x.right()).count() as f64 / o.len() as f64
 }
 
@@ -98,7 +103,10 @@ fn position_only_one_percent() {
     let o = run(&Corruption::noise(0.01), 15, TEST_SEED + 7919);
     // Observed on these seeds: 150 of 150.
     assert!(accuracy(&o) >= 0.98, "{}", tally(&o));
-    assert!(o.iter().all(|x| x.result.method == Method::PositionTemplate));
+    assert!(
+        o.iter()
+            .all(|x| x.result.method == Method::PositionTemplate)
+    );
     // Reference parameters of the records classified right: rates and frequencies.
     for name in ["chi", "w", "l", "l1", "l2"] {
         let errs: Vec<f64> = o
@@ -106,7 +114,11 @@ fn position_only_one_percent() {
             .filter(|x| x.right() && x.record.truth(name).is_some())
             .map(|x| rel_error(x, name))
             .collect();
-        assert!(median(errs.clone()) < 0.01, "{name}: median {}", median(errs));
+        assert!(
+            median(errs.clone()) < 0.01,
+            "{name}: median {}",
+            median(errs)
+        );
     }
     // The noise estimate about the best fit is the true level.
     let ratio: Vec<f64> = o
@@ -158,11 +170,7 @@ fn position_only_ten_percent() {
 #[test]
 fn measured_velocity_one_and_five_percent() {
     for (level, m) in [(0.01, 5), (0.05, 6)] {
-        let o = run(
-            &Corruption::with_velocity(level),
-            10,
-            TEST_SEED + m * 7919,
-        );
+        let o = run(&Corruption::with_velocity(level), 10, TEST_SEED + m * 7919);
         assert!(
             o.iter()
                 .all(|x| x.result.method == Method::PositionAndVelocity
@@ -176,7 +184,12 @@ fn measured_velocity_one_and_five_percent() {
             if std::env::var("CSV").is_ok() {
                 let mut out = String::from("t,q,qdot\n");
                 for i in 0..x.record.t.len() {
-                    out.push_str(&format!("{:e},{:e},{:e}\n", x.record.t[i], x.record.q[i], x.record.qdot.as_ref().unwrap()[i]));
+                    out.push_str(&format!(
+                        "{:e},{:e},{:e}\n",
+                        x.record.t[i],
+                        x.record.q[i],
+                        x.record.qdot.as_ref().unwrap()[i]
+                    ));
                 }
                 std::fs::write("/tmp/velfail.csv", out).unwrap();
             }
@@ -204,7 +217,11 @@ fn quantised_encoder_and_jittered_times() {
     assert!(accuracy(&o) >= 0.9, "encoder: {}", tally(&o));
     let step = std::f64::consts::TAU / 500.0;
     for x in &o {
-        let qd = x.result.noise.q_quantum.expect("the encoder's step is found");
+        let qd = x
+            .result
+            .noise
+            .q_quantum
+            .expect("the encoder's step is found");
         assert!((qd / step - 1.0).abs() < 1e-6, "{qd}");
     }
     let hidden = Corruption {
@@ -213,7 +230,11 @@ fn quantised_encoder_and_jittered_times() {
     };
     let o = run(&hidden, 5, TEST_SEED + 9 * 7919);
     // Observed: 50 of 50.
-    assert!(accuracy(&o) >= 0.9, "encoder + hidden jitter: {}", tally(&o));
+    assert!(
+        accuracy(&o) >= 0.9,
+        "encoder + hidden jitter: {}",
+        tally(&o)
+    );
     let recorded = Corruption {
         noise: 0.02,
         jitter: Jitter::Recorded(0.6),
@@ -236,7 +257,10 @@ fn confidence_is_calibrated() {
     let acc = accuracy(&all);
     let mean_conf = all.iter().map(|x| x.result.confidence).sum::<f64>() / all.len() as f64;
     // Observed: accuracy 0.971, mean confidence 0.982.
-    assert!((acc - mean_conf).abs() < 0.04, "accuracy {acc}, mean confidence {mean_conf}");
+    assert!(
+        (acc - mean_conf).abs() < 0.04,
+        "accuracy {acc}, mean confidence {mean_conf}"
+    );
     let sure: Vec<&Outcome> = all.iter().filter(|x| x.result.confidence >= 0.9).collect();
     let right = sure.iter().filter(|x| x.right()).count();
     assert!(10 * right >= 9 * sure.len(), "{right} of {}", sure.len());
@@ -274,7 +298,11 @@ fn too_short_or_too_noisy_records_are_ambiguous() {
     for seed in 0..5 {
         let r = record(5.0, 0.01, seed);
         assert_eq!(r.best(), Family::Improper, "{}", r.to_text());
-        assert!(r.confidence > 0.9 && r.ambiguous.is_empty(), "{}", r.to_text());
+        assert!(
+            r.confidence > 0.9 && r.ambiguous.is_empty(),
+            "{}",
+            r.to_text()
+        );
     }
     let short: Vec<RecordClassification> = (0..20).map(|seed| record(0.5, 0.2, seed)).collect();
     let flagged: Vec<&RecordClassification> =
@@ -321,8 +349,11 @@ fn an_exact_velocity_gives_the_numbers_of_classify() {
         &FitSettings::default(),
     )
     .unwrap();
-    let r = classify_record(&Record::with_velocity(&t, &q, &qd), &RecordSettings::default())
-        .unwrap();
+    let r = classify_record(
+        &Record::with_velocity(&t, &q, &qd),
+        &RecordSettings::default(),
+    )
+    .unwrap();
     assert_eq!(r.method, Method::Eq5);
     assert_eq!(r.best(), c.best);
     assert_eq!(r.best(), Family::Spiral);
@@ -331,7 +362,11 @@ fn an_exact_velocity_gives_the_numbers_of_classify() {
         assert_eq!(a.family, b.family);
         assert!((a.cost - b.cost).abs() <= 1e-12 * b.cost, "{}", a.family);
         for ((n, x), (_, y)) in a.params.iter().zip(&b.params) {
-            assert!((x - y).abs() <= 1e-12 * y.abs().max(1e-300), "{} {n}", a.family);
+            assert!(
+                (x - y).abs() <= 1e-12 * y.abs().max(1e-300),
+                "{} {n}",
+                a.family
+            );
         }
     }
     assert!(r.confidence > 0.99);
@@ -340,7 +375,10 @@ fn an_exact_velocity_gives_the_numbers_of_classify() {
 /// `(t, angle_deg)` of the real recording (tests/fixtures, read here without the crate's
 /// loader).
 fn free_swing() -> (Vec<f64>, Vec<f64>) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/fit_free_swing_01.csv");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/fixtures/fit_free_swing_01.csv"
+    );
     let text = std::fs::read_to_string(path).unwrap();
     let mut t = Vec::new();
     let mut q = Vec::new();
@@ -439,5 +477,11 @@ fn settings_are_checked() {
     let short = Record::position(&t[..5], &q[..5]);
     assert!(classify_record(&short, &RecordSettings::default()).is_err());
     let qd = vec![0.0; 99];
-    assert!(classify_record(&Record::with_velocity(&t, &q, &qd), &RecordSettings::default()).is_err());
+    assert!(
+        classify_record(
+            &Record::with_velocity(&t, &q, &qd),
+            &RecordSettings::default()
+        )
+        .is_err()
+    );
 }

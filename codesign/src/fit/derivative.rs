@@ -203,7 +203,7 @@ fn sliding_interior(c: &[f64], y: &[f64], h: usize, step: f64, out: &mut [f64]) 
     };
     let mut s = direct(h);
     for i in h..n - h {
-        if (i - h) % REANCHOR == 0 {
+        if (i - h).is_multiple_of(REANCHOR) {
             s = direct(i);
         }
         out[i] = (alpha * s[1] + beta * s[3]) / step;
@@ -275,7 +275,7 @@ fn sliding_uneven(t: &[f64], y: &[f64], h: usize, degree: usize, out: &mut [f64]
     let mut a = vec![0.0; d * d];
     let mut b = vec![0.0; d];
     for i in h..n - h {
-        if (i - h) % REANCHOR == 0 {
+        if (i - h).is_multiple_of(REANCHOR) {
             direct(i, &mut p, &mut q);
         }
         for r in 0..d {
@@ -314,9 +314,9 @@ pub fn center_weights(h: usize, degree: usize) -> Vec<f64> {
     for j in 1..=h {
         let x = j as f64 / h as f64;
         let mut p = 1.0;
-        for m in 0..2 * d {
+        for (m, sm) in sums.iter_mut().enumerate() {
             if m % 2 == 0 {
-                sums[m] += 2.0 * p;
+                *sm += 2.0 * p;
             }
             p *= x;
         }

@@ -218,7 +218,7 @@ fn scan_grid(lo: f64, hi: f64, small: f64, large: f64, n: usize) -> Vec<f64> {
     };
     let from = a.max(small);
     let to = b.min(large);
-    if !(to > from) || n < 2 {
+    if to <= from || to.is_nan() || from.is_nan() || n < 2 {
         return Vec::new();
     }
     Scales::log_grid(from, to, n)
@@ -260,7 +260,11 @@ fn local_minima(
                 r += 1;
             }
             let left = if l == 0 { lo } else { candidates[order[l]][0] };
-            let right = if r == last { hi } else { candidates[order[r]][0] };
+            let right = if r == last {
+                hi
+            } else {
+                candidates[order[r]][0]
+            };
             (order[p], left.max(lo), right.min(hi))
         })
         .collect();

@@ -7,13 +7,23 @@
 //! ([`DecisionRule`]; the paper's plain `argmin C` is reported alongside), cross-checked with
 //! the eigenvalues of a fitted linear model ([`LinearModel`]).
 //!
+//! A **recording** goes through [`classify_record`] instead ([`Record`]: times, position and,
+//! where a sensor gives one, the measured velocity). Without a velocity the templates are
+//! fitted to the position alone (no derivative of noisy data decides anything); with a noisy
+//! measured velocity both are fitted, each weighted by its estimated noise; a clean record
+//! with a velocity is fitted as eq (5), with `classify`'s numbers. The result
+//! ([`RecordClassification`]) adds the estimated noise ([`noise`]), the method, the velocity
+//! reference of eq (5)'s `C` (a Savitzky-Golay derivative with a noise-aware window), BIC
+//! weights per family, the decided family's **confidence**, and the families the record cannot
+//! tell apart (`ambiguous`). [`synthetic`] draws seeded records of known class for tests.
+//!
 //! - [`family`]: the [`Family`] enum and the [`Template`] trait; one file per family
 //!   ([`spiral`], [`centre`], [`star`], [`improper`], [`node`], [`saddle`]).
 //! - [`fitter`] (internal): variable projection plus bounded Levenberg-Marquardt from
 //!   [`solvers::lsq`], deterministic multi-start, coarse-to-fine on long records.
 //! - [`basis`]: time grids and exponential/oscillation recurrences.
 //! - [`settings`], [`window`], [`linear_model`], [`derivative`] (Savitzky-Golay velocity for
-//!   records without one), [`error`].
+//!   records without one), [`noise`], [`synthetic`], [`error`].
 //!
 //! ```
 //! use codesign::fit::{classify, Family, FitSettings, Portrait};

@@ -132,7 +132,7 @@ pub fn correlation_time(r: &[f64]) -> f64 {
     // needed: a handful for white noise).
     let mut tau = -1.0;
     let mut m = 0;
-    while 2 * m + 1 <= lags {
+    while 2 * m < lags {
         let pair = (if m == 0 { c0 } else { acf(2 * m) } + acf(2 * m + 1)) / c0;
         if pair <= 0.0 {
             break;

@@ -8,8 +8,10 @@
 //!   derivative. No derivative of the data enters the decision.
 //! - **with a measured velocity** ([`Method::PositionAndVelocity`]): the template is fitted to
 //!   `q` and `qdot` together, each row weighted by the inverse of its noise variance estimated
-//!   before the fit ([`super::noise::difference_sigma`]). A clean record (both noise levels
-//!   below `1e-4` of the signal) gets equal weights, as eq (5).
+//!   before the fit ([`super::noise::difference_sigma`]).
+//! - **a clean record with a velocity** ([`Method::Eq5`], both noise levels below `1e-4` of
+//!   the signals, e.g. a simulation): fitted as eq (5) and decided exactly as
+//!   [`super::classify`] does, with the same numbers.
 //!
 //! The decision is the Bayesian information criterion of these fits,
 //! `BIC_j = chi2_j / tau + k_j ln(n / tau)`, with `chi2_j` the residual sum of squares over the
@@ -26,8 +28,6 @@
 //! without one against a Savitzky-Golay derivative whose window is set from the estimated
 //! noise level ([`super::derivative::noise_aware_half_width`]). That velocity estimate is used
 //! for `C` and for the peak-velocity window only.
-
-use std::fmt::Write as _;
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -608,11 +608,7 @@ pub fn classify_record(r: &Record, s: &RecordSettings) -> Result<RecordClassific
     let peak = p.qs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let hints = Hints {
         eigenvalues: Some(p.linear_model.eigenvalues),
-        w_crossings: crossing_frequency(
-            &p.frame.grid.t,
-            &p.qs,
-            (0.03 * peak).max(3.0 * p.sigma_q),
-        ),
+        w_crossings: crossing_frequency(&p.frame.grid.t, &p.qs, (0.03 * peak).max(3.0 * p.sigma_q)),
     };
     let eq5 = p.method == Method::Eq5;
     let runs = fit_families(&p.frame, fs, &hints, &fine, if eq5 { 0 } else { SCAN });
@@ -635,7 +631,11 @@ pub fn classify_record(r: &Record, s: &RecordSettings) -> Result<RecordClassific
                 (DecisionRule::Bic, true) | (DecisionRule::Aic, true) => {
                     let rows = (2 * n) as f64;
                     let fit = rows * (run.fit.cost + fs.noise_floor * energy).ln();
-                    let pen = if fs.rule == DecisionRule::Bic { rows.ln() } else { 2.0 };
+                    let pen = if fs.rule == DecisionRule::Bic {
+                        rows.ln()
+                    } else {
+                        2.0
+                    };
                     fit + k * pen
                 }
                 (DecisionRule::Argmin, true) => run.fit.cost,
@@ -729,10 +729,4 @@ fn credible_set(weights: &[(Family, f64)], confidence: f64, level: f64) -> Vec<F
         }
     }
     out
-}
-
-/// Writes a line; `String` writes never fail.
-pub(crate) fn line(s: &mut String, text: std::fmt::Arguments) {
-    let _ = s.write_fmt(text);
-    s.push('\n');
 }

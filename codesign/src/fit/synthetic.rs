@@ -154,14 +154,17 @@ pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
 }
 
+/// `tau -> (q, dq/dtau)` on the dimensionless window.
+type Curve = Box<dyn Fn(f64) -> (f64, f64)>;
+
 /// A clean shape on the dimensionless window `[0, 1]`: parameters (rates in 1/window) and the
-/// function `tau -> (q, dq/dtau)`.
+/// curve.
 struct Shape {
     params: Vec<(&'static str, f64)>,
-    eval: Box<dyn Fn(f64) -> (f64, f64)>,
+    eval: Curve,
 }
 
-fn two_exp(l1: f64, l2: f64, a: f64, b: f64) -> Box<dyn Fn(f64) -> (f64, f64)> {
+fn two_exp(l1: f64, l2: f64, a: f64, b: f64) -> Curve {
     Box::new(move |t| {
         let (e1, e2) = ((l1 * t).exp(), (l2 * t).exp());
         (a * e1 + b * e2, a * l1 * e1 + b * l2 * e2)
@@ -169,7 +172,7 @@ fn two_exp(l1: f64, l2: f64, a: f64, b: f64) -> Box<dyn Fn(f64) -> (f64, f64)> {
 }
 
 fn shape(family: Family, unstable: bool, rng: &mut ChaCha8Rng) -> Shape {
-    let (params, eval): (Vec<(&'static str, f64)>, Box<dyn Fn(f64) -> (f64, f64)>) = match family {
+    let (params, eval): (Vec<(&'static str, f64)>, Curve) = match family {
         Family::Spiral | Family::Centre => {
             let w = TAU * u(rng, 2.0, 4.0);
             let chi = match (family, unstable) {

@@ -2,7 +2,15 @@
 
 use num_complex::Complex64;
 
-use super::record::{Method, RecordClassification, VelocitySource, line};
+use std::fmt::Write as _;
+
+use super::record::{Method, RecordClassification, VelocitySource};
+
+/// Writes a line; `String` writes never fail.
+fn line(s: &mut String, text: std::fmt::Arguments) {
+    let _ = s.write_fmt(text);
+    s.push('\n');
+}
 
 /// Eigenvalues as `re ± im i` or `l1, l2`.
 pub(crate) fn eigen_text(e: &[Complex64; 2]) -> String {
