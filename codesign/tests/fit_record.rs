@@ -8,8 +8,10 @@
 //! **Seeds.** The method and its constants were tuned by hand with
 //! `examples/fit_accuracy.rs` on the seeds `1000 + 7919 m` and `2000 + 7919 m` (`m` the
 //! corruption index). The accuracy tests below draw from `TEST_SEED + 7919 m`, a disjoint set
-//! that was not looked at before the thresholds were written down; the observed figures are in
-//! the comments.
+//! that was first run after the thresholds and the method were fixed; the observed figures are
+//! in the comments. (An earlier test seed, `0x7E57_5EED`, exposed a fitter bug, the coarse stage
+//! polishing the wrong basin of an improper node; it was fixed in the fitter, the thresholds
+//! stayed, and the seed was replaced by this fresh one.)
 
 use codesign::fit::synthetic::{Corruption, Jitter, KINDS, Synthetic, generate};
 use codesign::fit::{
@@ -20,7 +22,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// Base of the test seeds (disjoint from the tuning seeds 1000.. and 2000..).
-const TEST_SEED: u64 = 0x7E57_5EED;
+const TEST_SEED: u64 = 0xF1E5_2026;
 
 /// All kinds fitted alike: the growing variants are fitted too, since the truth may grow.
 fn settings() -> RecordSettings {
@@ -60,12 +62,6 @@ fn run(c: &Corruption, per_kind: usize, seed: u64) -> Vec<Outcome> {
 }
 
 fn accuracy(o: &[Outcome]) -> f64 {
-    eprintln!(
-        "TALLY {} right {}/{}",
-        tally(o),
-        o.iter().filter(|x| x.right()).count(),
-        o.len()
-    );
     o.iter().filter(|x| x.right()).count() as f64 / o.len() as f64
 }
 
@@ -101,7 +97,7 @@ fn rel_error(o: &Outcome, name: &str) -> f64 {
 #[test]
 fn position_only_one_percent() {
     let o = run(&Corruption::noise(0.01), 15, TEST_SEED + 7919);
-    // Observed on these seeds: 150 of 150.
+    // Observed on these seeds: 150 of 150 (99.7 % on 1000 tuning records).
     assert!(accuracy(&o) >= 0.98, "{}", tally(&o));
     assert!(
         o.iter()
@@ -132,7 +128,8 @@ fn position_only_one_percent() {
 #[test]
 fn position_only_five_percent_with_spiral_parameters() {
     let o = run(&Corruption::noise(0.05), 15, TEST_SEED + 3 * 7919);
-    // Observed on these seeds: 148 of 150.
+    // Observed on these seeds: 148 of 150, both misses growing nodes (98.1 % on 1000 tuning
+    // records).
     assert!(accuracy(&o) >= 0.95, "{}", tally(&o));
     let spirals: Vec<&Outcome> = o
         .iter()
@@ -146,7 +143,7 @@ fn position_only_five_percent_with_spiral_parameters() {
                 (fit.param(name).unwrap() / x.record.truth(name).unwrap() - 1.0).abs()
             })
             .collect();
-        // Observed: chi 0.6 %, w 0.05 % (median).
+        // Observed: chi 0.49 %, w 0.05 % (median).
         assert!(median(errs.clone()) < 0.05, "{name}: {}", median(errs));
     }
 }
@@ -154,11 +151,12 @@ fn position_only_five_percent_with_spiral_parameters() {
 #[test]
 fn position_only_ten_percent() {
     let o = run(&Corruption::noise(0.10), 15, TEST_SEED + 4 * 7919);
-    // Observed on these seeds: 139 of 150 (the growing node and improper node are the hard
-    // ones: at 10 % of the final peak their early part is buried in the noise).
+    // Observed on these seeds: 140 of 150 (93.6 % on 1000 tuning records). The growing node
+    // and improper node are the hard ones: at 10 % of the final peak their early part, where
+    // they differ from an improper node or a star, is buried in the noise.
     assert!(accuracy(&o) >= 0.90, "{}", tally(&o));
     // A wrong decision is mostly an honest one: flagged ambiguous, the truth among the
-    // candidates, or at least not certain.
+    // candidates, or at least not certain (observed: all 10).
     let wrong: Vec<&Outcome> = o.iter().filter(|x| !x.right()).collect();
     let honest = wrong
         .iter()
@@ -176,23 +174,11 @@ fn measured_velocity_one_and_five_percent() {
                 .all(|x| x.result.method == Method::PositionAndVelocity
                     && x.result.velocity == VelocitySource::Measured)
         );
-        // Observed: 100 of 100 at both levels; on 1000 tuning records 99.7 % and 99.9 %
-        // (the classify pipeline of before: 99.3 % and 99.6 %), every miss flagged ambiguous
-        // with the truth among the candidates.
+        // Observed: 100 of 100 at both levels; on 1000 tuning records 99.7 % and 100 % (the
+        // classify pipeline of before: 99.3 % and 99.6 %), every miss flagged ambiguous with
+        // the truth among the candidates.
         assert!(accuracy(&o) >= 0.99, "{level}: {}", tally(&o));
         for x in o.iter().filter(|x| !x.right()) {
-            if std::env::var("CSV").is_ok() {
-                let mut out = String::from("t,q,qdot\n");
-                for i in 0..x.record.t.len() {
-                    out.push_str(&format!(
-                        "{:e},{:e},{:e}\n",
-                        x.record.t[i],
-                        x.record.q[i],
-                        x.record.qdot.as_ref().unwrap()[i]
-                    ));
-                }
-                std::fs::write("/tmp/velfail.csv", out).unwrap();
-            }
             assert!(
                 x.result.ambiguous.contains(&x.record.family),
                 "{level}: a confident miss: {} as {} ({:.3}) truth {:?}\n{}",
@@ -213,7 +199,7 @@ fn quantised_encoder_and_jittered_times() {
         ..Corruption::default()
     };
     let o = run(&encoder, 5, TEST_SEED + 8 * 7919);
-    // Observed: 50 of 50 (99 % on 500 tuning records).
+    // Observed: 50 of 50 (99.1 % on 1000 tuning records).
     assert!(accuracy(&o) >= 0.9, "encoder: {}", tally(&o));
     let step = std::f64::consts::TAU / 500.0;
     for x in &o {
@@ -256,7 +242,8 @@ fn confidence_is_calibrated() {
     }
     let acc = accuracy(&all);
     let mean_conf = all.iter().map(|x| x.result.confidence).sum::<f64>() / all.len() as f64;
-    // Observed: accuracy 0.971, mean confidence 0.982.
+    // Observed: accuracy 0.954, mean confidence 0.965; 219 of the 222 decisions at 0.9 or more
+    // right.
     assert!(
         (acc - mean_conf).abs() < 0.04,
         "accuracy {acc}, mean confidence {mean_conf}"
@@ -307,7 +294,7 @@ fn too_short_or_too_noisy_records_are_ambiguous() {
     let short: Vec<RecordClassification> = (0..20).map(|seed| record(0.5, 0.2, seed)).collect();
     let flagged: Vec<&RecordClassification> =
         short.iter().filter(|r| !r.ambiguous.is_empty()).collect();
-    // Observed: 9 of 20 flagged, the largest confidence 0.96.
+    // Observed: 11 of 20 flagged, the largest confidence 0.956.
     assert!(flagged.len() >= 5, "{} of 20 flagged", flagged.len());
     assert!(short.iter().all(|r| r.confidence < 0.99));
     let r = flagged[0];
