@@ -145,7 +145,12 @@ pub fn run(args: &FitArgs) -> CliResult {
         let mut v = c.to_json();
         let vel = match (&qdot_name, c.velocity) {
             (Some(n), _) => json!({"source": "column", "column": n}),
-            (None, VelocitySource::SavitzkyGolay { half_width, degree, .. }) => json!({
+            (
+                None,
+                VelocitySource::SavitzkyGolay {
+                    half_width, degree, ..
+                },
+            ) => json!({
                 "source": "savitzky_golay", "of": args.q, "half_width": half_width, "degree": degree
             }),
             (None, VelocitySource::Measured) => json!({"source": "column"}),
