@@ -149,7 +149,7 @@ impl Cost {
         &self,
         tr: &Trajectory<'_>,
         default_settle: &[usize],
-        tail: Option<&Tail>,
+        tail: Result<&Tail, &str>,
     ) -> Result<TrialCost, String> {
         let Trajectory { x, u, n, m, dt } = *tr;
         let rows = x.len() / n;
@@ -212,21 +212,15 @@ impl Cost {
         let j = match self.horizon {
             Horizon::Simulation => j_window,
             Horizon::Infinite => match &tail_cost {
-                Some(Ok(t)) => j_window + t,
-                Some(Err(e)) => return Err(e.clone()),
-                None => {
-                    return Err(
-                        "infinite horizon: no tail for this loop (unstable, or it settles with a \
-                         nonzero cost rate)"
-                            .into(),
-                    );
-                }
+                Ok(Ok(t)) => j_window + t,
+                Ok(Err(e)) => return Err(e.clone()),
+                Err(why) => return Err(why.to_string()),
             },
         };
         Ok(TrialCost {
             j,
             j_window,
-            j_tail: tail_cost.and_then(Result::ok),
+            j_tail: tail_cost.ok().and_then(Result::ok),
             j_state: js,
             j_input: ju,
             rms_u,
@@ -284,7 +278,7 @@ mod tests {
             m: 1,
             dt,
         };
-        let r = c.evaluate(&tr, &[0], None).unwrap();
+        let r = c.evaluate(&tr, &[0], Err("no tail")).unwrap();
         let exact = (1.0 - (-8.0f64).exp()) / 2.0;
         assert!((r.j - exact).abs() < 1e-6, "{} vs {exact}", r.j);
         // settles when e^{-t} < 0.02: t = ln 50

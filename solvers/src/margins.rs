@@ -6,10 +6,12 @@
 //!   the Nyquist plot of `L` crosses the negative real axis at `-1/kappa`. The upward margin is
 //!   the smallest such `kappa > 1`, the downward margin the largest `kappa < 1` (an open loop that
 //!   is unstable needs a gain above some `kappa < 1`); either is unbounded when there is none.
-//! - **Phase margin**: at every gain crossover `|L(jw_c)| = 1`, `180 deg + arg L(jw_c)`; the worst
+//! - **Phase margin**: at every gain crossover `|L(jw_c)| = 1`, the phase change that takes
+//!   `L(jw_c)` onto `-1`, `180 deg + arg L(jw_c)` wrapped to its distance from `-1` either way (a
+//!   loop whose open loop is unstable can cross where a phase *lead* destabilises it); the worst
 //!   (smallest) is reported, unbounded without a crossover.
-//! - **Delay margin**: the smallest `PM_c / w_c` over the crossovers: the extra input delay the
-//!   loop tolerates.
+//! - **Delay margin**: the smallest `lag_c / w_c` over the crossovers, `lag_c` the phase lag in
+//!   `[0, 360)` degrees that reaches `-1`: the extra input delay the loop tolerates.
 //!
 //! The frequency response is evaluated on a logarithmic grid spanning the loop's dynamics, with
 //! `A` reduced once to upper Hessenberg form so that each frequency costs one `O(n^2)` solve;
@@ -373,15 +375,15 @@ fn phase_margins(
         if a.is_finite() && b.is_finite() && (a < 0.0) != (b < 0.0) {
             let w = bisect(&mag, ws[i - 1], ws[i], settings.refine);
             let l = l_at(w);
-            // 180 + arg L, wrapped into (-180, 180]
-            let mut pm = 180.0 + l.arg().to_degrees();
-            if pm > 180.0 {
-                pm -= 360.0;
-            }
+            // the phase lag that takes L(jw) = e^{j phi} onto -1: (phi + 180) mod 360, in
+            // [0, 360); the phase margin is the distance to -1 either way (lag or lead), the
+            // delay margin the lag a delay adds (w tau)
+            let lag = (180.0 + l.arg().to_degrees()).rem_euclid(360.0);
+            let pm = lag.min(360.0 - lag);
             if worst.is_none_or(|(p, _)| pm < p) {
                 worst = Some((pm, w));
             }
-            delay = delay.min(if pm > 0.0 { pm.to_radians() / w } else { 0.0 });
+            delay = delay.min(lag.to_radians() / w);
         }
     }
     match worst {
@@ -472,6 +474,19 @@ mod tests {
             )
             .is_err()
         );
+    }
+
+    #[test]
+    fn a_crossover_on_the_lead_side_counts_by_its_distance_to_minus_one() {
+        // an unstable open loop (x' = x + u) with u = -3 x: L = 3 / (s - 1), |L| = 1 at
+        // w = sqrt(8), arg L = -(180 - atan(w)) -> 180 + arg = atan(w) = 70.53 deg: lag side.
+        let r = m(dmatrix![1.0], &[1.0], &[3.0]);
+        let w: f64 = 8f64.sqrt();
+        assert!(
+            (r.phase_deg.finite().unwrap() - w.atan().to_degrees()).abs() < 1e-8,
+            "{r:?}"
+        );
+        assert!((r.delay_s.finite().unwrap() - w.atan() / w).abs() < 1e-8);
     }
 
     #[test]

@@ -357,6 +357,11 @@ fn a_nonlinear_expression_matches_an_independent_integration() {
                 "grid = [0.0, 0.5, 1.0, 1.5, 2.0]",
                 "grid = [0.0, 0.5, 1.0, 1.5]",
             ),
+            // the reference's setting: J over the 4 s window at 2 ms, no settling term
+            ("horizon = 20.0 ", "horizon = 4.0 "),
+            ("dt = 0.01 ", "dt = 0.002 "),
+            ("settle_weight = 1.0 ", "settle_weight = 0.0 "),
+            ("horizon = \"infinite\"", "horizon = \"simulation\""),
         ],
     );
     let st = study(p.to_str().unwrap());

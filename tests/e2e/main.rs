@@ -6,6 +6,7 @@ mod common;
 mod components;
 mod fit;
 mod lqr;
+mod margins;
 mod problems;
 mod reports;
 mod stages;

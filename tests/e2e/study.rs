@@ -19,8 +19,15 @@ fn strip_timing(mut v: Value) -> Value {
 
 #[test]
 fn paper_simulation_study_reproduces_the_reference() {
-    let v = run_json(&["run", "--json", "--no-write", "--quiet"]);
-    assert_eq!(v["problem"], "paper-simulation");
+    // the paper's own setting: J over the 4 s window, margins unconstrained
+    let v = run_json(&[
+        "run",
+        "problems/paper-simulation-window.toml",
+        "--json",
+        "--no-write",
+        "--quiet",
+    ]);
+    assert_eq!(v["problem"], "paper-simulation-window");
     let gain = &v["controller"]["gain"][0];
     for (i, w) in [-3.1623, -6.5988, 66.4903, 14.8010].iter().enumerate() {
         assert!((gain[i].as_f64().unwrap() - w).abs() < 1e-3);
@@ -49,13 +56,13 @@ fn paper_simulation_study_reproduces_the_reference() {
     assert_eq!(b.len(), 1);
     assert!((b[0].as_f64().unwrap() - 17.52).abs() < 0.01, "{b:?}");
     assert_eq!(sweep[6]["feasible"], false);
-    // the optimum lies inside (0, 17.52) and improves on k = 0
+    // the optimum lies inside (0, 17.52) and improves on k = 0: over the window alone it sits
+    // right at the stability boundary (today's pure finite-window result, issue 10)
     let opt = &st["optimum"];
     let k = opt["value"].as_f64().unwrap();
-    assert!(k > 0.0 && k < 17.52, "{k}");
-    let j0 = st["baseline"]["J"]
-        .as_f64()
-        .unwrap_or_else(|| st["baseline"]["J"].as_f64().unwrap());
+    assert!(k > 17.4 && k < 17.52, "{k}");
+    assert!(opt["margins"]["decay_rate"].as_f64().unwrap() < 1e-3);
+    let j0 = st["baseline"]["J"].as_f64().unwrap();
     assert!(opt["J"].as_f64().unwrap() < j0);
     assert!(opt["reduction_pct"].as_f64().unwrap() > 0.0);
     assert_eq!(opt["class"], "spiral");
@@ -162,12 +169,15 @@ fn changing_only_the_cost_reuses_the_cached_simulations() {
     let text = std::fs::read_to_string(root().join("problems/paper-simulation.toml")).unwrap();
     let p1 = d.join("a.toml");
     std::fs::write(&p1, &text).unwrap();
+    // the sweep only (the search's path depends on the cost, so it may visit other points)
     let first = run_json(&[
         "run",
         p1.to_str().unwrap(),
         "--json",
         "--no-write",
         "--quiet",
+        "--until",
+        "suggest",
         "--cache",
         cache.to_str().unwrap(),
     ]);
@@ -185,6 +195,8 @@ fn changing_only_the_cost_reuses_the_cached_simulations() {
         "--json",
         "--no-write",
         "--quiet",
+        "--until",
+        "suggest",
         "--cache",
         cache.to_str().unwrap(),
     ]);

@@ -76,6 +76,14 @@ pub fn set_jobs(jobs: Option<usize>) -> Result<(), CliError> {
     Ok(())
 }
 
+fn margin(m: crate::control::MarginValue) -> String {
+    match m.value() {
+        Some(v) if v.is_infinite() => "inf".into(),
+        Some(v) => format!("{v:.2}"),
+        None => "N/A".into(),
+    }
+}
+
 fn f(v: Option<f64>) -> String {
     match v {
         Some(x) => format!("{x:.4}"),
@@ -142,12 +150,21 @@ pub fn summary(r: &RunResult) -> String {
             let _ = sg;
         }
         s.push_str(&format!(
-            "  {:>10} {:>12} {:>10} {:>10} {:>10} {:>9} {:>6}\n",
-            st.parameter, "J", "J std", "RMS u", "class", "feasible", "kept"
+            "  {:>10} {:>12} {:>10} {:>10} {:>10} {:>6} {:>8} {:>7} {:>7}  {}\n",
+            st.parameter,
+            "J",
+            "J std",
+            "RMS u",
+            "class",
+            "kept",
+            "decay",
+            "GM dB",
+            "PM deg",
+            "admissible"
         ));
         for row in &st.sweep {
             s.push_str(&format!(
-                "  {:>10.4} {:>12} {:>10} {:>10} {:>10} {:>9} {:>6}\n",
+                "  {:>10.4} {:>12} {:>10} {:>10} {:>10} {:>6} {:>8.4} {:>7} {:>7}  {}\n",
                 row.value,
                 f(row.j),
                 f(row.j_std),
@@ -155,10 +172,21 @@ pub fn summary(r: &RunResult) -> String {
                 row.class
                     .map(|c| c.to_string())
                     .unwrap_or_else(|| "N/A".into()),
-                row.feasible,
-                if row.class_preserved { "yes" } else { "no" }
+                if row.class_preserved { "yes" } else { "no" },
+                row.margins.decay_rate,
+                margin(row.margins.gain_margin_db),
+                margin(row.margins.phase_margin_deg),
+                match &row.violation {
+                    None => "yes".to_string(),
+                    Some(v) => format!("no ({v})"),
+                }
             ));
         }
+        let c = &st.constraints;
+        s.push_str(&format!(
+            "  constraints: decay rate >= {:.4} 1/s, gain margin >= {:.2} dB, phase margin >= {:.1} deg\n",
+            c.min_decay_rate, c.min_gain_margin_db, c.min_phase_margin_deg
+        ));
         if !st.stability_boundaries.is_empty() {
             s.push_str(&format!(
                 "  linearised loop changes stability at {:?}\n",
@@ -181,6 +209,23 @@ pub fn summary(r: &RunResult) -> String {
                 o.method
             )),
             None => s.push_str("  no admissible candidate improves on the baseline\n"),
+        }
+        if let Some(o) = &st.optimum {
+            let m = &o.margins;
+            s.push_str(&format!(
+                "  at the optimum: decay rate {:.4} 1/s, gain margin {} dB, phase margin {} deg, delay margin {} s; active constraint: {}\n",
+                m.decay_rate,
+                margin(m.gain_margin_db),
+                margin(m.phase_margin_deg),
+                margin(m.delay_margin_s),
+                o.active_constraint.as_deref().unwrap_or("none (interior)")
+            ));
+        }
+        if let Some(o) = &st.fixed_gain_optimum {
+            s.push_str(&format!(
+                "  with the controller held fixed: {} = {:.4}, J = {:.4} ({:.1}% lower)\n",
+                st.parameter, o.value, o.j, o.reduction_pct
+            ));
         }
         if let Some([a, b]) = st.acceptable_range {
             s.push_str(&format!("  acceptable range: [{a:.4}, {b:.4}]\n"));

@@ -4,6 +4,7 @@
 //! [`Problem::from_source`] validates everything and builds the working model before any work
 //! starts, so a bad file fails fast with `file:line:col: key: what was expected`.
 
+mod constraints;
 mod controller;
 mod cost;
 mod disturbances;
@@ -15,10 +16,12 @@ mod simulation;
 pub mod spec;
 mod study;
 
+pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use plants::PlantSpec;
+pub use spec::Objective;
 pub use study::{MAX_GRID, MAX_PARAMS};
 
 use std::path::Path;

@@ -87,6 +87,10 @@ pub struct StudyDef {
     pub search: SearchDef,
     /// Co-design mode: re-design the LQR at each candidate too.
     pub codesign: bool,
+    /// What the search minimises.
+    pub objective: super::spec::Objective,
+    /// Admissibility constraints.
+    pub constraints: super::constraints::Constraints,
 }
 
 /// A validated problem.
@@ -171,12 +175,21 @@ impl Problem {
             None => PathBuf::from(p.get_ref()),
         });
         let library = library(src, spec.components.as_ref(), components.as_deref())?;
+        let mut constraints = super::constraints::Constraints::default();
+        super::constraints::apply(
+            src,
+            "constraints",
+            &spec.constraints,
+            &plant,
+            &mut constraints,
+        )?;
         let studies = spec
             .studies
             .iter()
             .enumerate()
-            .map(|(si, st)| build_study(src, &plant, &library, si, st))
+            .map(|(si, st)| build_study(src, &plant, &library, &constraints, &controller, si, st))
             .collect::<Result<Vec<_>, _>>()?;
+        check_infinite_horizon(src, &cost, &sim, &controller, &disturbances)?;
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| stem.to_string()),
             description: spec.description.clone(),
@@ -198,6 +211,48 @@ impl Problem {
             batch: spec.batch.clone(),
         })
     }
+}
+
+/// An infinite horizon continues each trial by its free response after the window: no pulse
+/// may last past it, and a sampled loop's window must end on a sample.
+fn check_infinite_horizon(
+    src: &Source<'_>,
+    cost: &Cost,
+    sim: &SimSettings,
+    controller: &Controller,
+    disturbances: &[(Disturbance, usize)],
+) -> Result<(), ProblemError> {
+    if cost.horizon != crate::cost::Horizon::Infinite {
+        return Ok(());
+    }
+    for (d, _) in disturbances {
+        if let Some(p) = d.pulses.iter().find(|p| p.start + p.duration > sim.horizon) {
+            return Err(src.key(
+                "cost.horizon",
+                format!(
+                    "\"infinite\" continues the loop without forcing after simulation.horizon = {} s, \
+                     but a pulse of disturbance {:?} lasts until {} s: lengthen the horizon",
+                    sim.horizon,
+                    d.name,
+                    p.start + p.duration
+                ),
+            ));
+        }
+    }
+    if let Some(h) = controller.sample_period {
+        let r = sim.horizon / h;
+        if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
+            return Err(src.key(
+                "cost.horizon",
+                format!(
+                    "\"infinite\" with a sampled controller needs simulation.horizon = {} s to be a \
+                     whole number of sample periods ({h} s)",
+                    sim.horizon
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `[fit]`, validated (the table's own keys and types were checked when parsing).

@@ -67,6 +67,9 @@ pub struct ProblemSpec {
     pub batch: Option<BatchSpec>,
     /// Extra component library file (TOML), relative to this file.
     pub components: Option<Spanned<String>>,
+    /// Admissibility constraints for every study (margins, decay rate, limits).
+    #[serde(default)]
+    pub constraints: super::constraints::ConstraintsSpec,
 }
 
 /// Controller kinds.
@@ -220,8 +223,24 @@ pub struct StudySpec {
     /// Search settings.
     #[serde(default)]
     pub search: SearchSpec,
-    /// Also re-design the LQR at each candidate (co-design mode).
+    /// Also re-design the LQR at each candidate and report its J (co-design report).
     pub codesign: Option<bool>,
+    /// What the search minimises: J with the fixed controller (`"fixed"`, default) or with the
+    /// LQR re-designed at every candidate (`"codesign"`, nested co-design).
+    pub objective: Option<Spanned<Objective>>,
+    /// Constraints of this study (over the problem's `[constraints]`, key by key).
+    pub constraints: Option<super::constraints::ConstraintsSpec>,
+}
+
+/// What a study's search minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// Mean J with the controller held fixed (the paper's setting).
+    #[default]
+    Fixed,
+    /// Mean J with the LQR re-designed on the adapted plant at every candidate.
+    Codesign,
 }
 
 /// A matrix adaptation.

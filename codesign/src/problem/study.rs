@@ -4,11 +4,14 @@
 
 use toml::Spanned;
 
+use super::constraints::Constraints;
 use super::error::{ProblemError, Source};
 use super::matrix::{Flat, count, matrix, number};
 use super::model::{AdaptationDef, ParamDef, SearchDef, StudyDef};
+use super::spec::Objective;
 use super::spec::{AdaptationSpec, ParameterSpec, StudySpec};
 use crate::components::{Component, Library};
+use crate::control::{Controller, ControllerOrigin};
 use crate::plant::Plant;
 
 /// Most values in one parameter's grid.
@@ -16,11 +19,13 @@ pub const MAX_GRID: usize = 10_000;
 /// Most tuned parameters of one study.
 pub const MAX_PARAMS: usize = 4;
 
-/// Builds one study, resolving its component in `library`.
+/// Builds one study, resolving its component in `library`; `constraints` are the problem's.
 pub fn build_study(
     src: &Source<'_>,
     plant: &Plant,
     library: &Library,
+    constraints: &Constraints,
+    controller: &Controller,
     si: usize,
     st: &StudySpec,
 ) -> Result<StudyDef, ProblemError> {
@@ -38,13 +43,40 @@ pub fn build_study(
         ));
     }
     let search = search(src, &base, st, &params[0])?;
+    let mut constraints = constraints.clone();
+    if let Some(c) = &st.constraints {
+        super::constraints::apply(
+            src,
+            &format!("{base}.constraints"),
+            c,
+            plant,
+            &mut constraints,
+        )?;
+    }
+    let objective = match &st.objective {
+        Some(o) => {
+            if *o.get_ref() == Objective::Codesign
+                && !matches!(controller.origin, ControllerOrigin::Lqr(_))
+            {
+                return Err(src.at(
+                    o.span(),
+                    format!("{base}.objective"),
+                    "\"codesign\" re-designs the LQR at every candidate: it needs controller.kind = \"lqr\"",
+                ));
+            }
+            *o.get_ref()
+        }
+        None => Objective::Fixed,
+    };
     Ok(StudyDef {
         dof,
         dof_name: st.dof.get_ref().clone(),
         adaptation,
         params,
         search,
-        codesign: st.codesign.unwrap_or(false),
+        codesign: st.codesign.unwrap_or(false) || objective == Objective::Codesign,
+        objective,
+        constraints,
     })
 }
 

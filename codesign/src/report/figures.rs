@@ -8,7 +8,7 @@
 //!
 //! `<tag>` is [`super::study_tag`]. A figure is produced only when its data exists.
 
-use super::svg::{Marker, Plot, Series, Style, VLine, palette, ramp};
+use super::svg::{Band, Marker, Plot, Series, Style, VLine, palette, ramp};
 use super::{SIG_DIGITS, fmt_sig, study_tag};
 use crate::portrait::AveragedPortrait;
 use crate::study::{StudyOutput, StudyResult};
@@ -127,6 +127,96 @@ pub fn portrait_fit(study: &StudyResult, output: &StudyOutput) -> Option<String>
     Some(plot.render())
 }
 
+/// The other horizon's J beside the configured one (over the simulated window and over the
+/// infinite horizon), where they differ, through the sweep and the search's points (one
+/// parameter: the search's points show the curve between grid values, e.g. near a boundary).
+/// `(x, J, J_window, J_infinite)` of one evaluated candidate.
+type HorizonPoint = (f64, Option<f64>, Option<f64>, Option<f64>);
+
+fn horizons(study: &StudyResult, j: &mut Plot, style: Style) {
+    let multi = style == Style::Markers;
+    // (x, J, J_window, J_infinite) of every evaluated candidate, sorted by x
+    let mut pts: Vec<HorizonPoint> = study
+        .sweep
+        .iter()
+        .map(|r| (r.value, r.j, r.j_window, r.j_infinite))
+        .collect();
+    if !multi {
+        pts.extend(
+            study
+                .search_points
+                .iter()
+                .map(|p| (p.values[0], p.j, p.j_window, p.j_infinite)),
+        );
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        pts.dedup_by(|a, b| a.0 == b.0);
+    }
+    type Pick = fn(&HorizonPoint) -> Option<f64>;
+    let curves: [(&str, Pick); 2] = [
+        ("J over the simulated window", |p| p.2),
+        ("J over the infinite horizon", |p| p.3),
+    ];
+    for (k, (label, pick)) in curves.into_iter().enumerate() {
+        let differs = pts.iter().any(|p| match (pick(p), p.1) {
+            (Some(a), Some(b)) => (a - b).abs() > 1e-9 * b.abs().max(1.0),
+            (a, b) => a.is_some() != b.is_some(),
+        });
+        if pts.iter().any(|p| pick(p).is_some()) && differs {
+            j.series.push(Series::new(
+                label,
+                pts.iter()
+                    .map(|p| (p.0, pick(p).unwrap_or(f64::NAN)))
+                    .collect(),
+                palette(3 + k),
+                if multi { Style::Markers } else { Style::Dashed },
+            ));
+        }
+    }
+}
+
+/// Shades the parameter ranges the decay-rate constraint excludes (one-parameter studies):
+/// the decay boundaries split the axis, and the baseline's segment is admissible.
+fn decay_bands(study: &StudyResult, j: &mut Plot) {
+    let xs: Vec<f64> = study.sweep.iter().map(|r| r.value).collect();
+    let (Some(lo), Some(hi)) = (
+        xs.iter().copied().reduce(f64::min),
+        xs.iter().copied().reduce(f64::max),
+    ) else {
+        return;
+    };
+    let b0 = study.baseline.value.first().copied().unwrap_or(0.0);
+    let mut edges = vec![lo.min(b0)];
+    edges.extend(
+        study
+            .decay_boundaries
+            .iter()
+            .copied()
+            .filter(|b| *b > lo && *b < hi),
+    );
+    edges.push(hi.max(b0));
+    let home = edges
+        .windows(2)
+        .position(|w| b0 >= w[0] && b0 <= w[1])
+        .unwrap_or(0);
+    for (i, w) in edges.windows(2).enumerate() {
+        if (i as isize - home as isize) % 2 != 0 {
+            j.bands.push(Band {
+                x0: w[0],
+                x1: w[1],
+                label: if study.constraints.min_decay_rate > 0.0 {
+                    format!(
+                        "decay rate < {} 1/s",
+                        fmt_sig(study.constraints.min_decay_rate, 3)
+                    )
+                } else {
+                    "unstable".into()
+                },
+                color: "#CC79A7".into(),
+            });
+        }
+    }
+}
+
 /// Fig. 3: J and RMS u against the (first) parameter (`None` without sweep rows).
 pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
     if study.sweep.is_empty() {
@@ -178,6 +268,8 @@ pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
         p
     };
     let mut j = panel("J against the parameter", "J", &|r| r.j);
+    horizons(study, &mut j, style);
+    decay_bands(study, &mut j);
     if study.sweep.iter().any(|r| r.j_codesign.is_some()) {
         j.series.push(Series::new(
             "J (LQR re-designed)",

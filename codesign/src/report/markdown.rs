@@ -51,6 +51,26 @@ fn eigen_pair(e: &[Complex64; 2]) -> String {
     }
 }
 
+/// A margin: the number, `inf`, or `N/A`.
+fn margin(m: crate::control::MarginValue) -> String {
+    match m.value() {
+        Some(v) if v.is_infinite() => "inf".into(),
+        Some(v) => num(v),
+        None => "N/A".into(),
+    }
+}
+
+/// Decay rate, gain, phase and delay margins in words.
+fn margins_text(m: &crate::control::Margins) -> String {
+    format!(
+        "decay rate {} 1/s, gain margin {} dB, phase margin {} deg, delay margin {} s",
+        num(m.decay_rate),
+        margin(m.gain_margin_db),
+        margin(m.phase_margin_deg),
+        margin(m.delay_margin_s)
+    )
+}
+
 fn interval(r: Option<[f64; 2]>) -> String {
     r.map_or_else(
         || "none".into(),
@@ -391,7 +411,10 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
             "class",
             "feasible",
             "class preserved",
-            "spectral abscissa",
+            "decay rate",
+            "GM (dB)",
+            "PM (deg)",
+            "admissible",
         ]
         .map(String::from),
     );
@@ -413,7 +436,13 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
                 class(r.class),
                 yes(r.feasible).to_string(),
                 yes(r.class_preserved).to_string(),
-                num(r.spectral_abscissa),
+                num(r.margins.decay_rate),
+                margin(r.margins.gain_margin_db),
+                margin(r.margins.phase_margin_deg),
+                match &r.violation {
+                    None => "yes".to_string(),
+                    Some(v) => format!("no: {v}"),
+                },
             ]);
             v.extend(
                 (0..names.len()).map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
@@ -463,10 +492,38 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
             .join(", ")
     };
     let _ = writeln!(out, "- Stability boundaries: {bounds}");
+    let c = &s.constraints;
     let _ = writeln!(
         out,
-        "- Admissible interval: {}",
-        interval(s.admissible_interval)
+        "- Constraints: decay rate >= {} 1/s, gain margin >= {} dB, phase margin >= {} deg{}{}{}",
+        num(c.min_decay_rate),
+        num(c.min_gain_margin_db),
+        num(c.min_phase_margin_deg),
+        if c.settle_within_horizon {
+            ", settle within the horizon"
+        } else {
+            ""
+        },
+        c.max_rms_u
+            .map(|v| format!(", RMS u <= {}", num(v)))
+            .unwrap_or_default(),
+        c.max_peak
+            .iter()
+            .map(|(k, v)| format!(", peak |{k}| <= {}", num(*v)))
+            .collect::<String>()
+    );
+    let _ = writeln!(
+        out,
+        "- Baseline margins: {}",
+        margins_text(&s.baseline.margins)
+    );
+    let limits = |l: &Option<String>| l.clone().unwrap_or_else(|| "-".into());
+    let _ = writeln!(
+        out,
+        "- Admissible interval: {} (ends: {} / {})",
+        interval(s.admissible_interval),
+        limits(&s.admissible_interval_limits[0]),
+        limits(&s.admissible_interval_limits[1])
     );
     match &s.optimum {
         Some(opt) => {
@@ -485,8 +542,26 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
                 let _ = write!(out, ", J with the LQR re-designed = {}", num(jc));
             }
             out.push('\n');
+            let _ = writeln!(out, "  - margins: {}", margins_text(&opt.margins));
+            let _ = writeln!(
+                out,
+                "  - active constraint: {}",
+                opt.active_constraint
+                    .as_deref()
+                    .unwrap_or("none (an interior optimum)")
+            );
         }
         None => out.push_str("- Optimum: none (no admissible candidate)\n"),
+    }
+    if let Some(f) = &s.fixed_gain_optimum {
+        let _ = writeln!(
+            out,
+            "- Optimum with the controller held fixed (beside the co-design one): {}, J = {} (reduction {} %), active constraint {}",
+            super::figures::param_label(&s.parameter, &f.values),
+            num(f.j),
+            num(f.reduction_pct),
+            f.active_constraint.as_deref().unwrap_or("none")
+        );
     }
     let _ = writeln!(out, "- Acceptable range: {}", interval(s.acceptable_range));
     let _ = writeln!(out, "- Verified: {}", yes(s.verified));
@@ -549,7 +624,7 @@ mod tests {
         assert!(md.contains("| **spiral** |"));
         assert!(md.contains("Decided class: **spiral**"));
         // Table 5 with N/A for the failed row
-        assert!(md.contains("| k | J | J std | RMS u | class | feasible | class preserved | spectral abscissa | J impulse | J step |"));
+        assert!(md.contains("| k | J | J std | RMS u | class | feasible | class preserved | decay rate | GM (dB) | PM (deg) | admissible | J impulse | J step |"), "{md}");
         assert!(md.contains("| 1.000 | 1.200 | 0.1200 |"));
         let failed = md
             .lines()
@@ -563,7 +638,14 @@ mod tests {
         // reason with a pipe is escaped
         assert!(md.contains("stiffness \\| for a spiral"));
         assert!(md.contains("- Stability boundaries: k = 1.400"));
-        assert!(md.contains("- Admissible interval: [0, 1.400]"));
+        assert!(md.contains("- Admissible interval: [0, 1.400] (ends: bounds / min_decay_rate)"));
+        assert!(md.contains("- Constraints: decay rate >= 0.1250 1/s, gain margin >= 6.000 dB, phase margin >= 30.00 deg"));
+        assert!(md.contains("  - margins: decay rate 0.4000 1/s, gain margin 8.000 dB, phase margin 55.00 deg, delay margin inf s"));
+        assert!(md.contains("  - active constraint: min_decay_rate"));
+        assert!(
+            failed.contains("| no: trial failed: diverged |"),
+            "{failed}"
+        );
         assert!(md.contains(
             "- Optimum: k = 1.000, J = 1.200 (reduction 40.00 %), RMS u = 1.095 (reduction 22.54 %)"
         ));

@@ -267,6 +267,11 @@ pub(crate) mod tests {
             spectral_abscissa: p.spectral_abscissa,
             per_disturbance: p.per_disturbance.clone(),
             j_codesign: p.j_codesign,
+            margins: p.margins.clone(),
+            admissible: p.feasible,
+            violation: (!p.feasible).then(|| "trial failed: diverged".to_string()),
+            j_window: p.j_window,
+            j_infinite: p.j_infinite,
         }
     }
 
@@ -303,9 +308,23 @@ pub(crate) mod tests {
                 rms_u: baseline.rms_u,
                 classes: vec![Some(Family::Spiral), Some(Family::Spiral)],
                 portraits: vec![],
+                margins: sample_margins(0.5),
+                j_window: baseline.j_mean,
+                j_infinite: None,
             },
             sweep: sweep.iter().map(row).collect(),
             stability_boundaries: vec![1.4],
+            decay_boundaries: vec![1.2],
+            constraints: crate::study::sweep::Resolved {
+                min_decay_rate: 0.125,
+                min_gain_margin_db: 6.0,
+                min_phase_margin_deg: 30.0,
+                settle_within_horizon: false,
+                max_rms_u: None,
+                max_peak: BTreeMap::new(),
+            },
+            objective: crate::problem::Objective::Fixed,
+            admissible_interval_limits: [Some("bounds".into()), Some("min_decay_rate".into())],
             admissible_interval: Some([0.0, 1.4]),
             optimum: Some(Optimum {
                 value: 1.0,
@@ -317,7 +336,10 @@ pub(crate) mod tests {
                 class: Some(Family::Spiral),
                 method: "grid".into(),
                 j_codesign: None,
+                margins: sample_margins(0.4),
+                active_constraint: Some("min_decay_rate".into()),
             }),
+            fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),
             per_disturbance_optimum: vec![
                 DisturbanceOptimum {
@@ -334,6 +356,7 @@ pub(crate) mod tests {
             verified: true,
             verification: None,
             evaluations: 4,
+            search_points: vec![],
         };
         let result = RunResult {
             problem: "toy".into(),

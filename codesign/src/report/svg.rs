@@ -134,6 +134,19 @@ pub struct VLine {
     pub color: String,
 }
 
+/// A shaded vertical band `x0 <= x <= x1` (e.g. a region the constraints exclude).
+#[derive(Debug, Clone)]
+pub struct Band {
+    /// Left edge.
+    pub x0: f64,
+    /// Right edge.
+    pub x1: f64,
+    /// Legend label.
+    pub label: String,
+    /// Fill colour (drawn at 18 % opacity).
+    pub color: String,
+}
+
 /// One plot panel.
 #[derive(Debug, Clone)]
 pub struct Plot {
@@ -149,6 +162,8 @@ pub struct Plot {
     pub markers: Vec<Marker>,
     /// Vertical lines.
     pub vlines: Vec<VLine>,
+    /// Shaded bands (behind the data; they do not widen the ranges).
+    pub bands: Vec<Band>,
     /// Panel width (px).
     pub width: f64,
     /// Panel height (px).
@@ -171,6 +186,7 @@ impl Plot {
             series: Vec::new(),
             markers: Vec::new(),
             vlines: Vec::new(),
+            bands: Vec::new(),
             width: 640.0,
             height: 420.0,
             pad: 0.05,
@@ -307,8 +323,34 @@ impl Plot {
         );
     }
 
-    /// Vertical lines, series and markers (inside the clip path).
+    /// Bands, vertical lines, series and markers (inside the clip path).
     fn data(&self, out: &mut String, f: &Frame) {
+        for b in self
+            .bands
+            .iter()
+            .filter(|b| b.x0.is_finite() && b.x1.is_finite())
+        {
+            let (xa, xb) = (f.sx(b.x0.min(b.x1)), f.sx(b.x0.max(b.x1)));
+            let _ = writeln!(
+                out,
+                r#"<rect x="{}" y="{}" width="{}" height="{}" fill="{}" fill-opacity="0.18" stroke="none"/>"#,
+                c(xa),
+                c(f.mt),
+                c((xb - xa).max(0.0)),
+                c(f.ph),
+                escape(&b.color)
+            );
+            if !b.label.is_empty() {
+                let _ = writeln!(
+                    out,
+                    r#"<text x="{}" y="{}" font-size="10" fill="{}">{}</text>"#,
+                    c(xa + 4.0),
+                    c(f.mt + f.ph - 8.0),
+                    escape(&b.color),
+                    escape(&b.label)
+                );
+            }
+        }
         for v in self.vlines.iter().filter(|v| v.x.is_finite()) {
             let x = f.sx(v.x);
             let _ = writeln!(

@@ -18,8 +18,9 @@ pub struct Analysis {
     pub spectral_abscissa: f64,
     /// Margins.
     pub margins: Margins,
-    /// The tail model (`None`: unstable, or a steady state with a nonzero cost rate).
-    pub tail: Option<Tail>,
+    /// The tail model, or why there is none (unstable, a steady state with a nonzero cost
+    /// rate).
+    pub tail: Result<Tail, String>,
 }
 
 impl Analysis {
@@ -34,7 +35,7 @@ impl Analysis {
                 delay_margin_s: crate::control::MarginValue(solvers::margins::Margin::Undefined),
                 channels: Vec::new(),
             },
-            tail: None,
+            tail: Err("infinite horizon: the loop cannot be formed".into()),
         }
     }
 }
@@ -72,7 +73,9 @@ pub fn analyse(
     let tail = if sa < 0.0 {
         tail(prob, a, b, c0, c, phi.as_ref(), linear)
     } else {
-        None
+        Err(format!(
+            "infinite horizon: the linearised closed loop is unstable (spectral abscissa {sa:.4e}): J grows without bound"
+        ))
     };
     Analysis {
         spectral_abscissa: sa,
@@ -91,7 +94,7 @@ fn tail(
     c: &Controller,
     sampled: Option<&(DMatrix<f64>, f64)>,
     linear: bool,
-) -> Option<Tail> {
+) -> Result<Tail, String> {
     let cost = &prob.cost;
     let k = &c.k;
     let n = a.nrows();
@@ -100,32 +103,40 @@ fn tail(
     let xr = DVector::from_column_slice(&c.x_ref);
     let ur = DVector::from_column_slice(&c.u_ref);
     let d = DVector::from_column_slice(c0) + b * (&ur + k * &xr);
-    let x_ss = acl.clone().lu().solve(&(-d))?;
+    let x_ss = acl
+        .clone()
+        .lu()
+        .solve(&(-d))
+        .ok_or("infinite horizon: the closed loop has no steady state")?;
     let e_ss = &x_ss - DVector::from_column_slice(&cost.reference);
     let u_ss = &ur - k * (&x_ss - &xr);
     let rate = (e_ss.transpose() * &cost.gamma_x * &e_ss)[(0, 0)]
         + (u_ss.transpose() * &cost.gamma_u * &u_ss)[(0, 0)];
     let scale = cost.gamma_x.amax().max(cost.gamma_u.amax()).max(1.0);
     if rate.is_nan() || rate.abs() > 1e-12 * scale {
-        return None;
+        return Err(format!(
+            "infinite horizon: the loop settles at a cost rate of {rate:.4e} per second (an offset \
+             from the reference or a nonzero input), so J grows without bound: use horizon = \"simulation\""
+        ));
     }
     let p = match sampled {
         None => {
             let q = &cost.gamma_x + k.transpose() * &cost.gamma_u * k;
-            lyapunov(&acl, &q).ok()?
+            lyapunov(&acl, &q).map_err(|e| format!("infinite horizon: {e}"))?
         }
         Some((phi, h)) => {
-            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *h).ok()?;
+            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *h)
+                .map_err(|e| format!("infinite horizon: {e}"))?;
             let m = b.ncols();
             let mut t = DMatrix::zeros(n + m, n);
             t.view_mut((0, 0), (n, n)).fill_with_identity();
             t.view_mut((n, 0), (m, n)).copy_from(&(-k));
             let w = t.transpose() * wd * &t;
-            stein(phi, &w).ok()?
+            stein(phi, &w).map_err(|e| format!("infinite horizon: {e}"))?
         }
     };
     let p = (&p + p.transpose()) * 0.5;
-    Some(Tail {
+    Ok(Tail {
         p,
         x_ss: x_ss.iter().copied().collect(),
         kind: if linear {

@@ -12,6 +12,10 @@ use crate::components::Suggestion;
 pub struct Found {
     /// Stability boundaries.
     pub boundaries: Vec<f64>,
+    /// Where the decay rate crosses its minimum.
+    pub decay_boundaries: Vec<f64>,
+    /// What ends the admissible interval on each side.
+    pub interval_limits: [Option<String>; 2],
     /// The best admissible point (sweep or search).
     pub optimum: Option<EvalPoint>,
     /// How it was found.
@@ -22,10 +26,14 @@ pub struct Found {
     pub acceptable_range: Option<[f64; 2]>,
     /// Candidates evaluated (sweep and search).
     pub evaluations: usize,
+    /// The candidates evaluated after the sweep.
+    pub search_points: Vec<super::result::SearchPoint>,
     /// Step 3's ranking for the baseline class.
     pub suggestions: Vec<Suggestion>,
     /// The verification stage.
     pub verification: Option<Verification>,
+    /// With `objective = "codesign"`: the fixed-gain study's optimum.
+    pub fixed_gain_optimum: Option<Optimum>,
 }
 
 /// A sweep row (Table 5 style).
@@ -42,6 +50,11 @@ pub fn row(p: &EvalPoint, adm: &Admissibility) -> SweepRow {
         spectral_abscissa: p.spectral_abscissa,
         per_disturbance: p.per_disturbance.clone(),
         j_codesign: p.j_codesign,
+        margins: p.margins.clone(),
+        admissible: adm.ok(p),
+        violation: adm.violation(p),
+        j_window: p.j_window,
+        j_infinite: p.j_infinite,
     }
 }
 
@@ -53,8 +66,19 @@ fn pct(base: f64, v: f64) -> f64 {
     }
 }
 
-fn optimum(sweep: &Sweep, o: &EvalPoint, method: &str) -> Option<Optimum> {
+/// The optimum as reported, with the constraint active at it.
+pub fn optimum(sweep: &Sweep, o: &EvalPoint, found: &Found, tol: f64) -> Option<Optimum> {
     let b = &sweep.baseline;
+    let x = o.values[0];
+    let active = found.admissible_interval.and_then(|[lo, hi]| {
+        if (x - hi).abs() <= 2.0 * tol {
+            found.interval_limits[1].clone()
+        } else if (x - lo).abs() <= 2.0 * tol && x != b.values[0] {
+            found.interval_limits[0].clone()
+        } else {
+            None
+        }
+    });
     Some(Optimum {
         value: o.values[0],
         values: o.values.clone(),
@@ -63,8 +87,10 @@ fn optimum(sweep: &Sweep, o: &EvalPoint, method: &str) -> Option<Optimum> {
         rms_u: o.rms_u?,
         rms_u_reduction_pct: pct(b.rms_u?, o.rms_u?),
         class: o.class,
-        method: method.to_string(),
+        method: found.method.clone(),
         j_codesign: o.j_codesign,
+        margins: o.margins.clone(),
+        active_constraint: active,
     })
 }
 
@@ -124,6 +150,9 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
         rms_u: b.rms_u,
         classes: sweep.admissibility.classes.clone(),
         portraits: b.portrait_summaries.clone(),
+        margins: b.margins.clone(),
+        j_window: b.j_window,
+        j_infinite: b.j_infinite,
     }
 }
 
@@ -144,15 +173,21 @@ pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResul
         baseline: baseline(r, sweep),
         sweep: sweep.points.iter().map(|p| row(p, adm)).collect(),
         stability_boundaries: found.boundaries.clone(),
+        decay_boundaries: found.decay_boundaries.clone(),
+        constraints: adm.constraints.clone(),
+        objective: study.objective,
         admissible_interval: found.admissible_interval,
+        admissible_interval_limits: found.interval_limits.clone(),
         optimum: found
             .optimum
             .as_ref()
-            .and_then(|o| optimum(sweep, o, &found.method)),
+            .and_then(|o| optimum(sweep, o, found, study.search.tol)),
+        fixed_gain_optimum: found.fixed_gain_optimum.clone(),
         acceptable_range: found.acceptable_range,
         per_disturbance_optimum: per_disturbance_optimum(sweep),
         verified: found.verification.as_ref().is_some_and(|v| v.verified),
         verification: found.verification.clone(),
         evaluations: found.evaluations,
+        search_points: found.search_points.clone(),
     }
 }

@@ -16,8 +16,9 @@ use crate::control::Controller;
 use crate::cost::TrialCost;
 use crate::fit::{Classification, Family, FitSettings};
 use crate::portrait::{AveragedPortrait, PortraitSummary};
-use crate::problem::{Problem, StudyDef};
+use crate::problem::{Objective, Problem, StudyDef};
 use crate::sim::SimError;
+use std::borrow::Cow;
 
 /// Why a candidate cannot be evaluated (its trials are then failures with this reason).
 #[derive(Debug, Clone, thiserror::Error)]
@@ -139,6 +140,8 @@ pub struct StudyRunner<'a> {
     pub cache: &'a SimCache,
     /// The last stage to run.
     pub until: Stage,
+    /// What the search minimises (the study's, unless overridden for the side-by-side run).
+    pub objective: Objective,
 }
 
 impl<'a> StudyRunner<'a> {
@@ -151,6 +154,24 @@ impl<'a> StudyRunner<'a> {
             fit: problem.fit.clone(),
             cache,
             until: Stage::Report,
+            objective: problem.studies[index].objective,
+        }
+    }
+
+    /// The controller the loop runs at candidate `p`: the problem's, or (co-design objective)
+    /// the LQR re-designed on the adapted plant (`None` where that design fails).
+    pub fn controller_for(&self, p: &[f64]) -> Option<Cow<'a, Controller>> {
+        match self.objective {
+            Objective::Fixed => Some(Cow::Borrowed(&self.problem.controller)),
+            Objective::Codesign => self.adapted().redesigned(p).map(Cow::Owned),
+        }
+    }
+
+    /// Spectral abscissa of the loop at `p` under [`StudyRunner::controller_for`].
+    pub fn abscissa_at(&self, p: &[f64]) -> f64 {
+        match self.controller_for(p) {
+            Some(c) => self.spectral_abscissa(p, &c),
+            None => f64::INFINITY,
         }
     }
 
@@ -175,6 +196,12 @@ impl<'a> StudyRunner<'a> {
     /// Evaluates several candidates, parallel over (candidate, disturbance, trial); the result
     /// does not depend on the thread count. A candidate given twice is summarised once.
     pub fn evaluate_many(&self, candidates: &[Vec<f64>], keep_portraits: bool) -> Vec<EvalPoint> {
+        if self.objective == Objective::Codesign {
+            return candidates
+                .par_iter()
+                .map(|p| self.evaluate_redesigned(p, keep_portraits))
+                .collect();
+        }
         let set = TrialSet::in_sample(&self.adapted());
         let sims = self
             .simulator()
@@ -221,6 +248,38 @@ impl<'a> StudyRunner<'a> {
             .collect()
     }
 
+    /// Evaluates one candidate with the LQR re-designed on its adapted plant (co-design
+    /// objective); a failed design makes every trial a failure with that reason.
+    fn evaluate_redesigned(&self, p: &[f64], keep_portraits: bool) -> EvalPoint {
+        let set = TrialSet::in_sample(&self.adapted());
+        let fixed = &self.problem.controller;
+        let c = self.controller_for(p);
+        let sims = match &c {
+            Some(c) => self.simulator().simulate_many(&[p.to_vec()], c).pop(),
+            None => None,
+        };
+        let of = match (&c, &sims) {
+            (Some(c), Some(Ok(v))) => TrialsOf {
+                controller: c,
+                jobs: &set.jobs,
+                trials: v.iter().map(Some).collect(),
+                setup_error: None,
+            },
+            (c, sims) => TrialsOf {
+                controller: c.as_deref().unwrap_or(fixed),
+                jobs: &set.jobs,
+                trials: vec![None; set.jobs.len()],
+                setup_error: Some(match sims {
+                    Some(Err(e)) => e.to_string(),
+                    _ => "the LQR re-design on the adapted plant failed".into(),
+                }),
+            },
+        };
+        let mut pt = self.summarise(p, &of, keep_portraits);
+        pt.j_codesign = pt.j_mean;
+        pt
+    }
+
     /// Evaluates one candidate.
     pub fn evaluate(&self, p: &[f64], keep_portraits: bool) -> EvalPoint {
         self.evaluate_many(&[p.to_vec()], keep_portraits)
@@ -241,7 +300,11 @@ impl<'a> StudyRunner<'a> {
             if !tr.status.is_ok() {
                 return None;
             }
-            js.push(self.cost_of(tr, tail.as_ref()).ok()?.j);
+            js.push(
+                self.cost_of(tr, tail.as_ref().map_err(String::as_str))
+                    .ok()?
+                    .j,
+            );
         }
         Some(js.iter().sum::<f64>() / js.len().max(1) as f64)
     }

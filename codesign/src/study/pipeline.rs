@@ -7,8 +7,8 @@
 //! ([`assemble`]).
 
 use super::Stage;
-use super::assemble::{Found, assemble};
-use super::boundaries::stability_boundaries;
+use super::assemble::{Found, assemble, optimum as optimum_of};
+use super::boundaries::boundaries;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::result::StudyResult;
 use super::search::{
@@ -17,6 +17,7 @@ use super::search::{
 use super::sweep::Sweep;
 use super::verify::verify;
 use crate::components::Suggestion;
+use crate::problem::Objective;
 
 /// What a study run returns: the result document and the evaluated sweep points (with their
 /// averaged portraits, for figures), the baseline first.
@@ -72,9 +73,11 @@ fn optimise(r: &StudyRunner<'_>, ctx: &SearchCtx<'_, '_>, found: &mut Found) {
         improved,
         method,
         admissible_interval,
+        interval_limits,
     } = search.search(ctx, start);
     found.method = method;
     found.admissible_interval = admissible_interval;
+    found.interval_limits = interval_limits;
     if let Some(p) = improved {
         found.optimum = Some(p);
     }
@@ -85,24 +88,50 @@ fn optimise(r: &StudyRunner<'_>, ctx: &SearchCtx<'_, '_>, found: &mut Found) {
     }
 }
 
-/// Runs one study end to end.
-pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
+/// The stages up to the search: sweep, boundaries, suggestion, search and acceptable range.
+fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
     let sweep = Sweep::run(r);
-    let boundaries = stability_boundaries(r);
+    let (stability, decay) = boundaries(r, sweep.admissibility.constraints.min_decay_rate);
     let mut found = Found {
-        boundaries: boundaries.clone(),
+        boundaries: stability,
+        decay_boundaries: decay.clone(),
         optimum: sweep.best().cloned(),
         method: "grid".into(),
         suggestions: suggest(r, &sweep),
         ..Default::default()
     };
-    let ctx = SearchCtx::new(r, &sweep, &boundaries);
+    let ctx = SearchCtx::new(r, &sweep, &decay);
     optimise(r, &ctx, &mut found);
     found.evaluations = ctx.evaluations();
+    found.search_points = ctx.points();
+    drop(ctx);
+    (sweep, found)
+}
+
+/// Runs one study end to end.
+pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
+    let (sweep, mut found) = search_stages(r);
     if r.until >= Stage::Verify
         && let Some(o) = &found.optimum
     {
         found.verification = Some(verify(r, &sweep, o));
+    }
+    if r.objective == Objective::Codesign && r.until >= Stage::Optimise {
+        // the fixed-gain study beside it
+        let fixed = StudyRunner {
+            problem: r.problem,
+            study: r.study,
+            index: r.index,
+            fit: r.fit.clone(),
+            cache: r.cache,
+            until: r.until,
+            objective: Objective::Fixed,
+        };
+        let (fs, ff) = search_stages(&fixed);
+        found.fixed_gain_optimum = ff
+            .optimum
+            .as_ref()
+            .and_then(|o| optimum_of(&fs, o, &ff, r.study.search.tol));
     }
     let result = assemble(r, &sweep, &found);
     StudyOutput {

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::DisturbanceStats;
+use crate::control::Margins;
 use crate::fit::Family;
 
 /// The controller as reported.
@@ -42,6 +43,14 @@ pub struct Baseline {
     pub classes: Vec<Option<Family>>,
     /// What each disturbance's averaged portrait is made of (from the portrait stage on).
     pub portraits: Vec<crate::portrait::PortraitSummary>,
+    /// Stability and robustness margins of the baseline's closed loop.
+    pub margins: Margins,
+    /// Mean J over the simulated window and over the infinite horizon (where the tail exists).
+    #[serde(rename = "J_window")]
+    pub j_window: Option<f64>,
+    /// Mean J over the infinite horizon.
+    #[serde(rename = "J_infinite")]
+    pub j_infinite: Option<f64>,
 }
 
 /// One row of the sweep (Table 5 style).
@@ -72,6 +81,40 @@ pub struct SweepRow {
     /// Co-design: J with the LQR re-designed at this value.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_codesign: Option<f64>,
+    /// Stability and robustness margins.
+    pub margins: Margins,
+    /// Admissible (feasible, constraints met, class kept).
+    pub admissible: bool,
+    /// Why not, if not: the constraint's key, `class changed`, or the trial failure.
+    pub violation: Option<String>,
+    /// Mean J over the simulated window.
+    #[serde(rename = "J_window")]
+    pub j_window: Option<f64>,
+    /// Mean J over the infinite horizon (window plus tail).
+    #[serde(rename = "J_infinite")]
+    pub j_infinite: Option<f64>,
+}
+
+/// A candidate the search (or the acceptable-range bracketing) evaluated beyond the grid.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SearchPoint {
+    /// Parameter values.
+    pub values: Vec<f64>,
+    /// Mean J (`null`: a trial failed).
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// Mean J over the simulated window.
+    #[serde(rename = "J_window")]
+    pub j_window: Option<f64>,
+    /// Mean J over the infinite horizon.
+    #[serde(rename = "J_infinite")]
+    pub j_infinite: Option<f64>,
+    /// Admissible.
+    pub admissible: bool,
+    /// Why not.
+    pub violation: Option<String>,
+    /// Margins.
+    pub margins: Margins,
 }
 
 /// The optimum.
@@ -97,6 +140,11 @@ pub struct Optimum {
     /// Co-design J at the optimum.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_codesign: Option<f64>,
+    /// Stability and robustness margins at the optimum.
+    pub margins: Margins,
+    /// The constraint that stops the search at the optimum (`null`: an interior optimum, or a
+    /// grid-only study): a constraint's key, `class changed`, a trial failure, or `bounds`.
+    pub active_constraint: Option<String>,
 }
 
 /// The best grid value per disturbance (Table 5's rows).
@@ -128,10 +176,22 @@ pub struct StudyResult {
     pub sweep: Vec<SweepRow>,
     /// Parameter values where the linearised closed loop loses (or regains) stability.
     pub stability_boundaries: Vec<f64>,
-    /// Where class or feasibility is lost next to the optimum (bracketed), `[lo, hi]`.
+    /// Parameter values where the decay rate crosses `constraints.min_decay_rate`.
+    pub decay_boundaries: Vec<f64>,
+    /// The constraints, resolved against the baseline.
+    pub constraints: super::sweep::Resolved,
+    /// What the search minimises: `fixed` or `codesign`.
+    pub objective: crate::problem::Objective,
+    /// Where class, feasibility or a constraint is lost next to the optimum (bracketed),
+    /// `[lo, hi]`.
     pub admissible_interval: Option<[f64; 2]>,
-    /// The optimum.
+    /// What ends the admissible interval on each side.
+    pub admissible_interval_limits: [Option<String>; 2],
+    /// The optimum (of the study's objective).
     pub optimum: Option<Optimum>,
+    /// With `objective = "codesign"`: the optimum with the controller held fixed, side by side.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fixed_gain_optimum: Option<Optimum>,
     /// `{p : J(p) < J(0), feasible, class preserved}` around the optimum, `[lo, hi]`.
     pub acceptable_range: Option<[f64; 2]>,
     /// Best grid value per disturbance.
@@ -142,6 +202,8 @@ pub struct StudyResult {
     pub verification: Option<super::verify::Verification>,
     /// Number of candidate evaluations.
     pub evaluations: usize,
+    /// The candidates evaluated after the sweep, in order (search and acceptable range).
+    pub search_points: Vec<SearchPoint>,
 }
 
 /// The whole result document.

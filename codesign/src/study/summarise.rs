@@ -38,7 +38,7 @@ impl StudyRunner<'_> {
     pub fn cost_of(
         &self,
         tr: &Trial,
-        tail: Option<&crate::cost::Tail>,
+        tail: Result<&crate::cost::Tail, &str>,
     ) -> Result<TrialCost, String> {
         let dof = &self.problem.plant.dofs()[self.study.dof];
         let traj = crate::cost::Trajectory {
@@ -56,7 +56,7 @@ impl StudyRunner<'_> {
         (d, t): (usize, usize),
         tr: Option<&Trial>,
         setup: &Option<String>,
-        tail: Option<&crate::cost::Tail>,
+        tail: Result<&crate::cost::Tail, &str>,
     ) -> TrialRecord {
         let Some(tr) = tr else {
             return TrialRecord {
@@ -136,7 +136,14 @@ impl StudyRunner<'_> {
             .jobs
             .iter()
             .zip(&of.trials)
-            .map(|(&job, tr)| self.record(job, *tr, &of.setup_error, an.tail.as_ref()))
+            .map(|(&job, tr)| {
+                self.record(
+                    job,
+                    *tr,
+                    &of.setup_error,
+                    an.tail.as_ref().map_err(String::as_str),
+                )
+            })
             .collect();
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());

@@ -17,7 +17,7 @@ use super::evaluate::{EvalPoint, StudyRunner};
 use super::simulate::TrialSet;
 use super::summarise::TrialsOf;
 use super::sweep::Sweep;
-use crate::sim::{Method, Trial};
+use crate::sim::Method;
 
 /// Relative agreement of the re-simulated J with the search's.
 pub const RESIM_TOL: f64 = 1e-9;
@@ -94,17 +94,21 @@ fn judge(
     r: &StudyRunner<'_>,
     p: &[f64],
     set: &TrialSet,
-    sims: &Result<Vec<Trial>, super::StudyError>,
+    route: Option<(Method, f64)>,
 ) -> EvalPoint {
-    let of = match sims {
+    let Some(c) = r.controller_for(p) else {
+        return r.evaluate(p, false);
+    };
+    let sims = r.simulator().simulate_fresh(p, &c, set, route);
+    let of = match &sims {
         Ok(v) => TrialsOf {
-            controller: &r.problem.controller,
+            controller: &c,
             jobs: &set.jobs,
             trials: v.iter().map(Some).collect(),
             setup_error: None,
         },
         Err(e) => TrialsOf {
-            controller: &r.problem.controller,
+            controller: &c,
             jobs: &set.jobs,
             trials: vec![None; set.jobs.len()],
             setup_error: Some(e.to_string()),
@@ -136,13 +140,11 @@ fn second_route(r: &StudyRunner<'_>) -> (Method, f64, String) {
 /// Verifies `optimum` (a point the search evaluated) against the sweep's baseline.
 pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verification {
     let adm = &sweep.admissibility;
-    let sim = r.simulator();
-    let c = &r.problem.controller;
     let x = &optimum.values;
     let in_set = TrialSet::in_sample(&r.adapted());
     let mut failures = Vec::new();
     // 1. re-simulation without the cache
-    let again = judge(r, x, &in_set, &sim.simulate_fresh(x, c, &in_set, None));
+    let again = judge(r, x, &in_set, None);
     let resim_diff = rel(again.j_mean, optimum.j_mean);
     if !adm.ok(&again) {
         failures.push("the optimum re-simulated is not admissible".to_string());
@@ -170,9 +172,8 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
         )
     };
     let (opt_oos, base_oos) = if noisy {
-        let o = judge(r, x, &oos, &sim.simulate_fresh(x, c, &oos, None));
-        let b0 = &sweep.baseline.values;
-        let b = judge(r, b0, &oos, &sim.simulate_fresh(b0, c, &oos, None));
+        let o = judge(r, x, &oos, None);
+        let b = judge(r, &sweep.baseline.values, &oos, None);
         (o, b.j_mean)
     } else {
         (again.clone(), sweep.baseline.j_mean)
@@ -193,12 +194,7 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
     }
     // 3. second integration route
     let (method, tighten, route) = second_route(r);
-    let by_route = judge(
-        r,
-        x,
-        &in_set,
-        &sim.simulate_fresh(x, c, &in_set, Some((method, tighten))),
-    );
+    let by_route = judge(r, x, &in_set, Some((method, tighten)));
     let route_diff = rel(by_route.j_mean, optimum.j_mean);
     if !route_diff.is_some_and(|d| d <= ROUTE_TOL) {
         failures.push(format!(

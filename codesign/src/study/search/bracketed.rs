@@ -24,7 +24,7 @@ impl Bracketed {
 
     /// The last admissible point between an admissible `good` and an inadmissible `bad`. A
     /// stability boundary between them brackets at no cost: probe just inside it first.
-    fn bracket(&self, ctx: &SearchCtx<'_, '_>, good: f64, bad: f64) -> f64 {
+    fn bracket(&self, ctx: &SearchCtx<'_, '_>, good: f64, bad: f64) -> (f64, Option<String>) {
         let tol = self.tol;
         let is_adm = |x: f64| self.is_adm(ctx, x);
         if let Some(&bnd) = ctx
@@ -33,19 +33,22 @@ impl Bracketed {
             .find(|&&bd| (bd - good) * (bd - bad) < 0.0)
         {
             let inside = bnd + (good - bnd).signum() * 0.5 * tol;
+            let beyond = bnd - (good - bnd).signum() * 0.5 * tol;
             if (inside - good) * (bnd - good) <= 0.0 {
-                return good;
+                return (good, ctx.reason(beyond));
             }
             if is_adm(inside) {
-                return inside;
+                return (inside, ctx.reason(beyond));
             }
-            return bisect_predicate(&is_adm, good, inside, tol, 40).0;
+            let (g, b) = bisect_predicate(&is_adm, good, inside, tol, 40);
+            return (g, ctx.reason(b));
         }
-        bisect_predicate(&is_adm, good, bad, tol, 40).0
+        let (g, b) = bisect_predicate(&is_adm, good, bad, tol, 40);
+        (g, ctx.reason(b))
     }
 
     /// The admissible interval around `x_b`, walking over the sweep's points first.
-    fn interval(&self, ctx: &SearchCtx<'_, '_>, x_b: f64) -> [f64; 2] {
+    fn interval(&self, ctx: &SearchCtx<'_, '_>, x_b: f64) -> ([f64; 2], [Option<String>; 2]) {
         let (lo, hi) = ctx.runner.study.params[0].bounds;
         let mut pts: Vec<(f64, bool)> = ctx
             .sweep
@@ -56,7 +59,7 @@ impl Bracketed {
         pts.dedup_by(|a, c| a.0 == c.0);
         let ib = pts.iter().position(|p| p.0 == x_b).unwrap_or(0);
         let mut i = ib;
-        let a_lo = loop {
+        let (a_lo, why_lo) = loop {
             if i == 0 {
                 break self.end(ctx, pts[0].0, lo);
             }
@@ -68,7 +71,7 @@ impl Bracketed {
         };
         let mut i = ib;
         let last = pts.len() - 1;
-        let a_hi = loop {
+        let (a_hi, why_hi) = loop {
             if i == last {
                 break self.end(ctx, pts[last].0, hi);
             }
@@ -78,15 +81,15 @@ impl Bracketed {
                 break self.bracket(ctx, pts[i].0, pts[i + 1].0);
             }
         };
-        [a_lo, a_hi]
+        ([a_lo, a_hi], [why_lo, why_hi])
     }
 
     /// Past the outermost admissible sweep point `x` towards the bound `bound`.
-    fn end(&self, ctx: &SearchCtx<'_, '_>, x: f64, bound: f64) -> f64 {
+    fn end(&self, ctx: &SearchCtx<'_, '_>, x: f64, bound: f64) -> (f64, Option<String>) {
         if x == bound {
-            x
+            (x, Some("bounds".into()))
         } else if self.is_adm(ctx, bound) {
-            bound
+            (bound, Some("bounds".into()))
         } else {
             self.bracket(ctx, x, bound)
         }
@@ -116,7 +119,7 @@ impl Bracketed {
 
 impl MagnitudeSearch for Bracketed {
     fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome {
-        let interval = self.interval(ctx, start.values[0]);
+        let (interval, limits) = self.interval(ctx, start.values[0]);
         let [a_lo, a_hi] = interval;
         let evaluated = std::cell::RefCell::new(Vec::<EvalPoint>::new());
         let fj = |x: f64| -> f64 {
@@ -145,6 +148,7 @@ impl MagnitudeSearch for Bracketed {
             improved: ctx.best_of(&evaluated, start).cloned(),
             method,
             admissible_interval: Some(interval),
+            interval_limits: limits,
         }
     }
 }

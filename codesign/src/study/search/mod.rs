@@ -16,8 +16,8 @@ use std::cell::RefCell;
 pub use bracketed::Bracketed;
 pub use trust_region::TrustRegion;
 
-use super::STABILITY_TOL;
 use super::evaluate::{EvalPoint, StudyRunner};
+use super::result::SearchPoint;
 use super::sweep::Sweep;
 
 /// What a search works with.
@@ -30,6 +30,10 @@ pub struct SearchCtx<'r, 'a> {
     pub boundaries: &'r [f64],
     /// Every candidate evaluated, as (first value, J, admissible), sweep points first.
     log: RefCell<Vec<(f64, Option<f64>, bool)>>,
+    /// Why each inadmissible candidate was refused, by first value.
+    reasons: RefCell<Vec<(f64, String)>>,
+    /// The candidates evaluated here, as reported.
+    points: RefCell<Vec<SearchPoint>>,
 }
 
 impl<'r, 'a> SearchCtx<'r, 'a> {
@@ -39,21 +43,63 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             .all()
             .map(|p| (p.values[0], p.j_mean, sweep.admissibility.ok(p)))
             .collect();
+        let reasons = sweep
+            .all()
+            .filter_map(|p| Some((p.values[0], sweep.admissibility.violation(p)?)))
+            .collect();
         SearchCtx {
             runner,
             sweep,
             boundaries,
             log: RefCell::new(log),
+            reasons: RefCell::new(reasons),
+            points: RefCell::new(Vec::new()),
         }
     }
 
     /// Evaluates one candidate (through the cache) and logs it.
     pub fn eval(&self, x: &[f64]) -> EvalPoint {
         let p = self.runner.evaluate(x, false);
+        let why = self.sweep.admissibility.violation(&p);
         self.log
             .borrow_mut()
-            .push((p.values[0], p.j_mean, self.admissible(&p)));
+            .push((p.values[0], p.j_mean, why.is_none()));
+        self.points.borrow_mut().push(SearchPoint {
+            values: p.values.clone(),
+            j: p.j_mean,
+            j_window: p.j_window,
+            j_infinite: p.j_infinite,
+            admissible: why.is_none(),
+            violation: why.clone(),
+            margins: p.margins.clone(),
+        });
+        if let Some(w) = why {
+            self.reasons.borrow_mut().push((p.values[0], w));
+        }
         p
+    }
+
+    /// The candidates evaluated here, in order.
+    pub fn points(&self) -> Vec<SearchPoint> {
+        self.points.borrow().clone()
+    }
+
+    /// Why first value `x` is not admissible, as far as known: the linear analysis (no
+    /// simulation), then the reason recorded when it was evaluated.
+    pub fn reason(&self, x: f64) -> Option<String> {
+        if !self.stable(x) {
+            let sa = self.runner.abscissa_at(&[x]);
+            return Some(if sa < super::STABILITY_TOL {
+                "min_decay_rate".into()
+            } else {
+                "unstable".into()
+            });
+        }
+        self.reasons
+            .borrow()
+            .iter()
+            .find(|(v, _)| *v == x)
+            .map(|(_, w)| w.clone())
     }
 
     /// Whether `p` is admissible (feasible, class kept).
@@ -66,11 +112,11 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
         if self.admissible(p) { p.j_mean } else { None }
     }
 
-    /// Whether the linearised loop is stable at first-parameter value `x` (no simulation).
+    /// Whether the linearised loop at first-parameter value `x` is stable with the required
+    /// decay rate (no simulation: a necessary condition of admissibility).
     pub fn stable(&self, x: f64) -> bool {
-        self.runner
-            .spectral_abscissa(&[x], &self.runner.problem.controller)
-            < STABILITY_TOL
+        let sa = self.runner.abscissa_at(&[x]);
+        self.sweep.admissibility.decay_ok(sa)
     }
 
     /// A copy of the log.
@@ -106,6 +152,8 @@ pub struct SearchOutcome {
     pub method: String,
     /// The admissible interval bracketed around the start (one parameter).
     pub admissible_interval: Option<[f64; 2]>,
+    /// What ends the interval on each side: `"bounds"` or the reason just beyond it.
+    pub interval_limits: [Option<String>; 2],
 }
 
 /// A magnitude search.

@@ -28,9 +28,9 @@ impl MagnitudeSearch for TrustRegion {
             evaluated.borrow_mut().push(p);
             v
         };
-        let c = &r.problem.controller;
+        let min_decay = ctx.sweep.admissibility.constraints.min_decay_rate;
         let cons = |x: &[f64], out: &mut [f64]| {
-            out[0] = r.spectral_abscissa(x, c) + STABILITY_MARGIN;
+            out[0] = r.abscissa_at(x) + min_decay.max(STABILITY_MARGIN);
         };
         let tq = TrustQp {
             settings: TrustQpSettings {
@@ -59,6 +59,7 @@ impl MagnitudeSearch for TrustRegion {
             improved: ctx.best_of(&evaluated, start).cloned(),
             method,
             admissible_interval: None,
+            interval_limits: [None, None],
         }
     }
 }
