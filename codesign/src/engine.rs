@@ -5,18 +5,61 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+use nalgebra::DMatrix;
+use serde::Serialize;
+
 use crate::cache::SimCache;
 use crate::control::ControllerOrigin;
 use crate::problem::Problem;
 use crate::study::result::ControllerSummary;
 use crate::study::{RunResult, StudyOutput, StudyRunner, run_study};
 
+/// A plant's linearisation at its operating point, as `codesign linearise` reports it:
+/// `x' ~ A (x - x_eq) + B (u - u0)` about the equilibrium state `operating_point` and the
+/// feed-forward `u0` that holds it there (a URDF robot's gravity torque; zeros for the other
+/// kinds), without components.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Linearised {
+    /// State names, in state order.
+    pub states: Vec<String>,
+    /// Input names (a URDF robot's actuated joints; `u1`, `u2`, ... otherwise).
+    pub inputs: Vec<String>,
+    /// `A`, rows.
+    pub a: Vec<Vec<f64>>,
+    /// `B`, rows.
+    pub b: Vec<Vec<f64>>,
+    /// The feed-forward, one per input.
+    pub u0: Vec<f64>,
+    /// The equilibrium state `x_eq`, one per state (a URDF robot's `(q0, 0)`).
+    pub operating_point: Vec<f64>,
+}
+
+/// The problem's plant linearised at its operating point (the linearisation the LQR is
+/// designed on).
+pub fn linearisation(problem: &Problem) -> Linearised {
+    let p = &problem.plant;
+    let u0 = p.default_feedforward();
+    let lin = p.linearise(&problem.x_eq, &u0);
+    Linearised {
+        states: p.state_names().to_vec(),
+        inputs: p.input_names(),
+        a: rows(&lin.a),
+        b: rows(&lin.b),
+        u0,
+        operating_point: problem.x_eq.clone(),
+    }
+}
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
 /// The controller as reported.
 pub fn controller_summary(problem: &Problem) -> ControllerSummary {
     let c = &problem.controller;
-    let lin = problem
-        .plant
-        .linearise(&problem.x_eq, &vec![0.0; problem.plant.nu()]);
+    let lin = problem.plant.linearise(&problem.x_eq, &c.u_ref);
     let ev = c.closed_loop_eigenvalues(&lin.a, &lin.b);
     ControllerSummary {
         kind: match &c.origin {
@@ -31,6 +74,7 @@ pub fn controller_summary(problem: &Problem) -> ControllerSummary {
             ControllerOrigin::Lqr(d) => Some(d.residual_rel),
             ControllerOrigin::Given => None,
         },
+        u0: problem.plant.has_feedforward().then(|| c.u_ref.clone()),
     }
 }
 

@@ -20,6 +20,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Design the LQR of a problem file: gain K, Riccati solution X, closed-loop eigenvalues.
     Lqr(cli::lqr::LqrArgs),
+    /// Linearise a problem's plant at its operating point: A, B, the feed-forward u0.
+    Linearise(cli::linearise::LineariseArgs),
     /// Run the whole method on a problem file (default: the paper's simulation study).
     Run(cli::run::RunArgs),
     /// The component library (step 3), or the components ranked for a portrait class.
@@ -56,6 +58,7 @@ fn main() {
     let result = match &cli.command {
         Command::Fit(a) => cli::fit::run(a),
         Command::Lqr(a) => cli::lqr::run(a),
+        Command::Linearise(a) => cli::linearise::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Components(a) => cli::components::run(a),
         Command::Check(a) => cli::check::run(a),

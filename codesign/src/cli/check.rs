@@ -1,6 +1,7 @@
 //! `codesign check FILE...`: validates problem files without simulating, including what would
 //! make a run fail before it starts (R not positive definite, an unstabilisable pair, a DoF out
-//! of range, an unknown component or parameter, a bad `[fit]` table).
+//! of range, an unknown component or parameter, a bad `[fit]` table). The component library's
+//! warnings (declared classes that contradict the law) go to stderr without failing.
 
 use std::path::PathBuf;
 
@@ -23,6 +24,9 @@ pub fn run(args: &CheckArgs) -> CliResult {
         match problem::load(f) {
             Err(e) => errors.push(e.to_string()),
             Ok(p) => {
+                for w in p.library.warnings() {
+                    eprintln!("warning: {name}: {w}");
+                }
                 let trials: usize = p.disturbances.iter().map(|d| d.1).sum();
                 println!(
                     "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies)",

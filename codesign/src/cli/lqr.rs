@@ -13,7 +13,8 @@ use crate::problem;
 pub struct LqrArgs {
     /// Problem file (TOML) with [plant] and an lqr [controller].
     pub problem: PathBuf,
-    /// Print JSON: {"K", "X", "closed_loop_eigenvalues", "residual_rel"}.
+    /// Print JSON: {"K", "X", "closed_loop_eigenvalues", "residual_rel", "equation",
+    /// "ill_conditioned", "u0"} (`u0`: the feed-forward, one per input).
     #[arg(long)]
     pub json: bool,
 }
@@ -61,6 +62,7 @@ pub fn run(args: &LqrArgs) -> CliResult {
             "residual_rel": design.residual_rel,
             "equation": design.equation,
             "ill_conditioned": design.ill_conditioned,
+            "u0": p.controller.u_ref,
         });
         println!(
             "{}",
@@ -74,6 +76,15 @@ pub fn run(args: &LqrArgs) -> CliResult {
         design.equation.to_uppercase()
     );
     print!("{}", fmt_matrix("K", &design.k));
+    if p.plant.has_feedforward() {
+        let u0: Vec<String> = p
+            .controller
+            .u_ref
+            .iter()
+            .map(|v| format!("{v:.6}"))
+            .collect();
+        println!("feed-forward u0 = [{}]", u0.join(", "));
+    }
     print!("{}", fmt_matrix("X", &design.x));
     println!("closed-loop eigenvalues:");
     for e in &ev {

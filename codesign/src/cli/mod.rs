@@ -9,6 +9,7 @@ pub mod check;
 pub mod components;
 pub mod fit;
 pub mod init;
+pub mod linearise;
 pub mod lqr;
 pub mod merge;
 pub mod run;

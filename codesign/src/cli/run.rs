@@ -103,6 +103,10 @@ pub fn summary(r: &RunResult) -> String {
         r.controller.kind,
         gain.join("; ")
     ));
+    if let Some(u0) = &r.controller.u0 {
+        let v: Vec<String> = u0.iter().map(|x| format!("{x:.4}")).collect();
+        s.push_str(&format!("feed-forward u0 = [{}]\n", v.join(" ")));
+    }
     for st in &r.studies {
         s.push_str(&format!(
             "\nstudy: DoF {} with {} (parameter {})\n",

@@ -182,6 +182,14 @@ impl Plant {
         }
     }
 
+    /// Names of the inputs: a URDF robot's actuated joints, `u1`, `u2`, ... otherwise.
+    pub fn input_names(&self) -> Vec<String> {
+        match self {
+            Plant::Urdf(p) => p.inputs().to_vec(),
+            _ => (1..=self.nu()).map(|i| format!("u{i}")).collect(),
+        }
+    }
+
     /// Linearisation about `(x_eq, u_eq)` with zero generalised forces: analytic for every kind
     /// (for the cart-pole at its equilibria; elsewhere it falls back to central differences;
     /// exact for URDF robots, falling back to central differences only where the mass matrix
@@ -195,8 +203,21 @@ impl Plant {
                 .linearise_analytic(x_eq, u_eq)
                 .unwrap_or_else(|| linearise_fd(self, x_eq, u_eq)),
             Plant::Urdf(p) => p
-                .linearisation(x_eq, u_eq)
+                .linearisation(x_eq, u_eq, &[])
                 .unwrap_or_else(|_| linearise_fd(self, x_eq, u_eq)),
+        }
+    }
+
+    /// [`linearise`](Self::linearise) with the generalised forces `tau_eq` (one per DoF: the
+    /// components' static forces at the equilibrium) acting. Only a URDF robot's linearisation
+    /// depends on them (through the accelerations they cause); the linear kinds do not, and the
+    /// cart-pole's analytic form at its equilibria does not either.
+    pub fn linearise_with(&self, x_eq: &[f64], u_eq: &[f64], tau_eq: &[f64]) -> Linearisation {
+        match self {
+            Plant::Urdf(p) if tau_eq.iter().any(|&t| t != 0.0) => p
+                .linearisation(x_eq, u_eq, tau_eq)
+                .unwrap_or_else(|_| linearise_fd(self, x_eq, u_eq)),
+            _ => self.linearise(x_eq, u_eq),
         }
     }
 
@@ -216,6 +237,23 @@ impl Plant {
         match self {
             Plant::Urdf(p) => p.u0().to_vec(),
             _ => vec![0.0; self.nu()],
+        }
+    }
+
+    /// Whether the plant has a feed-forward of its own (a URDF robot's gravity torque): then it
+    /// is reported with the controller.
+    pub fn has_feedforward(&self) -> bool {
+        matches!(self, Plant::Urdf(_))
+    }
+
+    /// The feed-forward of a loop whose components apply the static generalised forces `tau_eq`
+    /// (one per DoF) at the equilibrium, from the controller's `u_ref`: a URDF robot's holding
+    /// torque comes from its model, components included ([`UrdfPlant::holding_input`]); the
+    /// other kinds keep `u_ref` (a preloaded component moves their equilibrium).
+    pub fn holding_input(&self, u_ref: &[f64], tau_eq: &[f64]) -> Vec<f64> {
+        match self {
+            Plant::Urdf(p) => p.holding_input(u_ref, tau_eq),
+            _ => u_ref.to_vec(),
         }
     }
 }

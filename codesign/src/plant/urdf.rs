@@ -67,6 +67,10 @@ pub struct UrdfPlantSettings {
     /// Keep the Coulomb term's slope at the operating point in the linearisation. Default
     /// `false` (see the module docs).
     pub coulomb_in_linearisation: bool,
+    /// The feed-forward is the model's holding torque with the study's components fitted: a
+    /// component's static torque at the operating point comes off `u0` at its joint when that
+    /// joint is actuated ([`UrdfPlant::holding_input`]). Default `true`.
+    pub feedforward_includes_components: bool,
 }
 
 impl Default for UrdfPlantSettings {
@@ -80,6 +84,7 @@ impl Default for UrdfPlantSettings {
             position_limits: false,
             coulomb_smoothing: solvers::rbd::DEFAULT_COULOMB_SMOOTHING,
             coulomb_in_linearisation: false,
+            feedforward_includes_components: true,
         }
     }
 }
@@ -424,12 +429,37 @@ impl UrdfPlant {
         });
     }
 
-    /// Exact linearisation about `(x_eq, u_eq)` with zero generalised forces.
-    pub fn linearisation(&self, x_eq: &[f64], u_eq: &[f64]) -> Result<Linearisation, RbdError> {
+    /// The feed-forward that holds the robot at its operating point when the generalised forces
+    /// `tau_eq` (one per DoF: the components' static torques there) act besides gravity:
+    /// `u_ref - S^T tau_eq` with `feedforward_includes_components` (the default), `u_ref`
+    /// otherwise. A component at an unactuated joint cannot be compensated: it moves the
+    /// equilibrium.
+    pub fn holding_input(&self, u_ref: &[f64], tau_eq: &[f64]) -> Vec<f64> {
+        let mut u = u_ref.to_vec();
+        if self.settings.feedforward_includes_components {
+            for (uk, &j) in u.iter_mut().zip(&self.actuated) {
+                *uk -= tau_eq.get(j).copied().unwrap_or(0.0);
+            }
+        }
+        u
+    }
+
+    /// Exact linearisation about `(x_eq, u_eq)` with the generalised forces `tau_eq` (one per
+    /// DoF, missing entries 0) acting: the accelerations they cause enter `dqdd/dq` through
+    /// `dM^-1/dq` unless the total torque balances gravity.
+    pub fn linearisation(
+        &self,
+        x_eq: &[f64],
+        u_eq: &[f64],
+        tau_eq: &[f64],
+    ) -> Result<Linearisation, RbdError> {
         let n = self.robot.joints.len();
         let m = self.nu();
         let (q, v) = x_eq.split_at(n);
         let mut tau = vec![0.0; n];
+        for (t, &ti) in tau.iter_mut().zip(tau_eq) {
+            *t = ti;
+        }
         for (&i, &ui) in self.actuated.iter().zip(u_eq) {
             tau[i] += ui;
         }
@@ -486,12 +516,12 @@ fn names(robot: &UrdfRobot) -> (Vec<String>, Vec<Dof>) {
 fn check_inside_limits(robot: &UrdfRobot, q0: &[f64]) -> Result<(), UrdfError> {
     for (j, &q) in robot.joints.iter().zip(q0) {
         if let Some((lo, hi)) = j.position_limits()
-            && !(lo..=hi).contains(&q)
+            && !(lo < q && q < hi)
         {
             return Err(UrdfError::Setting {
                 file: robot.file.clone(),
                 key: format!("operating_point.{}", j.name),
-                message: format!("{q} is outside the joint's limits [{lo}, {hi}]"),
+                message: format!("{q} is not inside the joint's limits ({lo}, {hi})"),
             });
         }
     }

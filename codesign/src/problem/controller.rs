@@ -1,5 +1,10 @@
 //! `[controller]` -> [`Controller`]: an LQR designed on the plant's linearisation, or given
 //! gains; optional saturation and sample rate.
+//!
+//! The feed-forward is the plant's ([`Plant::default_feedforward`]: a URDF robot's gravity
+//! torque `u0 = g(q0)` at its operating point, zeros for the other kinds): the controller applies
+//! `u = u0 - K (x - x_eq)` and the LQR is designed on the linearisation at `(x_eq, u0)`. A URDF
+//! plant with `effort_limits = true` gives the saturation unless `controller.saturation` does.
 
 use nalgebra::DMatrix;
 use solvers::riccati::RiccatiError;
@@ -30,23 +35,50 @@ pub fn build_controller(
             }
             Some(v)
         }
-        None => None,
+        None => plant_saturation(src, plant)?,
     };
+    let u_ref = plant.default_feedforward();
     let (k, origin) = match *c.kind.get_ref() {
-        ControllerKind::Lqr => lqr_gain(src, c, plant, x_eq, sample_period)?,
+        ControllerKind::Lqr => lqr_gain(src, c, plant, x_eq, &u_ref, sample_period)?,
         ControllerKind::Gains => given_gain(src, c, plant)?,
     };
-    let u_ref = vec![0.0; m];
     Controller::new(k, x_eq.to_vec(), u_ref, saturation, sample_period, origin)
         .map_err(|e| src.at(c.kind.span(), "controller", e.to_string()))
 }
 
-/// An LQR on the plant's linearisation at the equilibrium.
+/// The saturation a URDF plant's `effort_limits = true` gives (its actuated joints'
+/// `<limit effort>`); `None` for the other kinds or when off. The feed-forward must lie inside
+/// it, or the robot cannot be held at its operating point.
+fn plant_saturation(src: &Source<'_>, plant: &Plant) -> Result<Option<Vec<f64>>, ProblemError> {
+    let Plant::Urdf(p) = plant else {
+        return Ok(None);
+    };
+    let sat = p
+        .input_saturation()
+        .map_err(|e| src.key("plant.effort_limits", e.to_string()))?;
+    if let Some(s) = &sat {
+        for ((name, &u0), &lim) in p.inputs().iter().zip(p.u0()).zip(s) {
+            if u0.abs() >= lim {
+                return Err(src.key(
+                    "plant.effort_limits",
+                    format!(
+                        "joint {name:?} needs {u0:.6} to hold the operating point, beyond its \
+                         <limit effort> {lim}"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(sat)
+}
+
+/// An LQR on the plant's linearisation at the equilibrium and the feed-forward `u_eq`.
 fn lqr_gain(
     src: &Source<'_>,
     c: &ControllerSpec,
     plant: &Plant,
     x_eq: &[f64],
+    u_eq: &[f64],
     sample_period: Option<f64>,
 ) -> Result<(DMatrix<f64>, ControllerOrigin), ProblemError> {
     let (n, m) = (plant.nx(), plant.nu());
@@ -92,7 +124,7 @@ fn lqr_gain(
         r,
         discrete_period: if discrete { sample_period } else { None },
     };
-    let lin = plant.linearise(x_eq, &vec![0.0; m]);
+    let lin = plant.linearise(x_eq, u_eq);
     let kspan = c.kind.span();
     let design = design_lqr(&lin.a, &lin.b, &spec).map_err(|e| match e {
         ControllerError::Riccati { source, .. } => {

@@ -160,7 +160,8 @@ impl Problem {
             None => 1,
         };
         let sim = build_sim(src, &spec.simulation)?;
-        let limits = build_limits(src, &spec.limits, &plant, &x_eq)?;
+        let mut limits = build_limits(src, &spec.limits, &plant, &x_eq)?;
+        super::plants::add_position_limits(&plant, &mut limits);
         let disturbances = build_disturbances(src, &spec.disturbances, &spec.trials, &plant)?;
         let sampled = controller.sample_period.is_some();
         let noise = build_noise(src, &spec.noise, &plant, sampled)?;

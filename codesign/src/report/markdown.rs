@@ -147,6 +147,14 @@ fn controller(out: &mut String, r: &RunResult) {
     if let Some(res) = c.residual_rel {
         let _ = write!(out, " Relative Riccati residual: {}.", num(res));
     }
+    if let Some(u0) = &c.u0 {
+        let v: Vec<String> = u0.iter().map(|x| num(*x)).collect();
+        let _ = write!(
+            out,
+            " Feed-forward u0 = [{}] (the input that holds the operating point).",
+            v.join(", ")
+        );
+    }
     out.push_str("\n\n");
     let cols = c.gain.iter().map(Vec::len).max().unwrap_or(0);
     if cols > 0 {

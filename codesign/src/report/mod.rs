@@ -324,6 +324,7 @@ pub(crate) mod tests {
                 gain: vec![vec![3.0, 1.5]],
                 closed_loop_eigenvalues: vec![[-1.0, 2.0], [-1.0, -2.0]],
                 residual_rel: Some(1e-14),
+                u0: None,
             },
             studies: vec![study.clone()],
             timing: None,

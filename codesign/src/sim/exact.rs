@@ -22,13 +22,17 @@ pub(crate) struct ExactLoop {
     nd: usize,
 }
 
-/// The loop's continuous-time matrices: `x' = A_eff x + B u + c0 + E tau` with every linear
-/// component and the matrix adaptation folded into `A_eff`.
-/// `(A_eff, B, E, c0)` of a linear loop.
+/// The loop's continuous-time matrices `(A_eff, B, E, c0)`: `x' = A_eff x + B u + c0 + E tau`
+/// with every linear component and the matrix adaptation folded into `A_eff`. The plant is
+/// linearised at the equilibrium with the loop's feed-forward ([`LoopSpec::feedforward`]) and
+/// the components' static forces acting (for a URDF robot the accelerations they cause enter
+/// `A`; the linear kinds do not depend on them).
 pub fn effective_linear(
     spec: &LoopSpec<'_>,
 ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Vec<f64>) {
-    let lin = spec.plant.linearise(spec.x_eq, &vec![0.0; spec.plant.nu()]);
+    let tau_eq = spec.static_forces();
+    let u_ff = spec.plant.holding_input(&spec.controller.u_ref, &tau_eq);
+    let lin = spec.plant.linearise_with(spec.x_eq, &u_ff, &tau_eq);
     let mut a = lin.a.clone();
     if let Some(d) = spec.delta_a {
         a += d;

@@ -178,6 +178,14 @@ pub enum FailReason {
     Diverged,
     /// The integrator gave up (step-count guard, step size too small).
     Integrator(String),
+    /// A component's force was not a finite number (an expression outside its domain, a table
+    /// queried outside its range without `extrapolate`): the law's own diagnosis.
+    Force {
+        /// The DoF the component acts at.
+        dof: String,
+        /// Why the force is undefined there ([`crate::component_law::ForceLaw::diagnose`]).
+        message: String,
+    },
 }
 
 impl std::fmt::Display for FailReason {
@@ -190,6 +198,7 @@ impl std::fmt::Display for FailReason {
             },
             FailReason::Diverged => write!(f, "diverged"),
             FailReason::Integrator(m) => write!(f, "integrator: {m}"),
+            FailReason::Force { dof, message } => write!(f, "undefined force at {dof}: {message}"),
         }
     }
 }
@@ -254,6 +263,27 @@ pub struct LoopSpec<'a> {
     pub limits: &'a [StateLimit],
     /// Equilibrium (linearisation point of the plant).
     pub x_eq: &'a [f64],
+}
+
+impl LoopSpec<'_> {
+    /// The components' generalised forces at the equilibrium, one per DoF (a preload, a
+    /// gravity balancer's torque at the operating point).
+    pub fn static_forces(&self) -> Vec<f64> {
+        let mut tau = vec![0.0; self.plant.dofs().len()];
+        for f in self.forces {
+            tau[f.dof] += f.law.force(self.x_eq[f.position], self.x_eq[f.velocity]);
+        }
+        tau
+    }
+
+    /// The loop's feed-forward: the controller's `u_ref` as the plant holds its equilibrium with
+    /// the components' static forces acting ([`Plant::holding_input`]: a URDF robot's gravity
+    /// feed-forward less what a balancer carries; `u_ref` itself for the other kinds). The trials
+    /// run with it and the linearisation is taken at it.
+    pub fn feedforward(&self) -> Vec<f64> {
+        self.plant
+            .holding_input(&self.controller.u_ref, &self.static_forces())
+    }
 }
 
 /// Errors preparing a simulation (all caught before any trial runs).

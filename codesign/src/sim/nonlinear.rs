@@ -1,5 +1,13 @@
 //! The integrated path for nonlinear loops: Dormand-Prince for continuous feedback, RK4 with a
 //! zero-order hold for sampled feedback.
+//!
+//! A component force that is not a finite number (an expression outside its domain, a table
+//! queried outside its range) makes the state non-finite and the trial fail; the right-hand side
+//! notes where the last such force was evaluated (one `is_finite` test per force and evaluation,
+//! a branch that is never taken on a healthy trial), so that the failure carries the law's
+//! diagnosis ([`FailReason::Force`]) instead of "diverged".
+
+use std::cell::Cell;
 
 use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents};
 
@@ -32,6 +40,19 @@ struct LoopRhs<'a> {
     l: &'a NonlinearLoop,
     d: &'a Disturbance,
     held: Option<&'a [f64]>,
+    /// The last evaluation with a non-finite component force: `(force index, q, qd)`.
+    bad_force: Cell<Option<(usize, f64, f64)>>,
+}
+
+impl<'a> LoopRhs<'a> {
+    fn new(l: &'a NonlinearLoop, d: &'a Disturbance, held: Option<&'a [f64]>) -> Self {
+        LoopRhs {
+            l,
+            d,
+            held,
+            bad_force: Cell::new(None),
+        }
+    }
 }
 
 impl OdeSystem for LoopRhs<'_> {
@@ -52,8 +73,13 @@ impl OdeSystem for LoopRhs<'_> {
         };
         let mut tau = [0.0; MAX_CHANNELS];
         let tau = &mut tau[..l.nd];
-        for f in &l.forces {
-            tau[f.dof] += f.law.force(x[f.position], x[f.velocity]);
+        for (i, f) in l.forces.iter().enumerate() {
+            let (q, qd) = (x[f.position], x[f.velocity]);
+            let v = f.law.force(q, qd);
+            if !v.is_finite() {
+                self.bad_force.set(Some((i, q, qd)));
+            }
+            tau[f.dof] += v;
         }
         self.d.add_forces(t, tau);
         l.plant.rhs(x, u, tau, dx);
@@ -109,9 +135,13 @@ impl NonlinearLoop {
             }
             v
         });
+        // the feed-forward that holds the adapted plant (a URDF robot's gravity torque less
+        // what its components carry at the operating point)
+        let mut controller = spec.controller.clone();
+        controller.u_ref = spec.feedforward();
         Ok(NonlinearLoop {
             plant: spec.plant.clone(),
-            controller: spec.controller.clone(),
+            controller,
             delta_rm,
             forces: spec.forces.to_vec(),
             x_eq: spec.x_eq.to_vec(),
@@ -133,6 +163,24 @@ impl NonlinearLoop {
             self.run_rk4(ctx, d, noise, trial)
         } else {
             self.run_dopri5(ctx, d, trial)
+        }
+    }
+
+    /// The failure reason to report: a non-finite component force noted on the way (`bad`:
+    /// force index, q, qd) explains a trial that diverged or stalled the integrator; limits
+    /// stand.
+    fn explain(&self, reason: FailReason, bad: Option<(usize, f64, f64)>) -> FailReason {
+        let (FailReason::Diverged | FailReason::Integrator(_), Some((i, q, qd))) = (&reason, bad)
+        else {
+            return reason;
+        };
+        let f = &self.forces[i];
+        match f.law.diagnose(q, qd) {
+            Some(message) => FailReason::Force {
+                dof: self.plant.dofs()[f.dof].name.clone(),
+                message,
+            },
+            None => reason,
         }
     }
 
@@ -165,6 +213,7 @@ impl NonlinearLoop {
         let mut x = self.initial(d);
         let mut y = vec![0.0; n];
         let mut held = [0.0; MAX_CHANNELS];
+        let mut bad_force = None;
         for k in 0..steps {
             let t0 = k as f64 * dt;
             trial.x[k * n..(k + 1) * n].copy_from_slice(&x);
@@ -175,19 +224,19 @@ impl NonlinearLoop {
             trial.u[k * m..(k + 1) * m].copy_from_slice(&held[..m]);
             trial.rows = k + 1;
             if let Some(reason) = ctx.check(&x) {
+                let reason = self.explain(reason, bad_force);
                 trial.status = TrialStatus::Failed { reason, t: t0 };
                 return;
             }
             if k + 1 == steps {
                 break;
             }
-            let sys = LoopRhs {
-                l: self,
-                d,
-                held: Some(&held[..m]),
-            };
+            let sys = LoopRhs::new(self, d, Some(&held[..m]));
             for j in 0..s.substeps {
                 let _ = rk.step_inplace(&sys, t0 + j as f64 * h, &mut x, h);
+            }
+            if let Some(b) = sys.bad_force.get() {
+                bad_force = Some(b);
             }
         }
     }
@@ -216,11 +265,7 @@ impl NonlinearLoop {
             Ok(o) => o,
             Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
         };
-        let sys = LoopRhs {
-            l: self,
-            d,
-            held: None,
-        };
+        let sys = LoopRhs::new(self, d, None);
         let events = LimitEvents {
             limits: ctx.limits,
             divergence: s.divergence,
@@ -250,17 +295,27 @@ impl NonlinearLoop {
                 } else {
                     FailReason::Diverged
                 };
-                fail(trial, reason, t)
+                fail(trial, self.explain(reason, sys.bad_force.get()), t)
             }
-            OdeStatus::NonFinite { t } => fail(trial, FailReason::Diverged, t),
+            OdeStatus::NonFinite { t } => fail(
+                trial,
+                self.explain(FailReason::Diverged, sys.bad_force.get()),
+                t,
+            ),
             OdeStatus::MaxSteps { t } => fail(
                 trial,
-                FailReason::Integrator("step-count guard reached".into()),
+                self.explain(
+                    FailReason::Integrator("step-count guard reached".into()),
+                    sys.bad_force.get(),
+                ),
                 t,
             ),
             OdeStatus::StepSizeTooSmall { t } => fail(
                 trial,
-                FailReason::Integrator("step size too small".into()),
+                self.explain(
+                    FailReason::Integrator("step size too small".into()),
+                    sys.bad_force.get(),
+                ),
                 t,
             ),
         }

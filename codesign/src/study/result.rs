@@ -18,6 +18,10 @@ pub struct ControllerSummary {
     /// Riccati residual (LQR only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residual_rel: Option<f64>,
+    /// The feed-forward `u0` the controller applies, one per input (plants with one of their
+    /// own: a URDF robot's gravity torque at its operating point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u0: Option<Vec<f64>>,
 }
 
 /// The baseline (unadapted) system of a study.

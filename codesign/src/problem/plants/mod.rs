@@ -8,6 +8,7 @@
 mod cart_pole;
 mod mechanical;
 mod state_space;
+mod urdf;
 
 use std::path::Path;
 
@@ -18,12 +19,14 @@ use toml::de::{DeTable, DeValue};
 pub use cart_pole::CartPoleSpec;
 pub use mechanical::MechanicalSpec;
 pub use state_space::StateSpaceSpec;
+pub use urdf::{UrdfSpec, add_position_limits};
 
 use super::error::{ProblemError, Source};
 use crate::plant::{Plant, PlantError};
+use crate::sim::MAX_CHANNELS;
 
 /// The plant kinds a problem file may name, as written there.
-pub const KINDS: &[&str] = &["state_space", "mechanical", "cart_pole"];
+pub const KINDS: &[&str] = &["state_space", "mechanical", "cart_pole", "urdf"];
 
 /// A parsed `[plant]` table, by kind.
 #[derive(Debug, Clone)]
@@ -34,6 +37,8 @@ pub enum PlantSpec {
     Mechanical(MechanicalSpec),
     /// `kind = "cart_pole"`.
     CartPole(CartPoleSpec),
+    /// `kind = "urdf"`.
+    Urdf(UrdfSpec),
 }
 
 /// A located error from a toml deserialisation error.
@@ -97,6 +102,7 @@ pub fn parse_plant(src: &Source<'_>) -> Result<PlantSpec, ProblemError> {
         "state_space" => PlantSpec::StateSpace(typed(src, &kind, plant)?),
         "mechanical" => PlantSpec::Mechanical(typed(src, &kind, plant)?),
         "cart_pole" => PlantSpec::CartPole(typed(src, &kind, plant)?),
+        "urdf" => PlantSpec::Urdf(typed(src, &kind, plant)?),
         other => {
             return Err(src.at(
                 kspan,
@@ -117,17 +123,45 @@ impl PlantSpec {
         src: &Source<'_>,
         dir: Option<&Path>,
     ) -> Result<(Plant, Vec<f64>), ProblemError> {
-        let _ = dir;
-        // every kind accepts `equilibrium` (serde's `flatten` cannot be combined with
-        // `deny_unknown_fields`, so each struct declares it)
-        let (plant, eq) = match self {
-            PlantSpec::StateSpace(s) => (s.build(src)?, &s.equilibrium),
-            PlantSpec::Mechanical(s) => (s.build(src)?, &s.equilibrium),
-            PlantSpec::CartPole(s) => (s.build(src)?, &s.equilibrium),
+        // every kind but urdf accepts `equilibrium` (serde's `flatten` cannot be combined
+        // with `deny_unknown_fields`, so each struct declares it); a robot's is its
+        // operating point
+        let none = None;
+        let (plant, eq, kind) = match self {
+            PlantSpec::StateSpace(s) => (s.build(src)?, &s.equilibrium, &s.kind),
+            PlantSpec::Mechanical(s) => (s.build(src)?, &s.equilibrium, &s.kind),
+            PlantSpec::CartPole(s) => (s.build(src)?, &s.equilibrium, &s.kind),
+            PlantSpec::Urdf(s) => (s.build(src, dir)?, &none, &s.kind),
         };
+        check_channels(src, &plant, kind)?;
         let x_eq = equilibrium(src, &plant, eq)?;
         Ok((plant, x_eq))
     }
+}
+
+/// The simulator's scratch holds at most [`MAX_CHANNELS`] inputs and DoFs: say so at load.
+fn check_channels(
+    src: &Source<'_>,
+    plant: &Plant,
+    kind: &Spanned<String>,
+) -> Result<(), ProblemError> {
+    let (nd, nu) = (plant.dofs().len(), plant.nu());
+    if nd <= MAX_CHANNELS && nu <= MAX_CHANNELS {
+        return Ok(());
+    }
+    let hint = match plant {
+        Plant::Urdf(_) => {
+            " (freeze joints with `locked = { joint = value }`, or actuate fewer with `actuated`)"
+        }
+        _ => "",
+    };
+    Err(src.at(
+        kind.span(),
+        "plant",
+        format!(
+            "has {nd} DoFs and {nu} inputs: at most {MAX_CHANNELS} of each are supported{hint}"
+        ),
+    ))
 }
 
 fn equilibrium(
