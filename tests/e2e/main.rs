@@ -10,3 +10,4 @@ mod problems;
 mod reports;
 mod stages;
 mod study;
+mod urdf;

@@ -18,7 +18,8 @@
 //!
 //! States are `<joint>` then `<joint>_dot` in Pinocchio's joint order; every movable joint is a
 //! DoF (revolute and continuous ones angular, prismatic ones not). The equilibrium is the
-//! operating point `(q0, 0)`: there is no `equilibrium` key. Errors in the URDF or in a joint
+//! operating point `(q0, 0)`: there is no `equilibrium` key. A joint name with a dot in it is
+//! quoted in TOML (`operating_point = { "joint_0.0" = 0.2 }`). Errors in the URDF or in a joint
 //! name are located at the key of this table that led to them, and name the URDF file, its line,
 //! element and joint (an unknown joint lists the movable ones).
 
