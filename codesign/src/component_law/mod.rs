@@ -12,8 +12,8 @@
 //! each tagged `"law"`.
 //!
 //! An undefined force (`ln` of a negative number, a position outside a table without
-//! extrapolation) is NaN: the integrator then reports a non-finite state and the trial fails as
-//! diverged; [`ForceLaw::diagnose`] says why.
+//! extrapolation) is NaN: the state turns non-finite and the trial fails, with
+//! [`ForceLaw::diagnose`]'s reason (`crate::sim::FailReason::Force`).
 
 mod expression;
 mod table;

@@ -24,7 +24,11 @@
 //!
 //! **Operating point.** The controller acts around `x0 = (q0, 0)` and `u0 = S^T g(q0)`: a loop
 //! `u = u0 - K (x - x0)` holds the robot still at `q0`. Unactuated joints must carry no gravity
-//! torque at `q0` (or `q0` is no equilibrium).
+//! torque at `q0` (or `q0` is no equilibrium). With components fitted (a study's spring or
+//! gravity balancer), the feed-forward is the model's holding torque with them:
+//! [`UrdfPlant::holding_input`] takes their static torque at `q0` off `u0` at actuated joints
+//! (the designer's gravity compensation knows the balancer it fitted), and the linearisation is
+//! taken with their torque acting ([`UrdfPlant::linearisation`]'s `tau_eq`).
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;

@@ -95,9 +95,14 @@ impl StudyRunner<'_> {
         let prob = self.problem;
         let dof = &prob.plant.dofs()[self.study.dof];
         let grid = prob.sim.grid();
-        let Some(portrait) = average_trials(ok, dof.position, dof.velocity, &grid) else {
+        let Some(mut portrait) = average_trials(ok, dof.position, dof.velocity, &grid) else {
             return none;
         };
+        // the portrait is about the equilibrium, where the templates converge (a robot's
+        // operating point is rarely at q = 0)
+        let (q_eq, qd_eq) = (prob.x_eq[dof.position], prob.x_eq[dof.velocity]);
+        portrait.q.iter_mut().for_each(|q| *q -= q_eq);
+        portrait.qdot.iter_mut().for_each(|v| *v -= qd_eq);
         let dist = &prob.disturbances[d].0;
         let summary = Some(portrait.summary(&dist.name, ok.len()));
         let classification = (self.until >= Stage::Fit)
