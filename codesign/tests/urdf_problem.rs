@@ -97,7 +97,7 @@ fn position_limits_become_state_limits_and_explicit_limits_win() {
     let text = ur5("position_limits = true", "").replace("elbow_joint = 1.0", "elbow_joint = 3.2");
     let e = load(&text).unwrap_err().to_string();
     assert!(
-        e.contains("plant.operating_point.elbow_joint") && e.contains("not inside"),
+        e.contains("plant.operating_point.elbow_joint") && e.contains("outside"),
         "{e}"
     );
 }

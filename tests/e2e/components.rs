@@ -576,7 +576,13 @@ fn outside_a_table_the_trial_fails_not_the_run() {
         assert_eq!(row["feasible"], false, "{row}");
         let d = &row["per_disturbance"][0];
         assert_eq!(d["failures"], 1);
-        assert_eq!(d["reasons"][0], "diverged", "{d}");
+        // the law's diagnosis, not a bare "diverged"
+        let why = d["reasons"][0].as_str().unwrap();
+        assert!(
+            why.starts_with("undefined force at pendulum: q = ")
+                && why.contains("is outside the table's range [-0.1, 0.1]"),
+            "{d}"
+        );
     }
     // with linear extrapolation the same table is the unit spring everywhere
     let text = std::fs::read_to_string(&lib).unwrap().replace(

@@ -525,7 +525,7 @@ fn check_inside_limits(robot: &UrdfRobot, q0: &[f64]) -> Result<(), UrdfError> {
             return Err(UrdfError::Setting {
                 file: robot.file.clone(),
                 key: format!("operating_point.{}", j.name),
-                message: format!("{q} is not inside the joint's limits ({lo}, {hi})"),
+                message: format!("{q} is outside the joint's limits ({lo}, {hi}) or on one"),
             });
         }
     }
