@@ -3,9 +3,11 @@
 //!
 //! A component force that is not a finite number (an expression outside its domain, a table
 //! queried outside its range) makes the state non-finite and the trial fail; the right-hand side
-//! notes where the last such force was evaluated (one `is_finite` test per force and evaluation,
-//! a branch that is never taken on a healthy trial), so that the failure carries the law's
-//! diagnosis ([`FailReason::Force`]) instead of "diverged".
+//! notes where the last such force was evaluated, so that the failure carries the law's diagnosis
+//! ([`FailReason::Force`]) instead of "diverged". The watch is compiled in only for loops with a
+//! law that can be undefined (an expression, a table without extrapolation): one sum and one
+//! `is_finite` test per evaluation, a branch never taken on a healthy trial (the slow path finds
+//! the force); loops with built-in laws run the right-hand side they always did.
 
 use std::cell::Cell;
 
@@ -16,7 +18,7 @@ use super::{
     Disturbance, FailReason, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings, StateLimit,
     Trial, TrialStatus,
 };
-use crate::component_law::AppliedForce;
+use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::Controller;
 use crate::plant::Plant;
 
@@ -29,6 +31,9 @@ pub(crate) struct NonlinearLoop {
     forces: Vec<AppliedForce>,
     x_eq: Vec<f64>,
     rk4: bool,
+    /// Whether a force law can be undefined (an expression, a table without extrapolation):
+    /// only then does the right-hand side watch for non-finite forces.
+    check_forces: bool,
     nx: usize,
     nu: usize,
     nd: usize,
@@ -36,26 +41,47 @@ pub(crate) struct NonlinearLoop {
 
 /// The right-hand side of the closed loop. With `held = Some(u)` the input is held (sampled
 /// control); otherwise `u = controller(x)` (continuous feedback).
-struct LoopRhs<'a> {
+struct LoopRhs<'a, const CHECK: bool> {
     l: &'a NonlinearLoop,
     d: &'a Disturbance,
     held: Option<&'a [f64]>,
     /// The last evaluation with a non-finite component force: `(force index, q, qd)`.
-    bad_force: Cell<Option<(usize, f64, f64)>>,
+    bad_force: &'a BadForce,
 }
 
-impl<'a> LoopRhs<'a> {
-    fn new(l: &'a NonlinearLoop, d: &'a Disturbance, held: Option<&'a [f64]>) -> Self {
+/// Where a component force was last not finite: `(force index, q, qd)`.
+type BadForce = Cell<Option<(usize, f64, f64)>>;
+
+impl<'a, const CHECK: bool> LoopRhs<'a, CHECK> {
+    /// Off the hot path: remembers which component force was not finite at `x`, and where.
+    #[cold]
+    #[inline(never)]
+    fn note_bad_force(&self, x: &[f64]) {
+        for (i, f) in self.l.forces.iter().enumerate() {
+            let (q, qd) = (x[f.position], x[f.velocity]);
+            if !f.law.force(q, qd).is_finite() {
+                self.bad_force.set(Some((i, q, qd)));
+                return;
+            }
+        }
+    }
+
+    fn new(
+        l: &'a NonlinearLoop,
+        d: &'a Disturbance,
+        held: Option<&'a [f64]>,
+        bad_force: &'a BadForce,
+    ) -> Self {
         LoopRhs {
             l,
             d,
             held,
-            bad_force: Cell::new(None),
+            bad_force,
         }
     }
 }
 
-impl OdeSystem for LoopRhs<'_> {
+impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
     fn dim(&self) -> usize {
         self.l.nx
     }
@@ -73,13 +99,16 @@ impl OdeSystem for LoopRhs<'_> {
         };
         let mut tau = [0.0; MAX_CHANNELS];
         let tau = &mut tau[..l.nd];
-        for (i, f) in l.forces.iter().enumerate() {
-            let (q, qd) = (x[f.position], x[f.velocity]);
-            let v = f.law.force(q, qd);
-            if !v.is_finite() {
-                self.bad_force.set(Some((i, q, qd)));
-            }
+        let mut sum = 0.0;
+        for f in &l.forces {
+            let v = f.law.force(x[f.position], x[f.velocity]);
             tau[f.dof] += v;
+            if CHECK {
+                sum += v;
+            }
+        }
+        if CHECK && !sum.is_finite() {
+            self.note_bad_force(x);
         }
         self.d.add_forces(t, tau);
         l.plant.rhs(x, u, tau, dx);
@@ -93,6 +122,16 @@ impl OdeSystem for LoopRhs<'_> {
                 dx[i] += s;
             }
         }
+    }
+}
+
+/// Whether a law can have no value at a finite `(q, qd)`: an expression (a domain error) or a
+/// table without extrapolation (outside its range). The built-in closed forms cannot.
+fn may_be_undefined(law: &ForceLaw) -> bool {
+    match law {
+        ForceLaw::Expression(_) => true,
+        ForceLaw::Table(t) => t.table().extrapolate() == TableExtrapolation::Error,
+        ForceLaw::Linear { .. } | ForceLaw::Duffing { .. } | ForceLaw::Magnet { .. } => false,
     }
 }
 
@@ -146,6 +185,7 @@ impl NonlinearLoop {
             forces: spec.forces.to_vec(),
             x_eq: spec.x_eq.to_vec(),
             rk4,
+            check_forces: spec.forces.iter().any(|f| may_be_undefined(&f.law)),
             nx,
             nu: spec.plant.nu(),
             nd: spec.plant.dofs().len(),
@@ -160,9 +200,15 @@ impl NonlinearLoop {
         trial: &mut Trial,
     ) {
         if self.rk4 {
-            self.run_rk4(ctx, d, noise, trial)
+            if self.check_forces {
+                self.run_rk4::<true>(ctx, d, noise, trial)
+            } else {
+                self.run_rk4::<false>(ctx, d, noise, trial)
+            }
+        } else if self.check_forces {
+            self.run_dopri5::<true>(ctx, d, trial)
         } else {
-            self.run_dopri5(ctx, d, trial)
+            self.run_dopri5::<false>(ctx, d, trial)
         }
     }
 
@@ -190,7 +236,7 @@ impl NonlinearLoop {
             .collect()
     }
 
-    fn run_rk4(
+    fn run_rk4<const CHECK: bool>(
         &self,
         ctx: &RunCtx<'_>,
         d: &Disturbance,
@@ -213,7 +259,7 @@ impl NonlinearLoop {
         let mut x = self.initial(d);
         let mut y = vec![0.0; n];
         let mut held = [0.0; MAX_CHANNELS];
-        let mut bad_force = None;
+        let bad_force = BadForce::new(None);
         for k in 0..steps {
             let t0 = k as f64 * dt;
             trial.x[k * n..(k + 1) * n].copy_from_slice(&x);
@@ -224,24 +270,21 @@ impl NonlinearLoop {
             trial.u[k * m..(k + 1) * m].copy_from_slice(&held[..m]);
             trial.rows = k + 1;
             if let Some(reason) = ctx.check(&x) {
-                let reason = self.explain(reason, bad_force);
+                let reason = self.explain(reason, bad_force.get());
                 trial.status = TrialStatus::Failed { reason, t: t0 };
                 return;
             }
             if k + 1 == steps {
                 break;
             }
-            let sys = LoopRhs::new(self, d, Some(&held[..m]));
+            let sys = LoopRhs::<CHECK>::new(self, d, Some(&held[..m]), &bad_force);
             for j in 0..s.substeps {
                 let _ = rk.step_inplace(&sys, t0 + j as f64 * h, &mut x, h);
-            }
-            if let Some(b) = sys.bad_force.get() {
-                bad_force = Some(b);
             }
         }
     }
 
-    fn run_dopri5(&self, ctx: &RunCtx<'_>, d: &Disturbance, trial: &mut Trial) {
+    fn run_dopri5<const CHECK: bool>(&self, ctx: &RunCtx<'_>, d: &Disturbance, trial: &mut Trial) {
         let (n, m) = (self.nx, self.nu);
         let s = ctx.settings;
         let settings = Dopri5Settings {
@@ -265,7 +308,8 @@ impl NonlinearLoop {
             Ok(o) => o,
             Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
         };
-        let sys = LoopRhs::new(self, d, None);
+        let bad_force = BadForce::new(None);
+        let sys = LoopRhs::<CHECK>::new(self, d, None, &bad_force);
         let events = LimitEvents {
             limits: ctx.limits,
             divergence: s.divergence,
@@ -295,18 +339,18 @@ impl NonlinearLoop {
                 } else {
                     FailReason::Diverged
                 };
-                fail(trial, self.explain(reason, sys.bad_force.get()), t)
+                fail(trial, self.explain(reason, bad_force.get()), t)
             }
             OdeStatus::NonFinite { t } => fail(
                 trial,
-                self.explain(FailReason::Diverged, sys.bad_force.get()),
+                self.explain(FailReason::Diverged, bad_force.get()),
                 t,
             ),
             OdeStatus::MaxSteps { t } => fail(
                 trial,
                 self.explain(
                     FailReason::Integrator("step-count guard reached".into()),
-                    sys.bad_force.get(),
+                    bad_force.get(),
                 ),
                 t,
             ),
@@ -314,7 +358,7 @@ impl NonlinearLoop {
                 trial,
                 self.explain(
                     FailReason::Integrator("step size too small".into()),
-                    sys.bad_force.get(),
+                    bad_force.get(),
                 ),
                 t,
             ),
