@@ -11,3 +11,4 @@ mod problems;
 mod reports;
 mod stages;
 mod study;
+mod urdf;
