@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use super::{CliError, CliResult};
-use crate::problem;
+use crate::problem::{self, Problem};
 
 /// Arguments of `codesign check`.
 #[derive(Debug, clap::Args)]
@@ -15,6 +15,60 @@ pub struct CheckArgs {
     pub files: Vec<PathBuf>,
 }
 
+/// What `codesign check` reports of a valid problem (also the Python binding's `check`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CheckSummary {
+    /// The problem's name.
+    pub name: String,
+    /// The plant's kind (`state_space`, `mechanical`, `cart_pole`, ...).
+    pub plant: &'static str,
+    /// Number of states.
+    pub states: usize,
+    /// Number of degrees of freedom.
+    pub dofs: usize,
+    /// `lqr` or `given-gains`.
+    pub controller: &'static str,
+    /// Number of disturbances.
+    pub disturbances: usize,
+    /// Trials over all disturbances.
+    pub trials: usize,
+    /// Number of studies.
+    pub studies: usize,
+}
+
+impl CheckSummary {
+    /// The summary of a loaded (hence valid) problem.
+    pub fn of(p: &Problem) -> Self {
+        CheckSummary {
+            name: p.name.clone(),
+            plant: p.plant.kind(),
+            states: p.plant.nx(),
+            dofs: p.plant.dofs().len(),
+            controller: match p.controller.origin {
+                crate::control::ControllerOrigin::Lqr(_) => "lqr",
+                crate::control::ControllerOrigin::Given => "given-gains",
+            },
+            disturbances: p.disturbances.len(),
+            trials: p.disturbances.iter().map(|d| d.1).sum(),
+            studies: p.studies.len(),
+        }
+    }
+
+    /// The line `codesign check` prints for file `name`.
+    pub fn line(&self, name: &str) -> String {
+        format!(
+            "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies)",
+            self.plant,
+            self.states,
+            self.dofs,
+            self.controller,
+            self.disturbances,
+            self.trials,
+            self.studies
+        )
+    }
+}
+
 /// Runs `codesign check`.
 pub fn run(args: &CheckArgs) -> CliResult {
     let mut errors = Vec::new();
@@ -22,22 +76,7 @@ pub fn run(args: &CheckArgs) -> CliResult {
         let name = f.display().to_string();
         match problem::load(f) {
             Err(e) => errors.push(e.to_string()),
-            Ok(p) => {
-                let trials: usize = p.disturbances.iter().map(|d| d.1).sum();
-                println!(
-                    "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies)",
-                    p.plant.kind(),
-                    p.plant.nx(),
-                    p.plant.dofs().len(),
-                    match p.controller.origin {
-                        crate::control::ControllerOrigin::Lqr(_) => "lqr",
-                        crate::control::ControllerOrigin::Given => "given-gains",
-                    },
-                    p.disturbances.len(),
-                    trials,
-                    p.studies.len()
-                );
-            }
+            Ok(p) => println!("{}", CheckSummary::of(&p).line(&name)),
         }
     }
     if errors.is_empty() {

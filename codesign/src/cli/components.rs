@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
@@ -32,7 +32,7 @@ pub struct ComponentsArgs {
 }
 
 /// Parses a class name (`spiral`, ...), listing the valid ones otherwise.
-fn parse_class(s: &str) -> Result<Family, String> {
+pub fn parse_class(s: &str) -> Result<Family, String> {
     let t = s.trim().to_ascii_lowercase();
     Family::ALL
         .into_iter()
@@ -226,11 +226,12 @@ fn table(header: &[&str], rows: &[Vec<Vec<String>>]) -> String {
     out
 }
 
-/// Runs `codesign components`.
-pub fn run(args: &ComponentsArgs) -> CliResult {
+/// The embedded library extended by a user library file, with a description of where its
+/// components came from ("embedded library + FILE (2 added, 1 replaced)").
+pub fn load_library(path: Option<&Path>) -> Result<(Library, String), CliError> {
     let mut lib = Library::embedded();
     let mut origin = "embedded library".to_string();
-    if let Some(path) = &args.library {
+    if let Some(path) = path {
         let user = Library::load(path).map_err(|e| CliError::Input(e.to_string()))?;
         let replaced = user.names().iter().filter(|n| lib.get(n).is_some()).count();
         origin = format!(
@@ -240,22 +241,39 @@ pub fn run(args: &ComponentsArgs) -> CliResult {
         );
         lib.extend(user);
     }
+    Ok((lib, origin))
+}
+
+/// The `--json` document of the whole library: `{"components": [...], "warnings": [...]}`.
+pub fn library_json(lib: &Library) -> Value {
+    let comps: Vec<Value> = lib.components().iter().map(component_json).collect();
+    json!({ "components": comps, "warnings": lib.warnings() })
+}
+
+/// The `--class C --json` document: `{"class", "angular", "suggestions"}`.
+pub fn ranking_json(lib: &Library, class: Family, angular: bool) -> Value {
+    json!({
+        "class": class,
+        "angular": angular,
+        "suggestions": lib.rank(class, angular),
+    })
+}
+
+/// Runs `codesign components`.
+pub fn run(args: &ComponentsArgs) -> CliResult {
+    let (lib, origin) = load_library(args.library.as_deref())?;
 
     warn(&lib);
     if let Some(class) = args.class {
+        if args.json {
+            return emit_json(&ranking_json(&lib, class, args.angular));
+        }
         let suggestions = lib.rank(class, args.angular);
         let dof = if args.angular {
             "an angular"
         } else {
             "a translational"
         };
-        if args.json {
-            return emit_json(&json!({
-                "class": class,
-                "angular": args.angular,
-                "suggestions": suggestions,
-            }));
-        }
         if suggestions.is_empty() {
             return emit(&format!(
                 "no component in the {origin} renders the {class} class\n"
@@ -287,8 +305,7 @@ pub fn run(args: &ComponentsArgs) -> CliResult {
     }
 
     if args.json {
-        let comps: Vec<Value> = lib.components().iter().map(component_json).collect();
-        return emit_json(&json!({ "components": comps, "warnings": lib.warnings() }));
+        return emit_json(&library_json(&lib));
     }
     let rows: Vec<Vec<Vec<String>>> = lib
         .components()

@@ -193,6 +193,11 @@ struct Loaded {
 
 fn load(path: &Path, r: &Resolved) -> Result<Loaded, CliError> {
     let data = data::load(path, &r.load).map_err(|e| input(path, e))?;
+    enough_rows(path, data, r)
+}
+
+/// A loaded series with at least the fit's minimum number of rows.
+fn enough_rows(path: &Path, data: data::Loaded, r: &Resolved) -> Result<Loaded, CliError> {
     if data.prepared.t.len() < r.settings.min_samples {
         return Err(input(
             path,
@@ -320,6 +325,60 @@ fn average(fits: &[Fitted], r: &Resolved) -> Result<(Averaged, Classification), 
     let c = classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings)
         .map_err(|e| CliError::input(format!("--average: the averaged portrait: {e}")))?;
     Ok((m, c))
+}
+
+/// Checks the arguments of `codesign fit` as [`run`] does before it reads any file (the
+/// decision rule, `--from`/`--to`, `--equilibrium`, ...).
+pub fn check_args(args: &FitArgs) -> Result<(), CliError> {
+    resolve(args).map(|_| ())
+}
+
+/// One series fitted from memory ([`fit_series`]): the JSON document and what was fitted.
+pub struct SeriesFit {
+    /// The document `codesign fit --json` prints for one file, with `input.file` the source
+    /// name given and `input.format` `"arrays"`.
+    pub json: Value,
+    /// Time after preparation.
+    pub t: Vec<f64>,
+    /// Position after preparation (radians where converted, equilibrium subtracted).
+    pub q: Vec<f64>,
+    /// Velocity: measured, or the Savitzky-Golay estimate.
+    pub qdot: Vec<f64>,
+    /// The classification.
+    pub classification: Classification,
+}
+
+/// `codesign fit` on a series already in memory (the Python binding's `fit`): the steps after
+/// reading a file (preparation, velocity, fit and classification) with `args` as the flags
+/// (`args.data` is not read). The series must be valid as [`crate::data::Recording::select`]
+/// leaves it: equal lengths, finite values, time not going back.
+pub fn fit_series(
+    args: &FitArgs,
+    source: &str,
+    series: data::Series,
+) -> Result<SeriesFit, CliError> {
+    let r = resolve(args)?;
+    let path = Path::new(source);
+    let (time_name, q_name) = (series.time_name.clone(), series.q_name.clone());
+    let (q_unit, qdot_name) = (series.q_unit.clone(), series.qdot_name.clone());
+    let prepared = data::prepare(series, &r.load.prepare).map_err(|e| input(path, e))?;
+    let data = data::Loaded {
+        prepared,
+        time_name,
+        q_name,
+        q_unit,
+        qdot_name,
+        format: "arrays",
+        notes: Vec::new(),
+    };
+    let f = fit_one(enough_rows(path, data, &r)?, &r, args)?;
+    Ok(SeriesFit {
+        json: file_json(&f),
+        t: f.loaded.data.prepared.t,
+        q: f.loaded.data.prepared.q,
+        qdot: f.qdot,
+        classification: f.c,
+    })
 }
 
 /// Runs `codesign fit`.

@@ -3,12 +3,12 @@
 //! report folder (report.md, result.json, CSV, SVG figures), written atomically.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::{CliError, CliResult};
 use crate::engine::run_problem;
 use crate::problem::{self, DEFAULT_PROBLEM, Problem, Source};
-use crate::study::RunResult;
+use crate::study::{RunResult, StudyOutput};
 
 /// Arguments of `codesign run`.
 #[derive(Debug, clap::Args)]
@@ -190,6 +190,31 @@ pub fn summary(r: &RunResult) -> String {
     s
 }
 
+/// Writes the report folder of a run into `dir`: `result.json` (the `--json` document), then
+/// the report ([`crate::report::write_report`]: report.md, CSV, figures as the problem asks).
+/// Used by `codesign run` and the Python binding.
+pub fn write_outputs(
+    dir: &Path,
+    prob: &Problem,
+    result: &RunResult,
+    outputs: &[StudyOutput],
+) -> Result<(), CliError> {
+    let mut doc = serde_json::to_string_pretty(result).map_err(|e| CliError::Internal(e.into()))?;
+    doc.push('\n');
+    crate::atomic::write(&dir.join("result.json"), doc.as_bytes())
+        .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
+    crate::report::write_report(
+        dir,
+        &prob.name,
+        result,
+        outputs,
+        prob.figures,
+        prob.per_trial_csv,
+    )
+    .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
+    Ok(())
+}
+
 /// Runs `codesign run`.
 pub fn run(args: &RunArgs) -> CliResult {
     set_jobs(args.jobs)?;
@@ -222,20 +247,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from("out").join(&prob.name));
-        let mut doc =
-            serde_json::to_string_pretty(&result).map_err(|e| CliError::Internal(e.into()))?;
-        doc.push('\n');
-        crate::atomic::write(&dir.join("result.json"), doc.as_bytes())
-            .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
-        crate::report::write_report(
-            &dir,
-            &prob.name,
-            &result,
-            &outputs,
-            prob.figures,
-            prob.per_trial_csv,
-        )
-        .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
+        write_outputs(&dir, &prob, &result, &outputs)?;
         if !args.json && !args.quiet {
             eprintln!("report written to {}", dir.display());
         }
