@@ -57,10 +57,10 @@ def plot_portrait(
             ax.plot(qh, qdh, lw=2.5, label=label + ", decided")
         else:
             ax.plot(qh, qdh, lw=1, ls="--", label=label)
-    unit = "rad" if result["input"].get("preparation", {}).get("degrees") else None
-    q_label = result["input"].get("q", "q")
-    ax.set_xlabel(f"{q_label} [{unit}]" if unit else q_label)
-    ax.set_ylabel(f"d{q_label}/dt")
+    name = result["input"].get("q", "q")
+    converted = bool(result["input"].get("preparation", {}).get("degrees"))
+    ax.set_xlabel(f"q ({name}, in rad)" if converted else f"q ({name})")
+    ax.set_ylabel("qdot (rad/s)" if converted else "qdot (per s)")
     ax.set_title(f"phase portrait: {best} ({result['rule']})")
     ax.legend(fontsize="small")
     return ax
