@@ -17,7 +17,7 @@ use codesign::engine::run_problem;
 use codesign::problem::Problem;
 use codesign::report::csv::{sweep_csv, trials_csv};
 use codesign::study::{RunResult, Stage, StudyOutput};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::convert::{json_to_py, load_problem};
@@ -127,16 +127,12 @@ pub fn run<'py>(
         let rx = spawn(prob, pool, Arc::clone(&cancel))?;
         let (prob, outcome) = wait(py, rx, &cancel)?;
         let (result, outputs) = outcome.map_err(internal)?;
-        let (doc, sweep, trials) = py
-            .detach(|| -> Result<_, String> {
-                if let Some(dir) = &out {
-                    codesign::cli::run::write_outputs(dir, &prob, &result, &outputs)
-                        .map_err(|e| e.to_string())?;
-                }
-                let doc = serde_json::to_value(&result).map_err(|e| e.to_string())?;
-                Ok((doc, sweep_csv(&result), trials_csv(&result, &outputs)))
-            })
-            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e))?;
+        if let Some(dir) = &out {
+            py.detach(|| codesign::cli::run::write_outputs(dir, &prob, &result, &outputs))
+                .map_err(|e| PyOSError::new_err(e.to_string()))?;
+        }
+        let doc = serde_json::to_value(&result).map_err(internal)?;
+        let (sweep, trials) = (sweep_csv(&result), trials_csv(&result, &outputs));
         Ok((json_to_py(py, &doc)?, sweep, trials))
     })
 }
