@@ -3,8 +3,9 @@
 //! Reads each recording through [`crate::data::read`] (delimited text, MATLAB v5, ROS 2 bag
 //! folder or `.mcap`), selects the time, position and (optionally) velocity channels, prepares
 //! them ([`crate::data::prepare`]: degrees, unwrap, equilibrium, `--to`, repeated samples),
-//! estimates the velocity with a Savitzky-Golay derivative when there is none, fits the six
-//! template families and prints a table like the paper's Table 4 or, with `--json`, a JSON
+//! and classifies each record with [`crate::fit::classify_record`] (without a velocity the
+//! templates are fitted to the position alone, and eq (5)'s C uses a noise-aware
+//! Savitzky-Golay derivative); prints a table like the paper's Table 4 or, with `--json`, a JSON
 //! object with sorted keys. With several files each is fitted; `--average` adds the
 //! trial-averaged portrait ([`crate::data::average_trials`]).
 
@@ -18,8 +19,8 @@ use crate::data::{
     PrepareSettings, ReadOptions, Selection, Trial,
 };
 use crate::fit::{
-    Classification, DecisionRule, FitError, FitSettings, Portrait, SavitzkyGolay, Window, classify,
-    derivative,
+    Classification, DecisionRule, FitError, FitSettings, Portrait, Record, RecordClassification,
+    RecordSettings, SavitzkyGolay, VelocitySource, Window, classify, classify_record, derivative,
 };
 
 /// Arguments of `codesign fit`.
@@ -40,8 +41,8 @@ pub struct FitArgs {
     /// (default `q`; column 2 without a header).
     #[arg(long)]
     pub q: Option<String>,
-    /// Velocity column (default `qdot` if present; otherwise the velocity is estimated by a
-    /// Savitzky-Golay derivative of the position).
+    /// Velocity column (default `qdot` if present; otherwise the templates are fitted to the
+    /// position alone, and eq (5)'s C uses a Savitzky-Golay derivative of the position).
     #[arg(long)]
     pub qdot: Option<String>,
     /// ROS 2 bags: the `sensor_msgs/msg/JointState` topic (default `/joint_states`).
@@ -80,7 +81,7 @@ pub struct FitArgs {
     /// Decision rule: bic (default), aic or argmin (the paper's plain argmin C).
     #[arg(long, default_value = "bic")]
     pub rule: String,
-    /// Half-width in samples of the Savitzky-Golay window (default: from the data).
+    /// Half-width in samples of the Savitzky-Golay window (default: from the noise level).
     #[arg(long)]
     pub sg_half_width: Option<usize>,
     /// Print JSON instead of the table.
@@ -219,12 +220,13 @@ fn enough_rows(path: &Path, data: data::Loaded, r: &Resolved) -> Result<Loaded, 
 struct Fitted {
     loaded: Loaded,
     velocity: Velocity,
+    /// The velocity the record's C and an average use (measured, or the derivative).
     qdot: Vec<f64>,
-    c: Classification,
+    c: RecordClassification,
 }
 
-/// Velocity (measured, or estimated by Savitzky-Golay) and classification of one series: the
-/// part issue 11 replaces by one library call on (t, q, optional qdot, settings).
+/// Classifies one series ([`classify_record`]: position only, or with the measured velocity)
+/// and returns the velocity eq (5)'s C used.
 fn estimate_and_classify(
     path: &Path,
     t: &[f64],
@@ -233,31 +235,22 @@ fn estimate_and_classify(
     settings: &FitSettings,
     args: &FitArgs,
     names: (&str, &str),
-) -> Result<(Vec<f64>, Velocity, Classification), CliError> {
+) -> Result<(Vec<f64>, Velocity, RecordClassification), CliError> {
     let (time_name, q_name) = names;
-    let (qdot, velocity): (Vec<f64>, Velocity) = match qdot {
-        Some((d, name)) => (d.to_vec(), Velocity::Column(name.to_string())),
-        None => {
-            let sg = SavitzkyGolay {
-                half_width: Some(
-                    args.sg_half_width
-                        .unwrap_or_else(|| crate::fit::derivative::auto_half_width(q)),
-                ),
-                degree: 3,
-            };
-            let d = derivative(t, q, &sg)
-                .map_err(|e| input(path, format!("column '{q_name}': {e}")))?;
-            (
-                d,
-                Velocity::Estimated {
-                    half_width: sg.half_width.unwrap_or(0),
-                    degree: sg.degree,
-                },
-            )
-        }
+    let record = Record {
+        t,
+        q,
+        qdot: qdot.map(|(d, _)| d),
     };
-    let portrait = Portrait::new(t, q, &qdot);
-    let c = classify(&portrait, settings).map_err(|e| {
+    let rs = RecordSettings {
+        fit: settings.clone(),
+        derivative: SavitzkyGolay {
+            half_width: args.sg_half_width,
+            ..SavitzkyGolay::default()
+        },
+        ..RecordSettings::default()
+    };
+    let c = classify_record(&record, &rs).map_err(|e| {
         let msg = match e {
             FitError::ConstantSignal { .. } => {
                 format!("column '{q_name}' is constant in the fit window: nothing to fit")
@@ -274,6 +267,29 @@ fn estimate_and_classify(
         };
         input(path, msg)
     })?;
+    let (qdot, velocity) = match (qdot, c.velocity) {
+        (Some((d, name)), _) => (d.to_vec(), Velocity::Column(name.to_string())),
+        (
+            None,
+            VelocitySource::SavitzkyGolay {
+                half_width, degree, ..
+            },
+        ) => {
+            let sg = SavitzkyGolay {
+                half_width: Some(half_width),
+                degree,
+            };
+            let d = derivative(t, q, &sg)
+                .map_err(|e| input(path, format!("column '{q_name}': {e}")))?;
+            (d, Velocity::Estimated { half_width, degree })
+        }
+        (None, VelocitySource::Measured) => {
+            return Err(input(
+                path,
+                "internal: a measured velocity without a column",
+            ));
+        }
+    };
     Ok((qdot, velocity, c))
 }
 
@@ -313,7 +329,7 @@ fn average(fits: &[Fitted], r: &Resolved) -> Result<(Averaged, Classification), 
             t: &f.loaded.data.prepared.t,
             q: &f.loaded.data.prepared.q,
             qdot: &f.qdot,
-            start: f.c.window.start_index,
+            start: f.c.classification.window.start_index,
         })
         .collect();
     let m = data::average_trials(&trials, &AverageSettings::default())
@@ -503,7 +519,8 @@ fn human(f: &Fitted) -> String {
     let vel = match &f.velocity {
         Velocity::Column(n) => format!("column '{n}'"),
         Velocity::Estimated { half_width, degree } => format!(
-            "estimated: Savitzky-Golay derivative of '{}' (degree {degree}, {} samples)",
+            "none: the templates are fitted to '{}' alone; C uses a Savitzky-Golay derivative \
+             (degree {degree}, {} samples)",
             l.data.q_name,
             2 * half_width + 1
         ),
@@ -524,7 +541,7 @@ fn human(f: &Fitted) -> String {
         let _ = writeln!(s, "prepared: {n}");
     }
     let _ = writeln!(s, "velocity: {vel}");
-    s.push_str(&table(&f.c));
+    s.push_str(&f.c.to_text());
     s
 }
 
@@ -547,7 +564,7 @@ fn summary(fits: &[Fitted]) -> String {
     use std::fmt::Write;
     let mut s = String::from("file                                      class     chi        w\n");
     for f in fits {
-        let b = f.c.best_fit();
+        let b = f.c.classification.best_fit();
         let p = |n| {
             b.param(n)
                 .map(|v| format!("{v:.5}"))
@@ -557,7 +574,7 @@ fn summary(fits: &[Fitted]) -> String {
             s,
             "{:<41} {:<9} {:<10} {}",
             f.loaded.path.display(),
-            f.c.best.name(),
+            f.c.best().name(),
             p("chi"),
             p("w")
         );
