@@ -121,9 +121,11 @@ def fit(
 ) -> FitResult:
     """Classify one DoF's recorded series, as ``codesign fit --json`` on a file of these columns.
 
-    Fits the six template families of the paper's Table 1 (spiral, centre, star, improper,
-    node, saddle) by eq (5) and decides the class. Without ``qdot`` the velocity is a
-    Savitzky-Golay derivative of ``q``.
+    Fits the template families of the paper's Table 1 (spiral, centre, star, improper, node,
+    saddle) and decides the class, with the tool's method: with ``qdot``, eq (5) on position and
+    velocity; without, the templates are fitted to the position alone and eq (5)'s C uses a
+    Savitzky-Golay derivative of ``q`` (the result's ``method``, ``noise``, ``weights``,
+    ``confidence`` and ``ambiguous`` say how the class was decided).
 
     Args:
         t, q, qdot: time (s, not going back; repeated samples are merged), position and
@@ -147,9 +149,10 @@ def fit(
 
     Returns:
         A :class:`FitResult`: a dict equal to the tool's document for one file (``best``,
-        ``costs``, ``params``, ``eigenvalues``, ``window``, ``linear_model``, ``input``, ...;
+        ``costs``, ``params``, ``eigenvalues``, ``weights``, ``window``, ``input``, ...;
         ``input.file`` is ``"<arrays>"`` and ``input.format`` ``"arrays"``), with the prepared
-        series and the fitted templates as arrays for :func:`plot_portrait`.
+        series (``qdot`` measured or the derivative C used) and the fitted templates as arrays for
+        :func:`plot_portrait`.
 
     Raises:
         DataError: NaN or infinite values, lengths that differ, time going back, too few

@@ -77,7 +77,7 @@ def to_frames(result: Any) -> Dict[str, Any]:
       one row per sweep row and disturbance) and ``"trials"`` (``trials.csv``: one row per
       trial of the baseline, the sweep and the optimum);
     - a :class:`FitResult` (from :func:`codesign.fit`): ``"fits"`` (one row per family: cost C,
-      score, converged, parameters; the decided class marked ``best``) and ``"portrait"``
+      score, converged, weight, parameters; the decided class marked ``best``) and ``"portrait"``
       (``t``, ``q``, ``qdot`` of the prepared series, ``in_window``).
 
     A ``result.json`` written by the tool has its tables beside it (``sweep.csv``,
@@ -97,6 +97,7 @@ def to_frames(result: Any) -> Dict[str, Any]:
                 "C": cost,
                 "score": result["scores"].get(family),
                 "converged": result["converged"].get(family),
+                "weight": result.get("weights", {}).get(family),
                 "best": family == result["best"],
             }
             row.update(result["params"].get(family, {}))

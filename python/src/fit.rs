@@ -186,10 +186,11 @@ pub fn fit<'py>(
                 CliError::Input(m) => DataError::new_err(keywords(&m)),
                 CliError::Internal(e) => internal(format!("{e:#}")),
             })?;
-        let w = &f.classification.window;
+        let c = &f.classification.classification;
+        let w = &c.window;
         let tw = &f.t[w.start_index..(w.start_index + w.samples).min(f.t.len())];
         let templates = PyDict::new(py);
-        for ff in &f.classification.fits {
+        for ff in &c.fits {
             let (qh, qdh) = ff.evaluate(tw);
             templates.set_item(
                 ff.family.name(),

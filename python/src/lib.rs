@@ -65,6 +65,12 @@ pub(crate) fn internal(msg: impl std::fmt::Display) -> PyErr {
     PyRuntimeError::new_err(format!("codesign internal error: {msg}"))
 }
 
+/// Panics inside [`guard`]: lets the tests check that a panic arrives as a `RuntimeError`.
+#[pyfunction]
+fn _panic_for_tests(message: &str) -> PyResult<()> {
+    guard(|| -> PyResult<()> { panic!("{message}") })
+}
+
 /// The native module.
 #[pymodule]
 fn _codesign(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -77,5 +83,6 @@ fn _codesign(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lqr::lqr, m)?)?;
     m.add_function(wrap_pyfunction!(misc::components, m)?)?;
     m.add_function(wrap_pyfunction!(misc::check, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }

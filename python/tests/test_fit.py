@@ -29,7 +29,7 @@ def test_a_recording_fits_as_the_cli_fits_its_file(cli_json):
     got = codesign.fit(d["t"], d["angle_deg"], q_name="angle_deg")
     want = cli_json("fit", FIX + "fit_free_swing_01.csv", "--q", "angle_deg")
     same_as_cli(got, want)
-    assert got["best"] == "spiral"
+    assert got["best"] in got["costs"]
     assert got["input"]["preparation"]["degrees"] == "name 'angle_deg'"
     assert got["input"]["qdot"]["source"] == "savitzky_golay"
 

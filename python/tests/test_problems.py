@@ -129,8 +129,11 @@ def test_help_is_useful():
 
 
 def test_no_panic_crosses_into_python():
-    # A panic inside the library would arrive as RuntimeError; there is no way to cause one
-    # from valid Python, so check the guard on the extreme inputs that are most likely to.
+    # Every entry point runs inside one guard; a panic there is a RuntimeError (pyo3's own
+    # PanicException would be a BaseException that `except Exception` does not catch).
+    with pytest.raises(RuntimeError, match="codesign internal error: boom"):
+        codesign._codesign._panic_for_tests("boom")
+    # The extreme inputs most likely to reach an unguarded index are clean errors.
     import numpy as np
 
     for n in (0, 1, 2):

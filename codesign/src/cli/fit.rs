@@ -361,7 +361,7 @@ pub struct SeriesFit {
     /// Velocity: measured, or the Savitzky-Golay estimate.
     pub qdot: Vec<f64>,
     /// The classification.
-    pub classification: Classification,
+    pub classification: RecordClassification,
 }
 
 /// `codesign fit` on a series already in memory (the Python binding's `fit`): the steps after
