@@ -142,3 +142,14 @@ def test_no_panic_crosses_into_python():
             codesign.fit(t, t)
     with pytest.raises(ValueError):
         codesign.lqr(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((0, 0)), 1)
+
+
+@pytest.mark.skipif(tomllib is None, reason="tomllib needs Python 3.11")
+def test_relative_paths_in_a_dict_resolve_against_the_current_directory(root, monkeypatch):
+    with open(root / "problems/user-laws-cart-pole.toml", "rb") as f:
+        spec = tomllib.load(f)
+    assert spec["components"] == "libraries/pivot-laws.toml"
+    with pytest.raises(codesign.ProblemError, match="libraries/pivot-laws.toml"):
+        codesign.check(spec)  # from the repository root there is no libraries/ folder
+    monkeypatch.chdir(root / "problems")
+    assert codesign.check(spec) == codesign.check("user-laws-cart-pole.toml")
