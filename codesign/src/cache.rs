@@ -183,7 +183,10 @@ impl SimCache {
     /// Stores simulated trials under a key (and counts them as simulated).
     pub fn put(&self, key: &CacheKey, trials: Vec<Trial>) -> Arc<Vec<Trial>> {
         self.simulated.fetch_add(trials.len(), Ordering::Relaxed);
-        if let (Some(p), Some(bytes)) = (self.path(key), encode(key, &trials)) {
+        // encoded (and checksummed) only when there is a folder to keep it in
+        if let Some(p) = self.path(key)
+            && let Some(bytes) = encode(key, &trials)
+        {
             // A failed cache write only costs a re-simulation later.
             let _ = crate::atomic::write(&p, &bytes);
         }

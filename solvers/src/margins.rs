@@ -113,7 +113,7 @@ impl LoopMargins {
 /// Settings of [`loop_margins`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarginSettings {
-    /// Frequencies of the grid (default 600).
+    /// Frequencies of the grid (default 400).
     pub points: usize,
     /// Decades below the slowest and above the fastest mode covered (default 3).
     pub decades: f64,
@@ -124,7 +124,7 @@ pub struct MarginSettings {
 impl Default for MarginSettings {
     fn default() -> Self {
         MarginSettings {
-            points: 600,
+            points: 400,
             decades: 3.0,
             refine: 40,
         }
@@ -148,44 +148,54 @@ struct Response {
     h: DMatrix<f64>,
     qb: DVector<f64>,
     kq: DVector<f64>,
+    /// Scratch of one evaluation: the matrix, the right-hand side, the solution.
+    scratch: std::cell::RefCell<(Vec<Complex64>, Vec<Complex64>, Vec<Complex64>)>,
 }
 
 impl Response {
     fn new(a: &DMatrix<f64>, b: &[f64], k: &[f64]) -> Self {
+        let n = a.nrows();
         let hess = a.clone().hessenberg();
         let q = hess.q();
         let h = hess.h();
         let qb = q.transpose() * DVector::from_column_slice(b);
         let kq = q.transpose() * DVector::from_column_slice(k);
-        Response { h, qb, kq }
+        let zero = Complex64::new(0.0, 0.0);
+        Response {
+            h,
+            qb,
+            kq,
+            scratch: std::cell::RefCell::new((vec![zero; n * n], vec![zero; n], vec![zero; n])),
+        }
     }
 
     /// `L(s)` by Gaussian elimination on the Hessenberg matrix `sI - H` (partial pivoting
-    /// between adjacent rows).
+    /// between adjacent rows), without allocating.
     fn at(&self, s: Complex64) -> Complex64 {
         let n = self.h.nrows();
-        let mut m: Vec<Complex64> = (0..n * n)
-            .map(|idx| {
-                let (i, j) = (idx / n, idx % n);
+        let mut guard = self.scratch.borrow_mut();
+        let (m, r, x) = &mut *guard;
+        for i in 0..n {
+            for j in 0..n {
                 let v = -Complex64::new(self.h[(i, j)], 0.0);
-                if i == j { v + s } else { v }
-            })
-            .collect();
-        let mut r: Vec<Complex64> = self.qb.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+                m[i * n + j] = if i == j { v + s } else { v };
+            }
+            r[i] = Complex64::new(self.qb[i], 0.0);
+        }
         for c in 0..n {
-            if c + 1 < n && m[(c + 1) * n + c].norm() > m[c * n + c].norm() {
+            if c + 1 < n && m[(c + 1) * n + c].norm_sqr() > m[c * n + c].norm_sqr() {
                 for j in c..n {
                     m.swap(c * n + j, (c + 1) * n + j);
                 }
                 r.swap(c, c + 1);
             }
             let piv = m[c * n + c];
-            if piv.norm() == 0.0 {
+            if piv.norm_sqr() == 0.0 {
                 return Complex64::new(f64::INFINITY, 0.0);
             }
             if c + 1 < n {
                 let f = m[(c + 1) * n + c] / piv;
-                if f.norm() != 0.0 {
+                if f.norm_sqr() != 0.0 {
                     for j in c..n {
                         let v = m[c * n + j];
                         m[(c + 1) * n + j] -= f * v;
@@ -195,7 +205,6 @@ impl Response {
                 }
             }
         }
-        let mut x = vec![Complex64::new(0.0, 0.0); n];
         for i in (0..n).rev() {
             let mut acc = r[i];
             for j in i + 1..n {
@@ -203,7 +212,10 @@ impl Response {
             }
             x[i] = acc / m[i * n + i];
         }
-        x.iter().zip(self.kq.iter()).map(|(xi, ki)| xi * *ki).sum()
+        x.iter()
+            .zip(self.kq.iter())
+            .map(|(xi, ki)| xi * *ki)
+            .sum()
     }
 }
 

@@ -233,6 +233,7 @@ pub(crate) mod tests {
             trials,
             portraits: vec![(!failed).then_some(por), None],
             portrait_summaries: vec![],
+            classifications: vec![classification.clone()],
             classification,
             j_codesign: None,
             margins: sample_margins(0.5),

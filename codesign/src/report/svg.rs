@@ -47,8 +47,40 @@ pub fn escape(s: &str) -> String {
 
 /// A coordinate with two decimals, never `-0.00`.
 fn c(v: f64) -> String {
-    let s = format!("{v:.2}");
-    if s == "-0.00" { "0.00".into() } else { s }
+    let mut s = String::with_capacity(12);
+    push_c(&mut s, v);
+    s
+}
+
+/// Appends `v` with two decimals (as `format!("{v:.2}")`, without `-0.00`), without the
+/// formatting machinery: figures write tens of thousands of coordinates.
+fn push_c(out: &mut String, v: f64) {
+    if !v.is_finite() || v.abs() >= 1e15 {
+        let t = format!("{v:.2}");
+        out.push_str(if t == "-0.00" { "0.00" } else { &t });
+        return;
+    }
+    let r = (v * 100.0).round() as i64;
+    if r < 0 {
+        out.push('-');
+    }
+    let a = r.unsigned_abs();
+    let (int, frac) = (a / 100, a % 100);
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
+    let mut x = int;
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (x % 10) as u8;
+        x /= 10;
+        if x == 0 {
+            break;
+        }
+    }
+    out.push_str(std::str::from_utf8(&buf[i..]).unwrap_or("0"));
+    out.push('.');
+    out.push((b'0' + (frac / 10) as u8) as char);
+    out.push((b'0' + (frac % 10) as u8) as char);
 }
 
 /// How a series is drawn.
@@ -647,16 +679,30 @@ fn series_into(out: &mut String, f: &Frame, s: &Series) {
             if run.len() < 2 {
                 continue;
             }
-            let pts: Vec<String> = run
-                .iter()
-                .map(|&(x, y)| format!("{},{}", c(f.sx(x)), c(f.sy(y))))
-                .collect();
-            let _ = writeln!(
+            let _ = write!(
                 out,
-                r#"<polyline fill="none" stroke="{color}" stroke-width="{}"{dash} points="{}"/>"#,
-                c(s.width),
-                pts.join(" ")
+                r#"<polyline fill="none" stroke="{color}" stroke-width="{}"{dash} points=""#,
+                c(s.width)
             );
+            // points closer than a quarter pixel to the last one drawn add nothing visible
+            let mut last: Option<(f64, f64)> = None;
+            for (k, &(x, y)) in run.iter().enumerate() {
+                let (px, py) = (f.sx(x), f.sy(y));
+                let near = last.is_some_and(|(lx, ly)| {
+                    (px - lx).abs() < 0.25 && (py - ly).abs() < 0.25
+                });
+                if near && k + 1 < run.len() {
+                    continue;
+                }
+                if last.is_some() {
+                    out.push(' ');
+                }
+                push_c(out, px);
+                out.push(',');
+                push_c(out, py);
+                last = Some((px, py));
+            }
+            out.push_str("\"/>\n");
         }
     }
     if matches!(s.style, Style::Markers | Style::LineMarkers) {
@@ -677,6 +723,16 @@ fn series_into(out: &mut String, f: &Frame, s: &Series) {
 
 #[cfg(test)]
 pub(crate) mod tests {
+    #[test]
+    fn coordinates_print_as_with_two_decimals() {
+        for v in [0.0, -0.0, -0.004, 0.005, 1.234, -1.235, 12345.678, -0.5, 99.995, 1e14, f64::NAN] {
+            assert_eq!(super::c(v), {
+                let t = format!("{v:.2}");
+                if t == "-0.00" { "0.00".to_string() } else { t }
+            }, "{v}");
+        }
+    }
+
     use super::*;
 
     /// Checks that `s` is a single `<svg>` element with balanced tags and no `NaN`/`inf`.

@@ -116,6 +116,8 @@ pub struct EvalPoint {
     pub portrait_summaries: Vec<PortraitSummary>,
     /// Full classification of the first disturbance's averaged portrait.
     pub classification: Option<Classification>,
+    /// Every disturbance's classification (warm starts for a neighbouring candidate's fits).
+    pub classifications: Vec<Option<Classification>>,
     /// Co-design: mean J with the LQR re-designed at this candidate.
     pub j_codesign: Option<f64>,
     /// Stability and robustness margins of the linearised closed loop.

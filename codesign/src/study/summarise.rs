@@ -95,14 +95,14 @@ impl StudyRunner<'_> {
 
     /// Steps 1-2 for one disturbance: the averaged portrait of its completed trials, then (from
     /// the fit stage on) the template fits, and (from the classify stage on) the class.
-    fn portrait_of(&self, d: usize, ok: &[&Trial]) -> PortraitOutcome {
+    fn portrait_of(&self, d: usize, ok: &[&Trial], depth: Stage) -> PortraitOutcome {
         let none = PortraitOutcome {
             portrait: None,
             summary: None,
             classification: None,
             class: None,
         };
-        if ok.is_empty() || self.until < Stage::Portrait {
+        if ok.is_empty() || depth < Stage::Portrait {
             return none;
         }
         let prob = self.problem;
@@ -118,12 +118,12 @@ impl StudyRunner<'_> {
         portrait.qdot.iter_mut().for_each(|v| *v -= qd_eq);
         let dist = &prob.disturbances[d].0;
         let summary = Some(portrait.summary(&dist.name, ok.len()));
-        let classification = (self.until >= Stage::Fit)
+        let classification = (depth >= Stage::Fit)
             .then(|| classify(&portrait.view(), &fit_settings_for(&self.fit, dist)).ok())
             .flatten();
         let class = classification
             .as_ref()
-            .filter(|_| self.until >= Stage::Classify)
+            .filter(|_| depth >= Stage::Classify)
             .map(|c| c.best);
         PortraitOutcome {
             portrait: Some(portrait),
@@ -135,6 +135,18 @@ impl StudyRunner<'_> {
 
     /// Summarises one candidate's trials.
     pub fn summarise(&self, p: &[f64], of: &TrialsOf<'_>, keep_portraits: bool) -> EvalPoint {
+        self.summarise_to(p, of, keep_portraits, self.until)
+    }
+
+    /// [`StudyRunner::summarise`] through stage `depth` at most (e.g. costs without fits).
+    pub fn summarise_to(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        keep_portraits: bool,
+        depth: Stage,
+    ) -> EvalPoint {
+        let depth = depth.min(self.until);
         let prob = self.problem;
         let an = self.adapted().analysis(p, of.controller);
         let records: Vec<TrialRecord> = of
@@ -153,7 +165,7 @@ impl StudyRunner<'_> {
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
         let mut summaries = Vec::new();
-        let mut first_classification = None;
+        let mut classifications = Vec::with_capacity(prob.disturbances.len());
         for d in 0..prob.disturbances.len() {
             let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
             let ok: Vec<&Trial> = idx
@@ -161,16 +173,14 @@ impl StudyRunner<'_> {
                 .filter_map(|&i| of.trials[i])
                 .filter(|tr| tr.status.is_ok())
                 .collect();
-            let out = self.portrait_of(d, &ok);
+            let out = self.portrait_of(d, &ok, depth);
             per_disturbance.push(disturbance_stats(
                 &prob.disturbances[d].0.name,
                 &idx,
                 &records,
                 out.class,
             ));
-            if d == 0 {
-                first_classification = out.classification;
-            }
+            classifications.push(out.classification);
             summaries.extend(out.summary);
             portraits.push(if keep_portraits { out.portrait } else { None });
         }
@@ -197,7 +207,8 @@ impl StudyRunner<'_> {
             trials: records,
             portraits,
             portrait_summaries: summaries,
-            classification: first_classification,
+            classification: classifications.first().cloned().flatten(),
+            classifications,
             j_codesign: None,
             margins: an.margins,
             j_window,

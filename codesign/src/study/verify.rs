@@ -13,6 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::Stage;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::simulate::TrialSet;
 use super::summarise::TrialsOf;
@@ -89,12 +90,26 @@ fn rel(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     }
 }
 
+/// How far a fresh simulation is judged.
+#[derive(Clone, Copy)]
+enum Depth<'e> {
+    /// Costs, portraits, fits and classes.
+    Full,
+    /// Costs only (an integration-route check compares J).
+    Costs,
+    /// As `Full`, but where the fresh trials equal the cached ones bit for bit, the classes are
+    /// those of this evaluation (a classification is a function of the trials), and only the
+    /// costs are recomputed.
+    SameTrials(&'e EvalPoint),
+}
+
 /// Summarises fresh trials of `p` (or the reason they could not be run).
 fn judge(
     r: &StudyRunner<'_>,
     p: &[f64],
     set: &TrialSet,
     route: Option<(Method, f64)>,
+    depth: Depth<'_>,
 ) -> EvalPoint {
     let Some(c) = r.controller_for(p) else {
         return r.evaluate(p, false);
@@ -114,7 +129,28 @@ fn judge(
             setup_error: Some(e.to_string()),
         },
     };
-    r.summarise(p, &of, false)
+    match depth {
+        Depth::Full => r.summarise(p, &of, false),
+        Depth::Costs => r.summarise_to(p, &of, false, Stage::Simulate),
+        Depth::SameTrials(known) => {
+            let cached = r.simulator().simulate_many(&[p.to_vec()], &c).pop();
+            let same = match (&sims, cached) {
+                (Ok(fresh), Some(Ok(old))) => **fresh == **old,
+                _ => false,
+            };
+            if !same {
+                return r.summarise(p, &of, false);
+            }
+            let mut pt = r.summarise_to(p, &of, false, Stage::Portrait);
+            for (d, k) in pt.per_disturbance.iter_mut().zip(&known.per_disturbance) {
+                d.class = k.class;
+            }
+            pt.class = known.class;
+            pt.classification = known.classification.clone();
+            pt.classifications = known.classifications.clone();
+            pt
+        }
+    }
 }
 
 /// The second route: its method, tolerance factor and description.
@@ -144,7 +180,7 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
     let in_set = TrialSet::in_sample(&r.adapted());
     let mut failures = Vec::new();
     // 1. re-simulation without the cache
-    let again = judge(r, x, &in_set, None);
+    let again = judge(r, x, &in_set, None, Depth::SameTrials(optimum));
     let resim_diff = rel(again.j_mean, optimum.j_mean);
     if !adm.ok(&again) {
         failures.push("the optimum re-simulated is not admissible".to_string());
@@ -172,8 +208,8 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
         )
     };
     let (opt_oos, base_oos) = if noisy {
-        let o = judge(r, x, &oos, None);
-        let b = judge(r, &sweep.baseline.values, &oos, None);
+        let o = judge(r, x, &oos, None, Depth::Full);
+        let b = judge(r, &sweep.baseline.values, &oos, None, Depth::Costs);
         (o, b.j_mean)
     } else {
         (again.clone(), sweep.baseline.j_mean)
@@ -194,7 +230,7 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
     }
     // 3. second integration route
     let (method, tighten, route) = second_route(r);
-    let by_route = judge(r, x, &in_set, Some((method, tighten)));
+    let by_route = judge(r, x, &in_set, Some((method, tighten)), Depth::Costs);
     let route_diff = rel(by_route.j_mean, optimum.j_mean);
     if !route_diff.is_some_and(|d| d <= ROUTE_TOL) {
         failures.push(format!(
