@@ -26,6 +26,7 @@ pub mod fit;
 pub mod plant;
 pub mod portrait;
 pub mod problem;
+pub mod recorded;
 pub mod report;
 pub mod sim;
 pub mod study;

@@ -8,6 +8,7 @@ mod fit;
 mod lqr;
 mod margins;
 mod problems;
+mod recorded;
 mod reports;
 mod stages;
 mod study;

@@ -15,13 +15,11 @@ use serde_json::{Value, json};
 
 use super::{CliError, CliResult};
 use crate::data::{
-    self, AngleUnit, AverageSettings, Averaged, ColumnRef, Equilibrium, LoadSettings,
-    PrepareSettings, ReadOptions, Selection, Trial,
+    self, AngleUnit, Averaged, ColumnRef, Equilibrium, LoadSettings, PrepareSettings, ReadOptions,
+    Selection,
 };
-use crate::fit::{
-    Classification, DecisionRule, FitError, FitSettings, Portrait, Record, RecordClassification,
-    RecordSettings, SavitzkyGolay, VelocitySource, Window, classify, classify_record, derivative,
-};
+use crate::fit::{Classification, DecisionRule, FitSettings, RecordClassification};
+use crate::recorded::{self, FileFit as Fitted, RecordedError, RecordedSettings, Start, Velocity};
 
 /// Arguments of `codesign fit`.
 #[derive(Debug, clap::Args)]
@@ -89,24 +87,12 @@ pub struct FitArgs {
     pub json: bool,
 }
 
-/// Where the velocity came from.
-enum Velocity {
-    Column(String),
-    Estimated { half_width: usize, degree: usize },
-    Averaged,
-}
-
 fn input(path: &Path, msg: impl std::fmt::Display) -> CliError {
     CliError::input(format!("{}: {msg}", path.display()))
 }
 
 /// Arguments resolved once, before any file is read.
-struct Resolved {
-    settings: FitSettings,
-    load: LoadSettings,
-}
-
-fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
+fn resolve(args: &FitArgs) -> Result<RecordedSettings, CliError> {
     let rule = match args.rule.as_str() {
         "bic" => DecisionRule::Bic,
         "aic" => DecisionRule::Aic,
@@ -155,13 +141,20 @@ fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
         s.as_ref()
             .map(|s| s.parse::<ColumnRef>().unwrap_or_else(|e| match e {}))
     };
-    Ok(Resolved {
-        settings: FitSettings {
+    Ok(RecordedSettings {
+        fit: FitSettings {
             normalise: args.normalise,
             include_unstable: args.unstable,
             rule,
             ..FitSettings::default()
         },
+        start: match (args.from_peak_velocity, args.from) {
+            (true, _) => Start::FromPeakVelocity,
+            (false, Some(from)) => Start::From(from),
+            (false, None) => Start::Whole,
+        },
+        sg_half_width: args.sg_half_width,
+        start_key: "--from".into(),
         load: LoadSettings {
             selection: Selection {
                 time: col(&args.time),
@@ -186,161 +179,11 @@ fn resolve(args: &FitArgs) -> Result<Resolved, CliError> {
     })
 }
 
-/// One file loaded.
-struct Loaded {
-    path: PathBuf,
-    data: data::Loaded,
-}
-
-fn load(path: &Path, r: &Resolved) -> Result<Loaded, CliError> {
-    let data = data::load(path, &r.load).map_err(|e| input(path, e))?;
-    enough_rows(path, data, r)
-}
-
-/// A loaded series with at least the fit's minimum number of rows.
-fn enough_rows(path: &Path, data: data::Loaded, r: &Resolved) -> Result<Loaded, CliError> {
-    if data.prepared.t.len() < r.settings.min_samples {
-        return Err(input(
-            path,
-            format!(
-                "only {} data rows in column '{}', at least {} are needed",
-                data.prepared.t.len(),
-                data.q_name,
-                r.settings.min_samples
-            ),
-        ));
+fn cli_error(e: RecordedError) -> CliError {
+    match e {
+        RecordedError::Average(m) => CliError::input(format!("--average: {m}")),
+        other => CliError::input(other.to_string()),
     }
-    Ok(Loaded {
-        path: path.to_path_buf(),
-        data,
-    })
-}
-
-/// One file's result.
-struct Fitted {
-    loaded: Loaded,
-    velocity: Velocity,
-    /// The velocity the record's C and an average use (measured, or the derivative).
-    qdot: Vec<f64>,
-    c: RecordClassification,
-}
-
-/// Classifies one series ([`classify_record`]: position only, or with the measured velocity)
-/// and returns the velocity eq (5)'s C used.
-fn estimate_and_classify(
-    path: &Path,
-    t: &[f64],
-    q: &[f64],
-    qdot: Option<(&[f64], &str)>,
-    settings: &FitSettings,
-    args: &FitArgs,
-    names: (&str, &str),
-) -> Result<(Vec<f64>, Velocity, RecordClassification), CliError> {
-    let (time_name, q_name) = names;
-    let record = Record {
-        t,
-        q,
-        qdot: qdot.map(|(d, _)| d),
-    };
-    let rs = RecordSettings {
-        fit: settings.clone(),
-        derivative: SavitzkyGolay {
-            half_width: args.sg_half_width,
-            ..SavitzkyGolay::default()
-        },
-        ..RecordSettings::default()
-    };
-    let c = classify_record(&record, &rs).map_err(|e| {
-        let msg = match e {
-            FitError::ConstantSignal { .. } => {
-                format!("column '{q_name}' is constant in the fit window: nothing to fit")
-            }
-            FitError::TooFewSamples { found, needed } => format!(
-                "column '{q_name}': the fit window has {found} rows, at least {needed} are needed"
-            ),
-            FitError::WindowOutside { first, last, .. } => format!(
-                "--from {}: outside column '{time_name}' (0 to {} s from its start)",
-                args.from.unwrap_or(0.0),
-                last - first
-            ),
-            other => other.to_string(),
-        };
-        input(path, msg)
-    })?;
-    let (qdot, velocity) = match (qdot, c.velocity) {
-        (Some((d, name)), _) => (d.to_vec(), Velocity::Column(name.to_string())),
-        (
-            None,
-            VelocitySource::SavitzkyGolay {
-                half_width, degree, ..
-            },
-        ) => {
-            let sg = SavitzkyGolay {
-                half_width: Some(half_width),
-                degree,
-            };
-            let d = derivative(t, q, &sg)
-                .map_err(|e| input(path, format!("column '{q_name}': {e}")))?;
-            (d, Velocity::Estimated { half_width, degree })
-        }
-        (None, VelocitySource::Measured) => {
-            return Err(input(
-                path,
-                "internal: a measured velocity without a column",
-            ));
-        }
-    };
-    Ok((qdot, velocity, c))
-}
-
-fn fit_one(loaded: Loaded, r: &Resolved, args: &FitArgs) -> Result<Fitted, CliError> {
-    let p = &loaded.data.prepared;
-    let mut settings = r.settings.clone();
-    settings.window = match (args.from_peak_velocity, args.from) {
-        (true, _) => Window::FromPeakVelocity,
-        (false, Some(from)) => Window::From(p.t[0] + from),
-        (false, None) => Window::Whole,
-    };
-    let measured = match (&p.qdot, &loaded.data.qdot_name) {
-        (Some(d), Some(n)) => Some((d.as_slice(), n.as_str())),
-        _ => None,
-    };
-    let (qdot, velocity, c) = estimate_and_classify(
-        &loaded.path,
-        &p.t,
-        &p.q,
-        measured,
-        &settings,
-        args,
-        (&loaded.data.time_name, &loaded.data.q_name),
-    )?;
-    Ok(Fitted {
-        loaded,
-        velocity,
-        qdot,
-        c,
-    })
-}
-
-fn average(fits: &[Fitted], r: &Resolved) -> Result<(Averaged, Classification), CliError> {
-    let trials: Vec<Trial<'_>> = fits
-        .iter()
-        .map(|f| Trial {
-            t: &f.loaded.data.prepared.t,
-            q: &f.loaded.data.prepared.q,
-            qdot: &f.qdot,
-            start: f.c.classification.window.start_index,
-        })
-        .collect();
-    let m = data::average_trials(&trials, &AverageSettings::default())
-        .map_err(|e| CliError::input(format!("--average: {e}")))?;
-    let settings = FitSettings {
-        window: Window::Whole,
-        ..r.settings.clone()
-    };
-    let c = classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings)
-        .map_err(|e| CliError::input(format!("--average: the averaged portrait: {e}")))?;
-    Ok((m, c))
 }
 
 /// Checks the arguments of `codesign fit` as [`run`] does before it reads any file (the
@@ -387,11 +230,11 @@ pub fn fit_series(
         format: "arrays",
         notes: Vec::new(),
     };
-    let f = fit_one(enough_rows(path, data, &r)?, &r, args)?;
+    let f = recorded::fit_loaded(path, data, &r).map_err(cli_error)?;
     Ok(SeriesFit {
         json: file_json(&f),
-        t: f.loaded.data.prepared.t,
-        q: f.loaded.data.prepared.q,
+        t: f.data.prepared.t,
+        q: f.data.prepared.q,
         qdot: f.qdot,
         classification: f.c,
     })
@@ -402,11 +245,10 @@ pub fn run(args: &FitArgs) -> CliResult {
     let r = resolve(args)?;
     let mut fits = Vec::with_capacity(args.data.len());
     for path in &args.data {
-        let loaded = load(path, &r)?;
-        fits.push(fit_one(loaded, &r, args)?);
+        fits.push(recorded::fit_file(path, &r).map_err(cli_error)?);
     }
     let avg = if args.average {
-        Some(average(&fits, &r)?)
+        Some(recorded::average(&fits, &r.fit).map_err(cli_error)?)
     } else {
         None
     };
@@ -428,7 +270,7 @@ pub fn run(args: &FitArgs) -> CliResult {
         let many = fits.len() > 1;
         for f in &fits {
             if many {
-                println!("== {} ==", f.loaded.path.display());
+                println!("== {} ==", f.path.display());
             }
             print!("{}", human(f));
             if many {
@@ -457,13 +299,12 @@ fn velocity_json(v: &Velocity, q: &str) -> Value {
 
 fn file_json(f: &Fitted) -> Value {
     let mut v = f.c.to_json();
-    let l = &f.loaded;
-    let n = &l.data;
+    let n = &f.data;
     if let Some(o) = v.as_object_mut() {
         o.insert(
             "input".to_string(),
             json!({
-                "file": l.path.display().to_string(),
+                "file": f.path.display().to_string(),
                 "format": n.format,
                 "time": n.time_name,
                 "q": n.q_name,
@@ -483,7 +324,7 @@ fn average_json(m: &Averaged, c: &Classification, fits: &[Fitted], args: &FitArg
         o.insert(
             "input".to_string(),
             json!({
-                "files": fits.iter().map(|f| f.loaded.path.display().to_string()).collect::<Vec<_>>(),
+                "files": fits.iter().map(|f| f.path.display().to_string()).collect::<Vec<_>>(),
                 "trials": m.trials,
                 "alignment": alignment(args),
                 "starts": m.starts,
@@ -498,10 +339,11 @@ fn average_json(m: &Averaged, c: &Classification, fits: &[Fitted], args: &FitArg
 
 fn alignment(args: &FitArgs) -> String {
     match (args.from_peak_velocity, args.from) {
-        (true, _) => "from_peak_velocity".into(),
-        (false, Some(f)) => format!("from {f} s"),
-        (false, None) => "record start".into(),
+        (true, _) => Start::FromPeakVelocity,
+        (false, Some(f)) => Start::From(f),
+        (false, None) => Start::Whole,
     }
+    .describe()
 }
 
 fn eig(e: &[num_complex::Complex64; 2]) -> String {
@@ -515,13 +357,12 @@ fn eig(e: &[num_complex::Complex64; 2]) -> String {
 fn human(f: &Fitted) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let l = &f.loaded;
     let vel = match &f.velocity {
         Velocity::Column(n) => format!("column '{n}'"),
         Velocity::Estimated { half_width, degree } => format!(
             "none: the templates are fitted to '{}' alone; C uses a Savitzky-Golay derivative \
              (degree {degree}, {} samples)",
-            l.data.q_name,
+            f.data.q_name,
             2 * half_width + 1
         ),
         Velocity::Averaged => "the trials' mean velocity".into(),
@@ -529,15 +370,15 @@ fn human(f: &Fitted) -> String {
     let _ = writeln!(
         s,
         "data:     {} ({}; time '{}', q '{}')",
-        l.path.display(),
-        l.data.format,
-        l.data.time_name,
-        l.data.q_name
+        f.path.display(),
+        f.data.format,
+        f.data.time_name,
+        f.data.q_name
     );
-    for n in &l.data.notes {
+    for n in &f.data.notes {
         let _ = writeln!(s, "read:     {n}");
     }
-    for n in l.data.prepared.report.lines() {
+    for n in f.data.prepared.report.lines() {
         let _ = writeln!(s, "prepared: {n}");
     }
     let _ = writeln!(s, "velocity: {vel}");
@@ -573,7 +414,7 @@ fn summary(fits: &[Fitted]) -> String {
         let _ = writeln!(
             s,
             "{:<41} {:<9} {:<10} {}",
-            f.loaded.path.display(),
+            f.path.display(),
             f.c.best().name(),
             p("chi"),
             p("w")

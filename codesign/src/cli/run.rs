@@ -132,6 +132,9 @@ pub fn summary(r: &RunResult) -> String {
                 .map(|c| c.to_string())
                 .unwrap_or_else(|| "-".into()),
         ));
+        if let Some(r) = &st.recorded_baseline {
+            s.push_str(&recorded_line(r));
+        }
         if !st.baseline.costs.is_empty() {
             s.push_str("  fit costs C (Table 4):");
             let mut costs: Vec<_> = st.baseline.costs.iter().collect();
@@ -310,4 +313,30 @@ pub fn run(args: &RunArgs) -> CliResult {
         print!("{}", summary(&result));
     }
     Ok(())
+}
+
+/// The summary's line for a recorded baseline.
+fn recorded_line(r: &crate::recorded::RecordedSummary) -> String {
+    let model: Vec<String> = r
+        .model_classes
+        .iter()
+        .map(|c| c.map(|c| c.to_string()).unwrap_or_else(|| "N/A".into()))
+        .collect();
+    format!(
+        "  recorded baseline: {} ({} file{}{}); the study goes by it; the model's baseline: {} ({})\n",
+        r.class,
+        r.files.len(),
+        if r.files.len() == 1 { "" } else { "s" },
+        if r.average.is_some() {
+            ", trial average"
+        } else {
+            ""
+        },
+        model.join(", "),
+        if r.model_agrees {
+            "agrees"
+        } else {
+            "DISAGREES: the model does not reproduce the experiment"
+        }
+    )
 }

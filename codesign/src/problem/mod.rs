@@ -12,6 +12,7 @@ pub mod error;
 pub mod matrix;
 mod model;
 pub mod plants;
+mod recorded;
 mod simulation;
 pub mod spec;
 mod study;

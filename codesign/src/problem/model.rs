@@ -91,6 +91,8 @@ pub struct StudyDef {
     pub objective: super::spec::Objective,
     /// Admissibility constraints.
     pub constraints: super::constraints::Constraints,
+    /// Steps 1-2 from recordings (`baseline = { files = [...] }`): the reference class.
+    pub recorded: Option<std::sync::Arc<crate::recorded::RecordedBaseline>>,
 }
 
 /// A validated problem.
@@ -184,12 +186,18 @@ impl Problem {
             &plant,
             &mut constraints,
         )?;
-        let studies = spec
+        let mut studies = spec
             .studies
             .iter()
             .enumerate()
             .map(|(si, st)| build_study(src, &plant, &library, &constraints, &controller, si, st))
             .collect::<Result<Vec<_>, _>>()?;
+        for (si, st) in spec.studies.iter().enumerate() {
+            if let Some(b) = &st.baseline {
+                studies[si].recorded =
+                    Some(super::recorded::build_recorded(src, dir, si, b, &fit)?);
+            }
+        }
         check_infinite_horizon(src, &cost, &sim, &controller, &disturbances)?;
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| stem.to_string()),

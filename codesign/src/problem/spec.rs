@@ -230,6 +230,40 @@ pub struct StudySpec {
     pub objective: Option<Spanned<Objective>>,
     /// Constraints of this study (over the problem's `[constraints]`, key by key).
     pub constraints: Option<super::constraints::ConstraintsSpec>,
+    /// Steps 1-2 from recordings: the baseline class (step 3's ranking, step 5's reference)
+    /// read from these files instead of the model's simulated baseline.
+    pub baseline: Option<Spanned<RecordedBaselineSpec>>,
+}
+
+/// `[[study]] baseline = { files = [...], ... }`: recordings of the DoF under the existing
+/// controller; the keys are `codesign fit`'s flags.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordedBaselineSpec {
+    /// Recordings (relative to the problem file): delimited text, MATLAB v5, ROS 2 bags.
+    pub files: Spanned<Vec<Spanned<String>>>,
+    /// Time column or variable (name or 1-based index).
+    pub time: Option<Spanned<String>>,
+    /// Position column or variable.
+    pub q: Option<Spanned<String>>,
+    /// Velocity column or variable (default: `qdot` if present, else position-only fits).
+    pub qdot: Option<Spanned<String>>,
+    /// ROS 2 bags: the JointState topic.
+    pub topic: Option<String>,
+    /// ROS 2 bags: the joint.
+    pub joint: Option<String>,
+    /// `"auto"` (default: degrees when the unit or name says so), `"degrees"` or `"radians"`.
+    pub unit: Option<Spanned<String>>,
+    /// Remove wraps at +-pi (+-180 degrees).
+    pub unwrap: Option<bool>,
+    /// Subtracted equilibrium: a number in the file's unit, or `"auto"`.
+    pub equilibrium: Option<Spanned<toml::Value>>,
+    /// Fit from this many seconds after each record's start.
+    pub from: Option<Spanned<f64>>,
+    /// Use each record up to this many seconds after its start.
+    pub to: Option<Spanned<f64>>,
+    /// Fit from the sample of peak |velocity| (the paper's rule for experiments).
+    pub from_peak_velocity: Option<bool>,
 }
 
 /// What a study's search minimises.

@@ -77,6 +77,7 @@ pub fn build_study(
         codesign: st.codesign.unwrap_or(false) || objective == Objective::Codesign,
         objective,
         constraints,
+        recorded: None,
     })
 }
 

@@ -10,6 +10,7 @@
 
 use super::svg::{Band, Marker, Plot, Series, Style, VLine, palette, ramp};
 use super::{SIG_DIGITS, fmt_sig, study_tag};
+use crate::fit::Classification;
 use crate::portrait::AveragedPortrait;
 use crate::study::{StudyOutput, StudyResult};
 
@@ -64,6 +65,15 @@ pub fn study_figures(
             svg,
         });
     }
+    if let Some(svg) = output.and_then(|o| recorded_fit(study, o)) {
+        v.push(Figure {
+            file: format!("recorded_fit_{tag}.svg"),
+            caption: "Recorded baseline portrait with every family's fitted template, and the \
+                      model's simulated baseline (dashed grey)"
+                .into(),
+            svg,
+        });
+    }
     if let Some(svg) = cost_vs_p(study) {
         v.push(Figure {
             file: format!("cost_vs_p_{tag}.svg"),
@@ -86,23 +96,24 @@ pub fn study_figures(
 pub fn portrait_fit(study: &StudyResult, output: &StudyOutput) -> Option<String> {
     let por = output.baseline.portraits.first()?.as_ref()?;
     let cls = output.baseline.classification.as_ref()?;
-    let mut plot = Plot::new(
-        format!("{}: baseline portrait and fitted templates", study.dof),
-        format!("q ({})", study.dof),
-        "q\u{307}".to_string(),
-    );
+    let title = format!("{}: baseline portrait and fitted templates", study.dof);
+    let mut plot = fits_plot(title, &study.dof, "averaged portrait", portrait_points(por));
+    templates(&mut plot, cls, &por.t);
+    Some(plot.render())
+}
+
+/// A portrait drawn as the thick black line of a template figure.
+fn fits_plot(title: String, dof: &str, label: &str, points: Vec<(f64, f64)>) -> Plot {
+    let mut plot = Plot::new(title, format!("q ({dof})"), "q\u{307}".to_string());
     plot.pad = 0.08;
-    plot.series.push(
-        Series::new(
-            "averaged portrait",
-            portrait_points(por),
-            "#000000",
-            Style::Line,
-        )
-        .width(4.0),
-    );
-    let t: Vec<f64> = por
-        .t
+    plot.series
+        .push(Series::new(label, points, "#000000", Style::Line).width(4.0));
+    plot
+}
+
+/// Every family's fitted template over the fit window of `times` (the decided one solid).
+fn templates(plot: &mut Plot, cls: &Classification, times: &[f64]) {
+    let t: Vec<f64> = times
         .iter()
         .copied()
         .filter(|&t| t >= cls.window.start_time)
@@ -122,6 +133,41 @@ pub fn portrait_fit(study: &StudyResult, output: &StudyOutput) -> Option<String>
             Series::new(label, pts, palette(i), style)
                 .fit_range(false)
                 .width(if decided { 2.0 } else { 1.2 }),
+        );
+    }
+}
+
+/// Steps 1-2 from recordings: the recorded portrait (the trial average with several files),
+/// its fitted templates, and the model's simulated baseline portrait (first disturbance) in
+/// grey beside it.
+pub fn recorded_fit(study: &StudyResult, output: &StudyOutput) -> Option<String> {
+    let rec = output.recorded.as_ref()?;
+    let (t, q, qd) = rec.portrait();
+    let label = if rec.average.is_some() {
+        format!("recorded ({} trials averaged)", rec.files.len())
+    } else {
+        "recorded".to_string()
+    };
+    let title = format!(
+        "{}: recorded baseline portrait and fitted templates",
+        study.dof
+    );
+    let from = rec.classification().window.start_time;
+    let pts = (t.iter().zip(q).zip(qd))
+        .filter(|((t, _), _)| **t >= from)
+        .map(|((_, q), qd)| (*q, *qd))
+        .collect();
+    let mut plot = fits_plot(title, &study.dof, &label, pts);
+    templates(&mut plot, rec.classification(), t);
+    if let Some(Some(m)) = output.baseline.portraits.first() {
+        plot.series.push(
+            Series::new(
+                "model baseline (simulated)",
+                portrait_points(m),
+                "#999999",
+                Style::Dashed,
+            )
+            .width(1.5),
         );
     }
     Some(plot.render())

@@ -315,6 +315,99 @@ fn baseline_section(
         let _ = writeln!(out, "Class per disturbance: {}.", per.join(", "));
     }
     out.push('\n');
+    if let Some(r) = &s.recorded_baseline {
+        recorded_section(out, r, names);
+    }
+}
+
+fn params_text(p: &std::collections::BTreeMap<String, f64>) -> String {
+    p.iter()
+        .map(|(n, v)| format!("{n} = {}", num(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Steps 1-2 from recordings: each file's class, the average, and whether the model agrees.
+fn recorded_section(out: &mut String, r: &crate::recorded::RecordedSummary, names: &[String]) {
+    let _ = writeln!(
+        out,
+        "### Baseline from recordings (steps 1-2 from the experiment)\n"
+    );
+    let header: Vec<String> = [
+        "File",
+        "Format",
+        "Window samples",
+        "Class",
+        "Confidence",
+        "Template",
+        "Velocity",
+    ]
+    .map(String::from)
+    .to_vec();
+    let rows: Vec<Vec<String>> = r
+        .files
+        .iter()
+        .map(|f| {
+            vec![
+                format!("`{}`", f.file),
+                f.format.clone(),
+                f.samples.to_string(),
+                f.class.to_string(),
+                format!("{:.3}", f.confidence),
+                params_text(&f.params),
+                f.velocity.clone(),
+            ]
+        })
+        .collect();
+    table(out, &header, &rows);
+    if let Some(a) = &r.average {
+        let _ = writeln!(
+            out,
+            "Trial average of {} recordings (aligned {}; grid dt = {} s, {} samples, {} s; spread {}): **{}**.\n",
+            a.trials,
+            r.alignment,
+            num(a.dt),
+            a.samples,
+            num(a.duration),
+            num(a.spread),
+            a.class
+        );
+    }
+    let _ = writeln!(
+        out,
+        "The study goes by the recorded class, **{}** ({}; rule `{}`): step 3's ranking and \
+         step 5's class constraint use it.",
+        r.class,
+        params_text(&r.params),
+        r.rule
+    );
+    let model: Vec<String> = r
+        .model_classes
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            format!(
+                "{}: {}",
+                names.get(k).cloned().unwrap_or_else(|| format!("#{k}")),
+                class(*c)
+            )
+        })
+        .collect();
+    if r.model_agrees {
+        let _ = writeln!(
+            out,
+            "The model's simulated baseline has the same class at every disturbance ({}).\n",
+            model.join(", ")
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "**The model's simulated baseline does not have the recorded class** ({}): the model \
+             does not reproduce the experiment, and no candidate is admissible where it keeps \
+             the model's class instead.\n",
+            model.join(", ")
+        );
+    }
 }
 
 /// Every family's fit of the baseline portrait (from the full classification when kept).

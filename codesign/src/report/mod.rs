@@ -358,6 +358,7 @@ pub(crate) mod tests {
             verification: None,
             evaluations: 4,
             search_points: vec![],
+            recorded_baseline: None,
         };
         let result = RunResult {
             problem: "toy".into(),
@@ -379,6 +380,7 @@ pub(crate) mod tests {
                 baseline,
                 sweep,
                 optimum,
+                recorded: None,
             }],
         )
     }

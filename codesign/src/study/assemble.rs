@@ -189,5 +189,14 @@ pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResul
         verification: found.verification.clone(),
         evaluations: found.evaluations,
         search_points: found.search_points.clone(),
+        recorded_baseline: study.recorded.as_ref().map(|rec| {
+            let model: Vec<_> = sweep
+                .baseline
+                .per_disturbance
+                .iter()
+                .map(|d| d.class)
+                .collect();
+            rec.summary(&model)
+        }),
     }
 }

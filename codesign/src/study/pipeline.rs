@@ -30,11 +30,18 @@ pub struct StudyOutput {
     pub sweep: Vec<EvalPoint>,
     /// The optimum's evaluation.
     pub optimum: Option<EvalPoint>,
+    /// The recorded baseline, where the study has one.
+    pub recorded: Option<std::sync::Arc<crate::recorded::RecordedBaseline>>,
 }
 
-/// Step 3: the library's ranking for the baseline's class at the studied DoF.
+/// Step 3: the library's ranking for the baseline's class at the studied DoF (the recorded
+/// class where the study's baseline comes from recordings).
 pub fn suggest(r: &StudyRunner<'_>, sweep: &Sweep) -> Vec<Suggestion> {
-    match sweep.baseline.class {
+    let class = match &r.study.recorded {
+        Some(rec) => Some(rec.class()),
+        None => sweep.baseline.class,
+    };
+    match class {
         Some(c) if r.until >= Stage::Suggest => r
             .problem
             .library
@@ -139,5 +146,6 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
         baseline: sweep.baseline,
         sweep: sweep.points,
         optimum: found.optimum,
+        recorded: r.study.recorded.clone(),
     }
 }

@@ -208,6 +208,10 @@ pub struct StudyResult {
     pub evaluations: usize,
     /// The candidates evaluated after the sweep, in order (search and acceptable range).
     pub search_points: Vec<SearchPoint>,
+    /// Steps 1-2 from recordings (`baseline = { files = [...] }`): the files, their classes
+    /// and the class the study goes by; absent when the baseline is the model's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded_baseline: Option<crate::recorded::RecordedSummary>,
 }
 
 /// The whole result document.

@@ -169,7 +169,12 @@ impl Sweep {
         let mut evals = r.evaluate_many(&cands, true);
         let points = evals.split_off(1);
         let baseline = evals.pop().expect("baseline evaluated");
-        let admissibility = Admissibility::new(&r.study.constraints, &baseline);
+        let mut admissibility = Admissibility::new(&r.study.constraints, &baseline);
+        if let Some(rec) = &r.study.recorded {
+            // steps 1-2 from the experiment: every disturbance keeps the recorded class
+            let class = Some(rec.class());
+            admissibility.classes.iter_mut().for_each(|c| *c = class);
+        }
         Sweep {
             baseline,
             points,

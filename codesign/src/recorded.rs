@@ -1,0 +1,423 @@
+//! Steps 1-2 from recordings: each file read, selected and prepared ([`crate::data::load`]),
+//! classified from its window ([`classify_record`]: the templates fitted to the position alone
+//! where no velocity is measured), and with several files the trial-averaged portrait
+//! ([`crate::data::average_trials`], the paper's 20 trials) classified too. `codesign fit` and a
+//! study's recorded baseline (`[[study]] baseline = { files = [...] }`) both go through here.
+
+use std::path::{Path, PathBuf};
+
+use crate::data::{self, AverageSettings, Averaged, LoadSettings, Trial};
+use crate::fit::{
+    Classification, FitError, FitSettings, Portrait, Record, RecordClassification, RecordSettings,
+    SavitzkyGolay, VelocitySource, Window, classify, classify_record, derivative,
+};
+
+/// Where each record's fit window starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum Start {
+    /// The whole (prepared) record.
+    #[default]
+    Whole,
+    /// This many seconds after the record's start.
+    From(f64),
+    /// The sample of peak |velocity| (the paper's rule for experiments).
+    FromPeakVelocity,
+}
+
+impl Start {
+    /// How the trials are aligned, in words (`"from_peak_velocity"`, `"from 0.356 s"`, ...).
+    pub fn describe(self) -> String {
+        match self {
+            Start::FromPeakVelocity => "from_peak_velocity".into(),
+            Start::From(f) => format!("from {f} s"),
+            Start::Whole => "record start".into(),
+        }
+    }
+}
+
+/// How recordings are read and classified.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RecordedSettings {
+    /// Reading, channel selection and preparation.
+    pub load: LoadSettings,
+    /// The fit window's start.
+    pub start: Start,
+    /// Template fitting (its `window` is set from `start`).
+    pub fit: FitSettings,
+    /// Savitzky-Golay half-width (default: from the noise level).
+    pub sg_half_width: Option<usize>,
+    /// How messages name the start setting (`--from`, `study[0].baseline.from`).
+    pub start_key: String,
+}
+
+/// Where the velocity eq (5)'s C uses came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Velocity {
+    /// A measured channel.
+    Column(String),
+    /// A Savitzky-Golay derivative of the position.
+    Estimated {
+        /// Half-width in samples.
+        half_width: usize,
+        /// Polynomial degree.
+        degree: usize,
+    },
+    /// The mean of the trials' velocities.
+    Averaged,
+}
+
+/// One recording classified.
+#[derive(Debug, Clone)]
+pub struct FileFit {
+    /// The file.
+    pub path: PathBuf,
+    /// What was read and prepared.
+    pub data: data::Loaded,
+    /// The velocity's source.
+    pub velocity: Velocity,
+    /// The velocity eq (5)'s C and an average use (measured, or the derivative).
+    pub qdot: Vec<f64>,
+    /// The classification.
+    pub c: RecordClassification,
+}
+
+/// Why a recording could not be classified: the file, then what went wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecordedError {
+    /// Reading, selecting or preparing the file.
+    #[error("{}: {error}", path.display())]
+    Data {
+        /// The file.
+        path: PathBuf,
+        /// The reader's error.
+        error: data::DataError,
+    },
+    /// Fitting the file's record.
+    #[error("{}: {message}", path.display())]
+    Fit {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong, naming the column.
+        message: String,
+    },
+    /// The trial average.
+    #[error("{0}")]
+    Average(String),
+}
+
+fn fit_error(path: &Path, message: impl Into<String>) -> RecordedError {
+    RecordedError::Fit {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// Reads, prepares and classifies one file.
+pub fn fit_file(path: &Path, s: &RecordedSettings) -> Result<FileFit, RecordedError> {
+    let data = data::load(path, &s.load).map_err(|error| RecordedError::Data {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    fit_loaded(path, data, s)
+}
+
+/// Classifies one prepared series (`path` names it in messages).
+pub fn fit_loaded(
+    path: &Path,
+    data: data::Loaded,
+    s: &RecordedSettings,
+) -> Result<FileFit, RecordedError> {
+    let p = &data.prepared;
+    if p.t.len() < s.fit.min_samples {
+        return Err(fit_error(
+            path,
+            format!(
+                "only {} data rows in column '{}', at least {} are needed",
+                p.t.len(),
+                data.q_name,
+                s.fit.min_samples
+            ),
+        ));
+    }
+    let mut fit = s.fit.clone();
+    fit.window = match s.start {
+        Start::FromPeakVelocity => Window::FromPeakVelocity,
+        Start::From(from) => Window::From(p.t[0] + from),
+        Start::Whole => Window::Whole,
+    };
+    let measured = match (&p.qdot, &data.qdot_name) {
+        (Some(d), Some(n)) => Some((d.as_slice(), n.as_str())),
+        _ => None,
+    };
+    let record = Record {
+        t: &p.t,
+        q: &p.q,
+        qdot: measured.map(|(d, _)| d),
+    };
+    let sg = SavitzkyGolay {
+        half_width: s.sg_half_width,
+        ..SavitzkyGolay::default()
+    };
+    let rs = RecordSettings {
+        fit,
+        derivative: sg,
+        ..RecordSettings::default()
+    };
+    let q_name = &data.q_name;
+    let c = classify_record(&record, &rs).map_err(|e| {
+        fit_error(
+            path,
+            match e {
+                FitError::ConstantSignal { .. } => {
+                    format!("column '{q_name}' is constant in the fit window: nothing to fit")
+                }
+                FitError::TooFewSamples { found, needed } => format!(
+                    "column '{q_name}': the fit window has {found} rows, at least {needed} are needed"
+                ),
+                FitError::WindowOutside { first, last, .. } => format!(
+                    "{} {}: outside column '{}' (0 to {} s from its start)",
+                    s.start_key,
+                    match s.start {
+                        Start::From(f) => f,
+                        _ => 0.0,
+                    },
+                    data.time_name,
+                    last - first
+                ),
+                other => other.to_string(),
+            },
+        )
+    })?;
+    let (qdot, velocity) = match (measured, c.velocity) {
+        (Some((d, name)), _) => (d.to_vec(), Velocity::Column(name.to_string())),
+        (
+            None,
+            VelocitySource::SavitzkyGolay {
+                half_width, degree, ..
+            },
+        ) => {
+            let sg = SavitzkyGolay {
+                half_width: Some(half_width),
+                degree,
+            };
+            let d = derivative(&p.t, &p.q, &sg)
+                .map_err(|e| fit_error(path, format!("column '{q_name}': {e}")))?;
+            (d, Velocity::Estimated { half_width, degree })
+        }
+        (None, VelocitySource::Measured) => {
+            return Err(fit_error(path, "a measured velocity without a column"));
+        }
+    };
+    Ok(FileFit {
+        path: path.to_path_buf(),
+        data,
+        velocity,
+        qdot,
+        c,
+    })
+}
+
+/// The trial-averaged portrait of several fitted files (each aligned at its window start) and
+/// its classification over the whole averaged grid.
+pub fn average(
+    fits: &[FileFit],
+    fit: &FitSettings,
+) -> Result<(Averaged, Classification), RecordedError> {
+    let trials: Vec<Trial<'_>> = fits
+        .iter()
+        .map(|f| Trial {
+            t: &f.data.prepared.t,
+            q: &f.data.prepared.q,
+            qdot: &f.qdot,
+            start: f.c.classification.window.start_index,
+        })
+        .collect();
+    let m = data::average_trials(&trials, &AverageSettings::default())
+        .map_err(|e| RecordedError::Average(e.to_string()))?;
+    let settings = FitSettings {
+        window: Window::Whole,
+        ..fit.clone()
+    };
+    let c = classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings)
+        .map_err(|e| RecordedError::Average(format!("the averaged portrait: {e}")))?;
+    Ok((m, c))
+}
+
+/// A study's baseline portrait from recordings (`[[study]] baseline = { files = [...] }`):
+/// steps 1-2 from the experiment, steps 3-5 from the model, as in the paper's section V.
+#[derive(Debug, Clone)]
+pub struct RecordedBaseline {
+    /// Each file classified.
+    pub files: Vec<FileFit>,
+    /// With several files: the trial-averaged portrait and its classification.
+    pub average: Option<(Averaged, Classification)>,
+    /// How each record's window starts (and the trials are aligned).
+    pub start: Start,
+    /// The files as the problem names them (relative to it), for reports.
+    pub labels: Vec<String>,
+}
+
+impl RecordedBaseline {
+    /// Classifies `paths` (and their average, with several); `labels` name them in reports.
+    pub fn load(
+        paths: &[PathBuf],
+        labels: Vec<String>,
+        s: &RecordedSettings,
+    ) -> Result<Self, RecordedError> {
+        let files = paths
+            .iter()
+            .map(|p| fit_file(p, s))
+            .collect::<Result<Vec<_>, _>>()?;
+        let average = if files.len() > 1 {
+            Some(average(&files, &s.fit)?)
+        } else {
+            None
+        };
+        Ok(RecordedBaseline {
+            files,
+            average,
+            start: s.start,
+            labels,
+        })
+    }
+
+    /// The classification the study goes by: the average's with several files, else the file's.
+    pub fn classification(&self) -> &Classification {
+        match &self.average {
+            Some((_, c)) => c,
+            None => &self.files[0].c.classification,
+        }
+    }
+
+    /// The decided class.
+    pub fn class(&self) -> crate::fit::Family {
+        self.classification().best
+    }
+
+    /// The portrait the class was read from, `(t, q, qdot)`: the average's, or the file's.
+    pub fn portrait(&self) -> (&[f64], &[f64], &[f64]) {
+        match &self.average {
+            Some((m, _)) => (&m.t, &m.q, &m.qdot),
+            None => {
+                let f = &self.files[0];
+                (&f.data.prepared.t, &f.data.prepared.q, &f.qdot)
+            }
+        }
+    }
+
+    /// The result document's summary; `model` is the model's baseline class per disturbance.
+    pub fn summary(&self, model: &[Option<crate::fit::Family>]) -> RecordedSummary {
+        let class = self.class();
+        let params = |c: &Classification| {
+            c.best_fit()
+                .params
+                .iter()
+                .map(|(n, v)| ((*n).to_string(), *v))
+                .collect()
+        };
+        RecordedSummary {
+            files: self
+                .files
+                .iter()
+                .zip(&self.labels)
+                .map(|(f, label)| RecordedFileSummary {
+                    file: label.clone(),
+                    format: f.data.format.to_string(),
+                    samples: f.c.classification.window.samples,
+                    window_start: f.c.classification.window.start_time,
+                    class: f.c.best(),
+                    confidence: f.c.confidence,
+                    ambiguous: f.c.ambiguous.clone(),
+                    params: params(&f.c.classification),
+                    velocity: match &f.velocity {
+                        Velocity::Column(n) => format!("column '{n}'"),
+                        Velocity::Estimated { half_width, degree } => format!(
+                            "none measured: templates fitted to the position; Savitzky-Golay \
+                             derivative for C (degree {degree}, {} samples)",
+                            2 * half_width + 1
+                        ),
+                        Velocity::Averaged => "trial average".into(),
+                    },
+                    noise_q: f.c.noise.q,
+                })
+                .collect(),
+            average: self.average.as_ref().map(|(m, c)| RecordedAverage {
+                trials: m.trials,
+                dt: m.dt,
+                samples: m.t.len(),
+                duration: m.duration,
+                spread: m.spread,
+                class: c.best,
+            }),
+            alignment: self.start.describe(),
+            class,
+            params: params(self.classification()),
+            rule: self.classification().rule.clone(),
+            model_classes: model.to_vec(),
+            model_agrees: model.iter().all(|c| *c == Some(class)),
+        }
+    }
+}
+
+/// What a recorded baseline reports (`recorded_baseline` in a study's result).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RecordedSummary {
+    /// Each file.
+    pub files: Vec<RecordedFileSummary>,
+    /// With several files: the average.
+    pub average: Option<RecordedAverage>,
+    /// How each window starts and the trials are aligned.
+    pub alignment: String,
+    /// The decided class: the reference for step 3's ranking and step 5's class constraint.
+    pub class: crate::fit::Family,
+    /// The decided template's parameters.
+    pub params: std::collections::BTreeMap<String, f64>,
+    /// The decision rule.
+    pub rule: String,
+    /// The model's baseline class per disturbance (its simulated portraits).
+    pub model_classes: Vec<Option<crate::fit::Family>>,
+    /// Whether the model's baseline has the recorded class at every disturbance.
+    pub model_agrees: bool,
+}
+
+/// One recording of a recorded baseline.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RecordedFileSummary {
+    /// The file.
+    pub file: String,
+    /// Its format.
+    pub format: String,
+    /// Samples in the fit window.
+    pub samples: usize,
+    /// The window's first time (s, in the record's clock after preparation).
+    pub window_start: f64,
+    /// Its class.
+    pub class: crate::fit::Family,
+    /// The decision's confidence (0..1).
+    pub confidence: f64,
+    /// Classes it cannot tell apart from the decided one.
+    pub ambiguous: Vec<crate::fit::Family>,
+    /// The decided template's parameters.
+    pub params: std::collections::BTreeMap<String, f64>,
+    /// Where the velocity came from.
+    pub velocity: String,
+    /// Estimated noise of q about the template (the file's unit after preparation).
+    pub noise_q: f64,
+}
+
+/// The trial average of a recorded baseline.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RecordedAverage {
+    /// Trials averaged.
+    pub trials: usize,
+    /// Grid step (s).
+    pub dt: f64,
+    /// Grid samples.
+    pub samples: usize,
+    /// Grid length (s).
+    pub duration: f64,
+    /// Spread of the trials about their mean (relative RMS).
+    pub spread: f64,
+    /// The average's class.
+    pub class: crate::fit::Family,
+}
