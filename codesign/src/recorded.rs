@@ -218,7 +218,9 @@ pub fn fit_loaded(
 }
 
 /// The trial-averaged portrait of several fitted files (each aligned at its window start) and
-/// its classification over the whole averaged grid.
+/// its classification over the whole averaged grid: position only (the templates fitted to the
+/// mean `q`, as for one file) unless every file has a measured velocity, whose mean is then
+/// fitted too.
 pub fn average(
     fits: &[FileFit],
     fit: &FitSettings,
@@ -238,9 +240,28 @@ pub fn average(
         window: Window::Whole,
         ..fit.clone()
     };
-    let c = classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings)
-        .map_err(|e| RecordedError::Average(format!("the averaged portrait: {e}")))?;
+    let err = |e: FitError| RecordedError::Average(format!("the averaged portrait: {e}"));
+    let c = if average_velocity_measured(fits) {
+        classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings).map_err(err)?
+    } else {
+        let record = Record {
+            t: &m.t,
+            q: &m.q,
+            qdot: None,
+        };
+        let rs = RecordSettings {
+            fit: settings,
+            ..RecordSettings::default()
+        };
+        classify_record(&record, &rs).map_err(err)?.classification
+    };
     Ok((m, c))
+}
+
+/// Whether an average of `fits` has a measured mean velocity (every file measured one).
+pub fn average_velocity_measured(fits: &[FileFit]) -> bool {
+    fits.iter()
+        .all(|f| matches!(f.velocity, Velocity::Column(_)))
 }
 
 /// A study's baseline portrait from recordings (`[[study]] baseline = { files = [...] }`):

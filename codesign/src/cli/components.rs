@@ -32,15 +32,8 @@ pub struct ComponentsArgs {
 }
 
 /// Parses a class name (`spiral`, ...), listing the valid ones otherwise.
-pub fn parse_class(s: &str) -> Result<Family, String> {
-    let t = s.trim().to_ascii_lowercase();
-    Family::ALL
-        .into_iter()
-        .find(|f| f.name() == t)
-        .ok_or_else(|| {
-            let names: Vec<&str> = Family::ALL.iter().map(|f| f.name()).collect();
-            format!("unknown class {s:?}: expected one of {}", names.join(", "))
-        })
+pub fn parse_class(s: &str) -> Result<Family, crate::fit::family::UnknownFamily> {
+    s.parse()
 }
 
 /// A number in short form: plain for ordinary magnitudes, scientific for very large or small.
@@ -338,7 +331,7 @@ mod tests {
     fn class_names_parse_and_unknown_ones_list_the_valid_names() {
         assert_eq!(parse_class("spiral"), Ok(Family::Spiral));
         assert_eq!(parse_class(" Saddle"), Ok(Family::Saddle));
-        let e = parse_class("center").unwrap_err();
+        let e = parse_class("center").unwrap_err().to_string();
         assert!(
             e.contains("center") && e.contains("centre") && e.contains("improper"),
             "{e}"

@@ -281,7 +281,7 @@ pub fn run(args: &FitArgs) -> CliResult {
             print!("{}", summary(&fits));
         }
         if let Some((m, c)) = &avg {
-            print!("{}", human_average(m, c, args));
+            print!("{}", human_average(m, c, &fits, args));
         }
     }
     Ok(())
@@ -330,7 +330,11 @@ fn average_json(m: &Averaged, c: &Classification, fits: &[Fitted], args: &FitArg
                 "starts": m.starts,
                 "grid": {"dt": m.dt, "samples": m.t.len(), "duration": m.duration},
                 "spread": m.spread,
-                "qdot": velocity_json(&Velocity::Averaged, ""),
+                "qdot": if recorded::average_velocity_measured(fits) {
+                    velocity_json(&Velocity::Averaged, "")
+                } else {
+                    json!({"source": "none", "note": "templates fitted to the mean position"})
+                },
             }),
         );
     }
@@ -386,7 +390,7 @@ fn human(f: &Fitted) -> String {
     s
 }
 
-fn human_average(m: &Averaged, c: &Classification, args: &FitArgs) -> String {
+fn human_average(m: &Averaged, c: &Classification, fits: &[Fitted], args: &FitArgs) -> String {
     let mut s = format!(
         "== average of {} trials (aligned at {}; grid dt = {:.6} s, {} samples, {:.4} s; spread {:.4}) ==\n",
         m.trials,
@@ -396,7 +400,11 @@ fn human_average(m: &Averaged, c: &Classification, args: &FitArgs) -> String {
         m.duration,
         m.spread
     );
-    s.push_str("velocity: the trials' mean velocity\n");
+    s.push_str(if recorded::average_velocity_measured(fits) {
+        "velocity: the trials' mean measured velocity\n"
+    } else {
+        "velocity: none measured: the templates are fitted to the mean position\n"
+    });
     s.push_str(&table(c));
     s
 }

@@ -188,3 +188,26 @@ pub(crate) fn rate_candidates(s: &Scales, h: &Hints, v: Variant, n: usize) -> Ve
     }
     r
 }
+
+/// A class name that is none of the six (from [`Family::from_str`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown class {given:?}: expected one of spiral, centre, star, improper, node, saddle")]
+pub struct UnknownFamily {
+    /// What was given.
+    pub given: String,
+}
+
+impl std::str::FromStr for Family {
+    type Err = UnknownFamily;
+
+    /// A class by its name (`spiral`, ...), ignoring case and surrounding blanks.
+    fn from_str(s: &str) -> Result<Family, UnknownFamily> {
+        let t = s.trim().to_ascii_lowercase();
+        Family::ALL
+            .into_iter()
+            .find(|f| f.name() == t)
+            .ok_or_else(|| UnknownFamily {
+                given: s.to_string(),
+            })
+    }
+}
