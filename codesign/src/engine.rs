@@ -78,8 +78,12 @@ pub fn controller_summary(problem: &Problem) -> ControllerSummary {
     }
 }
 
-/// Runs every study of a problem (validated when it was loaded: nothing here can fail);
-/// `progress` is called after each study with (done, total).
+/// Runs every study of a problem, then its `[explore]` table if any (validated when it was
+/// loaded: nothing here can fail); `progress` is called after each study, and after the
+/// exploration, with (done, total).
+///
+/// The outputs follow the result document: one per entry of `studies`, then one per entry of
+/// `designs` that ran (skipped pairs have none), in the designs' order.
 pub fn run_problem(
     problem: &Problem,
     cache: &SimCache,
@@ -89,14 +93,23 @@ pub fn run_problem(
     let t0 = Instant::now();
     let mut outputs = Vec::with_capacity(problem.studies.len());
     let mut timing = BTreeMap::new();
+    let total = problem.studies.len() + usize::from(problem.explore.is_some());
     for i in 0..problem.studies.len() {
         let ts = Instant::now();
         let mut runner = StudyRunner::new(problem, i, cache);
         runner.until = until;
         outputs.push(run_study(&runner));
         timing.insert(format!("study_{i}_s"), ts.elapsed().as_secs_f64());
-        progress(i + 1, problem.studies.len());
+        progress(i + 1, total);
     }
+    let designs = problem.explore.as_ref().map(|ex| {
+        let ts = Instant::now();
+        let e = crate::explore::run_explore(problem, ex, cache, until);
+        timing.insert("explore_s".into(), ts.elapsed().as_secs_f64());
+        outputs.extend(e.outputs);
+        progress(total, total);
+        e.designs
+    });
     timing.insert("total_s".into(), t0.elapsed().as_secs_f64());
     timing.insert("trials_simulated".into(), cache.simulated() as f64);
     timing.insert("trials_reused".into(), cache.reused() as f64);
@@ -108,7 +121,11 @@ pub fn run_problem(
     let result = RunResult {
         problem: problem.name.clone(),
         controller: controller_summary(problem),
-        studies: outputs.iter().map(|o| o.result.clone()).collect(),
+        studies: outputs[..problem.studies.len()]
+            .iter()
+            .map(|o| o.result.clone())
+            .collect(),
+        designs,
         timing: Some(timing),
     };
     (result, outputs)

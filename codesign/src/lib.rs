@@ -22,6 +22,7 @@ pub mod control;
 pub mod cost;
 pub mod data;
 pub mod engine;
+pub mod explore;
 pub mod fit;
 pub mod plant;
 pub mod portrait;

@@ -212,10 +212,7 @@ impl Response {
             }
             x[i] = acc / m[i * n + i];
         }
-        x.iter()
-            .zip(self.kq.iter())
-            .map(|(xi, ki)| xi * *ki)
-            .sum()
+        x.iter().zip(self.kq.iter()).map(|(xi, ki)| xi * *ki).sum()
     }
 }
 

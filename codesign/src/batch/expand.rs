@@ -384,20 +384,23 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
     let doc: Table = text
         .parse()
         .map_err(|e: toml::de::Error| BatchError::Input(format!("{file}: {}", e.message())))?;
+    if let Some(ex) = &base.explore {
+        let library = read_library(&file, &base)?;
+        let ctx = super::explore::FileCtx {
+            file: &file,
+            source: &source,
+            stem: &stem,
+            dir,
+            library: library.as_deref(),
+        };
+        return super::explore::explore_jobs(&ctx, &base, ex, &doc, first);
+    }
     let list = match &base.batch {
         Some(spec) => variants(&src, spec).map_err(input)?,
         None => vec![Vec::new()],
     };
     let is_batch = base.batch.is_some();
-    let library = match &base.components {
-        Some(p) => Some(std::fs::read(p).map_err(|e| {
-            BatchError::Input(format!(
-                "{file}: components: cannot read {}: {e}",
-                p.display()
-            ))
-        })?),
-        None => None,
-    };
+    let library = read_library(&file, &base)?;
     let mut jobs = Vec::with_capacity(list.len());
     for (k, variant) in list.into_iter().enumerate() {
         let id = first + k;
@@ -467,6 +470,19 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
         });
     }
     Ok(jobs)
+}
+
+/// The bytes of the problem's component library file, if it names one (hashed into each job).
+fn read_library(file: &str, base: &Problem) -> Result<Option<Vec<u8>>, BatchError> {
+    match &base.components {
+        Some(p) => Ok(Some(std::fs::read(p).map_err(|e| {
+            BatchError::Input(format!(
+                "{file}: components: cannot read {}: {e}",
+                p.display()
+            ))
+        })?)),
+        None => Ok(None),
+    }
 }
 
 /// A variant that fails validation: the message names the file, the `[batch]` key it most

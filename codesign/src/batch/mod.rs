@@ -7,6 +7,10 @@
 //!    replaced by [`expand::mix_seed`]`(seed, job id)` and serialised deterministically; its
 //!    content hash covers that text and the tool version. The study hash covers every job's
 //!    hash in order, so two runs of the same batch agree on it and nothing else does.
+//!    A file with `[explore]` becomes one job per (DoF, component) pair that runs
+//!    ([`explore`]): the file with `[explore]` replaced by that pair's `[[study]]`, its seed
+//!    kept (every pair sees the same noise, as in `codesign run`), plus one job with the file's
+//!    own studies if it has any.
 //! 2. [`runner`]: each job's result goes to `DIR/jobs/<hash>.json` atomically; a rerun re-uses
 //!    every valid result file, so a killed batch resumes where it stopped.
 //! 3. [`shard`]: job `j` belongs to shard `j mod n`; a shard writes one JSON Lines file (a
@@ -17,6 +21,7 @@
 use std::path::PathBuf;
 
 pub mod expand;
+pub mod explore;
 pub mod runner;
 pub mod shard;
 pub mod summary;

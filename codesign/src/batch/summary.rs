@@ -86,6 +86,22 @@ struct SummaryDoc<'a> {
     study_hash: &'a str,
     jobs: usize,
     results: Vec<JobSummary<'a>>,
+    /// The pairs of an exploration (jobs with `explore.dof`), ranked as `codesign run` ranks
+    /// its `designs` (without the skipped pairs, which are not jobs).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    designs: Vec<crate::explore::Design>,
+}
+
+/// The designs of the exploration jobs among `records`, ranked best first.
+pub fn designs(records: &[Record]) -> Vec<crate::explore::Design> {
+    let mut v: Vec<(crate::explore::Design, ())> = records
+        .iter()
+        .filter(|r| r.variant.contains_key("explore.dof"))
+        .filter_map(|r| r.result.studies.first())
+        .map(|s| (crate::explore::Design::of_study(s.clone(), None, None), ()))
+        .collect();
+    crate::explore::design::rank(&mut v);
+    v.into_iter().map(|(d, ())| d).collect()
 }
 
 /// The three renderings of a batch's results.
@@ -144,10 +160,12 @@ pub fn build(version: &str, study_hash: &str, lines: &[String]) -> Result<Summar
         records.push(rec);
         rows.push(r);
     }
+    let designs = designs(&records);
     let doc = SummaryDoc {
         version,
         study_hash,
         jobs: records.len(),
+        designs: designs.clone(),
         results: records
             .iter()
             .zip(&rows)
@@ -165,10 +183,14 @@ pub fn build(version: &str, study_hash: &str, lines: &[String]) -> Result<Summar
     let mut json = serde_json::to_string_pretty(&doc)
         .map_err(|e| BatchError::Internal(format!("cannot encode the summary: {e}")))?;
     json.push('\n');
+    let mut table = table(&records, &rows);
+    if let Some(d) = designs.first() {
+        table.push_str(&best_line(d));
+    }
     Ok(Summary {
         json,
         csv: csv(&records, &rows),
-        table: table(&records, &rows),
+        table,
     })
 }
 
@@ -272,6 +294,24 @@ fn csv(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
         }
     }
     out.finish()
+}
+
+/// The exploration's winner in one line.
+fn best_line(d: &crate::explore::Design) -> String {
+    if !d.improves() {
+        return "best design: none improves on the unadapted loop\n".into();
+    }
+    format!(
+        "best design: {} at {}, {}: J = {:.4} ({:.1}% lower)\n",
+        d.component,
+        d.dof,
+        crate::report::figures::param_label(
+            &d.parameters.join(","),
+            d.values.as_deref().unwrap_or(&[])
+        ),
+        d.j.unwrap_or(f64::NAN),
+        d.reduction_pct.unwrap_or(0.0)
+    )
 }
 
 fn table(records: &[Record], rows: &[Vec<StudyRow>]) -> String {

@@ -236,7 +236,55 @@ pub fn summary(r: &RunResult) -> String {
         }
         s.push_str(&format!("  verified: {}\n", st.verified));
     }
+    if let Some(designs) = &r.designs {
+        explore_summary(&mut s, designs);
+    }
     s
+}
+
+/// The exploration's designs, one line each, then the winner in one line.
+fn explore_summary(s: &mut String, designs: &[crate::explore::Design]) {
+    s.push_str(&format!(
+        "\nexplore: {} designs, best first\n",
+        designs.len()
+    ));
+    s.push_str(&format!(
+        "  {:>4} {:>12} {:>30} {:>28} {:>12} {:>9}  {}\n",
+        "rank", "DoF", "component", "tuned", "J", "red. %", "status"
+    ));
+    let tuned = |d: &crate::explore::Design| match &d.values {
+        Some(v) => crate::report::figures::param_label(&d.parameters.join(","), v),
+        None => "-".into(),
+    };
+    for d in designs {
+        let status = match &d.reason {
+            None => d.status.name().to_string(),
+            Some(r) => format!("{}: {r}", d.status.name()),
+        };
+        s.push_str(&format!(
+            "  {:>4} {:>12} {:>30} {:>28} {:>12} {:>9}  {}\n",
+            d.rank,
+            d.dof,
+            d.component,
+            tuned(d),
+            f(d.j),
+            d.reduction_pct
+                .map_or_else(|| "N/A".into(), |v| format!("{v:.1}")),
+            status
+        ));
+    }
+    match designs.first().filter(|d| d.improves()) {
+        Some(d) => s.push_str(&format!(
+            "best design: {} at {}, {}: J = {} ({:.1}% lower than {} without it)\n",
+            d.component,
+            d.dof,
+            tuned(d),
+            f(d.j),
+            d.reduction_pct.unwrap_or(0.0),
+            f(d.j_baseline)
+        )),
+        None => s.push_str("best design: none improves on the unadapted loop\n"),
+    }
 }
 
 /// Writes the report folder of a run into `dir`: `result.json` (the `--json` document), then

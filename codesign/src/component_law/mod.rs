@@ -103,6 +103,20 @@ impl ForceLaw {
         }
     }
 
+    /// Whether the law is identically zero for every `(q, qd)`: then the component is not
+    /// there, and a loop with it is the unadapted loop (simulated, and cached, as such). Decided
+    /// soundly: an expression only when affine with a zero linearisation, a table never (outside
+    /// its range it is undefined even at scale 0).
+    pub fn is_null(&self) -> bool {
+        match *self {
+            ForceLaw::Linear { k, c, .. } => k == 0.0 && c == 0.0,
+            ForceLaw::Duffing { k, k3, c } => k == 0.0 && k3 == 0.0 && c == 0.0,
+            ForceLaw::Magnet { f_max, .. } => f_max == 0.0,
+            ForceLaw::Expression(ref e) => e.is_affine() && self.linearise(0.0) == (0.0, 0.0, 0.0),
+            ForceLaw::Table(_) => false,
+        }
+    }
+
     /// The law's tag in files and JSON.
     pub fn name(&self) -> &'static str {
         match self {

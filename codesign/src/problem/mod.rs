@@ -9,6 +9,7 @@ mod controller;
 mod cost;
 mod disturbances;
 pub mod error;
+mod explore;
 pub mod matrix;
 mod model;
 pub mod plants;
@@ -19,10 +20,11 @@ mod study;
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
+pub use explore::{ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use plants::PlantSpec;
 pub use spec::Objective;
-pub use study::{MAX_GRID, MAX_PARAMS};
+pub use study::{DEFAULT_GRID, DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol, even_grid};
 
 use std::path::Path;
 

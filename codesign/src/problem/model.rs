@@ -132,6 +132,8 @@ pub struct Problem {
     pub components: Option<PathBuf>,
     /// The `[batch]` table, if any.
     pub batch: Option<super::spec::BatchSpec>,
+    /// The `[explore]` table, if any.
+    pub explore: Option<super::explore::ExploreDef>,
 }
 
 impl Problem {
@@ -191,6 +193,25 @@ impl Problem {
             .map(|(si, st)| build_study(src, &plant, &library, &constraints, &controller, si, st))
             .collect::<Result<Vec<_>, _>>()?;
         check_infinite_horizon(src, &cost, &sim, &controller, &disturbances)?;
+        let explore = match &spec.explore {
+            Some(_) if spec.batch.is_some() => {
+                return Err(src.key(
+                    "explore",
+                    "cannot be combined with [batch] in one file: `codesign batch` already runs \
+                     an exploration as one job per (DoF, component) pair",
+                ));
+            }
+            Some(ex) => Some(super::explore::build_explore(
+                src,
+                &plant,
+                &library,
+                &constraints,
+                &controller,
+                &cost,
+                ex,
+            )?),
+            None => None,
+        };
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| stem.to_string()),
             description: spec.description.clone(),
@@ -210,6 +231,7 @@ impl Problem {
             library,
             components,
             batch: spec.batch.clone(),
+            explore,
         })
     }
 }

@@ -70,6 +70,8 @@ pub struct ProblemSpec {
     /// Admissibility constraints for every study (margins, decay rate, limits).
     #[serde(default)]
     pub constraints: super::constraints::ConstraintsSpec,
+    /// Try components at DoFs and rank the designs.
+    pub explore: Option<ExploreSpec>,
 }
 
 /// Controller kinds.
@@ -295,4 +297,34 @@ pub struct BatchSpec {
     pub mode: Option<Spanned<String>>,
     /// Dotted key path -> values.
     pub vary: BTreeMap<String, Spanned<Vec<toml::Value>>>,
+}
+
+/// `[explore]`: try components at DoFs and rank the designs (step 3 answered by the tool).
+/// `dofs` and `components` are read as raw values (a word or a list) and checked by
+/// [`super::explore::build_explore`].
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExploreSpec {
+    /// `"all"` (default) or a list of DoF names.
+    pub dofs: Option<Spanned<toml::Value>>,
+    /// `"suggested"` (default: the library's ranking for each DoF's baseline class) or a list
+    /// of component names.
+    pub components: Option<Spanned<toml::Value>>,
+    /// Suggestions tried per DoF with `components = "suggested"` (default 3).
+    pub top: Option<Spanned<i64>>,
+    /// Grid points per tuned parameter, evenly spaced across its bounds (default 7).
+    pub grid: Option<Spanned<i64>>,
+    /// Search settings, as a study's.
+    #[serde(default)]
+    pub search: SearchSpec,
+    /// What each pair's search minimises, as a study's `objective`.
+    pub objective: Option<Spanned<Objective>>,
+    /// Constraints of every pair (over the problem's `[constraints]`, key by key).
+    pub constraints: Option<super::constraints::ConstraintsSpec>,
+    /// Per component, per parameter: search bounds `[lo, hi]` inside the library's.
+    #[serde(default)]
+    pub bounds: BTreeMap<String, Spanned<BTreeMap<String, Spanned<Vec<f64>>>>>,
+    /// Per component, per parameter: a value held fixed instead of tuned.
+    #[serde(default)]
+    pub fixed: BTreeMap<String, Spanned<BTreeMap<String, Spanned<f64>>>>,
 }

@@ -9,7 +9,7 @@ use super::error::{ProblemError, Source};
 use super::matrix::{Flat, count, matrix, number};
 use super::model::{AdaptationDef, ParamDef, SearchDef, StudyDef};
 use super::spec::Objective;
-use super::spec::{AdaptationSpec, ParameterSpec, StudySpec};
+use super::spec::{AdaptationSpec, ParameterSpec, SearchSpec, StudySpec};
 use crate::components::{Component, Library};
 use crate::control::{Controller, ControllerOrigin};
 use crate::plant::Plant;
@@ -42,7 +42,7 @@ pub fn build_study(
             "a matrix adaptation has exactly one parameter",
         ));
     }
-    let search = search(src, &base, st, &params[0])?;
+    let search = search(src, &base, &st.search, params[0].bounds)?;
     let mut constraints = constraints.clone();
     if let Some(c) = &st.constraints {
         super::constraints::apply(
@@ -53,21 +53,7 @@ pub fn build_study(
             &mut constraints,
         )?;
     }
-    let objective = match &st.objective {
-        Some(o) => {
-            if *o.get_ref() == Objective::Codesign
-                && !matches!(controller.origin, ControllerOrigin::Lqr(_))
-            {
-                return Err(src.at(
-                    o.span(),
-                    format!("{base}.objective"),
-                    "\"codesign\" re-designs the LQR at every candidate: it needs controller.kind = \"lqr\"",
-                ));
-            }
-            *o.get_ref()
-        }
-        None => Objective::Fixed,
-    };
+    let objective = objective(src, &base, st.objective.as_ref(), controller)?;
     Ok(StudyDef {
         dof,
         dof_name: st.dof.get_ref().clone(),
@@ -287,6 +273,18 @@ fn check_component_params(
     Ok(())
 }
 
+/// Grid points of a parameter given by its bounds alone.
+pub const DEFAULT_GRID: usize = 7;
+
+/// `n >= 2` evenly spaced values from `lo` to `hi`, both included: the grid of a parameter
+/// given by its bounds alone (a study's, and every pair's of an exploration).
+pub fn even_grid((lo, hi): (f64, f64), n: usize) -> Vec<f64> {
+    let last = (n.max(2) - 1) as f64;
+    (0..n.max(2))
+        .map(|i| lo + (hi - lo) * i as f64 / last)
+        .collect()
+}
+
 fn params(src: &Source<'_>, base: &str, st: &StudySpec) -> Result<Vec<ParamDef>, ProblemError> {
     match (&st.parameter, &st.parameters) {
         (Some(_), Some(_)) => Err(src.key(
@@ -328,7 +326,7 @@ fn param(src: &Source<'_>, key: &str, p: &ParameterSpec) -> Result<ParamDef, Pro
     let grid = match &p.grid {
         Some(g) => grid(src, key, g, bounds)?,
         None => match bounds {
-            Some((lo, hi)) => (0..7).map(|i| lo + (hi - lo) * i as f64 / 6.0).collect(),
+            Some(b) => even_grid(b, DEFAULT_GRID),
             None => {
                 return Err(src.key(
                     format!("{key}.grid"),
@@ -374,13 +372,38 @@ fn grid(
     Ok(v.clone())
 }
 
-fn search(
+/// A study's (or the exploration's) `objective`: `"codesign"` needs an LQR to re-design.
+pub(super) fn objective(
     src: &Source<'_>,
     base: &str,
-    st: &StudySpec,
-    first: &ParamDef,
-) -> Result<SearchDef, ProblemError> {
-    let continuous = match &st.search.method {
+    o: Option<&Spanned<Objective>>,
+    controller: &Controller,
+) -> Result<Objective, ProblemError> {
+    match o {
+        Some(o) => {
+            if *o.get_ref() == Objective::Codesign
+                && !matches!(controller.origin, ControllerOrigin::Lqr(_))
+            {
+                return Err(src.at(
+                    o.span(),
+                    format!("{base}.objective"),
+                    "\"codesign\" re-designs the LQR at every candidate: it needs controller.kind = \"lqr\"",
+                ));
+            }
+            Ok(*o.get_ref())
+        }
+        None => Ok(Objective::Fixed),
+    }
+}
+
+/// The search settings of `base.search`: the continuous search or not, the tolerance if given,
+/// the evaluation budget.
+pub(super) fn search_settings(
+    src: &Source<'_>,
+    base: &str,
+    spec: &SearchSpec,
+) -> Result<(bool, Option<f64>, usize), ProblemError> {
+    let continuous = match &spec.method {
         None => true,
         Some(m) if m.get_ref() == "continuous" => true,
         Some(m) if m.get_ref() == "grid" => false,
@@ -392,18 +415,41 @@ fn search(
             ));
         }
     };
-    let width = first.bounds.1 - first.bounds.0;
-    let tol = match &st.search.tol {
-        Some(t) => number(src, t, &format!("{base}.search.tol"), |x| x > 0.0, "> 0")?,
-        None => 1e-3 * width,
+    let tol = match &spec.tol {
+        Some(t) => Some(number(
+            src,
+            t,
+            &format!("{base}.search.tol"),
+            |x| x > 0.0,
+            "> 0",
+        )?),
+        None => None,
     };
-    let max_evals = match &st.search.max_evals {
+    let max_evals = match &spec.max_evals {
         Some(m) => count(src, m, &format!("{base}.search.max_evals"), 1, 100_000)?,
-        None => 40,
+        None => DEFAULT_MAX_EVALS,
     };
+    Ok((continuous, tol, max_evals))
+}
+
+/// Default evaluation budget of the continuous search.
+pub const DEFAULT_MAX_EVALS: usize = 40;
+
+/// The default tolerance on the parameter: 1e-3 of the first parameter's bounds' width.
+pub fn default_tol(first_bounds: (f64, f64)) -> f64 {
+    1e-3 * (first_bounds.1 - first_bounds.0)
+}
+
+fn search(
+    src: &Source<'_>,
+    base: &str,
+    spec: &SearchSpec,
+    first_bounds: (f64, f64),
+) -> Result<SearchDef, ProblemError> {
+    let (continuous, tol, max_evals) = search_settings(src, base, spec)?;
     Ok(SearchDef {
         continuous,
-        tol,
+        tol: tol.unwrap_or_else(|| default_tol(first_bounds)),
         max_evals,
     })
 }

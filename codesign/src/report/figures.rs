@@ -53,7 +53,23 @@ pub fn study_figures(
     study: &StudyResult,
     output: Option<&StudyOutput>,
 ) -> Vec<Figure> {
-    let tag = study_tag(index, &study.dof);
+    figures_tagged(&study_tag(index, &study.dof), study, output)
+}
+
+/// The figures of an exploration's design ranked `rank`: a study's, tagged `design<rank>_<dof>`.
+pub fn design_figures(
+    rank: usize,
+    study: &StudyResult,
+    output: Option<&StudyOutput>,
+) -> Vec<Figure> {
+    figures_tagged(
+        &format!("design{}", study_tag(rank, &study.dof)),
+        study,
+        output,
+    )
+}
+
+fn figures_tagged(tag: &str, study: &StudyResult, output: Option<&StudyOutput>) -> Vec<Figure> {
     let mut v = Vec::new();
     if let Some(svg) = output.and_then(|o| portrait_fit(study, o)) {
         v.push(Figure {

@@ -11,20 +11,20 @@ use super::{SIG_DIGITS, fmt_opt, fmt_sig};
 use crate::fit::Family;
 use crate::study::{RunResult, StudyOutput, StudyResult};
 
-fn num(x: f64) -> String {
+pub(super) fn num(x: f64) -> String {
     fmt_sig(x, SIG_DIGITS)
 }
 
 /// A table cell: `|` escaped, line breaks flattened.
-fn cell(s: &str) -> String {
+pub(super) fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace(['\n', '\r'], " ")
 }
 
-fn class(c: Option<Family>) -> String {
+pub(super) fn class(c: Option<Family>) -> String {
     c.map_or_else(|| "N/A".into(), |f| f.name().to_string())
 }
 
-fn yes(b: bool) -> &'static str {
+pub(super) fn yes(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
 }
 
@@ -52,7 +52,7 @@ fn eigen_pair(e: &[Complex64; 2]) -> String {
 }
 
 /// A margin: the number, `inf`, or `N/A`.
-fn margin(m: crate::control::MarginValue) -> String {
+pub(super) fn margin(m: crate::control::MarginValue) -> String {
     match m.value() {
         Some(v) if v.is_infinite() => "inf".into(),
         Some(v) => num(v),
@@ -61,7 +61,7 @@ fn margin(m: crate::control::MarginValue) -> String {
 }
 
 /// Decay rate, gain, phase and delay margins in words.
-fn margins_text(m: &crate::control::Margins) -> String {
+pub(super) fn margins_text(m: &crate::control::Margins) -> String {
     format!(
         "decay rate {} 1/s, gain margin {} dB, phase margin {} deg, delay margin {} s",
         num(m.decay_rate),
@@ -71,14 +71,14 @@ fn margins_text(m: &crate::control::Margins) -> String {
     )
 }
 
-fn interval(r: Option<[f64; 2]>) -> String {
+pub(super) fn interval(r: Option<[f64; 2]>) -> String {
     r.map_or_else(
         || "none".into(),
         |[a, b]| format!("[{}, {}]", num(a), num(b)),
     )
 }
 
-fn table(out: &mut String, header: &[String], rows: &[Vec<String>]) {
+pub(super) fn table(out: &mut String, header: &[String], rows: &[Vec<String>]) {
     let _ = writeln!(
         out,
         "| {} |",
@@ -108,30 +108,20 @@ pub fn render_markdown(
     outputs: &[StudyOutput],
     figures: bool,
 ) -> String {
-    let links: Vec<Vec<(String, String)>> = if figures {
-        result
-            .studies
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                super::figures::study_figures(i, s, outputs.get(i))
-                    .into_iter()
-                    .map(|f| (f.file, f.caption))
-                    .collect()
-            })
-            .collect()
+    let links = if figures {
+        super::Figures::of(result, outputs).links()
     } else {
-        Vec::new()
+        super::FigureLinks::default()
     };
     render_with_links(problem_name, result, outputs, &links)
 }
 
-/// [`render_markdown`] with the figures of study `i` given as `(file, caption)` in `links[i]`.
+/// [`render_markdown`] with the figures given as `(file, caption)` (see [`super::FigureLinks`]).
 pub fn render_with_links(
     problem_name: &str,
     result: &RunResult,
     outputs: &[StudyOutput],
-    links: &[Vec<(String, String)>],
+    links: &super::FigureLinks,
 ) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# Co-design report: {problem_name}\n");
@@ -149,14 +139,16 @@ pub fn render_with_links(
     );
     controller(&mut out, result);
     for (i, s) in result.studies.iter().enumerate() {
+        let heading = format!("## Study {i}");
         study(
             &mut out,
-            i,
+            &heading,
             s,
             outputs.get(i),
-            links.get(i).map(Vec::as_slice).unwrap_or(&[]),
+            links.studies.get(i).map(Vec::as_slice).unwrap_or(&[]),
         );
     }
+    super::explore::section(&mut out, result, outputs, links);
     out
 }
 
@@ -224,9 +216,10 @@ fn disturbance_names(s: &StudyResult, o: Option<&StudyOutput>) -> Vec<String> {
     .unwrap_or_default()
 }
 
-fn study(
+/// One study's block under `heading` (`## Study 0`, `## Design 1`).
+pub(super) fn study(
     out: &mut String,
-    i: usize,
+    heading: &str,
     s: &StudyResult,
     o: Option<&StudyOutput>,
     links: &[(String, String)],
@@ -238,7 +231,7 @@ fn study(
         .collect();
     let _ = writeln!(
         out,
-        "## Study {i}: DoF `{}`, component `{}`, parameter `{}`\n",
+        "{heading}: DoF `{}`, component `{}`, parameter `{}`\n",
         s.dof, s.component, s.parameter
     );
     let names = disturbance_names(s, o);

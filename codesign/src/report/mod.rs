@@ -8,9 +8,13 @@
 //! - [`markdown`]: [`render_markdown`], the report text.
 //! - [`csv`]: [`csv::sweep_csv`] and [`csv::trials_csv`].
 //! - [`figures`]: the figures of one study ([`figures::study_figures`]).
+//! - [`explore`]: the exploration's section ("Where to add what"), its chart ([`bars`]) and the
+//!   blocks of its best designs.
 //! - [`svg`]: the small plotting helper the figures use.
 
+pub mod bars;
 pub mod csv;
+pub mod explore;
 pub mod figures;
 pub mod markdown;
 pub mod svg;
@@ -76,6 +80,71 @@ pub fn study_tag(index: usize, dof: &str) -> String {
     format!("{index}_{clean}")
 }
 
+/// Every figure of a report, by part.
+#[derive(Debug, Clone, Default)]
+pub struct Figures {
+    /// Per study, in `result.studies` order.
+    pub studies: Vec<Vec<figures::Figure>>,
+    /// The exploration's overview ("Where to add what").
+    pub explore: Vec<figures::Figure>,
+    /// Per design block of the exploration ([`explore::blocks`]).
+    pub designs: Vec<Vec<figures::Figure>>,
+}
+
+/// The figures' `(file, caption)`, by part, as the report links them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FigureLinks {
+    /// Per study.
+    pub studies: Vec<Vec<(String, String)>>,
+    /// The exploration's overview.
+    pub explore: Vec<(String, String)>,
+    /// Per design block.
+    pub designs: Vec<Vec<(String, String)>>,
+}
+
+impl Figures {
+    /// Every figure the results allow (`outputs` as [`crate::engine::run_problem`] returns
+    /// them: the studies', then the designs').
+    pub fn of(result: &RunResult, outputs: &[StudyOutput]) -> Figures {
+        Figures {
+            studies: result
+                .studies
+                .iter()
+                .enumerate()
+                .map(|(i, s)| figures::study_figures(i, s, outputs.get(i)))
+                .collect(),
+            explore: explore::overview_figures(result),
+            designs: explore::blocks(result, outputs)
+                .iter()
+                .map(|b| figures::design_figures(b.design.rank, b.study, b.output))
+                .collect(),
+        }
+    }
+
+    /// Every figure, in writing order.
+    pub fn all(&self) -> impl Iterator<Item = &figures::Figure> {
+        self.studies
+            .iter()
+            .flatten()
+            .chain(&self.explore)
+            .chain(self.designs.iter().flatten())
+    }
+
+    /// The links.
+    pub fn links(&self) -> FigureLinks {
+        let l = |v: &[figures::Figure]| -> Vec<(String, String)> {
+            v.iter()
+                .map(|f| (f.file.clone(), f.caption.clone()))
+                .collect()
+        };
+        FigureLinks {
+            studies: self.studies.iter().map(|v| l(v)).collect(),
+            explore: l(&self.explore),
+            designs: self.designs.iter().map(|v| l(v)).collect(),
+        }
+    }
+}
+
 /// Writes the report into `dir` (created if needed): `report.md`, `sweep.csv`, `trials.csv`
 /// when `per_trial_csv`, and the SVG figures when `figures`. `outputs` are the studies' full
 /// evaluations, in the order of `result.studies` (figures and trials need them; studies
@@ -95,32 +164,19 @@ pub fn write_report(
         written.push(p);
         Ok(())
     };
-    let figs: Vec<Vec<figures::Figure>> = if figures {
-        result
-            .studies
-            .iter()
-            .enumerate()
-            .map(|(i, s)| figures::study_figures(i, s, outputs.get(i)))
-            .collect()
+    let figs = if figures {
+        Figures::of(result, outputs)
     } else {
-        Vec::new()
+        Figures::default()
     };
-    for f in figs.iter().flatten() {
+    for f in figs.all() {
         put(&f.file, f.svg.as_bytes())?;
     }
     put("sweep.csv", csv::sweep_csv(result).as_bytes())?;
     if per_trial_csv {
         put("trials.csv", csv::trials_csv(result, outputs).as_bytes())?;
     }
-    let links: Vec<Vec<(String, String)>> = figs
-        .iter()
-        .map(|v| {
-            v.iter()
-                .map(|f| (f.file.clone(), f.caption.clone()))
-                .collect()
-        })
-        .collect();
-    let md = markdown::render_with_links(problem_name, result, outputs, &links);
+    let md = markdown::render_with_links(problem_name, result, outputs, &figs.links());
     put("report.md", md.as_bytes())?;
     Ok(written)
 }
@@ -369,6 +425,7 @@ pub(crate) mod tests {
                 u0: None,
             },
             studies: vec![study.clone()],
+            designs: None,
             timing: None,
         };
         let optimum = Some(sweep[1].clone());

@@ -688,9 +688,8 @@ fn series_into(out: &mut String, f: &Frame, s: &Series) {
             let mut last: Option<(f64, f64)> = None;
             for (k, &(x, y)) in run.iter().enumerate() {
                 let (px, py) = (f.sx(x), f.sy(y));
-                let near = last.is_some_and(|(lx, ly)| {
-                    (px - lx).abs() < 0.25 && (py - ly).abs() < 0.25
-                });
+                let near =
+                    last.is_some_and(|(lx, ly)| (px - lx).abs() < 0.25 && (py - ly).abs() < 0.25);
                 if near && k + 1 < run.len() {
                     continue;
                 }
@@ -725,11 +724,27 @@ fn series_into(out: &mut String, f: &Frame, s: &Series) {
 pub(crate) mod tests {
     #[test]
     fn coordinates_print_as_with_two_decimals() {
-        for v in [0.0, -0.0, -0.004, 0.005, 1.234, -1.235, 12345.678, -0.5, 99.995, 1e14, f64::NAN] {
-            assert_eq!(super::c(v), {
-                let t = format!("{v:.2}");
-                if t == "-0.00" { "0.00".to_string() } else { t }
-            }, "{v}");
+        for v in [
+            0.0,
+            -0.0,
+            -0.004,
+            0.005,
+            1.234,
+            -1.235,
+            12345.678,
+            -0.5,
+            99.995,
+            1e14,
+            f64::NAN,
+        ] {
+            assert_eq!(
+                super::c(v),
+                {
+                    let t = format!("{v:.2}");
+                    if t == "-0.00" { "0.00".to_string() } else { t }
+                },
+                "{v}"
+            );
         }
     }
 

@@ -63,16 +63,19 @@ impl<'a> Adapted<'a> {
             })
     }
 
-    /// The adaptation at `p`.
+    /// The adaptation at `p`. A zero matrix delta and a law that is identically zero
+    /// ([`ForceLaw::is_null`]) are left out: the loop is then the unadapted one, with one cache
+    /// key whatever the study, DoF or component (the baseline of every study and of every pair
+    /// of an exploration is simulated once).
     pub fn at(&self, p: &[f64]) -> Result<Adaptation, StudyError> {
         match &self.study.adaptation {
             AdaptationDef::Matrix(m) => Ok(Adaptation {
-                delta: Some(m * p[0]),
+                delta: Some(m * p[0]).filter(|d| d.iter().any(|&x| x != 0.0)),
                 forces: Vec::new(),
             }),
             AdaptationDef::Component { .. } => {
                 let dof = &self.problem.plant.dofs()[self.study.dof];
-                let law = self.law(p)?.into_iter();
+                let law = self.law(p)?.into_iter().filter(|l| !l.is_null());
                 Ok(Adaptation {
                     delta: None,
                     forces: law

@@ -219,6 +219,10 @@ pub struct RunResult {
     pub controller: ControllerSummary,
     /// Studies.
     pub studies: Vec<StudyResult>,
+    /// With `[explore]`: every (DoF, component) design, best first (admissible by J, then
+    /// inadmissible, then skipped, each with its reason).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub designs: Option<Vec<crate::explore::Design>>,
     /// Wall-clock timings (s): the only part that varies between runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<std::collections::BTreeMap<String, f64>>,

@@ -1,0 +1,199 @@
+//! One design of an exploration (a component, tuned, at a DoF) as the result document reports
+//! it, and the ranking: admissible designs by J, lowest first, then the inadmissible ones, then
+//! the skipped pairs, each group in plan order (DoF, then component).
+
+use serde::{Deserialize, Serialize};
+
+use crate::components::Suggestion;
+use crate::control::Margins;
+use crate::fit::Family;
+use crate::study::StudyResult;
+
+/// Where a design stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignStatus {
+    /// The search found an admissible value (possibly the baseline itself: then `reason` says
+    /// nothing improves on it).
+    Admissible,
+    /// No admissible value at all (`reason` says why the baseline is not).
+    Inadmissible,
+    /// Not run: the component cannot act on the DoF, or nothing can be tuned (`reason`).
+    Skipped,
+}
+
+impl DesignStatus {
+    /// The snake-case name (as in JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            DesignStatus::Admissible => "admissible",
+            DesignStatus::Inadmissible => "inadmissible",
+            DesignStatus::Skipped => "skipped",
+        }
+    }
+}
+
+/// One (DoF, component) design.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Design {
+    /// Position in the ranking, from 1.
+    pub rank: usize,
+    /// DoF name.
+    pub dof: String,
+    /// Component name (`-` where the DoF had no suggestion).
+    pub component: String,
+    /// Where it stands.
+    pub status: DesignStatus,
+    /// Why it is inadmissible or skipped, or why it does not improve on the baseline.
+    pub reason: Option<String>,
+    /// The library's suggestion (with `components = "suggested"`).
+    pub suggestion: Option<Suggestion>,
+    /// The unadapted loop's class at the DoF (first disturbance).
+    pub baseline_class: Option<Family>,
+    /// The unadapted loop's mean J.
+    #[serde(rename = "J_baseline")]
+    pub j_baseline: Option<f64>,
+    /// The tuned parameters' names.
+    pub parameters: Vec<String>,
+    /// Their tuned values.
+    pub values: Option<Vec<f64>>,
+    /// Mean J at the tuned values.
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// Reduction of J against the unadapted loop (%).
+    pub reduction_pct: Option<f64>,
+    /// Reduction of RMS u against the unadapted loop (%).
+    pub rms_u_reduction_pct: Option<f64>,
+    /// Class at the tuned values.
+    pub class: Option<Family>,
+    /// The class of every disturbance's portrait kept (step 5).
+    pub class_preserved: bool,
+    /// Stability and robustness margins at the tuned values.
+    pub margins: Option<Margins>,
+    /// The constraint that stops the search at the tuned values.
+    pub active_constraint: Option<String>,
+    /// `{p : J(p) < J(0), admissible}` around the tuned value (one parameter).
+    pub acceptable_range: Option<[f64; 2]>,
+    /// The tuned value re-checked by simulations the search never saw.
+    pub verified: bool,
+    /// The pair's full study (`null` for a skipped pair).
+    pub study: Option<StudyResult>,
+}
+
+impl Design {
+    /// A skipped pair.
+    pub fn skipped(
+        dof: &str,
+        component: &str,
+        suggestion: Option<Suggestion>,
+        baseline: (Option<Family>, Option<f64>),
+        reason: String,
+    ) -> Design {
+        Design {
+            rank: 0,
+            dof: dof.to_string(),
+            component: component.to_string(),
+            status: DesignStatus::Skipped,
+            reason: Some(reason),
+            suggestion,
+            baseline_class: baseline.0,
+            j_baseline: baseline.1,
+            parameters: Vec::new(),
+            values: None,
+            j: None,
+            reduction_pct: None,
+            rms_u_reduction_pct: None,
+            class: None,
+            class_preserved: false,
+            margins: None,
+            active_constraint: None,
+            acceptable_range: None,
+            verified: false,
+            study: None,
+        }
+    }
+
+    /// The design of a pair's study; `baseline_violation` is why the unadapted loop itself is
+    /// not admissible, if it is not.
+    pub fn of_study(
+        s: StudyResult,
+        suggestion: Option<Suggestion>,
+        baseline_violation: Option<String>,
+    ) -> Design {
+        let o = s.optimum.as_ref();
+        let status = match o {
+            Some(_) => DesignStatus::Admissible,
+            None => DesignStatus::Inadmissible,
+        };
+        let reason = match o {
+            None => Some(match baseline_violation {
+                Some(v) => format!("no admissible value: the unadapted loop is not ({v})"),
+                None => "no admissible value".into(),
+            }),
+            Some(o) if o.values == s.baseline.value => Some(no_gain(&s)),
+            Some(_) => None,
+        };
+        Design {
+            rank: 0,
+            dof: s.dof.clone(),
+            component: s.component.clone(),
+            status,
+            reason,
+            suggestion,
+            baseline_class: s.baseline.class,
+            j_baseline: s.baseline.j,
+            parameters: s.parameter.split(',').map(str::to_string).collect(),
+            values: o.map(|o| o.values.clone()),
+            j: o.map(|o| o.j),
+            reduction_pct: o.map(|o| o.reduction_pct),
+            rms_u_reduction_pct: o.map(|o| o.rms_u_reduction_pct),
+            class: o.and_then(|o| o.class),
+            class_preserved: o.is_some(),
+            margins: o.map(|o| o.margins.clone()),
+            active_constraint: o.and_then(|o| o.active_constraint.clone()),
+            acceptable_range: s.acceptable_range,
+            verified: s.verified,
+            study: Some(s),
+        }
+    }
+
+    /// Whether the design takes work off the controller: admissible with J below the baseline's.
+    pub fn improves(&self) -> bool {
+        self.status == DesignStatus::Admissible
+            && matches!((self.j, self.j_baseline), (Some(j), Some(j0)) if j < j0)
+    }
+}
+
+/// Why the best admissible value is the baseline: what ends the admissible interval next to it.
+fn no_gain(s: &StudyResult) -> String {
+    let limits: Vec<&str> = s
+        .admissible_interval_limits
+        .iter()
+        .flatten()
+        .map(String::as_str)
+        .filter(|l| *l != "bounds")
+        .collect();
+    if limits.is_empty() {
+        "no admissible value improves on the unadapted loop".into()
+    } else {
+        format!(
+            "no admissible value improves on the unadapted loop (the admissible interval ends by {})",
+            limits.join(", ")
+        )
+    }
+}
+
+/// Sorts designs best first and numbers them: admissible by J (lowest first), then
+/// inadmissible, then skipped; ties keep plan order (the sort is stable). The order depends on
+/// the results alone, never on the thread count.
+pub fn rank<T>(designs: &mut [(Design, T)]) {
+    designs.sort_by(|(a, _), (b, _)| {
+        a.status.cmp(&b.status).then_with(|| match (a.j, b.j) {
+            (Some(x), Some(y)) if a.status == DesignStatus::Admissible => x.total_cmp(&y),
+            _ => std::cmp::Ordering::Equal,
+        })
+    });
+    for (i, (d, _)) in designs.iter_mut().enumerate() {
+        d.rank = i + 1;
+    }
+}

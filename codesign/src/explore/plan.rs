@@ -1,0 +1,276 @@
+//! The exploration's plan: the unadapted loop's portrait and class at every explored DoF (its
+//! trials simulated once, then fitted per DoF), and the (DoF, component) pairs, each either a
+//! study to run ([`StudyDef`], as a `[[study]]` with that DoF and component and every tunable
+//! parameter over its bounds would be) or skipped with the reason.
+
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use crate::cache::SimCache;
+use crate::components::{Component, Domain, Suggestion};
+use crate::fit::Family;
+use crate::problem::{
+    AdaptationDef, ComponentChoice, ExploreDef, MAX_GRID, MAX_PARAMS, Objective, ParamDef, Problem,
+    SearchDef, StudyDef, default_tol, even_grid,
+};
+use crate::study::{Stage, StudyRunner};
+
+/// The unadapted loop at one explored DoF.
+#[derive(Debug, Clone)]
+pub struct DofBaseline {
+    /// DoF index.
+    pub dof: usize,
+    /// DoF name.
+    pub name: String,
+    /// Whether the DoF is angular.
+    pub angular: bool,
+    /// Class of the first disturbance's trial-averaged portrait (`None`: undecided).
+    pub class: Option<Family>,
+    /// Mean J of the unadapted loop (`None`: a trial failed).
+    pub j: Option<f64>,
+}
+
+/// One (DoF, component) pair of the plan.
+#[derive(Debug, Clone)]
+pub struct PlannedPair {
+    /// Index into [`Plan::baselines`].
+    pub baseline: usize,
+    /// Component name (`-` where no component could be suggested).
+    pub component: String,
+    /// The library's suggestion, with `components = "suggested"`.
+    pub suggestion: Option<Suggestion>,
+    /// The study to run, or why the pair is skipped.
+    pub study: Result<StudyDef, String>,
+}
+
+/// The plan of an exploration.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Per explored DoF, in the exploration's order.
+    pub baselines: Vec<DofBaseline>,
+    /// The pairs, DoF by DoF, components in ranking (or list) order.
+    pub pairs: Vec<PlannedPair>,
+}
+
+impl Plan {
+    /// The studies to run, in pair order.
+    pub fn studies(&self) -> Vec<StudyDef> {
+        self.pairs
+            .iter()
+            .filter_map(|p| p.study.as_ref().ok().cloned())
+            .collect()
+    }
+}
+
+/// A study of the unadapted loop at `dof`: its one candidate, 0, is no adaptation at all.
+fn probe(problem: &Problem, ex: &ExploreDef, dof: usize) -> StudyDef {
+    let n = problem.plant.nx();
+    StudyDef {
+        dof,
+        dof_name: problem.plant.dofs()[dof].name.clone(),
+        adaptation: AdaptationDef::Matrix(DMatrix::zeros(n, n)),
+        params: vec![ParamDef {
+            name: "none".into(),
+            grid: vec![0.0],
+            bounds: (0.0, 0.0),
+        }],
+        search: SearchDef {
+            continuous: false,
+            tol: 1.0,
+            max_evals: 1,
+        },
+        codesign: false,
+        objective: Objective::Fixed,
+        constraints: ex.constraints.clone(),
+    }
+}
+
+/// The unadapted loop's class and J at every explored DoF. Its trials are simulated by the
+/// first DoF's evaluation; the others find them in the cache (the key does not depend on the
+/// DoF), so they only fit their portraits.
+pub fn baselines(
+    problem: &Problem,
+    ex: &ExploreDef,
+    cache: &SimCache,
+    until: Stage,
+) -> Vec<DofBaseline> {
+    let mut probes = problem.clone();
+    probes.studies = ex.dofs.iter().map(|&d| probe(problem, ex, d)).collect();
+    let eval = |i: usize| {
+        let mut r = StudyRunner::new(&probes, i, cache);
+        r.until = until;
+        let p = r.evaluate(&[0.0], false);
+        let dof = &problem.plant.dofs()[ex.dofs[i]];
+        DofBaseline {
+            dof: ex.dofs[i],
+            name: dof.name.clone(),
+            angular: dof.angular,
+            class: p.class,
+            j: p.j_mean,
+        }
+    };
+    let mut out = vec![eval(0)];
+    out.extend(
+        (1..ex.dofs.len())
+            .into_par_iter()
+            .map(eval)
+            .collect::<Vec<_>>(),
+    );
+    out
+}
+
+/// Why `component` cannot act at the DoF (`None`: it can, in its own domain).
+fn domain_problem(component: &Component, b: &DofBaseline) -> Option<String> {
+    let own = Domain::of_dof(b.angular);
+    let dof = if b.angular {
+        "an angular"
+    } else {
+        "a translational"
+    };
+    match component.domain() {
+        d if d == own => None,
+        Domain::Electrical => Some(format!(
+            "an electrical analogue (force-voltage) acts on {dof} DoF only through an \
+             electromechanical transducer, which the plant does not model"
+        )),
+        d => Some(format!(
+            "a {d} component acts on {dof} DoF only through a transmission (lever, pulley, \
+             cable), which the plant does not model"
+        )),
+    }
+}
+
+/// The study of `component` at the DoF: every tunable parameter (not held fixed) over its
+/// bounds on an even grid, the exploration's search, objective and constraints; or why not.
+fn pair_study(
+    problem: &Problem,
+    ex: &ExploreDef,
+    b: &DofBaseline,
+    component: &Component,
+) -> Result<StudyDef, String> {
+    if let Some(why) = domain_problem(component, b) {
+        return Err(why);
+    }
+    if !problem.plant.dofs()[b.dof].accepts_force {
+        return Err(format!(
+            "no force can act at DoF {:?}: a state_space plant needs plant.force_input.{}",
+            b.name, b.name
+        ));
+    }
+    if let Some(why) = ex.baseline_problem(component) {
+        return Err(why);
+    }
+    let fixed = ex.fixed_of(component.name());
+    let params: Vec<ParamDef> = component
+        .params()
+        .iter()
+        .filter(|p| !fixed.iter().any(|(n, _)| *n == p.name))
+        .map(|p| {
+            let bounds = ex.bounds_of(component, &p.name).unwrap_or(p.bounds);
+            ParamDef {
+                name: p.name.clone(),
+                grid: even_grid(bounds, ex.grid),
+                bounds,
+            }
+        })
+        .collect();
+    if params.is_empty() {
+        return Err("every parameter is held fixed (explore.fixed): nothing to tune".into());
+    }
+    if params.len() > MAX_PARAMS {
+        return Err(format!(
+            "{} tunable parameters: a search takes at most {MAX_PARAMS} (hold some fixed with explore.fixed)",
+            params.len()
+        ));
+    }
+    let candidates = ex.grid.saturating_pow(params.len() as u32);
+    if candidates > MAX_GRID {
+        return Err(format!(
+            "{} grid points per parameter over {} parameters make {candidates} candidates, more than {MAX_GRID}: lower explore.grid",
+            ex.grid,
+            params.len()
+        ));
+    }
+    Ok(StudyDef {
+        dof: b.dof,
+        dof_name: b.name.clone(),
+        adaptation: AdaptationDef::Component {
+            component: Box::new(component.clone()),
+            fixed,
+        },
+        search: SearchDef {
+            continuous: ex.continuous,
+            tol: ex.tol.unwrap_or_else(|| default_tol(params[0].bounds)),
+            max_evals: ex.max_evals,
+        },
+        params,
+        codesign: ex.objective == Objective::Codesign,
+        objective: ex.objective,
+        constraints: ex.constraints.clone(),
+    })
+}
+
+/// A pair with no component: the DoF has no suggestions.
+fn no_component(i: usize, why: String) -> PlannedPair {
+    PlannedPair {
+        baseline: i,
+        component: "-".into(),
+        suggestion: None,
+        study: Err(why),
+    }
+}
+
+/// The pairs at one DoF. With `"suggested"`: the first `top` of the library's ranking for the
+/// DoF's baseline class; those that cannot act on the DoF's domain are skipped, with the reason.
+fn pairs_at(problem: &Problem, ex: &ExploreDef, i: usize, b: &DofBaseline) -> Vec<PlannedPair> {
+    let lib = &problem.library;
+    let chosen: Vec<(&Component, Option<Suggestion>)> = match &ex.components {
+        ComponentChoice::Listed(names) => names
+            .iter()
+            .filter_map(|n| lib.get(n).map(|c| (c, None)))
+            .collect(),
+        ComponentChoice::Suggested { top } => {
+            let Some(class) = b.class else {
+                return vec![no_component(
+                    i,
+                    format!(
+                        "the baseline class at DoF {:?} is undecided: no suggestions",
+                        b.name
+                    ),
+                )];
+            };
+            let ranked = lib.rank(class, b.angular);
+            if ranked.is_empty() {
+                return vec![no_component(
+                    i,
+                    format!("no component of the library renders the {class} class"),
+                )];
+            }
+            ranked
+                .into_iter()
+                .take(*top)
+                .filter_map(|s| lib.get(&s.component).map(|c| (c, Some(s))))
+                .collect()
+        }
+    };
+    chosen
+        .into_iter()
+        .map(|(c, suggestion)| PlannedPair {
+            baseline: i,
+            component: c.name().to_string(),
+            suggestion,
+            study: pair_study(problem, ex, b, c),
+        })
+        .collect()
+}
+
+/// The plan: the baselines (simulated once), then the pairs of every DoF.
+pub fn plan(problem: &Problem, ex: &ExploreDef, cache: &SimCache, until: Stage) -> Plan {
+    let baselines = baselines(problem, ex, cache, until);
+    let pairs = baselines
+        .iter()
+        .enumerate()
+        .flat_map(|(i, b)| pairs_at(problem, ex, i, b))
+        .collect();
+    Plan { baselines, pairs }
+}

@@ -1,0 +1,425 @@
+//! `[explore]` -> [`ExploreDef`]: which DoFs, which components (the library's suggestions for
+//! each DoF's baseline class, or a list), how many suggestions, the grid and search settings,
+//! objective and constraints of every pair, and the per-component bounds and fixed values, all
+//! checked against the plant and the library here, with locations. Which pairs run is decided
+//! when the baselines are classified ([`crate::explore`]).
+
+use std::collections::BTreeMap;
+
+use toml::Spanned;
+
+use super::constraints::Constraints;
+use super::error::{ProblemError, Source};
+use super::matrix::count;
+use super::spec::{ExploreSpec, Objective};
+use super::study::{DEFAULT_GRID, objective, search_settings};
+use crate::components::{Component, Library};
+use crate::control::Controller;
+use crate::plant::Plant;
+
+/// Suggestions tried per DoF by default.
+pub const DEFAULT_TOP: usize = 3;
+/// Most grid points per parameter of an exploration's pair.
+pub const MAX_EXPLORE_GRID: usize = 50;
+
+/// Which components an exploration tries at each DoF.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ComponentChoice {
+    /// The first `top` of the library's ranking for the DoF's baseline class that act on the
+    /// DoF's own domain.
+    Suggested {
+        /// How many.
+        top: usize,
+    },
+    /// These components, at every DoF (validated names, in the order given).
+    Listed(Vec<String>),
+}
+
+/// A validated `[explore]` table.
+#[derive(Debug, Clone)]
+pub struct ExploreDef {
+    /// DoF indices, in the plant's order (`"all"`) or the order given.
+    pub dofs: Vec<usize>,
+    /// The components.
+    pub components: ComponentChoice,
+    /// Grid points per tuned parameter.
+    pub grid: usize,
+    /// Run the continuous search after the grid.
+    pub continuous: bool,
+    /// Tolerance on the parameter (`None`: 1e-3 of the first parameter's bounds' width).
+    pub tol: Option<f64>,
+    /// Evaluation budget of the continuous search.
+    pub max_evals: usize,
+    /// What each pair's search minimises.
+    pub objective: Objective,
+    /// Constraints of every pair.
+    pub constraints: Constraints,
+    /// Per component: `(parameter, (lo, hi))` overrides of the library's bounds.
+    pub bounds: BTreeMap<String, Vec<(String, (f64, f64))>>,
+    /// Per component: `(parameter, value)` held fixed.
+    pub fixed: BTreeMap<String, Vec<(String, f64)>>,
+}
+
+impl ExploreDef {
+    /// The search bounds of `component`'s parameter `name`: the override, or the library's.
+    pub fn bounds_of(&self, component: &Component, name: &str) -> Option<(f64, f64)> {
+        let over = self
+            .bounds
+            .get(component.name())
+            .and_then(|v| v.iter().find(|(n, _)| n == name).map(|(_, b)| *b));
+        over.or_else(|| component.param(name).map(|p| p.bounds))
+    }
+
+    /// The fixed values of `component` (none unless `explore.fixed` names it).
+    pub fn fixed_of(&self, component: &str) -> Vec<(String, f64)> {
+        self.fixed.get(component).cloned().unwrap_or_default()
+    }
+
+    /// The component's baseline parameter values: the fixed ones, and every tuned one at 0
+    /// clamped into its search bounds (a study's baseline rule).
+    pub fn baseline_values(&self, component: &Component) -> Vec<(String, f64)> {
+        let mut v = self.fixed_of(component.name());
+        for p in component.params() {
+            if v.iter().any(|(n, _)| *n == p.name) {
+                continue;
+            }
+            let (lo, hi) = self.bounds_of(component, &p.name).unwrap_or(p.bounds);
+            v.push((p.name.clone(), 0.0f64.clamp(lo, hi)));
+        }
+        v
+    }
+
+    /// Why `component` at its baseline values is not "no component" (`None`: its law there is
+    /// identically zero, so every design is compared with the unadapted loop).
+    pub fn baseline_problem(&self, component: &Component) -> Option<String> {
+        let values = self.baseline_values(component);
+        let shown = values
+            .iter()
+            .map(|(n, v)| format!("{n} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        match component.force_law(&values) {
+            Err(e) => Some(format!(
+                "its law refuses the baseline values ({shown}): {e}"
+            )),
+            Ok(l) if !l.is_null() => Some(format!(
+                "at its baseline values ({shown}) it still applies a force: the exploration \
+                 compares every design with the unadapted loop, so each tuned parameter's bounds \
+                 must admit a value that removes the component"
+            )),
+            Ok(_) => None,
+        }
+    }
+}
+
+/// Builds `[explore]`; `constraints` are the problem's.
+pub fn build_explore(
+    src: &Source<'_>,
+    plant: &Plant,
+    library: &Library,
+    constraints: &Constraints,
+    controller: &Controller,
+    cost: &crate::cost::Cost,
+    ex: &ExploreSpec,
+) -> Result<ExploreDef, ProblemError> {
+    let dofs = dofs(src, plant, ex.dofs.as_ref())?;
+    if dofs.len() > 1 && cost.eta > 0.0 && cost.settle.as_ref().is_none_or(|s| s.states.is_empty())
+    {
+        return Err(src.key(
+            "explore.dofs",
+            "the designs at different DoFs are ranked by one J, but with cost.settle_weight > 0 \
+             the settling time is by default the studied DoF's: give cost.settle.states",
+        ));
+    }
+    let components = components(src, library, ex)?;
+    let grid = match &ex.grid {
+        Some(g) => count(src, g, "explore.grid", 2, MAX_EXPLORE_GRID as i64)?,
+        None => DEFAULT_GRID,
+    };
+    let (continuous, tol, max_evals) = search_settings(src, "explore", &ex.search)?;
+    let objective = objective(src, "explore", ex.objective.as_ref(), controller)?;
+    let mut constraints = constraints.clone();
+    if let Some(c) = &ex.constraints {
+        super::constraints::apply(src, "explore.constraints", c, plant, &mut constraints)?;
+    }
+    let listed = match &components {
+        ComponentChoice::Listed(v) => Some(v.as_slice()),
+        ComponentChoice::Suggested { .. } => None,
+    };
+    let mut def = ExploreDef {
+        dofs,
+        components: components.clone(),
+        grid,
+        continuous,
+        tol,
+        max_evals,
+        objective,
+        constraints,
+        bounds: bounds(src, library, listed, &ex.bounds)?,
+        fixed: fixed(src, library, listed, &ex.fixed)?,
+    };
+    check_overrides(src, library, ex, &mut def)?;
+    Ok(def)
+}
+
+/// A word or a list of names: `Err` with the message when it is neither.
+fn names(v: &toml::Value, word: &str, what: &str) -> Result<Option<Vec<String>>, String> {
+    let expected = format!("expected \"{word}\" or a list of {what}");
+    match v {
+        toml::Value::String(s) if s == word => Ok(None),
+        toml::Value::String(s) => Err(format!("is {s:?}: {expected}")),
+        toml::Value::Array(a) => {
+            let mut out: Vec<String> = Vec::with_capacity(a.len());
+            for x in a {
+                let Some(s) = x.as_str() else {
+                    return Err(format!("holds {x}: {expected}"));
+                };
+                if out.iter().any(|o| o == s) {
+                    return Err(format!("names {s:?} twice"));
+                }
+                out.push(s.to_string());
+            }
+            if out.is_empty() {
+                return Err(format!("is empty: {expected}"));
+            }
+            Ok(Some(out))
+        }
+        other => Err(format!("is {other}: {expected}")),
+    }
+}
+
+fn dofs(
+    src: &Source<'_>,
+    plant: &Plant,
+    v: Option<&Spanned<toml::Value>>,
+) -> Result<Vec<usize>, ProblemError> {
+    let all: Vec<&str> = plant.dofs().iter().map(|d| d.name.as_str()).collect();
+    let Some(v) = v else {
+        return if all.is_empty() {
+            Err(src.key(
+                "explore.dofs",
+                "the plant declares no DoFs (plant.dofs): nothing to explore",
+            ))
+        } else {
+            Ok((0..all.len()).collect())
+        };
+    };
+    let at = |m: String| src.at(v.span(), "explore.dofs", m);
+    match names(v.get_ref(), "all", "DoF names").map_err(at)? {
+        None if all.is_empty() => Err(src.at(
+            v.span(),
+            "explore.dofs",
+            "the plant declares no DoFs (plant.dofs): nothing to explore",
+        )),
+        None => Ok((0..all.len()).collect()),
+        Some(list) => list
+            .iter()
+            .map(|n| {
+                plant
+                    .dof_index(n)
+                    .ok_or_else(|| at(format!("unknown DoF {n:?} (DoFs: {})", all.join(", "))))
+            })
+            .collect(),
+    }
+}
+
+fn components(
+    src: &Source<'_>,
+    library: &Library,
+    ex: &ExploreSpec,
+) -> Result<ComponentChoice, ProblemError> {
+    let list = match &ex.components {
+        None => None,
+        Some(v) => {
+            let at = |m: String| src.at(v.span(), "explore.components", m);
+            let list = names(v.get_ref(), "suggested", "component names").map_err(at)?;
+            if let Some(l) = &list
+                && let Some(bad) = l.iter().find(|n| library.get(n).is_none())
+            {
+                return Err(at(format!(
+                    "unknown component {bad:?} (known: {})",
+                    library.names().join(", ")
+                )));
+            }
+            list
+        }
+    };
+    match (list, &ex.top) {
+        (Some(_), Some(t)) => Err(src.at(
+            t.span(),
+            "explore.top",
+            "applies to components = \"suggested\" only: a list names its components",
+        )),
+        (Some(l), None) => Ok(ComponentChoice::Listed(l)),
+        (None, Some(t)) => Ok(ComponentChoice::Suggested {
+            top: count(src, t, "explore.top", 1, 100)?,
+        }),
+        (None, None) => Ok(ComponentChoice::Suggested { top: DEFAULT_TOP }),
+    }
+}
+
+/// The component an override table names: in the library and, with a list, in the list.
+fn override_component<'l, T>(
+    src: &Source<'_>,
+    library: &'l Library,
+    listed: Option<&[String]>,
+    key: &str,
+    name: &str,
+    v: &Spanned<T>,
+) -> Result<&'l Component, ProblemError> {
+    let c = library.get(name).ok_or_else(|| {
+        src.at(
+            v.span(),
+            key,
+            format!(
+                "unknown component {name:?} (known: {})",
+                library.names().join(", ")
+            ),
+        )
+    })?;
+    if let Some(l) = listed
+        && !l.iter().any(|n| n == name)
+    {
+        return Err(src.at(
+            v.span(),
+            key,
+            format!("component {name:?} is not among explore.components"),
+        ));
+    }
+    Ok(c)
+}
+
+fn param_of<'c, T>(
+    src: &Source<'_>,
+    c: &'c Component,
+    key: &str,
+    name: &str,
+    v: &Spanned<T>,
+) -> Result<&'c crate::components::ComponentParam, ProblemError> {
+    c.param(name).ok_or_else(|| {
+        let known: Vec<&str> = c.params().iter().map(|p| p.name.as_str()).collect();
+        src.at(
+            v.span(),
+            key,
+            format!(
+                "component {:?} has no tunable parameter {name:?} (its parameters: {})",
+                c.name(),
+                known.join(", ")
+            ),
+        )
+    })
+}
+
+type Overrides<T> = BTreeMap<String, Spanned<BTreeMap<String, Spanned<T>>>>;
+
+fn bounds(
+    src: &Source<'_>,
+    library: &Library,
+    listed: Option<&[String]>,
+    spec: &Overrides<Vec<f64>>,
+) -> Result<BTreeMap<String, Vec<(String, (f64, f64))>>, ProblemError> {
+    let mut out = BTreeMap::new();
+    for (cname, table) in spec {
+        let ckey = format!("explore.bounds.{cname}");
+        let c = override_component(src, library, listed, &ckey, cname, table)?;
+        let mut v = Vec::new();
+        for (pname, b) in table.get_ref() {
+            let key = format!("{ckey}.{pname}");
+            let p = param_of(src, c, &key, pname, b)?;
+            let x = b.get_ref();
+            if x.len() != 2 || !x.iter().all(|x| x.is_finite()) || x[0] >= x[1] {
+                return Err(src.at(b.span(), key, "expected [lo, hi] with finite lo < hi"));
+            }
+            let (lo, hi) = p.bounds;
+            if x[0] < lo || x[1] > hi {
+                return Err(src.at(
+                    b.span(),
+                    key,
+                    format!(
+                        "must lie inside the bounds of component {cname:?}'s parameter {pname:?}: [{lo}, {hi}] {}",
+                        p.unit
+                    ),
+                ));
+            }
+            v.push((pname.clone(), (x[0], x[1])));
+        }
+        out.insert(cname.clone(), v);
+    }
+    Ok(out)
+}
+
+fn fixed(
+    src: &Source<'_>,
+    library: &Library,
+    listed: Option<&[String]>,
+    spec: &Overrides<f64>,
+) -> Result<BTreeMap<String, Vec<(String, f64)>>, ProblemError> {
+    let mut out = BTreeMap::new();
+    for (cname, table) in spec {
+        let ckey = format!("explore.fixed.{cname}");
+        let c = override_component(src, library, listed, &ckey, cname, table)?;
+        let mut v = Vec::new();
+        for (pname, x) in table.get_ref() {
+            let key = format!("{ckey}.{pname}");
+            let p = param_of(src, c, &key, pname, x)?;
+            let value = *x.get_ref();
+            if !value.is_finite() || !p.admits(value) {
+                return Err(src.at(
+                    x.span(),
+                    key,
+                    format!(
+                        "is {value}, outside the component's bounds [{}, {}] {}",
+                        p.bounds.0, p.bounds.1, p.unit
+                    ),
+                ));
+            }
+            v.push((pname.clone(), value));
+        }
+        out.insert(cname.clone(), v);
+    }
+    Ok(out)
+}
+
+/// A parameter both bounded and fixed is an error; so is an override that keeps the component
+/// acting at its baseline values (the exploration's baseline is the unadapted loop).
+fn check_overrides(
+    src: &Source<'_>,
+    library: &Library,
+    ex: &ExploreSpec,
+    def: &mut ExploreDef,
+) -> Result<(), ProblemError> {
+    for (cname, params) in &def.fixed {
+        for (pname, _) in params {
+            if def
+                .bounds
+                .get(cname)
+                .is_some_and(|b| b.iter().any(|(n, _)| n == pname))
+            {
+                let span = ex.bounds[cname].get_ref()[pname].span();
+                return Err(src.at(
+                    span,
+                    format!("explore.bounds.{cname}.{pname}"),
+                    format!("{pname:?} is also held fixed in explore.fixed.{cname}"),
+                ));
+            }
+        }
+    }
+    let named: Vec<&String> = def.bounds.keys().chain(def.fixed.keys()).collect();
+    for cname in named {
+        let Some(c) = library.get(cname) else {
+            continue;
+        };
+        if let Some(why) = def.baseline_problem(c) {
+            let (table, span) = match ex.bounds.get(cname.as_str()) {
+                Some(t) => ("bounds", t.span()),
+                None => ("fixed", ex.fixed[cname.as_str()].span()),
+            };
+            return Err(src.at(
+                span,
+                format!("explore.{table}.{cname}"),
+                format!("component {cname:?}: {why}"),
+            ));
+        }
+    }
+    Ok(())
+}
