@@ -113,7 +113,7 @@ impl LoopMargins {
 /// Settings of [`loop_margins`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarginSettings {
-    /// Frequencies of the grid (default 400).
+    /// Frequencies of the grid (default 600).
     pub points: usize,
     /// Decades below the slowest and above the fastest mode covered (default 3).
     pub decades: f64,
@@ -124,7 +124,7 @@ pub struct MarginSettings {
 impl Default for MarginSettings {
     fn default() -> Self {
         MarginSettings {
-            points: 400,
+            points: 600,
             decades: 3.0,
             refine: 40,
         }

@@ -4,6 +4,7 @@
 mod batch;
 mod common;
 mod components;
+mod explore;
 mod fit;
 mod lqr;
 mod margins;

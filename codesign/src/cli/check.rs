@@ -35,6 +35,9 @@ pub struct CheckSummary {
     pub trials: usize,
     /// Number of studies.
     pub studies: usize,
+    /// With `[explore]`: the number of DoFs it explores.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub explore_dofs: Option<usize>,
 }
 
 impl CheckSummary {
@@ -52,13 +55,18 @@ impl CheckSummary {
             disturbances: p.disturbances.len(),
             trials: p.disturbances.iter().map(|d| d.1).sum(),
             studies: p.studies.len(),
+            explore_dofs: p.explore.as_ref().map(|e| e.dofs.len()),
         }
     }
 
     /// The line `codesign check` prints for file `name`.
     pub fn line(&self, name: &str) -> String {
+        let explore = self
+            .explore_dofs
+            .map(|n| format!("; explore at {n} DoF{}", if n == 1 { "" } else { "s" }))
+            .unwrap_or_default();
         format!(
-            "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies)",
+            "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies{explore})",
             self.plant,
             self.states,
             self.dofs,

@@ -251,6 +251,47 @@ mod tests {
     }
 
     #[test]
+    fn null_laws_are_exactly_the_zero_force() {
+        let null = [
+            ForceLaw::Linear {
+                k: 0.0,
+                c: 0.0,
+                q0: 0.3,
+            },
+            ForceLaw::Duffing {
+                k: 0.0,
+                k3: 0.0,
+                c: 0.0,
+            },
+            ForceLaw::Magnet {
+                f_max: 0.0,
+                d: 0.01,
+                q0: 0.0,
+                polarity: 1.0,
+            },
+        ];
+        for law in null {
+            assert!(law.is_null(), "{law:?}");
+            for q in [-1.0, 0.0, 0.7] {
+                assert_eq!(law.force(q, 2.0), 0.0);
+            }
+        }
+        let acting = [
+            ForceLaw::Linear {
+                k: 0.0,
+                c: 1e-9,
+                q0: 0.0,
+            },
+            ForceLaw::Duffing {
+                k: 0.0,
+                k3: 1.0,
+                c: 0.0,
+            },
+        ];
+        assert!(acting.iter().all(|l| !l.is_null()));
+    }
+
+    #[test]
     fn magnet_is_bounded_and_peaks_at_d() {
         let m = ForceLaw::Magnet {
             f_max: 2.0,

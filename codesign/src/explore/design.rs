@@ -197,3 +197,32 @@ pub fn rank<T>(designs: &mut [(Design, T)]) {
         d.rank = i + 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn d(dof: &str, status: DesignStatus, j: Option<f64>) -> (Design, usize) {
+        let mut x = Design::skipped(dof, "c", None, (None, Some(1.0)), "r".into());
+        x.status = status;
+        x.j = j;
+        (x, 0)
+    }
+
+    #[test]
+    fn admissible_by_j_then_inadmissible_then_skipped_in_plan_order() {
+        let mut v = vec![
+            d("a", DesignStatus::Skipped, None),
+            d("b", DesignStatus::Admissible, Some(0.5)),
+            d("c", DesignStatus::Inadmissible, None),
+            d("d", DesignStatus::Admissible, Some(0.25)),
+            d("e", DesignStatus::Skipped, None),
+            d("f", DesignStatus::Admissible, Some(0.5)),
+        ];
+        rank(&mut v);
+        let order: Vec<&str> = v.iter().map(|(x, _)| x.dof.as_str()).collect();
+        assert_eq!(order, ["d", "b", "f", "c", "a", "e"]);
+        assert!(v.iter().enumerate().all(|(i, (x, _))| x.rank == i + 1));
+        assert!(v[0].0.improves() && !v[3].0.improves());
+    }
+}

@@ -11,7 +11,7 @@ use toml::Spanned;
 use super::constraints::Constraints;
 use super::error::{ProblemError, Source};
 use super::matrix::count;
-use super::spec::{ExploreSpec, Objective};
+use super::spec::{ExploreSpec, Objective, Overrides};
 use super::study::{DEFAULT_GRID, objective, search_settings};
 use crate::components::{Component, Library};
 use crate::control::Controller;
@@ -35,6 +35,9 @@ pub enum ComponentChoice {
     Listed(Vec<String>),
 }
 
+/// Per component name: `(parameter, (lo, hi))` search bounds.
+pub type BoundsOverrides = BTreeMap<String, Vec<(String, (f64, f64))>>;
+
 /// A validated `[explore]` table.
 #[derive(Debug, Clone)]
 pub struct ExploreDef {
@@ -55,7 +58,7 @@ pub struct ExploreDef {
     /// Constraints of every pair.
     pub constraints: Constraints,
     /// Per component: `(parameter, (lo, hi))` overrides of the library's bounds.
-    pub bounds: BTreeMap<String, Vec<(String, (f64, f64))>>,
+    pub bounds: BoundsOverrides,
     /// Per component: `(parameter, value)` held fixed.
     pub fixed: BTreeMap<String, Vec<(String, f64)>>,
 }
@@ -310,14 +313,12 @@ fn param_of<'c, T>(
     })
 }
 
-type Overrides<T> = BTreeMap<String, Spanned<BTreeMap<String, Spanned<T>>>>;
-
 fn bounds(
     src: &Source<'_>,
     library: &Library,
     listed: Option<&[String]>,
     spec: &Overrides<Vec<f64>>,
-) -> Result<BTreeMap<String, Vec<(String, (f64, f64))>>, ProblemError> {
+) -> Result<BoundsOverrides, ProblemError> {
     let mut out = BTreeMap::new();
     for (cname, table) in spec {
         let ckey = format!("explore.bounds.{cname}");

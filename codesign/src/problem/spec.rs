@@ -323,8 +323,11 @@ pub struct ExploreSpec {
     pub constraints: Option<super::constraints::ConstraintsSpec>,
     /// Per component, per parameter: search bounds `[lo, hi]` inside the library's.
     #[serde(default)]
-    pub bounds: BTreeMap<String, Spanned<BTreeMap<String, Spanned<Vec<f64>>>>>,
+    pub bounds: Overrides<Vec<f64>>,
     /// Per component, per parameter: a value held fixed instead of tuned.
     #[serde(default)]
-    pub fixed: BTreeMap<String, Spanned<BTreeMap<String, Spanned<f64>>>>,
+    pub fixed: Overrides<f64>,
 }
+
+/// Per component name, per parameter name: a located value.
+pub type Overrides<T> = BTreeMap<String, Spanned<BTreeMap<String, Spanned<T>>>>;
