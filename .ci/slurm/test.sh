@@ -3,7 +3,6 @@
 #
 #   bash .ci/slurm/test.sh CODESIGN_BIN PROBLEM...
 #   e.g. bash .ci/slurm/test.sh target/release/codesign problems/batch.toml
-#        bash .ci/slurm/test.sh .ci/slurm/mock-codesign.sh problems/batch.toml
 #
 # Builds nothing. Needs slurm-wlm and munge (install.sh) and root. Steps:
 #   1. runs the unsharded batch locally: BIN batch PROBLEM... --out WORK/local;

@@ -4,13 +4,13 @@
 //! objects; the package's `__init__.py` adds thin conveniences (result wrappers, DataFrames,
 //! plots) and the documented signatures.
 //!
-//! - [`run`](run::run): a problem (file or dict) through the whole method, GIL released,
+//! - `run`: a problem (file or dict) through the whole method, GIL released,
 //!   interruptible with Ctrl-C, on a local thread pool for `jobs`.
-//! - [`fit`](fit::fit): one recorded series in memory, as `codesign fit --json`.
-//! - [`lqr`](lqr::lqr): `(K, X, E)` as python-control's `control.lqr`.
-//! - [`components`](misc::components), [`check`](misc::check), [`linearise`](misc::linearise).
+//! - `fit`: one recorded series in memory, as `codesign fit --json`.
+//! - `lqr`: `(K, X, E)` as python-control's `control.lqr`.
+//! - `components`, `check`, `linearise`.
 //!
-//! No Rust panic reaches Python: every entry point runs inside [`guard`], which turns one into
+//! No Rust panic reaches Python: every entry point runs inside `guard`, which turns one into
 //! a `RuntimeError` carrying the panic's message.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};

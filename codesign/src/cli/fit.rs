@@ -2,7 +2,7 @@
 //!
 //! Reads each recording through [`crate::data::read`] (delimited text, MATLAB v5, ROS 2 bag
 //! folder or `.mcap`), selects the time, position and (optionally) velocity channels, prepares
-//! them ([`crate::data::prepare`]: degrees, unwrap, equilibrium, `--to`, repeated samples),
+//! them ([`crate::data::prepare()`]: degrees, unwrap, equilibrium, `--to`, repeated samples),
 //! and classifies each record with [`crate::fit::classify_record`] (without a velocity the
 //! templates are fitted to the position alone, and eq (5)'s C uses a noise-aware
 //! Savitzky-Golay derivative); prints a table like the paper's Table 4 or, with `--json`, a JSON

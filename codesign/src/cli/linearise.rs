@@ -11,7 +11,7 @@ use crate::problem;
 /// Arguments of `codesign linearise`.
 #[derive(Debug, clap::Args)]
 pub struct LineariseArgs {
-    /// Problem file (TOML) with a [plant] table.
+    /// Problem file (TOML) with a `[plant]` table.
     pub problem: PathBuf,
     /// Print JSON: {"states", "inputs", "a", "b", "u0", "operating_point"}.
     #[arg(long)]
@@ -20,7 +20,7 @@ pub struct LineariseArgs {
 
 /// Runs `codesign linearise`.
 pub fn run(args: &LineariseArgs) -> CliResult {
-    let p = problem::load(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let p = problem::load(&args.problem).map_err(|e| CliError::input(e.to_string()))?;
     let lin = linearisation(&p);
     if args.json {
         let text = serde_json::to_string_pretty(&lin).map_err(|e| CliError::Internal(e.into()))?;

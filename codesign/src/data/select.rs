@@ -54,7 +54,7 @@ pub struct Selection {
 }
 
 /// One DoF's series as recorded: validated (finite values, equal lengths, time never going
-/// back; equal times are allowed here and merged by [`super::prepare`]).
+/// back; equal times are allowed here and merged by [`super::prepare()`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
     /// Times (s).

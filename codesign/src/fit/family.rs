@@ -3,7 +3,7 @@
 //! Every family is linear in its amplitudes `(a, b)`: `qhat(t) = sum_l c_l phi_l(theta, t)`, so a
 //! family only describes its basis columns `phi_l` (for `q` and for `qdot`) as functions of its
 //! one or two nonlinear parameters `theta`, their derivatives, and the box on `theta` that keeps
-//! it inside its class. The fitter ([`super::fitter`]) eliminates the amplitudes by variable
+//! it inside its class. The fitter (the internal `fitter` module) eliminates the amplitudes by variable
 //! projection. Adding a family (Duffing, van der Pol) is one file, one impl, one [`Family`]
 //! variant and one arm in [`template`].
 

@@ -19,10 +19,10 @@
 //!
 //! - [`family`]: the [`Family`] enum and the [`Template`] trait; one file per family
 //!   ([`spiral`], [`centre`], [`star`], [`improper`], [`node`], [`saddle`]).
-//! - [`fitter`] (internal): variable projection plus bounded Levenberg-Marquardt from
+//! - `fitter` (internal): variable projection plus bounded Levenberg-Marquardt from
 //!   [`solvers::lsq`], deterministic multi-start, coarse-to-fine on long records.
 //! - [`basis`]: time grids and exponential/oscillation recurrences.
-//! - [`settings`], [`window`], [`linear_model`], [`derivative`] (Savitzky-Golay velocity for
+//! - [`settings`], [`window`], [`linear_model`], [`mod@derivative`] (Savitzky-Golay velocity for
 //!   records without one), [`noise`], [`synthetic`], [`error`].
 //!
 //! ```

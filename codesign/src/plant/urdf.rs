@@ -532,7 +532,7 @@ fn check_inside_limits(robot: &UrdfRobot, q0: &[f64]) -> Result<(), UrdfError> {
     Ok(())
 }
 
-/// Relative tolerance of [`check_equilibrium`]: a fraction of the robot's gravity moment scale
+/// Relative tolerance of `check_equilibrium`: a fraction of the robot's gravity moment scale
 /// `|g| sum_i m_i |c_i|` (masses times centre-of-mass distances from the root at `q0`). CAD
 /// exports put centres of mass microns off their axes; that should not make an upright
 /// pendulum "no equilibrium".

@@ -2,7 +2,7 @@
 //! the stage `--until` names.
 //!
 //! sweep ([`Sweep::run`]: simulate, portrait, fit, classify the baseline and the grid) ->
-//! stability boundaries ([`stability_boundaries`]) -> suggestion ([`suggest`]) -> magnitude
+//! stability boundaries (`stability_boundaries`) -> suggestion ([`suggest`]) -> magnitude
 //! search ([`MagnitudeSearch`]) and acceptable range -> verification ([`verify`]) -> assembly
 //! ([`assemble`]).
 

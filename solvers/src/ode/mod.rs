@@ -6,7 +6,7 @@
 //!   step-size control, FSAL, 4th-order dense output sampled onto a caller-given grid, stop events
 //!   located on the dense output, breakpoints where the right-hand side jumps, and a step guard.
 //! - [`rk4`]: fixed-step classic Runge-Kutta 4 with a reusable workspace, for sampled-data loops.
-//! - [`expm`]: the matrix exponential by scaling and squaring with Pade approximants
+//! - [`mod@expm`]: the matrix exponential by scaling and squaring with Pade approximants
 //!   (Higham 2005).
 //! - [`discretise`]: exact zero-order-hold discretisation `(Ad, Bd)` of `x' = A x + B u`, a fast
 //!   row-major stepper [`DiscreteLti`] for small dense systems, and Van Loan's exact per-step
