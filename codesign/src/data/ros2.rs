@@ -205,25 +205,7 @@ fn read_bag(
     let topic = options.topic.as_deref().unwrap_or(DEFAULT_TOPIC);
     let joint = match &options.joint {
         Some(j) => j.clone(),
-        None => {
-            let scan = scan_all(files, topic, None)?;
-            no_topic(&scan, topic)?;
-            match scan.joints.as_slice() {
-                [one] => one.clone(),
-                [] => {
-                    return Err(DataError::Bag(format!(
-                        "{} messages on {topic} name no joint",
-                        scan.messages
-                    )));
-                }
-                many => {
-                    return Err(DataError::Bag(format!(
-                        "several joints on {topic} ({}): choose one with --joint",
-                        many.join(", ")
-                    )));
-                }
-            }
-        }
+        None => only_joint(files, topic)?,
     };
     let mut scan = scan_all(files, topic, Some(&joint))?;
     no_topic(&scan, topic)?;
@@ -238,24 +220,7 @@ fn read_bag(
         )));
     }
     let mut notes = Vec::new();
-    let zero = scan.samples.iter().filter(|s| s.stamp_ns == 0).count();
-    let time = if zero == 0 {
-        TimeSource::HeaderStamp
-    } else {
-        notes.push(format!(
-            "{zero} of {} header stamps are zero: time from the log time",
-            scan.samples.len()
-        ));
-        TimeSource::LogTime
-    };
-    let key = |s: &Sample| match time {
-        TimeSource::HeaderStamp => s.stamp_ns as i128,
-        TimeSource::LogTime => s.log_ns as i128,
-    };
-    if scan.samples.windows(2).any(|w| key(&w[1]) < key(&w[0])) {
-        notes.push("messages put in time order".into());
-        scan.samples.sort_by_key(key);
-    }
+    let time = time_order(&mut scan.samples, &mut notes);
     if scan.without_joint > 0 {
         notes.push(format!(
             "{} messages on {topic} without a position of '{joint}' skipped",
@@ -263,67 +228,14 @@ fn read_bag(
         ));
     }
     let s = &scan.samples;
-    let k0 = key(&s[0]);
-    let l0 = s.iter().map(|s| s.log_ns).min().unwrap_or(0);
-    let t: Vec<f64> = s.iter().map(|s| (key(s) - k0) as f64 * 1e-9).collect();
-    let log: Vec<f64> = s
-        .iter()
-        .map(|s| (s.log_ns as i128 - l0 as i128) as f64 * 1e-9)
+    let channels = bag_channels(s, time, &joint, &mut notes);
+    let others: Vec<&str> = scan
+        .topics
+        .keys()
+        .filter(|t| *t != topic)
+        .map(String::as_str)
         .collect();
-    let mut q = Channel::new("q", Some("rad"), s.iter().map(|s| s.q).collect());
-    if let Some(row) = q.values.iter().position(|v| !v.is_finite()) {
-        q.bad = Some(super::BadCell {
-            row,
-            problem: format!("position {} is not finite", q.values[row]),
-        });
-    }
-    let mut channels = vec![Channel::new("t", Some("s"), t), q];
-    let with_velocity = s.iter().filter(|s| s.qdot.is_some()).count();
-    if with_velocity == s.len() {
-        let mut d = Channel::new(
-            "qdot",
-            Some("rad/s"),
-            s.iter().map(|s| s.qdot.unwrap_or(f64::NAN)).collect(),
-        );
-        if let Some(row) = d.values.iter().position(|v| !v.is_finite()) {
-            d.bad = Some(super::BadCell {
-                row,
-                problem: format!("velocity {} is not finite", d.values[row]),
-            });
-        }
-        channels.push(d);
-    } else if with_velocity > 0 {
-        notes.push(format!(
-            "velocity of '{joint}' in only {with_velocity} of {} messages: not used",
-            s.len()
-        ));
-    }
-    channels.push(Channel::new("log_time", Some("s"), log));
-    let others: Vec<&String> = scan.topics.keys().filter(|t| *t != topic).collect();
-    notes.insert(
-        0,
-        format!(
-            "{} messages of joint '{joint}' on {topic} ({}), time from the {}{}",
-            s.len(),
-            JOINT_STATE,
-            match time {
-                TimeSource::HeaderStamp => "header stamps",
-                TimeSource::LogTime => "log time",
-            },
-            if others.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    "; other topics ignored: {}",
-                    others
-                        .iter()
-                        .map(|s| s.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            }
-        ),
-    );
+    notes.insert(0, summary_note(s.len(), &joint, topic, time, &others));
     let index = s.iter().map(|s| s.index).collect();
     Ok(Recording::new(
         source,
@@ -341,6 +253,125 @@ fn read_bag(
         },
         notes,
     ))
+}
+
+/// The one joint named on `topic` (an error when there is none or several).
+fn only_joint(files: &[(String, Vec<u8>)], topic: &str) -> Result<String, DataError> {
+    let scan = scan_all(files, topic, None)?;
+    no_topic(&scan, topic)?;
+    match scan.joints.as_slice() {
+        [one] => Ok(one.clone()),
+        [] => Err(DataError::Bag(format!(
+            "{} messages on {topic} name no joint",
+            scan.messages
+        ))),
+        many => Err(DataError::Bag(format!(
+            "several joints on {topic} ({}): choose one with --joint",
+            many.join(", ")
+        ))),
+    }
+}
+
+/// The time key of a sample.
+fn time_key(time: TimeSource, s: &Sample) -> i128 {
+    match time {
+        TimeSource::HeaderStamp => s.stamp_ns as i128,
+        TimeSource::LogTime => s.log_ns as i128,
+    }
+}
+
+/// Chooses the time source (header stamps unless some are zero) and puts the samples in its
+/// order.
+fn time_order(samples: &mut [Sample], notes: &mut Vec<String>) -> TimeSource {
+    let zero = samples.iter().filter(|s| s.stamp_ns == 0).count();
+    let time = if zero == 0 {
+        TimeSource::HeaderStamp
+    } else {
+        notes.push(format!(
+            "{zero} of {} header stamps are zero: time from the log time",
+            samples.len()
+        ));
+        TimeSource::LogTime
+    };
+    let key = |s: &Sample| time_key(time, s);
+    if samples.windows(2).any(|w| key(&w[1]) < key(&w[0])) {
+        notes.push("messages put in time order".into());
+        samples.sort_by_key(key);
+    }
+    time
+}
+
+/// The channels `t`, `q`, `qdot` (where every message has one) and `log_time` of the samples
+/// (not empty, in time order).
+fn bag_channels(
+    s: &[Sample],
+    time: TimeSource,
+    joint: &str,
+    notes: &mut Vec<String>,
+) -> Vec<Channel> {
+    let k0 = time_key(time, &s[0]);
+    let l0 = s.iter().map(|s| s.log_ns).min().unwrap_or(0);
+    let t: Vec<f64> = s
+        .iter()
+        .map(|s| (time_key(time, s) - k0) as f64 * 1e-9)
+        .collect();
+    let log: Vec<f64> = s
+        .iter()
+        .map(|s| (s.log_ns as i128 - l0 as i128) as f64 * 1e-9)
+        .collect();
+    let mut q = Channel::new("q", Some("rad"), s.iter().map(|s| s.q).collect());
+    mark_not_finite(&mut q, "position");
+    let mut channels = vec![Channel::new("t", Some("s"), t), q];
+    let with_velocity = s.iter().filter(|s| s.qdot.is_some()).count();
+    if with_velocity == s.len() {
+        let mut d = Channel::new(
+            "qdot",
+            Some("rad/s"),
+            s.iter().map(|s| s.qdot.unwrap_or(f64::NAN)).collect(),
+        );
+        mark_not_finite(&mut d, "velocity");
+        channels.push(d);
+    } else if with_velocity > 0 {
+        notes.push(format!(
+            "velocity of '{joint}' in only {with_velocity} of {} messages: not used",
+            s.len()
+        ));
+    }
+    channels.push(Channel::new("log_time", Some("s"), log));
+    channels
+}
+
+/// Marks the channel's first value that is not finite as its bad cell.
+fn mark_not_finite(c: &mut Channel, what: &str) {
+    if let Some(row) = c.values.iter().position(|v| !v.is_finite()) {
+        c.bad = Some(super::BadCell {
+            row,
+            problem: format!("{what} {} is not finite", c.values[row]),
+        });
+    }
+}
+
+/// The first note: what was read, and the topics ignored.
+fn summary_note(
+    messages: usize,
+    joint: &str,
+    topic: &str,
+    time: TimeSource,
+    others: &[&str],
+) -> String {
+    format!(
+        "{messages} messages of joint '{joint}' on {topic} ({}), time from the {}{}",
+        JOINT_STATE,
+        match time {
+            TimeSource::HeaderStamp => "header stamps",
+            TimeSource::LogTime => "log time",
+        },
+        if others.is_empty() {
+            String::new()
+        } else {
+            format!("; other topics ignored: {}", others.join(", "))
+        }
+    )
 }
 
 fn no_topic(scan: &Scan, topic: &str) -> Result<(), DataError> {

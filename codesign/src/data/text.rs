@@ -62,13 +62,26 @@ fn decode(bytes: &[u8]) -> Result<Cow<'_, str>, DataError> {
     }
 }
 
+/// A cell or line for a one-line message: trimmed, at most 60 characters, control characters
+/// (a line break inside a quoted cell) escaped.
 fn shorten(s: &str) -> String {
     let s = s.trim();
+    let mut out: String = s
+        .chars()
+        .take(60)
+        .flat_map(|c| {
+            let esc: Vec<char> = if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            esc
+        })
+        .collect();
     if s.chars().count() > 60 {
-        format!("{}...", s.chars().take(60).collect::<String>())
-    } else {
-        s.to_string()
+        out.push_str("...");
     }
+    out
 }
 
 struct Line<'a> {
@@ -432,176 +445,52 @@ fn read_table(
     let content: Vec<&Line<'_>> = lines.iter().filter(|l| !l.blank && !l.comment).collect();
     let k = s.fields;
     let first = content[layout.data_start];
-    let (of, header_fields): (&'static str, Option<&Vec<String>>) = match layout.header {
-        Some(h) => ("header", Some(&s.split[h])),
-        None => ("first data row", None),
-    };
-    let comma_decimal = s.delimiter != Delimiter::Comma;
-    let mut cols = Columns::new(k);
     let body = &text[first.start..];
-    let rows = body.len() / (first.text.len() + 1) + 16;
-    cols.values.iter_mut().for_each(|v| v.reserve(rows));
-    cols.lines.reserve(rows);
-    let line0 = first.no;
-    let mut comments = lines[..lines.iter().position(|l| l.no == first.no).unwrap_or(0)]
-        .iter()
-        .filter(|l| l.comment)
-        .count();
-    let ragged = |line: usize, found: usize| DataError::Ragged {
-        line,
-        expected: k,
-        found,
-        of,
+    let mut rows = Rows {
+        cols: Columns::new(k),
+        comments: lines[..lines.iter().position(|l| l.no == first.no).unwrap_or(0)]
+            .iter()
+            .filter(|l| l.comment)
+            .count(),
+        fields: k,
+        of: if layout.header.is_some() {
+            "header"
+        } else {
+            "first data row"
+        },
+        comma_decimal: s.delimiter != Delimiter::Comma,
+        line0: first.no,
     };
+    let reserve = body.len() / (first.text.len() + 1) + 16;
+    rows.cols.values.iter_mut().for_each(|v| v.reserve(reserve));
+    rows.cols.lines.reserve(reserve);
     match s.delimiter {
-        Delimiter::Whitespace => {
-            for (i, raw) in body.split('\n').enumerate() {
-                let t = raw.trim();
-                if t.is_empty() {
-                    continue;
-                }
-                if is_comment(t) {
-                    comments += 1;
-                    continue;
-                }
-                let line = line0 + i;
-                let mut n = 0;
-                for f in t.split_ascii_whitespace() {
-                    if n < k {
-                        cols.push_cell(n, unquote(f).as_bytes(), comma_decimal);
-                    }
-                    n += 1;
-                }
-                if n != k {
-                    return Err(ragged(line, n));
-                }
-                cols.lines.push(line as u32);
-            }
-        }
-        _ => {
-            let mut r = csv::ReaderBuilder::new()
-                .has_headers(false)
-                .flexible(true)
-                .delimiter(byte(s.delimiter))
-                .from_reader(body.as_bytes());
-            let mut rec = csv::ByteRecord::new();
-            // The csv crate's line counter does not count skipped blank lines: count from the
-            // record's byte offset instead.
-            let bytes = body.as_bytes();
-            let (mut scan, mut at_line) = (0usize, line0);
-            let mut line_of = |byte: usize| {
-                let b = byte.clamp(scan, bytes.len());
-                at_line += bytes[scan..b].iter().filter(|&&c| c == b'\n').count();
-                scan = b;
-                while scan < bytes.len() && matches!(bytes[scan], b'\n' | b'\r') {
-                    at_line += usize::from(bytes[scan] == b'\n');
-                    scan += 1;
-                }
-                at_line
-            };
-            loop {
-                match r.read_byte_record(&mut rec) {
-                    Ok(true) => {}
-                    Ok(false) => break,
-                    Err(e) => {
-                        let line = line_of(e.position().map(|p| p.byte() as usize).unwrap_or(0));
-                        return Err(DataError::BadValue {
-                            at: format!("line {line}"),
-                            problem: format!("unreadable row ({e})"),
-                        });
-                    }
-                }
-                let line = line_of(rec.position().map(|p| p.byte() as usize).unwrap_or(0));
-                let first_field = rec.get(0).unwrap_or(b"").trim_ascii();
-                if rec.len() == 1 && first_field.is_empty() {
-                    continue;
-                }
-                if first_field.starts_with(b"#")
-                    || first_field.starts_with(b"%")
-                    || first_field.starts_with(b"//")
-                {
-                    comments += 1;
-                    continue;
-                }
-                let mut n = rec.len();
-                if n == k + 1 && rec.get(k).is_some_and(|f| f.trim_ascii().is_empty()) {
-                    n = k;
-                }
-                if n != k {
-                    return Err(ragged(line, rec.len()));
-                }
-                for (j, f) in rec.iter().take(k).enumerate() {
-                    cols.push_cell(j, f, comma_decimal);
-                }
-                cols.lines.push(line as u32);
-            }
-        }
+        Delimiter::Whitespace => rows.read_whitespace(body)?,
+        d => rows.read_delimited(body, byte(d))?,
     }
-    if cols.lines.is_empty() {
+    if rows.cols.lines.is_empty() {
         return Err(DataError::NoRows {
             line: layout.header.map(|h| content[h].no).unwrap_or(0),
         });
     }
-    let names: Vec<(String, Option<String>, Option<String>)> = match header_fields {
-        Some(h) => h
-            .iter()
-            .enumerate()
-            .map(|(j, f)| {
-                let (name, mut unit) = name_and_unit(f);
-                if let Some(u) = layout.units {
-                    let u = s.split[u][j].trim();
-                    let u = u
-                        .trim_start_matches(['[', '('])
-                        .trim_end_matches([']', ')'])
-                        .trim();
-                    if !u.is_empty() {
-                        unit = Some(u.to_string());
-                    }
-                }
-                let label = (name != *f).then(|| f.clone());
-                let name = if name.is_empty() {
-                    (j + 1).to_string()
-                } else {
-                    name
-                };
-                (name, label, unit)
-            })
-            .collect(),
-        None => (1..=k).map(|j| (j.to_string(), None, None)).collect(),
-    };
+    let names = channel_names(s, layout);
     let preamble_from = layout.header.unwrap_or(layout.data_start);
     let preamble: Vec<usize> = (0..preamble_from).map(|i| content[i].no).collect();
-    let mut notes = vec![format!(
-        "{}-separated{}",
-        s.delimiter.name(),
-        if cols.decimal_comma {
-            ", decimal commas"
-        } else {
-            ""
-        }
-    )];
-    if comments > 0 {
-        notes.push(format!("{comments} comment lines skipped"));
-    }
-    if !preamble.is_empty() {
-        notes.push(format!(
-            "{} title/preamble line{} skipped ({})",
-            preamble.len(),
-            if preamble.len() == 1 { "" } else { "s" },
-            lines_list(&preamble)
-        ));
-    }
-    match layout.header {
-        Some(h) => notes.push(format!("header on line {}", content[h].no)),
-        None => notes.push("no header: columns by index".to_string()),
-    }
+    let cols = rows.cols;
+    let notes = table_notes(
+        s.delimiter,
+        cols.decimal_comma,
+        rows.comments,
+        &preamble,
+        layout.header.map(|h| content[h].no),
+    );
     let format = Format::Text {
         delimiter: s.delimiter,
         decimal_comma: cols.decimal_comma,
         header_line: layout.header.map(|h| content[h].no),
         units_line: layout.units.map(|u| content[u].no),
         preamble_lines: preamble.len(),
-        comment_lines: comments,
+        comment_lines: rows.comments,
     };
     let channels = names
         .into_iter()
@@ -622,6 +511,208 @@ fn read_table(
         Locator::Lines(cols.lines),
         notes,
     ))
+}
+
+/// The bulk reader's state: the columns so far and what every row must match.
+struct Rows {
+    cols: Columns,
+    /// Comment lines seen (above the data and among it).
+    comments: usize,
+    /// Fields every row must have.
+    fields: usize,
+    /// What fixed the field count (for the ragged-row error).
+    of: &'static str,
+    comma_decimal: bool,
+    /// Line number of the body's first line.
+    line0: usize,
+}
+
+impl Rows {
+    fn ragged(&self, line: usize, found: usize) -> DataError {
+        DataError::Ragged {
+            line,
+            expected: self.fields,
+            found,
+            of: self.of,
+        }
+    }
+
+    /// Reads whitespace-separated rows.
+    fn read_whitespace(&mut self, body: &str) -> Result<(), DataError> {
+        let k = self.fields;
+        for (i, raw) in body.split('\n').enumerate() {
+            let t = raw.trim();
+            if t.is_empty() {
+                continue;
+            }
+            if is_comment(t) {
+                self.comments += 1;
+                continue;
+            }
+            let line = self.line0 + i;
+            let mut n = 0;
+            for f in t.split_ascii_whitespace() {
+                if n < k {
+                    self.cols
+                        .push_cell(n, unquote(f).as_bytes(), self.comma_decimal);
+                }
+                n += 1;
+            }
+            if n != k {
+                return Err(self.ragged(line, n));
+            }
+            self.cols.lines.push(line as u32);
+        }
+        Ok(())
+    }
+
+    /// Reads rows separated by `delimiter` with the `csv` crate.
+    fn read_delimited(&mut self, body: &str, delimiter: u8) -> Result<(), DataError> {
+        let k = self.fields;
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .delimiter(delimiter)
+            .from_reader(body.as_bytes());
+        let mut rec = csv::ByteRecord::new();
+        let mut lines = LineCounter::new(body.as_bytes(), self.line0);
+        loop {
+            match r.read_byte_record(&mut rec) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => {
+                    let line = lines.at(e.position().map(|p| p.byte() as usize).unwrap_or(0));
+                    return Err(DataError::BadValue {
+                        at: format!("line {line}"),
+                        problem: format!("unreadable row ({e})"),
+                    });
+                }
+            }
+            let line = lines.at(rec.position().map(|p| p.byte() as usize).unwrap_or(0));
+            let first_field = rec.get(0).unwrap_or(b"").trim_ascii();
+            if rec.len() == 1 && first_field.is_empty() {
+                continue;
+            }
+            if first_field.starts_with(b"#")
+                || first_field.starts_with(b"%")
+                || first_field.starts_with(b"//")
+            {
+                self.comments += 1;
+                continue;
+            }
+            let mut n = rec.len();
+            if n == k + 1 && rec.get(k).is_some_and(|f| f.trim_ascii().is_empty()) {
+                n = k;
+            }
+            if n != k {
+                return Err(self.ragged(line, rec.len()));
+            }
+            for (j, f) in rec.iter().take(k).enumerate() {
+                self.cols.push_cell(j, f, self.comma_decimal);
+            }
+            self.cols.lines.push(line as u32);
+        }
+        Ok(())
+    }
+}
+
+/// Line numbers of byte offsets, read forwards. The csv crate's line counter does not count
+/// skipped blank lines: count from the record's byte offset instead.
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    scan: usize,
+    line: usize,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(bytes: &'a [u8], line0: usize) -> Self {
+        Self {
+            bytes,
+            scan: 0,
+            line: line0,
+        }
+    }
+
+    /// The line of the record starting at `byte` (at or after the previous one).
+    fn at(&mut self, byte: usize) -> usize {
+        let bytes = self.bytes;
+        let b = byte.clamp(self.scan, bytes.len());
+        self.line += bytes[self.scan..b].iter().filter(|&&c| c == b'\n').count();
+        self.scan = b;
+        while self.scan < bytes.len() && matches!(bytes[self.scan], b'\n' | b'\r') {
+            self.line += usize::from(bytes[self.scan] == b'\n');
+            self.scan += 1;
+        }
+        self.line
+    }
+}
+
+/// `(name, label, unit)` of every column: from the header (and units row), or by index.
+fn channel_names(s: &Sniff, layout: &Layout) -> Vec<(String, Option<String>, Option<String>)> {
+    let Some(h) = layout.header else {
+        return (1..=s.fields)
+            .map(|j| (j.to_string(), None, None))
+            .collect();
+    };
+    s.split[h]
+        .iter()
+        .enumerate()
+        .map(|(j, f)| {
+            let (name, mut unit) = name_and_unit(f);
+            if let Some(u) = layout.units {
+                let u = s.split[u][j].trim();
+                let u = u
+                    .trim_start_matches(['[', '('])
+                    .trim_end_matches([']', ')'])
+                    .trim();
+                if !u.is_empty() {
+                    unit = Some(u.to_string());
+                }
+            }
+            let label = (name != *f).then(|| f.clone());
+            let name = if name.is_empty() {
+                (j + 1).to_string()
+            } else {
+                name
+            };
+            (name, label, unit)
+        })
+        .collect()
+}
+
+/// What the reader found, for [`Recording::notes`].
+fn table_notes(
+    delimiter: Delimiter,
+    decimal_comma: bool,
+    comments: usize,
+    preamble: &[usize],
+    header_line: Option<usize>,
+) -> Vec<String> {
+    let mut notes = vec![format!(
+        "{}-separated{}",
+        delimiter.name(),
+        if decimal_comma {
+            ", decimal commas"
+        } else {
+            ""
+        }
+    )];
+    if comments > 0 {
+        notes.push(format!("{comments} comment lines skipped"));
+    }
+    if !preamble.is_empty() {
+        notes.push(format!(
+            "{} title/preamble line{} skipped ({})",
+            preamble.len(),
+            if preamble.len() == 1 { "" } else { "s" },
+            lines_list(preamble)
+        ));
+    }
+    match header_line {
+        Some(no) => notes.push(format!("header on line {no}")),
+        None => notes.push("no header: columns by index".to_string()),
+    }
+    notes
 }
 
 fn lines_list(nos: &[usize]) -> String {

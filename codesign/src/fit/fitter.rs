@@ -284,6 +284,23 @@ fn lm(o: &Options) -> LevenbergMarquardt {
     .expect("fit options are validated")
 }
 
+/// One Levenberg-Marquardt run: cost, point, status, index into the picks.
+type Run = (f64, Vec<f64>, LmStatus, usize);
+
+/// Model evaluations and solver iterations spent so far.
+#[derive(Default)]
+struct Spent {
+    evaluations: usize,
+    iterations: usize,
+}
+
+impl Spent {
+    fn add(&mut self, out: &solvers::lsq::LmOutcome) {
+        self.evaluations += out.evaluations;
+        self.iterations += out.iterations;
+    }
+}
+
 /// Fits one variant: rank the candidate starts on `coarse` (or `fine`), run LM from the best
 /// `starts`, polish the winner on `fine`.
 pub(crate) fn fit_variant(
@@ -310,25 +327,14 @@ pub(crate) fn fit_variant(
     }
     let solver = lm(o);
     let first = coarse.unwrap_or(fine);
-    let mut evaluations = 0;
-    let mut iterations = 0;
+    let mut spent = Spent::default();
     let mut vp = VarPro::new(
         Columns::new(template, first),
         first.y.clone(),
         first.w.clone(),
     )
     .expect("stage data are validated");
-    // Rank the candidates by cost (ties keep their order, so the result is deterministic).
-    let mut ranked: Vec<(f64, usize)> = candidates
-        .iter()
-        .enumerate()
-        .map(|(i, th)| {
-            evaluations += 1;
-            (vp.cost(th).unwrap_or(f64::INFINITY), i)
-        })
-        .collect();
-    let costs: Vec<f64> = ranked.iter().map(|r| r.0).collect();
-    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let (ranked, costs) = rank(&mut vp, &candidates, &mut spent);
     // Each start with the bounds of its run: the box, or the start's bracket in a scan.
     let picks: Vec<(usize, Vec<f64>, Vec<f64>)> = if scan {
         local_minima(&candidates, &costs, o.starts + 2, lo[0], hi[0])
@@ -342,13 +348,12 @@ pub(crate) fn fit_variant(
             .map(|r| (r.1, lo.clone(), hi.clone()))
             .collect()
     };
-    let mut runs: Vec<(f64, Vec<f64>, LmStatus, usize)> = Vec::new();
+    let mut runs: Vec<Run> = Vec::new();
     for (j, (i, a, b)) in picks.iter().enumerate() {
         let Ok(out) = solver.minimise(&mut vp, &candidates[*i], a, b) else {
             continue;
         };
-        evaluations += out.evaluations;
-        iterations += out.iterations;
+        spent.add(&out);
         runs.push((out.cost, out.x, out.status, j));
     }
     let best = runs
@@ -367,54 +372,27 @@ pub(crate) fn fit_variant(
     };
     // Whether the model's current point is `theta` (the polish leaves it there).
     let mut at_theta = false;
-    let mut fine_vp = if coarse.is_some() {
-        let mut f = VarPro::new(Columns::new(template, fine), fine.y.clone(), fine.w.clone())
-            .expect("stage data are validated");
-        if scan && runs.len() > 1 {
-            // The coarse samples may rank two basins the wrong way round, and their optimum
-            // lies off the fine one: polish the two runs best on all samples, each inside its
-            // basin, and keep the better.
-            let mut order: Vec<(f64, usize)> = runs
-                .iter()
-                .enumerate()
-                .map(|(i, r)| {
-                    evaluations += 1;
-                    (f.cost(&r.1).unwrap_or(f64::INFINITY), i)
-                })
-                .collect();
-            order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let mut best_fine = f64::INFINITY;
-            for &(_, i) in order.iter().take(2) {
-                let (_, x0, _, j) = &runs[i];
-                let (_, a, b) = &picks[*j];
-                if let Ok(out) = solver.minimise(&mut f, x0, a, b) {
-                    evaluations += out.evaluations;
-                    iterations += out.iterations;
-                    if out.cost < best_fine {
-                        best_fine = out.cost;
-                        theta = out.x;
-                        status = out.status;
-                    }
-                }
-            }
-            // Leave the model at the winner.
-            at_theta = best_fine.is_finite() && {
-                evaluations += 1;
-                f.cost(&theta).is_some()
+    let mut fine_vp = match coarse {
+        Some(_) => {
+            let mut f = VarPro::new(Columns::new(template, fine), fine.y.clone(), fine.w.clone())
+                .expect("stage data are validated");
+            let polish = Polish {
+                solver: &solver,
+                picks: &picks,
+                lo: &lo,
+                hi: &hi,
             };
-        } else if let Ok(out) = solver.minimise(&mut f, &theta, &lo, &hi) {
-            evaluations += out.evaluations;
-            iterations += out.iterations;
-            at_theta = out.cost.is_finite();
-            theta = out.x;
-            status = out.status;
+            at_theta = if scan && runs.len() > 1 {
+                polish.best_two(&mut f, &runs, &mut theta, &mut status, &mut spent)
+            } else {
+                polish.winner(&mut f, &mut theta, &mut status, &mut spent)
+            };
+            f
         }
-        f
-    } else {
-        vp
+        None => vp,
     };
     let finite = at_theta || {
-        evaluations += 1;
+        spent.evaluations += 1;
         fine_vp.cost(&theta).is_some()
     };
     let cost = if finite {
@@ -428,8 +406,96 @@ pub(crate) fn fit_variant(
         c,
         cost,
         status,
-        evaluations,
-        iterations,
+        evaluations: spent.evaluations,
+        iterations: spent.iterations,
+    }
+}
+
+/// The candidates ranked by cost (ties keep their order, so the result is deterministic), and
+/// the cost of each candidate in the given order.
+fn rank<M: SeparableModel>(
+    vp: &mut VarPro<M>,
+    candidates: &[Vec<f64>],
+    spent: &mut Spent,
+) -> (Vec<(f64, usize)>, Vec<f64>) {
+    let mut ranked: Vec<(f64, usize)> = candidates
+        .iter()
+        .enumerate()
+        .map(|(i, th)| {
+            spent.evaluations += 1;
+            (vp.cost(th).unwrap_or(f64::INFINITY), i)
+        })
+        .collect();
+    let costs: Vec<f64> = ranked.iter().map(|r| r.0).collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    (ranked, costs)
+}
+
+/// Polishing the coarse stage's result on all samples.
+struct Polish<'a> {
+    solver: &'a LevenbergMarquardt,
+    picks: &'a [(usize, Vec<f64>, Vec<f64>)],
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+impl Polish<'_> {
+    /// The coarse samples may rank two basins the wrong way round, and their optimum lies off
+    /// the fine one: polish the two runs best on all samples, each inside its basin, and keep
+    /// the better. Returns whether the model is left at the winner.
+    fn best_two<M: SeparableModel>(
+        &self,
+        f: &mut VarPro<M>,
+        runs: &[Run],
+        theta: &mut Vec<f64>,
+        status: &mut LmStatus,
+        spent: &mut Spent,
+    ) -> bool {
+        let mut order: Vec<(f64, usize)> = runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                spent.evaluations += 1;
+                (f.cost(&r.1).unwrap_or(f64::INFINITY), i)
+            })
+            .collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut best_fine = f64::INFINITY;
+        for &(_, i) in order.iter().take(2) {
+            let (_, x0, _, j) = &runs[i];
+            let (_, a, b) = &self.picks[*j];
+            if let Ok(out) = self.solver.minimise(f, x0, a, b) {
+                spent.add(&out);
+                if out.cost < best_fine {
+                    best_fine = out.cost;
+                    *theta = out.x;
+                    *status = out.status;
+                }
+            }
+        }
+        // Leave the model at the winner.
+        best_fine.is_finite() && {
+            spent.evaluations += 1;
+            f.cost(theta).is_some()
+        }
+    }
+
+    /// Polishes `theta` inside the box. Returns whether the model is left at the result.
+    fn winner<M: SeparableModel>(
+        &self,
+        f: &mut VarPro<M>,
+        theta: &mut Vec<f64>,
+        status: &mut LmStatus,
+        spent: &mut Spent,
+    ) -> bool {
+        let Ok(out) = self.solver.minimise(f, theta, self.lo, self.hi) else {
+            return false;
+        };
+        spent.add(&out);
+        let at = out.cost.is_finite();
+        *theta = out.x;
+        *status = out.status;
+        at
     }
 }
 

@@ -32,9 +32,23 @@ fn g(v: f64) -> String {
 
 pub(crate) fn record_text(r: &RecordClassification) -> String {
     let mut s = String::new();
-    let c = &r.classification;
-    let w = &c.window;
-    let method = match r.method {
+    line(&mut s, format_args!("method:   {}", method_text(r.method)));
+    line(
+        &mut s,
+        format_args!("C of eq (5) against: {}", velocity_text(&r.velocity)),
+    );
+    noise_lines(&mut s, r);
+    window_line(&mut s, r);
+    line(&mut s, format_args!(""));
+    fits_table(&mut s, r);
+    line(&mut s, format_args!(""));
+    decision_lines(&mut s, r);
+    linear_model_line(&mut s, r);
+    s
+}
+
+fn method_text(m: Method) -> &'static str {
+    match m {
         Method::PositionTemplate => {
             "position template: each template fitted to q alone, its velocity from the template"
         }
@@ -42,9 +56,11 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
             "position and measured velocity, each weighted by its estimated noise"
         }
         Method::Eq5 => "eq (5): position and measured velocity alike (both clean)",
-    };
-    line(&mut s, format_args!("method:   {method}"));
-    let vel = match r.velocity {
+    }
+}
+
+fn velocity_text(v: &VelocitySource) -> String {
+    match *v {
         VelocitySource::Measured => "the measured velocity".to_string(),
         VelocitySource::SavitzkyGolay {
             half_width,
@@ -59,8 +75,11 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
                 "window as given"
             }
         ),
-    };
-    line(&mut s, format_args!("C of eq (5) against: {vel}"));
+    }
+}
+
+/// The noise estimates and the residual's correlation.
+fn noise_lines(s: &mut String, r: &RecordClassification) {
     let n = &r.noise;
     let mut noise = format!(
         "noise:    q {} ({:.2} % of the peak) about the best fit, {} before the fit",
@@ -84,16 +103,20 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
             g(d)
         ));
     }
-    line(&mut s, format_args!("{noise}"));
+    line(s, format_args!("{noise}"));
     line(
-        &mut s,
+        s,
         format_args!(
             "          residual correlation time {:.1} samples, {:.0} effective samples",
             n.correlation_time, n.effective_samples
         ),
     );
+}
+
+fn window_line(s: &mut String, r: &RecordClassification) {
+    let w = &r.classification.window;
     line(
-        &mut s,
+        s,
         format_args!(
             "window:   t = {:.4} .. {:.4} s, {} samples ({}), w_min = {:.4} rad/s, delta = {:.4} 1/s{}",
             w.start_time,
@@ -109,9 +132,13 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
             }
         ),
     );
-    line(&mut s, format_args!(""));
+}
+
+/// One row per fitted family, the best marked `<`.
+fn fits_table(s: &mut String, r: &RecordClassification) {
+    let c = &r.classification;
     line(
-        &mut s,
+        s,
         format_args!(
             "{:<9} {:>14}  {:>7}  {:<62} eigenvalues",
             "family", "C (eq 5)", "weight", "parameters"
@@ -126,7 +153,7 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
         let mark = if f.family == c.best { " <" } else { "" };
         let conv = if f.converged { "" } else { " (not converged)" };
         line(
-            &mut s,
+            s,
             format_args!(
                 "{:<9} {:>14.6}  {:>7.4}  {:<62} {}{}{}",
                 f.family.name(),
@@ -139,13 +166,17 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
             ),
         );
     }
-    line(&mut s, format_args!(""));
+}
+
+/// The decision, and the families the record cannot tell apart.
+fn decision_lines(s: &mut String, r: &RecordClassification) {
+    let c = &r.classification;
     let margin = c
         .runner_up
         .map(|(f, m)| format!(", margin {m:.2} over {f}"))
         .unwrap_or_default();
     line(
-        &mut s,
+        s,
         format_args!(
             "decision: {} ({}), rule {}{margin}, confidence {:.3}; the paper's argmin C: {}",
             c.best,
@@ -162,13 +193,17 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
             .map(|f| format!("{f} ({:.2})", r.weight(*f)))
             .collect();
         line(
-            &mut s,
+            s,
             format_args!(
                 "ambiguous: the record cannot tell {} apart",
                 names.join(", ")
             ),
         );
     }
+}
+
+fn linear_model_line(s: &mut String, r: &RecordClassification) {
+    let c = &r.classification;
     let lm = &c.linear_model;
     let model = if lm.first_order {
         format!("qdot = {:.5} q", lm.beta)
@@ -181,7 +216,7 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
         )
     };
     line(
-        &mut s,
+        s,
         format_args!(
             "linear model: {model}, eigenvalues {} -> {} ({})",
             eigen_text(&lm.eigenvalues),
@@ -189,5 +224,4 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
             if c.agree { "agrees" } else { "disagrees" }
         ),
     );
-    s
 }
