@@ -6,6 +6,7 @@ mod common;
 mod components;
 mod explore;
 mod fit;
+mod hardening;
 mod lqr;
 mod margins;
 mod problems;

@@ -9,8 +9,9 @@ use super::{BatchError, VERSION};
 use crate::problem::spec::BatchSpec;
 use crate::problem::{self, Problem, ProblemError, Source};
 
-/// Most variants one `[batch]` table may expand into.
-pub const MAX_VARIANTS: usize = 1_000_000;
+/// Most variants one `[batch]` table may expand into: every job holds its validated problem
+/// (about 25 KB, 0.5 ms to validate), so 10^5 variants take about 2.5 GB and a minute to expand.
+pub const MAX_VARIANTS: usize = 100_000;
 
 /// One job of a batch: a resolved problem document.
 #[derive(Debug, Clone)]
@@ -337,6 +338,15 @@ pub fn variants(
                     ),
                 ));
             }
+        }
+        if v0.len() > MAX_VARIANTS {
+            return Err(src.key(
+                "batch.vary",
+                format!(
+                    "the lists have {} variants, more than {MAX_VARIANTS}",
+                    v0.len()
+                ),
+            ));
         }
         for i in 0..v0.len() {
             out.push(

@@ -38,17 +38,18 @@ pub fn job_path(dir: &Path, hash: &str) -> PathBuf {
     dir.join("jobs").join(format!("{hash}.json"))
 }
 
-/// The stored result line of `job`, if its file exists and holds a valid result of that job.
+/// The stored result line of `job`, if its file exists and holds a valid result of that job
+/// (one line that parses as a whole result record of this job id and hash).
 pub fn stored(dir: &Path, job: &Job) -> Option<String> {
     let text = std::fs::read_to_string(job_path(dir, &job.hash)).ok()?;
     let line = text.trim_end_matches('\n');
     if line.contains('\n') {
         return None;
     }
-    let v: serde_json::Value = serde_json::from_str(line).ok()?;
-    let id: RecordId = serde_json::from_value(v.clone()).ok()?;
-    (id.job == job.id && id.hash == job.hash && v.get("result").is_some_and(|r| r.is_object()))
-        .then(|| line.to_string())
+    // The whole record as the summary reads it: a file that is JSON but not a result (a
+    // corrupted number, a missing field) is run again, not trusted until the summary fails.
+    let rec: super::summary::Record = serde_json::from_str(line).ok()?;
+    (rec.job == job.id && rec.hash == job.hash).then(|| line.to_string())
 }
 
 /// Runs one job and returns its result line (one line of JSON, no newline).
@@ -84,16 +85,29 @@ pub struct RunOutcome {
     pub reused: usize,
     /// Jobs run now.
     pub ran: usize,
+    /// Temporary files of these jobs left by a killed run, removed before running.
+    pub stale_removed: usize,
 }
 
-/// Runs `jobs` (re-using stored results) with their results under `dir/jobs/`. `started` is
-/// called once with the number of stored results found, `done` after each job run now.
+/// Removes the temporary job files that a killed run left in `dir/jobs/` for `jobs` (only
+/// these: shards running at the same time own other jobs); returns how many.
+pub fn remove_stale_jobs(dir: &Path, jobs: &[&Job]) -> Result<usize, BatchError> {
+    let jd = dir.join("jobs");
+    let names: std::collections::HashSet<String> =
+        jobs.iter().map(|j| format!("{}.json", j.hash)).collect();
+    crate::atomic::remove_stale(&jd, |n| names.contains(n)).map_err(|e| BatchError::io(&jd, e))
+}
+
+/// Runs `jobs` (re-using stored results) with their results under `dir/jobs/`, after removing
+/// the temporary files of these jobs that a killed run left there. `started` is called once
+/// with the number of stored results found, `done` after each job run now.
 pub fn run_jobs(
     jobs: &[&Job],
     dir: &Path,
     started: impl FnOnce(usize),
     done: impl Fn() + Sync,
 ) -> Result<RunOutcome, BatchError> {
+    let stale_removed = remove_stale_jobs(dir, jobs)?;
     let mut lines: Vec<Option<String>> = jobs.iter().map(|j| stored(dir, j)).collect();
     let reused = lines.iter().filter(|l| l.is_some()).count();
     started(reused);
@@ -122,5 +136,6 @@ pub fn run_jobs(
         lines: lines.into_iter().flatten().collect(),
         reused,
         ran,
+        stale_removed,
     })
 }

@@ -4,6 +4,7 @@
 //! there, one `n`, one study hash, every job exactly once, each in its own shard) and returns
 //! the result lines in job order; [`missing`] lists the shards without a valid file.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -158,7 +159,8 @@ pub fn shards_dir(dir: &Path) -> PathBuf {
     dir.join("shards")
 }
 
-/// Writes shard `spec`'s file (header, then `lines`) atomically; returns its path.
+/// Writes shard `spec`'s file (header, then `lines`) atomically, after removing the temporary
+/// files of it that a killed run left; returns its path.
 pub fn write_shard(
     dir: &Path,
     spec: ShardSpec,
@@ -180,7 +182,10 @@ pub fn write_shard(
         text.push_str(l);
         text.push('\n');
     }
-    let path = shards_dir(dir).join(spec.file_name());
+    let sd = shards_dir(dir);
+    let name = spec.file_name();
+    crate::atomic::remove_stale(&sd, |n| n == name).map_err(|e| BatchError::io(&sd, e))?;
+    let path = sd.join(&name);
     crate::atomic::write(&path, text.as_bytes()).map_err(|e| BatchError::io(&path, e))?;
     Ok(path)
 }
@@ -253,6 +258,43 @@ fn input(msg: String) -> BatchError {
     BatchError::Input(msg)
 }
 
+/// Temporary files after a merge ([`remove_stale_merged`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tidy {
+    /// Left by killed runs and removed.
+    pub removed: usize,
+    /// Still there (of a process running on this machine): under the folder, `jobs/` and
+    /// `shards/`.
+    pub left: usize,
+}
+
+/// After a merge of `got`: removes the temporary files that killed runs left for the merged
+/// jobs (`jobs/`), the shards (`shards/`) and the summary, and counts what is left.
+pub fn remove_stale_merged(dir: &Path, got: &Collected) -> Result<Tidy, BatchError> {
+    let hashes: std::collections::HashSet<String> = got
+        .lines
+        .iter()
+        .filter_map(|l| serde_json::from_str::<super::runner::RecordId>(l).ok())
+        .map(|id| format!("{}.json", id.hash))
+        .collect();
+    let n = got.header.shards;
+    let jd = dir.join("jobs");
+    let sd = shards_dir(dir);
+    let mut removed = crate::atomic::remove_stale(&jd, |name| hashes.contains(name))
+        .map_err(|e| BatchError::io(&jd, e))?;
+    removed += crate::atomic::remove_stale(&sd, |name| {
+        parse_file_name(name).is_some_and(|(i, m)| m == n && i < n)
+    })
+    .map_err(|e| BatchError::io(&sd, e))?;
+    removed += crate::atomic::remove_stale(dir, |name| super::summary::FILES.contains(&name))
+        .map_err(|e| BatchError::io(dir, e))?;
+    let left = [dir.to_path_buf(), jd, sd]
+        .iter()
+        .map(|d| crate::atomic::temp_files(d).len())
+        .sum();
+    Ok(Tidy { removed, left })
+}
+
 /// Reads and checks every shard in `dir/shards`; other entries there are ignored.
 pub fn collect(dir: &Path) -> Result<Collected, BatchError> {
     let (sd, n, found) = shard_files(dir)?;
@@ -312,11 +354,18 @@ fn shard_files(dir: &Path) -> Result<(PathBuf, usize, Found), BatchError> {
             p.display()
         )));
     }
-    let have: Vec<usize> = found.iter().map(|f| f.0).collect();
-    let absent: Vec<usize> = (0..n).filter(|i| !have.contains(i)).collect();
+    // `n` comes from a file name: list the first few absent shards, never walk all of 0..n.
+    let have: std::collections::BTreeSet<usize> = found.iter().map(|f| f.0).collect();
+    let absent: Vec<usize> = (0..n).filter(|i| !have.contains(i)).take(20).collect();
     if !absent.is_empty() {
+        let all = n - have.len();
+        let more = if all > absent.len() {
+            format!(",... ({all} in all)")
+        } else {
+            String::new()
+        };
         return Err(input(format!(
-            "{}: shard(s) {} of {n} missing: rerun them (`codesign missing {} --shards {n}` lists them)",
+            "{}: shard(s) {}{more} of {n} missing: rerun them (`codesign missing {} --shards {n}` lists them)",
             sd.display(),
             array_list(&absent),
             dir.display()
@@ -329,8 +378,10 @@ fn shard_files(dir: &Path) -> Result<(PathBuf, usize, Found), BatchError> {
 #[derive(Default)]
 struct Gathered {
     first: Option<(ShardHeader, String)>,
-    slots: Vec<Option<(String, String, usize)>>,
-    hashes: Vec<String>,
+    /// Jobs in the batch (the first header's count: not trusted to size anything).
+    jobs: usize,
+    /// By job: `(line, hash, file name, line number)`.
+    slots: BTreeMap<usize, (String, String, String, usize)>,
 }
 
 impl Gathered {
@@ -353,8 +404,7 @@ impl Gathered {
             )));
         }
         let Some((f, fname)) = &self.first else {
-            self.slots = vec![None; h.jobs];
-            self.hashes = vec![String::new(); h.jobs];
+            self.jobs = h.jobs;
             self.first = Some((h, name.to_string()));
             return Ok(());
         };
@@ -386,7 +436,14 @@ impl Gathered {
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let text = std::fs::read_to_string(path).map_err(|e| BatchError::io(path, e))?;
+        let bytes = std::fs::read(path).map_err(|e| BatchError::io(path, e))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            input(format!(
+                "{}: not a shard file (not UTF-8 text at byte {}): remove it and rerun that shard",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            ))
+        })?;
         self.header(path, &name, &text, i, n)?;
         for (ln, line) in text.lines().enumerate().skip(1) {
             if line.trim().is_empty() {
@@ -395,14 +452,13 @@ impl Gathered {
             let at = format!("{}:{}", path.display(), ln + 1);
             let id: RecordId = serde_json::from_str(line)
                 .map_err(|e| input(format!("{at}: not a job result line: {e}")))?;
-            if id.job >= self.slots.len() {
+            if id.job >= self.jobs {
                 return Err(input(format!(
                     "{at}: job {} does not exist: the batch has {} jobs",
-                    id.job,
-                    self.slots.len()
+                    id.job, self.jobs
                 )));
             }
-            if let Some((_, other, oln)) = &self.slots[id.job] {
+            if let Some((_, _, other, oln)) = self.slots.get(&id.job) {
                 return Err(input(format!(
                     "{at}: job {} appears twice (also in {other} line {oln}): remove the duplicate",
                     id.job
@@ -415,8 +471,8 @@ impl Gathered {
                     id.job % n
                 )));
             }
-            self.hashes[id.job] = id.hash;
-            self.slots[id.job] = Some((line.to_string(), name.clone(), ln + 1));
+            self.slots
+                .insert(id.job, (line.to_string(), id.hash, name.clone(), ln + 1));
         }
         Ok(())
     }
@@ -426,14 +482,15 @@ impl Gathered {
         let (header, _) = self
             .first
             .ok_or_else(|| input(format!("{}: no shards", sd.display())))?;
-        if let Some(j) = self.slots.iter().position(|s| s.is_none()) {
+        // The first job without a line (the header's count may be absurd: stop at the first).
+        if let Some(j) = (0..self.jobs).find(|j| !self.slots.contains_key(j)) {
             return Err(input(format!(
                 "{}: job {j} is missing from shard-{}-of-{n}.jsonl: rerun that shard",
                 sd.display(),
                 j % n
             )));
         }
-        let computed = super::study_hash(self.hashes.iter().map(|s| s.as_str()));
+        let computed = super::study_hash(self.slots.values().map(|s| s.1.as_str()));
         if computed != header.study_hash {
             return Err(input(format!(
                 "{}: the job hashes give study hash {computed}, the headers say {}: shard files were edited or mixed",
@@ -443,7 +500,7 @@ impl Gathered {
         }
         Ok(Collected {
             header,
-            lines: self.slots.into_iter().flatten().map(|s| s.0).collect(),
+            lines: self.slots.into_values().map(|s| s.0).collect(),
         })
     }
 }

@@ -194,10 +194,15 @@ pub fn build(version: &str, study_hash: &str, lines: &[String]) -> Result<Summar
     })
 }
 
-/// Writes `summary.json` and `summary.csv` into `dir` atomically; returns their paths.
+/// The file names [`write()`] writes.
+pub const FILES: [&str; 2] = ["summary.json", "summary.csv"];
+
+/// Writes `summary.json` and `summary.csv` into `dir` atomically (after removing the temporary
+/// files of them that a killed run left); returns their paths.
 pub fn write(dir: &Path, s: &Summary) -> Result<[PathBuf; 2], BatchError> {
-    let j = dir.join("summary.json");
-    let c = dir.join("summary.csv");
+    crate::atomic::remove_stale(dir, |n| FILES.contains(&n)).map_err(|e| BatchError::io(dir, e))?;
+    let j = dir.join(FILES[0]);
+    let c = dir.join(FILES[1]);
     crate::atomic::write(&j, s.json.as_bytes()).map_err(|e| BatchError::io(&j, e))?;
     crate::atomic::write(&c, s.csv.as_bytes()).map_err(|e| BatchError::io(&c, e))?;
     Ok([j, c])

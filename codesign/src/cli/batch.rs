@@ -41,7 +41,7 @@ pub struct BatchArgs {
 /// Maps a batch error to the CLI's: user-fixable input exits 2.
 pub fn cli_error(e: BatchError) -> CliError {
     match e {
-        BatchError::Input(m) => CliError::Input(m),
+        BatchError::Input(m) => CliError::input(m),
         other => CliError::Internal(anyhow::anyhow!("{other}")),
     }
 }
@@ -124,8 +124,12 @@ pub fn run(args: &BatchArgs) -> CliResult {
         None => format!("{} jobs", jobs.len()),
     };
     if !args.quiet {
+        let stale = match outcome.stale_removed {
+            0 => String::new(),
+            n => format!(", {n} stale temporary files removed"),
+        };
         eprintln!(
-            "batch: {what} ({} run, {} already done)",
+            "batch: {what} ({} run, {} already done{stale})",
             outcome.ran, outcome.reused
         );
     }

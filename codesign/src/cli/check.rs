@@ -84,7 +84,7 @@ pub fn run(args: &CheckArgs) -> CliResult {
     for f in &args.files {
         let name = f.display().to_string();
         match problem::load(f) {
-            Err(e) => errors.push(e.to_string()),
+            Err(e) => errors.push(super::one_line(&e.to_string())),
             Ok(p) => {
                 for w in p.library.warnings() {
                     eprintln!("warning: {name}: {w}");
@@ -96,6 +96,7 @@ pub fn run(args: &CheckArgs) -> CliResult {
     if errors.is_empty() {
         Ok(())
     } else {
+        // One line per file.
         Err(CliError::Input(errors.join("\nerror: ")))
     }
 }

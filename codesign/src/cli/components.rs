@@ -225,7 +225,7 @@ pub fn load_library(path: Option<&Path>) -> Result<(Library, String), CliError> 
     let mut lib = Library::embedded();
     let mut origin = "embedded library".to_string();
     if let Some(path) = path {
-        let user = Library::load(path).map_err(|e| CliError::Input(e.to_string()))?;
+        let user = Library::load(path).map_err(|e| CliError::input(e.to_string()))?;
         let replaced = user.names().iter().filter(|n| lib.get(n).is_some()).count();
         origin = format!(
             "embedded library + {} ({} added, {replaced} replaced)",

@@ -11,7 +11,7 @@ use crate::problem;
 /// Arguments of `codesign lqr`.
 #[derive(Debug, clap::Args)]
 pub struct LqrArgs {
-    /// Problem file (TOML) with [plant] and an lqr [controller].
+    /// Problem file (TOML) with `[plant]` and an lqr `[controller]`.
     pub problem: PathBuf,
     /// Print JSON: {"K", "X", "closed_loop_eigenvalues", "residual_rel", "equation",
     /// "ill_conditioned", "u0"} (`u0`: the feed-forward, one per input).
@@ -39,7 +39,7 @@ fn fmt_matrix(name: &str, m: &nalgebra::DMatrix<f64>) -> String {
 
 /// Runs `codesign lqr`.
 pub fn run(args: &LqrArgs) -> CliResult {
-    let p = problem::load(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let p = problem::load(&args.problem).map_err(|e| CliError::input(e.to_string()))?;
     let design = match &p.controller.origin {
         ControllerOrigin::Lqr(d) => d,
         ControllerOrigin::Given => {

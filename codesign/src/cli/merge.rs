@@ -1,6 +1,8 @@
 //! `codesign merge DIR`: check the shards in `DIR/shards/` (all N there, one N, one study hash,
 //! every job exactly once) and reduce them in job order into `DIR/summary.json` and
-//! `DIR/summary.csv`, byte-identical to those of the unsharded batch.
+//! `DIR/summary.csv`, byte-identical to those of the unsharded batch. Then it removes the
+//! temporary files that killed runs left for the merged jobs, shards and summary, and says how
+//! many it removed and how many are left.
 //!
 //! `codesign missing DIR --shards N`: print the shards without a valid file as a SLURM
 //! `--array=` list (`2`, `1,3`, `0-2,5`); an empty line when none is missing.
@@ -37,17 +39,34 @@ pub fn run_merge(args: &MergeArgs) -> CliResult {
     let sum = summary::build(&got.header.version, &got.header.study_hash, &got.lines)
         .map_err(cli_error)?;
     let [j, c] = summary::write(&args.dir, &sum).map_err(cli_error)?;
+    let tidy = shard::remove_stale_merged(&args.dir, &got).map_err(cli_error)?;
     if !args.quiet {
         print!("{}", sum.table);
         eprintln!(
-            "merge: {} shards, {} jobs -> {} and {}",
+            "merge: {} shards, {} jobs -> {} and {}; {}",
             got.header.shards,
             got.lines.len(),
             j.display(),
-            c.display()
+            c.display(),
+            tidy_text(tidy)
         );
     }
     Ok(())
+}
+
+/// What a merge did about temporary files.
+fn tidy_text(t: shard::Tidy) -> String {
+    let removed = match t.removed {
+        0 => String::new(),
+        1 => "1 stale temporary file removed, ".into(),
+        n => format!("{n} stale temporary files removed, "),
+    };
+    let left = match t.left {
+        0 => "no temporary files left".into(),
+        1 => "1 temporary file left (of a process still running)".into(),
+        n => format!("{n} temporary files left (of processes still running)"),
+    };
+    format!("{removed}{left}")
 }
 
 /// Runs `codesign missing`.

@@ -25,9 +25,10 @@ pub enum CliError {
 }
 
 impl CliError {
-    /// A user-input error with the given message.
+    /// A user-input error with the given message, made one line (a name or cell from a file
+    /// may hold a line break: control characters are escaped).
     pub fn input(msg: impl Into<String>) -> Self {
-        CliError::Input(msg.into())
+        CliError::Input(one_line(&msg.into()))
     }
 
     /// The process exit code for this error.
@@ -58,6 +59,23 @@ impl From<std::io::Error> for CliError {
     fn from(e: std::io::Error) -> Self {
         CliError::Internal(e.into())
     }
+}
+
+/// `msg` with its control characters escaped (`\n`, `\u{1b}`), trailing white space dropped.
+pub fn one_line(msg: &str) -> String {
+    let msg = msg.trim_end();
+    if !msg.chars().any(char::is_control) {
+        return msg.to_string();
+    }
+    msg.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// Result of a subcommand.

@@ -15,7 +15,9 @@ use crate::study::{RunResult, StudyOutput};
 pub struct RunArgs {
     /// Problem file (TOML); without it, the embedded paper simulation study.
     pub problem: Option<PathBuf>,
-    /// Output folder for report.md, result.json, CSV and figures (default: out/<problem name>).
+    /// Output folder for report.md, result.json, CSV and figures (default: out/ and the problem
+    /// name as a safe folder name: ASCII letters, digits, -, _ and . kept, others and leading
+    /// dots replaced by _).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print the result document as JSON instead of the summary.
@@ -44,7 +46,7 @@ pub struct RunArgs {
 pub fn load_problem(path: Option<&PathBuf>) -> Result<(Problem, String), CliError> {
     match path {
         Some(p) => {
-            let prob = problem::load(p).map_err(|e| CliError::Input(e.to_string()))?;
+            let prob = problem::load(p).map_err(|e| CliError::input(e.to_string()))?;
             Ok((prob, p.display().to_string()))
         }
         None => {
@@ -54,7 +56,7 @@ pub fn load_problem(path: Option<&PathBuf>) -> Result<(Problem, String), CliErro
                 text: DEFAULT_PROBLEM,
             };
             let prob = Problem::from_source(&src, "paper-simulation", None)
-                .map_err(|e| CliError::Input(e.to_string()))?;
+                .map_err(|e| CliError::input(e.to_string()))?;
             Ok((prob, name.to_string()))
         }
     }
@@ -292,6 +294,8 @@ fn explore_summary(s: &mut String, designs: &[crate::explore::Design]) {
 
 /// Writes the report folder of a run into `dir`: `result.json` (the `--json` document), then
 /// the report ([`crate::report::write_report`]: report.md, CSV, figures as the problem asks).
+/// Each file is written atomically, so a killed run leaves whole files (of this run or the one
+/// before) and perhaps temporary files, which the next run into `dir` removes first.
 /// Used by `codesign run` and the Python binding.
 pub fn write_outputs(
     dir: &Path,
@@ -299,6 +303,8 @@ pub fn write_outputs(
     result: &RunResult,
     outputs: &[StudyOutput],
 ) -> Result<(), CliError> {
+    crate::report::remove_stale(dir)
+        .map_err(|e| CliError::Internal(anyhow::anyhow!("{}: {e}", dir.display())))?;
     let mut doc = serde_json::to_string_pretty(result).map_err(|e| CliError::Internal(e.into()))?;
     doc.push('\n');
     crate::atomic::write(&dir.join("result.json"), doc.as_bytes())
@@ -346,7 +352,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         let dir = args
             .out
             .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(&prob.name));
+            .unwrap_or_else(|| PathBuf::from("out").join(crate::slug::slug(&prob.name)));
         write_outputs(&dir, &prob, &result, &outputs)?;
         if !args.json && !args.quiet {
             eprintln!("report written to {}", dir.display());

@@ -79,9 +79,11 @@ impl Library {
     /// Reads and validates a library file.
     pub fn load(path: &Path) -> Result<Library, ComponentError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| ComponentError::Read {
-            file: file.clone(),
-            message: e.to_string(),
+        let bytes = crate::input::read(path, crate::input::MAX_TEXT_BYTES).map_err(|e| {
+            ComponentError::Read {
+                file: file.clone(),
+                message: e.to_string(),
+            }
         })?;
         let text = String::from_utf8(bytes).map_err(|e| ComponentError::Read {
             file: file.clone(),

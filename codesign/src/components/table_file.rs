@@ -48,7 +48,8 @@ type Row = (usize, f64, f64, f64);
 
 /// Reads and validates a table file.
 pub(super) fn load(path: &Path, ext: TableExtrapolation) -> Result<ForceTable, TableFileError> {
-    let bytes = std::fs::read(path).map_err(|e| whole(format!("cannot read the table: {e}")))?;
+    let bytes = crate::input::read(path, crate::input::MAX_TEXT_BYTES)
+        .map_err(|e| whole(format!("cannot read the table: {e}")))?;
     let text = String::from_utf8(bytes).map_err(|e| {
         whole(format!(
             "not a UTF-8 text file (invalid byte at offset {})",

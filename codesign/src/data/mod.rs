@@ -20,7 +20,7 @@
 //!     (velocity, rad/s, where every message has one) and `log_time`.
 //! - [`select`]: a [`Selection`] of time, position and optional velocity channels by name or
 //!   1-based index gives a [`Series`] (validated: finite, time not going back).
-//! - [`prepare`]: degrees to radians, `--unwrap`, `--equilibrium`, `--to`, repeated samples
+//! - [`prepare()`]: degrees to radians, `--unwrap`, `--equilibrium`, `--to`, repeated samples
 //!   merged, the sampling described ([`Prepared`], [`PrepareReport`]).
 //! - [`load`]: the three steps above in one call ([`LoadSettings`] -> [`Loaded`]).
 //! - [`average`]: several trials aligned at their window starts and averaged on a common grid
@@ -383,7 +383,8 @@ pub fn read(path: &Path, options: &ReadOptions) -> Result<Recording, DataError> 
     if path.is_dir() {
         return ros2::read_folder(path, options);
     }
-    let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
+    let bytes = crate::input::read(path, crate::input::MAX_RECORDING_BYTES)
+        .map_err(|e| io_error(path, e))?;
     match kind_of(path, &bytes)? {
         Kind::Mcap => ros2::parse_mcap(&source, &bytes, options),
         Kind::Mat => mat::parse(&source, &bytes),
@@ -422,7 +423,7 @@ pub struct Loaded {
     pub notes: Vec<String>,
 }
 
-/// Reads, selects and prepares one recording: [`read`], [`Recording::select`], [`prepare`].
+/// Reads, selects and prepares one recording: [`read`], [`Recording::select`], [`prepare()`].
 pub fn load(path: &Path, settings: &LoadSettings) -> Result<Loaded, DataError> {
     let recording = read(path, &settings.read)?;
     let series = recording.select(&settings.selection)?;

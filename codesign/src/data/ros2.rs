@@ -1,6 +1,6 @@
 //! ROS 2 bags: a bag folder (`metadata.yaml` and the `.mcap` files it lists) or a bare
 //! `.mcap`, read with the `mcap` crate (zstd and lz4 chunks), `sensor_msgs/msg/JointState`
-//! decoded by [`super::cdr`].
+//! decoded by the crate-internal `cdr` module.
 //!
 //! One topic ([`ReadOptions::topic`], default `/joint_states`) and one joint
 //! ([`ReadOptions::joint`]; default the only joint seen, else an error listing them) give the
@@ -440,7 +440,8 @@ pub fn read_folder(path: &Path, options: &ReadOptions) -> Result<Recording, Data
             "a folder without metadata.yaml: not a ROS 2 bag folder".into(),
         ));
     }
-    let yaml = std::fs::read_to_string(&meta).map_err(|e| io(&meta, e))?;
+    let yaml = crate::input::read_to_string(&meta, crate::input::MAX_TEXT_BYTES)
+        .map_err(|e| io(&meta, e))?;
     let (mut names, storage) = listed_files(&yaml);
     if storage.as_deref() == Some("sqlite3") {
         return Err(DataError::Bag(SQLITE_MESSAGE.into()));
@@ -465,7 +466,8 @@ pub fn read_folder(path: &Path, options: &ReadOptions) -> Result<Recording, Data
     let mut files = Vec::new();
     for n in names {
         let p = path.join(&n);
-        let bytes = std::fs::read(&p).map_err(|e| io(&p, e))?;
+        let bytes =
+            crate::input::read(&p, crate::input::MAX_RECORDING_BYTES).map_err(|e| io(&p, e))?;
         files.push((format!("{n}, "), bytes));
     }
     read_bag(&source, &files, options, true)

@@ -420,7 +420,7 @@ impl Columns {
             },
         };
         let v = match v {
-            Ok(v) if !v.is_finite() => Err(format!("'{}' is not finite", text.trim())),
+            Ok(v) if !v.is_finite() => Err(format!("'{}' is not finite", shorten(&text))),
             other => other,
         };
         match v {

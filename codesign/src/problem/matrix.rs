@@ -6,6 +6,11 @@ use toml::Spanned;
 use super::error::{ProblemError, Source};
 use super::spec::MatrixSpec;
 
+/// Most rows and most columns of a matrix in a problem file (states of a `state_space` plant,
+/// DoFs of a `mechanical` one, inputs): dense `n x n` work (the Riccati equation, the
+/// simulator) stays in seconds and megabytes. Checked before anything is allocated.
+pub const MAX_DIM: usize = 256;
+
 /// How a flat list is read where a matrix is expected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flat {
@@ -45,6 +50,36 @@ fn finite_check(src: &Source<'_>, m: &Spanned<MatrixSpec>, key: &str) -> Result<
     }
 }
 
+/// Checks that the matrix [`matrix`] would build has at most [`MAX_DIM`] rows and columns.
+fn dim_check(
+    src: &Source<'_>,
+    m: &Spanned<MatrixSpec>,
+    key: &str,
+    shape: (Option<usize>, Option<usize>),
+    flat: Flat,
+) -> Result<(), ProblemError> {
+    let (r, c) = match m.get_ref() {
+        MatrixSpec::Scalar(_) => {
+            let n = shape.0.or(shape.1).unwrap_or(1);
+            (n, n)
+        }
+        MatrixSpec::Flat(v) => match flat {
+            Flat::Diagonal => (v.len(), v.len()),
+            Flat::Column => (v.len(), 1),
+            Flat::Row => (1, v.len()),
+        },
+        MatrixSpec::Rows(rows) => (rows.len(), rows.first().map_or(0, Vec::len)),
+    };
+    if r <= MAX_DIM && c <= MAX_DIM {
+        return Ok(());
+    }
+    Err(src.at(
+        m.span(),
+        key,
+        format!("is {r}x{c}: at most {MAX_DIM} rows and {MAX_DIM} columns are supported"),
+    ))
+}
+
 /// Reads a matrix. `shape` is the expected `(rows, cols)` where known (`None` entries are free);
 /// `flat` says how a flat list is read; a scalar is `s I` for square expected shapes, else 1x1.
 pub fn matrix(
@@ -55,6 +90,7 @@ pub fn matrix(
     flat: Flat,
 ) -> Result<DMatrix<f64>, ProblemError> {
     finite_check(src, m, key)?;
+    dim_check(src, m, key, shape, flat)?;
     let out = match m.get_ref() {
         MatrixSpec::Scalar(s) => match shape {
             (Some(r), Some(c)) if r == c => DMatrix::identity(r, r) * *s,

@@ -4,6 +4,7 @@
 //! [`Problem::from_source`] validates everything and builds the working model before any work
 //! starts, so a bad file fails fast with `file:line:col: key: what was expected`.
 
+mod budget;
 mod constraints;
 mod controller;
 mod cost;
@@ -18,10 +19,12 @@ mod simulation;
 pub mod spec;
 mod study;
 
+pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
 pub use explore::{ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
+pub use matrix::MAX_DIM;
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use plants::PlantSpec;
 pub use spec::Objective;
@@ -49,12 +52,13 @@ pub fn parse(src: &Source<'_>) -> Result<(spec::ProblemSpec, PlantSpec), Problem
 /// Reads a problem file's text: a clear error for a missing file or a file that is not text.
 pub fn read_text(path: &Path) -> Result<String, ProblemError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| ProblemError {
-        file: name.clone(),
-        location: None,
-        key: None,
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let bytes =
+        crate::input::read(path, crate::input::MAX_TEXT_BYTES).map_err(|e| ProblemError {
+            file: name.clone(),
+            location: None,
+            key: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
     String::from_utf8(bytes).map_err(|e| ProblemError {
         file: name,
         location: None,

@@ -220,6 +220,7 @@ impl Problem {
             )?),
             None => None,
         };
+        super::budget::check(src, &sim, &disturbances, &plant, &studies)?;
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| stem.to_string()),
             description: spec.description.clone(),

@@ -14,7 +14,8 @@ use crate::components::{Component, Library};
 use crate::control::{Controller, ControllerOrigin};
 use crate::plant::Plant;
 
-/// Most values in one parameter's grid.
+/// Most values in one parameter's grid, and most points of a study's grid (the Cartesian
+/// product of its parameters' grids).
 pub const MAX_GRID: usize = 10_000;
 /// Most tuned parameters of one study.
 pub const MAX_PARAMS: usize = 4;
@@ -33,6 +34,7 @@ pub fn build_study(
     let dof = dof_index(src, plant, &base, &st.dof)?;
     let adaptation = adaptation(src, plant, library, &base, dof, st)?;
     let params = params(src, &base, st)?;
+    grid_points(src, &base, &params)?;
     if let AdaptationDef::Component { component, fixed } = &adaptation {
         check_component_params(src, &base, st, component, fixed, &params)?;
     }
@@ -307,6 +309,25 @@ fn params(src: &Source<'_>, base: &str, st: &StudySpec) -> Result<Vec<ParamDef>,
             "missing: the tuned parameter (name, grid, bounds)",
         )),
     }
+}
+
+/// Checks that the study's grid (the product of its parameters' grids) has at most
+/// [`MAX_GRID`] points; returns their number.
+fn grid_points(src: &Source<'_>, base: &str, params: &[ParamDef]) -> Result<usize, ProblemError> {
+    let points = params
+        .iter()
+        .fold(1usize, |n, p| n.saturating_mul(p.grid.len()));
+    if points > MAX_GRID {
+        let sizes: Vec<String> = params.iter().map(|p| p.grid.len().to_string()).collect();
+        return Err(src.key(
+            format!("{base}.parameters"),
+            format!(
+                "the grids give {} = {points} points: at most {MAX_GRID} are supported",
+                sizes.join(" x ")
+            ),
+        ));
+    }
+    Ok(points)
 }
 
 fn param(src: &Source<'_>, key: &str, p: &ParameterSpec) -> Result<ParamDef, ProblemError> {

@@ -145,6 +145,21 @@ impl Figures {
     }
 }
 
+/// Whether a file named `name` is one that a run writes into its report folder: `result.json`,
+/// `report.md`, the CSV tables or a figure (any `.svg`).
+pub fn is_report_file(name: &str) -> bool {
+    matches!(
+        name,
+        "result.json" | "report.md" | "sweep.csv" | "trials.csv"
+    ) || name.ends_with(".svg")
+}
+
+/// Removes the temporary files of report files ([`is_report_file`]) that a killed run left in
+/// `dir` ([`crate::atomic`]); returns how many.
+pub fn remove_stale(dir: &Path) -> std::io::Result<usize> {
+    crate::atomic::remove_stale(dir, is_report_file)
+}
+
 /// Writes the report into `dir` (created if needed): `report.md`, `sweep.csv`, `trials.csv`
 /// when `per_trial_csv`, and the SVG figures when `figures`. `outputs` are the studies' full
 /// evaluations, in the order of `result.studies` (figures and trials need them; studies

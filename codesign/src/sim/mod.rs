@@ -128,7 +128,8 @@ impl SimSettings {
 
     /// Number of output samples `0, dt, ..., horizon`.
     pub fn n_samples(&self) -> usize {
-        (self.horizon / self.dt + 1e-9).floor() as usize + 1
+        // `as` saturates (a horizon / dt past usize::MAX); the sum must too.
+        ((self.horizon / self.dt + 1e-9).floor() as usize).saturating_add(1)
     }
 
     /// The output grid.

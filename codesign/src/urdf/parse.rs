@@ -130,10 +130,13 @@ pub struct UrdfDoc {
 impl UrdfDoc {
     /// Reads and parses a URDF file.
     pub fn read(path: &Path) -> Result<UrdfDoc, UrdfError> {
-        let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
-            file: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let text =
+            crate::input::read_to_string(path, crate::input::MAX_TEXT_BYTES).map_err(|e| {
+                UrdfError::Io {
+                    file: path.to_path_buf(),
+                    message: e.to_string(),
+                }
+            })?;
         UrdfDoc::parse(&text, path)
     }
 
