@@ -189,7 +189,7 @@ pub(crate) fn rate_candidates(s: &Scales, h: &Hints, v: Variant, n: usize) -> Ve
     r
 }
 
-/// A class name that is none of the six (from [`Family::from_str`]).
+/// A class name that is none of the six (from `Family`'s [`FromStr`](std::str::FromStr)).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown class {given:?}: expected one of spiral, centre, star, improper, node, saddle")]
 pub struct UnknownFamily {

@@ -335,7 +335,7 @@ pub struct BatchSpec {
 
 /// `[explore]`: try components at DoFs and rank the designs (step 3 answered by the tool).
 /// `dofs` and `components` are read as raw values (a word or a list) and checked by
-/// [`super::explore::build_explore`].
+/// `build_explore` (in the private `problem::explore` module).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExploreSpec {
