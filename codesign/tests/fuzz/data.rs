@@ -41,6 +41,7 @@ fn outcome(r: Result<Recording, DataError>) -> TestCaseResult {
         Ok(rec) => rec,
         Err(e) => return one_line(&e.to_string()),
     };
+    crate::harness::valid();
     prop_assert!(!rec.channels().is_empty());
     let _ = rec.available();
     for ch in 0..rec.channels().len() {
@@ -162,8 +163,8 @@ fn cell() -> impl Strategy<Value = String> {
     .map(|s| s.to_string())
     .collect();
     prop_oneof![
-        6 => proptest::sample::select(fixed),
-        3 => (-1e6..1e6f64).prop_map(|v| format!("{v}")),
+        4 => proptest::sample::select(fixed),
+        12 => (-1e6..1e6f64).prop_map(|v| format!("{v}")),
         1 => any::<String>().prop_map(|s| s.chars().take(6).collect()),
     ]
 }
@@ -172,8 +173,16 @@ fn cell() -> impl Strategy<Value = String> {
 fn random_text_tables_fail_cleanly() {
     let sep = proptest::sample::select(vec![",", ";", "\t", " ", "  ", "|"]);
     let end = proptest::sample::select(vec!["\n", "\r\n", "\r"]);
-    let row = proptest::collection::vec(cell(), 1..6);
-    let strategy = (sep, end, proptest::collection::vec(row, 0..40));
+    // Mostly one width per table (a ragged row now and then), so that many tables get past
+    // the sniffing.
+    let rows = (1..6usize).prop_flat_map(|w| {
+        let row = prop_oneof![
+            9 => proptest::collection::vec(cell(), w..=w),
+            1 => proptest::collection::vec(cell(), 1..7),
+        ];
+        proptest::collection::vec(row, 0..40)
+    });
+    let strategy = (sep, end, rows);
     check(
         1000,
         strategy,
@@ -219,7 +228,12 @@ fn mutated_bag_folders_fail_cleanly() {
                 apply_bytes(&mcap, &bytes),
             )
             .unwrap();
-            outcome(data::read(&dir, &ReadOptions::default()))
+            // The bag has two joints: name one, so that the reader gets past the scan.
+            let options = ReadOptions {
+                joint: Some("pendulum".into()),
+                ..ReadOptions::default()
+            };
+            outcome(data::read(&dir, &options))
         },
     );
     let _ = std::fs::remove_dir_all(&dir);

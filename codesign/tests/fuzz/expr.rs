@@ -43,6 +43,7 @@ fn property(text: &str) -> proptest::test_runner::TestCaseResult {
         }
         Ok(e) => e,
     };
+    crate::harness::valid();
     prop_assert_eq!(e.source(), text);
     let n = e.symbols().len();
     // Every symbol a variable, then every symbol a constant.

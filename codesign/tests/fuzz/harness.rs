@@ -18,6 +18,17 @@ pub fn runner(cases: u32) -> TestRunner {
     })
 }
 
+thread_local! {
+    /// Cases of the running target that were valid inputs (each target runs on its own thread).
+    static VALID: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Counts a case whose input was valid (printed with the case count: a target whose mutations
+/// are all rejected early tests little).
+pub fn valid() {
+    VALID.with(|v| v.set(v.get() + 1));
+}
+
 /// Runs `test` on `cases` cases of `strategy`; a failure (or panic) fails the test with the
 /// minimal input found.
 pub fn check<S: Strategy>(cases: u32, strategy: S, test: impl Fn(S::Value) -> TestCaseResult)
@@ -25,11 +36,16 @@ where
     S::Value: std::fmt::Debug,
 {
     let t0 = std::time::Instant::now();
+    VALID.with(|v| v.set(0));
     let mut r = runner(cases);
     if let Err(e) = r.run(&strategy, test) {
         panic!("{e}");
     }
-    eprintln!("{cases} cases in {:.2} s", t0.elapsed().as_secs_f64());
+    let ok = VALID.with(|v| v.get());
+    eprintln!(
+        "{cases} cases ({ok} valid) in {:.2} s",
+        t0.elapsed().as_secs_f64()
+    );
 }
 
 /// Fails the case unless `msg` is one non-empty line.

@@ -135,6 +135,7 @@ fn corrupted_shards_merge_to_the_intact_summary_or_fail_cleanly() {
             }) && extra.is_none();
             match merge(&d) {
                 Ok(sum) => {
+                    crate::harness::valid();
                     // A corrupted number that is still a valid result cannot be told apart.
                     prop_assert!(
                         !intact || sum == want,
@@ -176,6 +177,9 @@ fn corrupted_job_files_are_run_again() {
         }
         let out = batch::run_jobs(&all, &d, |_| {}, || {}).unwrap();
         prop_assert!(out.ran <= 1);
+        if out.ran == 0 {
+            crate::harness::valid();
+        }
         // What the resume kept, the summary can read; what it ran again is the intact result.
         let sum = summary::build(batch::VERSION, &hash, &out.lines);
         prop_assert!(

@@ -41,7 +41,10 @@ fn load(path: &Path, text: &str) -> Result<Problem, ProblemError> {
 
 /// The property of any outcome: a problem, or a one-line error located inside the text.
 fn outcome(text: &str, r: Result<Problem, ProblemError>) -> TestCaseResult {
-    let Err(e) = r else { return Ok(()) };
+    let Err(e) = r else {
+        crate::harness::valid();
+        return Ok(());
+    };
     one_line(&e.to_string())?;
     if let Some((line, col)) = e.location {
         prop_assert!(line >= 1 && col >= 1, "{e}");
