@@ -16,12 +16,21 @@ pub const MAX_RECORDING_BYTES: u64 = 4 << 30;
 /// more than `limit` bytes.
 pub fn read(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     let f = std::fs::File::open(path)?;
-    let hint = f.metadata().map(|m| m.len()).unwrap_or(0);
-    if hint > limit {
+    let meta = f.metadata()?;
+    if meta.len() > limit {
         return Err(too_large(limit));
     }
-    let mut bytes = Vec::with_capacity(hint as usize);
-    f.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    let bytes = if meta.is_file() {
+        // A regular file has a length (checked above): read it as std::fs::read does, into a
+        // buffer of that size; the check below catches a file that grew meanwhile.
+        drop(f);
+        std::fs::read(path)?
+    } else {
+        // A device or pipe (`/dev/zero`): no length, so read at most one byte past the limit.
+        let mut bytes = Vec::new();
+        f.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+        bytes
+    };
     if bytes.len() as u64 > limit {
         return Err(too_large(limit));
     }
