@@ -158,7 +158,7 @@ fn prismatic_joints_are_not_angular() {
 }
 
 #[test]
-fn locking_brings_baxter_under_the_channel_limit() {
+fn baxter_loads_whole_and_locking_freezes_joints() {
     let joints = [
         "head_pan",
         "left_s0",
@@ -179,12 +179,12 @@ fn locking_brings_baxter_under_the_channel_limit() {
             vec![row; n].join(", ")
         )
     };
-    let e = load(&format!("{base}{}", gains(19))).unwrap_err();
-    assert!(
-        e.message.contains("19 DoFs") && e.message.contains("at most 16"),
-        "{e}"
+    // 19 DoFs (past the 16 channels the simulator once had)
+    let p = load(&format!("{base}{}", gains(19))).unwrap();
+    assert_eq!(
+        (p.plant.dofs().len(), p.plant.nx(), p.plant.nu()),
+        (19, 38, 19)
     );
-    assert_eq!(e.key.as_deref(), Some("plant"));
     let locked: Vec<String> = joints.iter().map(|j| format!("{j} = 0.0")).collect();
     let text = format!("{base}locked = {{ {} }}\n{}", locked.join(", "), gains(9));
     let p = load(&text).unwrap();

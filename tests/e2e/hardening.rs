@@ -340,7 +340,7 @@ fn inputs_past_the_resource_limits_exit_2_naming_the_key_and_the_limit() {
             "[plant]\nkind = \"state_space\"\na = {}\nb = 1.0\n{lqr}",
             flat(1_000_000)
         ),
-        &["plant.a", "1000000x1000000", "at most 256"],
+        &["plant.a", "1000000x1000000", "at most 512"],
     );
     check_fails(
         &d,
@@ -349,7 +349,7 @@ fn inputs_past_the_resource_limits_exit_2_naming_the_key_and_the_limit() {
             "[plant]\nkind = \"mechanical\"\nmass = {}\ninput = 1.0\n{lqr}",
             flat(100_000)
         ),
-        &["plant.mass", "100000x100000", "at most 256"],
+        &["plant.mass", "100000x100000", "at most 512"],
     );
     check_fails(
         &d,

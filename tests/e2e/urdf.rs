@@ -80,9 +80,15 @@ fn urdf_problem(
 }
 
 #[test]
-fn linearise_matches_pinocchio_on_every_robot_within_its_limits() {
-    // Baxter (19 DoFs) is over the simulator's 16 channels: see too_many_dofs below.
-    let robots = ["double_pendulum", "ur5", "kinova", "panda", "allegro_hand"];
+fn linearise_matches_pinocchio_on_every_vendored_robot() {
+    let robots = [
+        "double_pendulum",
+        "ur5",
+        "kinova",
+        "panda",
+        "allegro_hand",
+        "baxter",
+    ];
     let mut worst: f64 = 0.0;
     for robot in robots {
         let data = root().join(format!("codesign/tests/data/pinocchio/{robot}.json"));
@@ -261,10 +267,6 @@ fn bad_urdf_inputs_exit_2_naming_file_element_and_joint() {
         (
             "unknown_actuated",
             &["plant.actuated", "\"wrist\"", "movable joints: pivot"],
-        ),
-        (
-            "too_many_dofs",
-            &["plant", "19 DoFs and 19 inputs", "at most 16", "locked"],
         ),
         (
             "wrong_key",

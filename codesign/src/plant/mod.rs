@@ -27,6 +27,13 @@ pub use urdf::{UrdfPlant, UrdfPlantSettings, UrdfStateLimit};
 
 use nalgebra::DMatrix;
 
+/// Most states a plant may have: a 256-DoF mechanical chain or URDF robot, a 512-state
+/// state-space model. Dense `n x n` work (the Riccati equation, the margins, the exact
+/// discretisation) stays in seconds there; see `docs/limits.md` for measured times.
+pub const MAX_STATES: usize = 512;
+/// Most control inputs a plant may have.
+pub const MAX_INPUTS: usize = 256;
+
 /// A degree of freedom: a name and the indices of its position and velocity in the state.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Dof {
@@ -85,6 +92,26 @@ pub enum PlantError {
         /// What is wrong.
         message: String,
     },
+    /// The plant is past [`MAX_STATES`] or [`MAX_INPUTS`].
+    #[error(
+        "has {states} states and {inputs} inputs: at most {MAX_STATES} states and {MAX_INPUTS} \
+         inputs are supported"
+    )]
+    TooLarge {
+        /// Its number of states.
+        states: usize,
+        /// Its number of inputs.
+        inputs: usize,
+    },
+}
+
+/// Checks a plant's size against [`MAX_STATES`] and [`MAX_INPUTS`].
+pub fn check_size(states: usize, inputs: usize) -> Result<(), PlantError> {
+    if states <= MAX_STATES && inputs <= MAX_INPUTS {
+        Ok(())
+    } else {
+        Err(PlantError::TooLarge { states, inputs })
+    }
 }
 
 /// A plant model of any kind. `Serialize` gives the canonical form the simulation cache
@@ -111,6 +138,11 @@ impl Plant {
             Plant::CartPole(_) => 4,
             Plant::Urdf(p) => p.nx(),
         }
+    }
+
+    /// Checks the plant's size against [`MAX_STATES`] and [`MAX_INPUTS`].
+    pub fn check_size(&self) -> Result<(), PlantError> {
+        check_size(self.nx(), self.nu())
     }
 
     /// Number of control inputs.

@@ -7,9 +7,10 @@ use super::error::{ProblemError, Source};
 use super::spec::MatrixSpec;
 
 /// Most rows and most columns of a matrix in a problem file (states of a `state_space` plant,
-/// DoFs of a `mechanical` one, inputs): dense `n x n` work (the Riccati equation, the
-/// simulator) stays in seconds and megabytes. Checked before anything is allocated.
-pub const MAX_DIM: usize = 256;
+/// DoFs of a `mechanical` one, inputs): [`crate::plant::MAX_STATES`], the most states a plant
+/// may have (the plant's own limits, inputs included, are checked once it is built). Checked
+/// before anything is allocated.
+pub const MAX_DIM: usize = crate::plant::MAX_STATES;
 
 /// How a flat list is read where a matrix is expected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

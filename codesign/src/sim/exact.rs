@@ -4,9 +4,7 @@ use nalgebra::DMatrix;
 use solvers::ode::{DiscreteLti, zoh};
 
 use super::noise::NoiseSampler;
-use super::{
-    Disturbance, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings, Trial, TrialStatus, setting,
-};
+use super::{Disturbance, LoopSpec, RunCtx, SimError, SimSettings, Trial, TrialStatus, setting};
 use crate::control::Controller;
 
 /// A linear loop discretised at the output step.
@@ -114,10 +112,11 @@ impl ExactLoop {
         let s = ctx.settings;
         let steps = s.n_samples();
         let dt = s.dt;
-        let mut w = [0.0; 2 * MAX_CHANNELS + 1];
+        // scratch sized from the loop, once per trial (none per step)
         let wlen = if self.sampled { m + 1 + nd } else { 1 + nd };
+        let mut w = vec![0.0; wlen];
         let mut y = vec![0.0; n];
-        let mut u = [0.0; MAX_CHANNELS];
+        let mut u = vec![0.0; m];
         let ratio = ctx.ratio.unwrap_or(1);
         for i in 0..n {
             trial.x[i] = self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0);
@@ -190,7 +189,7 @@ impl ExactLoop {
         let w = 1 + nd;
         let c: Vec<f64> = (0..n).map(|i| bd[i * w]).collect();
         let mut ck = c.clone();
-        let mut tau = [0.0; MAX_CHANNELS];
+        let mut tau = vec![0.0; nd];
         // pulse windows, as step ranges
         let pulse_steps: Vec<(usize, usize)> = d
             .pulses

@@ -30,9 +30,6 @@ use crate::component_law::AppliedForce;
 use crate::control::Controller;
 use crate::plant::Plant;
 
-/// Largest number of inputs and of DoFs the simulator handles (stack scratch in the hot loop).
-pub const MAX_CHANNELS: usize = 16;
-
 /// How to integrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -412,17 +409,14 @@ impl RunCtx<'_> {
     }
 }
 
-/// Checks the loop's pieces fit together (channel counts, gain shape, adaptation shape, forces
+/// Checks the loop's pieces fit together (the plant's size, gain shape, adaptation shape, forces
 /// at DoFs that accept them).
 fn check_loop(spec: &LoopSpec<'_>) -> Result<(), SimError> {
     let plant = spec.plant;
     let (nx, nu) = (plant.nx(), plant.nu());
-    if nu > MAX_CHANNELS || plant.dofs().len() > MAX_CHANNELS {
-        return Err(setting(
-            "plant",
-            format!("at most {MAX_CHANNELS} inputs and DoFs are supported"),
-        ));
-    }
+    plant
+        .check_size()
+        .map_err(|e| setting("plant", e.to_string()))?;
     if spec.controller.nx() != nx || spec.controller.nu() != nu {
         return Err(setting(
             "controller.k",

@@ -9,14 +9,14 @@
 //! `is_finite` test per evaluation, a branch never taken on a healthy trial (the slow path finds
 //! the force); loops with built-in laws run the right-hand side they always did.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 
 use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents};
 
 use super::noise::NoiseSampler;
 use super::{
-    Disturbance, FailReason, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings, StateLimit,
-    Trial, TrialStatus,
+    Disturbance, FailReason, LoopSpec, RunCtx, SimError, SimSettings, StateLimit, Trial,
+    TrialStatus,
 };
 use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::Controller;
@@ -47,6 +47,18 @@ struct LoopRhs<'a, const CHECK: bool> {
     held: Option<&'a [f64]>,
     /// The last evaluation with a non-finite component force: `(force index, q, qd)`.
     bad_force: &'a BadForce,
+    scratch: &'a RhsScratch,
+}
+
+/// Scratch of the right-hand side, sized from the loop once per trial (the solvers call the
+/// right-hand side through `&self`, so it sits behind a `RefCell`): the input `u` of continuous
+/// feedback and the generalised forces, one per DoF. No allocation per evaluation.
+struct RhsScratch(RefCell<(Vec<f64>, Vec<f64>)>);
+
+impl RhsScratch {
+    fn new(l: &NonlinearLoop) -> Self {
+        RhsScratch(RefCell::new((vec![0.0; l.nu], vec![0.0; l.nd])))
+    }
 }
 
 /// Where a component force was last not finite: `(force index, q, qd)`.
@@ -71,12 +83,14 @@ impl<'a, const CHECK: bool> LoopRhs<'a, CHECK> {
         d: &'a Disturbance,
         held: Option<&'a [f64]>,
         bad_force: &'a BadForce,
+        scratch: &'a RhsScratch,
     ) -> Self {
         LoopRhs {
             l,
             d,
             held,
             bad_force,
+            scratch,
         }
     }
 }
@@ -89,16 +103,16 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let l = self.l;
-        let mut ubuf = [0.0; MAX_CHANNELS];
+        let mut scratch = self.scratch.0.borrow_mut();
+        let (ubuf, tau) = &mut *scratch;
         let u: &[f64] = match self.held {
             Some(h) => h,
             None => {
-                l.controller.control(x, &mut ubuf[..l.nu]);
-                &ubuf[..l.nu]
+                l.controller.control(x, ubuf);
+                ubuf
             }
         };
-        let mut tau = [0.0; MAX_CHANNELS];
-        let tau = &mut tau[..l.nd];
+        tau.fill(0.0);
         let mut sum = 0.0;
         for f in &l.forces {
             let v = f.law.force(x[f.position], x[f.velocity]);
@@ -258,16 +272,17 @@ impl NonlinearLoop {
         };
         let mut x = self.initial(d);
         let mut y = vec![0.0; n];
-        let mut held = [0.0; MAX_CHANNELS];
+        let mut held = vec![0.0; m];
+        let scratch = RhsScratch::new(self);
         let bad_force = BadForce::new(None);
         for k in 0..steps {
             let t0 = k as f64 * dt;
             trial.x[k * n..(k + 1) * n].copy_from_slice(&x);
             if k % ratio == 0 {
                 noise.measure(&x, &mut y);
-                self.controller.control(&y, &mut held[..m]);
+                self.controller.control(&y, &mut held);
             }
-            trial.u[k * m..(k + 1) * m].copy_from_slice(&held[..m]);
+            trial.u[k * m..(k + 1) * m].copy_from_slice(&held);
             trial.rows = k + 1;
             if let Some(reason) = ctx.check(&x) {
                 let reason = self.explain(reason, bad_force.get());
@@ -277,7 +292,7 @@ impl NonlinearLoop {
             if k + 1 == steps {
                 break;
             }
-            let sys = LoopRhs::<CHECK>::new(self, d, Some(&held[..m]), &bad_force);
+            let sys = LoopRhs::<CHECK>::new(self, d, Some(&held), &bad_force, &scratch);
             for j in 0..s.substeps {
                 let _ = rk.step_inplace(&sys, t0 + j as f64 * h, &mut x, h);
             }
@@ -309,7 +324,8 @@ impl NonlinearLoop {
             Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
         };
         let bad_force = BadForce::new(None);
-        let sys = LoopRhs::<CHECK>::new(self, d, None, &bad_force);
+        let scratch = RhsScratch::new(self);
+        let sys = LoopRhs::<CHECK>::new(self, d, None, &bad_force, &scratch);
         let events = LimitEvents {
             limits: ctx.limits,
             divergence: s.divergence,

@@ -23,7 +23,6 @@ pub use urdf::{UrdfSpec, add_position_limits};
 
 use super::error::{ProblemError, Source};
 use crate::plant::{Plant, PlantError};
-use crate::sim::MAX_CHANNELS;
 
 /// The plant kinds a problem file may name, as written there.
 pub const KINDS: &[&str] = &["state_space", "mechanical", "cart_pole", "urdf"];
@@ -133,35 +132,24 @@ impl PlantSpec {
             PlantSpec::CartPole(s) => (s.build(src)?, &s.equilibrium, &s.kind),
             PlantSpec::Urdf(s) => (s.build(src, dir)?, &none, &s.kind),
         };
-        check_channels(src, &plant, kind)?;
+        check_size(src, &plant, kind)?;
         let x_eq = equilibrium(src, &plant, eq)?;
         Ok((plant, x_eq))
     }
 }
 
-/// The simulator's scratch holds at most [`MAX_CHANNELS`] inputs and DoFs: say so at load.
-fn check_channels(
-    src: &Source<'_>,
-    plant: &Plant,
-    kind: &Spanned<String>,
-) -> Result<(), ProblemError> {
-    let (nd, nu) = (plant.dofs().len(), plant.nu());
-    if nd <= MAX_CHANNELS && nu <= MAX_CHANNELS {
+/// A plant past [`crate::plant::MAX_STATES`] or [`crate::plant::MAX_INPUTS`] is refused at load, located at its `kind`.
+fn check_size(src: &Source<'_>, plant: &Plant, kind: &Spanned<String>) -> Result<(), ProblemError> {
+    let Err(e) = plant.check_size() else {
         return Ok(());
-    }
+    };
     let hint = match plant {
         Plant::Urdf(_) => {
             " (freeze joints with `locked = { joint = value }`, or actuate fewer with `actuated`)"
         }
         _ => "",
     };
-    Err(src.at(
-        kind.span(),
-        "plant",
-        format!(
-            "has {nd} DoFs and {nu} inputs: at most {MAX_CHANNELS} of each are supported{hint}"
-        ),
-    ))
+    Err(src.at(kind.span(), "plant", format!("{e}{hint}")))
 }
 
 fn equilibrium(
@@ -224,6 +212,7 @@ pub(crate) fn plant_err(
         PlantError::Parameter { what, message } | PlantError::Name { what, message } => {
             (what.clone(), message.clone())
         }
+        PlantError::TooLarge { .. } => ("plant".into(), e.to_string()),
     };
     src.at(span, key, msg)
 }
