@@ -3,6 +3,7 @@
 //! Numerics for `codesign`, with no knowledge of robots:
 //!
 //! - [`riccati`]: continuous- and discrete-time algebraic Riccati equations (LQR design).
+//! - [`eigen`]: eigenvalues, spectral abscissa and radius of real square matrices.
 //! - [`margins`]: gain, phase and delay margins of a loop (continuous or sampled).
 //! - [`ode`]: adaptive Dormand-Prince 5(4) with dense output and stop events, fixed-step RK4,
 //!   and exact discretisation (matrix exponential, zero-order hold) of linear systems.
@@ -19,6 +20,7 @@
 //! its place (dense eigen-decompositions and factorisations of medium and large matrices).
 #![warn(missing_docs)]
 
+pub mod eigen;
 pub mod expr;
 pub mod interp;
 pub mod lsq;

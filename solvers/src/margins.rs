@@ -15,11 +15,13 @@
 //!
 //! The frequency response is evaluated on a logarithmic grid spanning the loop's dynamics, with
 //! `A` reduced once to upper Hessenberg form so that each frequency costs one `O(n^2)` solve;
-//! crossings found on the grid are refined by bisection. The margins are those of the nominal
+//! crossings found on the grid are refined by Brent's method. The margins are those of the nominal
 //! closed loop, which must be stable (else they are undefined).
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
+
+use crate::eigen::{EigenError, eigenvalues};
 
 /// A margin: finite, unbounded (any amount is tolerated), or undefined (the nominal loop is
 /// unstable, or the margin does not apply).
@@ -117,7 +119,8 @@ pub struct MarginSettings {
     pub points: usize,
     /// Decades below the slowest and above the fastest mode covered (default 3).
     pub decades: f64,
-    /// Bisection steps refining each crossing (default 40).
+    /// Resolution of each crossing's refinement: that of this many bisections of its grid
+    /// interval (default 40).
     pub refine: usize,
 }
 
@@ -140,16 +143,22 @@ pub enum MarginError {
     /// A non-finite entry.
     #[error("margins: the loop has a non-finite entry")]
     NonFinite,
+    /// The eigenvalues of the open or the closed loop could not be computed.
+    #[error("margins: {0}")]
+    Eigen(#[from] EigenError),
 }
 
 /// `L(s) = k (sI - A)^{-1} b` evaluated cheaply: `A` in Hessenberg form `H = Q^T A Q`, so
 /// `L = (kQ) (sI - H)^{-1} (Q^T b)`.
 struct Response {
-    h: DMatrix<f64>,
-    qb: DVector<f64>,
-    kq: DVector<f64>,
-    /// Scratch of one evaluation: the matrix, the right-hand side, the solution.
-    scratch: std::cell::RefCell<(Vec<Complex64>, Vec<Complex64>, Vec<Complex64>)>,
+    n: usize,
+    /// `H`, row-major.
+    h: Vec<f64>,
+    qb: Vec<f64>,
+    kq: Vec<f64>,
+    /// Scratch of one evaluation: the working row of the elimination and the running sums of
+    /// the transposed solve.
+    scratch: std::cell::RefCell<(Vec<Complex64>, Vec<Complex64>)>,
 }
 
 impl Response {
@@ -162,69 +171,91 @@ impl Response {
         let kq = q.transpose() * DVector::from_column_slice(k);
         let zero = Complex64::new(0.0, 0.0);
         Response {
-            h,
-            qb,
-            kq,
-            scratch: std::cell::RefCell::new((vec![zero; n * n], vec![zero; n], vec![zero; n])),
+            n,
+            h: h.transpose().as_slice().to_vec(),
+            qb: qb.as_slice().to_vec(),
+            kq: kq.as_slice().to_vec(),
+            scratch: std::cell::RefCell::new((vec![zero; n], vec![zero; n])),
         }
     }
 
-    /// `L(s)` by Gaussian elimination on the Hessenberg matrix `sI - H` (partial pivoting
-    /// between adjacent rows), without allocating.
+    /// `L(s)` by Gaussian elimination on the Hessenberg matrix `M = sI - H` (partial pivoting
+    /// between adjacent rows), without allocating, in one pass over the rows of `H`: row `c + 1`
+    /// of `M` is untouched until step `c`, so only the working row is kept; each finished row
+    /// `U_c` of the triangular factor enters the transposed solve `U^T z = kQ` at once
+    /// (`acc_j = sum_{i<j} z_i U_ij`), and `L = z . r` with `r` the eliminated right-hand side.
+    /// The working set is two vectors of length `n`.
     fn at(&self, s: Complex64) -> Complex64 {
-        let n = self.h.nrows();
+        let n = self.n;
+        let zero = Complex64::new(0.0, 0.0);
+        let inf = Complex64::new(f64::INFINITY, 0.0);
         let mut guard = self.scratch.borrow_mut();
-        let (m, r, x) = &mut *guard;
-        for i in 0..n {
-            for j in 0..n {
-                let v = -Complex64::new(self.h[(i, j)], 0.0);
-                m[i * n + j] = if i == j { v + s } else { v };
-            }
-            r[i] = Complex64::new(self.qb[i], 0.0);
+        let (w, acc) = &mut *guard;
+        for (wj, hj) in w.iter_mut().zip(&self.h[..n]) {
+            *wj = Complex64::new(-hj, 0.0);
         }
+        w[0] += s;
+        acc.fill(zero);
+        // the working row's right-hand side, and L accumulated row by row
+        let mut rw = Complex64::new(self.qb[0], 0.0);
+        let mut l = zero;
         for c in 0..n {
-            if c + 1 < n && m[(c + 1) * n + c].norm_sqr() > m[c * n + c].norm_sqr() {
-                for j in c..n {
-                    m.swap(c * n + j, (c + 1) * n + j);
+            if c + 1 == n {
+                let piv = w[c];
+                if piv.norm_sqr() == 0.0 {
+                    return inf;
                 }
-                r.swap(c, c + 1);
+                l += (self.kq[c] - acc[c]) / piv * rw;
+                break;
             }
-            let piv = m[c * n + c];
-            if piv.norm_sqr() == 0.0 {
-                return Complex64::new(f64::INFINITY, 0.0);
-            }
-            if c + 1 < n {
-                let f = m[(c + 1) * n + c] / piv;
-                if f.norm_sqr() != 0.0 {
-                    for j in c..n {
-                        let v = m[c * n + j];
-                        m[(c + 1) * n + j] -= f * v;
-                    }
-                    let rc = r[c];
-                    r[c + 1] -= f * rc;
+            // row c + 1 of M: -H[c + 1][j] for j >= c, plus s on the diagonal
+            let row = &self.h[(c + 1) * n..(c + 2) * n];
+            let below = Complex64::new(-row[c], 0.0);
+            let diag = s - row[c + 1];
+            let r_below = Complex64::new(self.qb[c + 1], 0.0);
+            if below.norm_sqr() > w[c].norm_sqr() {
+                // the row below is the pivot row U_c; the working row is eliminated by it
+                let piv = below;
+                let f = w[c] / piv;
+                let z = (self.kq[c] - acc[c]) / piv;
+                l += z * r_below;
+                acc[c + 1] += z * diag;
+                w[c + 1] -= f * diag;
+                for j in c + 2..n {
+                    let p = -row[j];
+                    acc[j] += z * p;
+                    w[j] -= f * p;
                 }
+                rw -= f * r_below;
+            } else {
+                // the working row is the pivot row U_c; it eliminates the row below
+                let piv = w[c];
+                if piv.norm_sqr() == 0.0 {
+                    return inf;
+                }
+                let f = below / piv;
+                let z = (self.kq[c] - acc[c]) / piv;
+                l += z * rw;
+                acc[c + 1] += z * w[c + 1];
+                w[c + 1] = diag - f * w[c + 1];
+                for j in c + 2..n {
+                    let p = w[j];
+                    acc[j] += z * p;
+                    w[j] = Complex64::new(-row[j], 0.0) - f * p;
+                }
+                rw = r_below - f * rw;
             }
         }
-        for i in (0..n).rev() {
-            let mut acc = r[i];
-            for j in i + 1..n {
-                acc -= m[i * n + j] * x[j];
-            }
-            x[i] = acc / m[i * n + i];
-        }
-        x.iter().zip(self.kq.iter()).map(|(xi, ki)| xi * *ki).sum()
+        l
     }
 }
 
-/// The frequency grid `(w_lo, w_hi)` over the loop's dynamics.
-fn band(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>, decades: f64) -> (f64, f64) {
+/// The frequency grid `(w_lo, w_hi)` over the loop's dynamics: the eigenvalues `eigs` of the
+/// open and the closed loop.
+fn band(eigs: &[Complex64], period: Option<f64>, decades: f64) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi: f64 = 0.0;
-    for ev in a
-        .complex_eigenvalues()
-        .iter()
-        .chain(closed.complex_eigenvalues().iter())
-    {
+    for ev in eigs {
         let r = match period {
             None => ev.norm(),
             // the equivalent continuous-time rate of a discrete eigenvalue
@@ -248,23 +279,86 @@ fn band(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>, decades: f
     (w_lo, w_hi.max(w_lo * 10.0))
 }
 
-/// Refines a root of `f` between `a` and `b` (where it changes sign) by bisection.
-fn bisect(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, steps: usize) -> f64 {
-    let mut fa = f(a);
-    for _ in 0..steps {
-        let m = (a * b).sqrt();
-        let fm = f(m);
-        if fm == 0.0 {
-            return m;
-        }
-        if (fm < 0.0) == (fa < 0.0) {
-            a = m;
-            fa = fm;
+/// Refines a root of `f` between `a` and `b > a > 0` (where it changes sign: `fa = f(a)` and
+/// `fb = f(b)` are known, the grid's values) in `t = ln w` by
+/// Brent's method (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4:
+/// inverse quadratic interpolation and secant steps, safeguarded by bisection) to the
+/// resolution `steps` bisections of `[ln a, ln b]` would reach: the same root as bisection to
+/// that resolution in about a quarter of the evaluations of `f` (the frequency response, the
+/// margins' cost on large loops). A non-finite value of `f` counts as a large one of its sign
+/// (NaN as positive).
+fn refine_root(
+    f: &dyn Fn(f64) -> f64,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+    steps: usize,
+) -> f64 {
+    let finite = |v: f64| {
+        if v.is_nan() {
+            f64::MAX
         } else {
-            b = m;
+            v.clamp(-f64::MAX, f64::MAX)
         }
+    };
+    let g = |t: f64| finite(f(t.exp()));
+    let (mut a, mut b) = (a.ln(), b.ln());
+    let tol = (b - a).abs() * 0.5f64.powi(steps.min(1000) as i32);
+    let (mut fa, mut fb) = (finite(fa), finite(fb));
+    let (mut c, mut fc) = (a, fa);
+    let (mut d, mut e) = (b - a, b - a);
+    // typically under a dozen evaluations; the cap (bisection alone needs `steps`) bounds
+    // pathological cases, the result staying inside the bracket
+    for _ in 0..4 * steps + 16 {
+        if fb == 0.0 {
+            break;
+        }
+        if (fb > 0.0) == (fc > 0.0) {
+            (c, fc) = (a, fa);
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            (a, fa) = (b, fb);
+            (b, fb) = (c, fc);
+            (c, fc) = (a, fa);
+        }
+        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let xm = 0.5 * (c - b);
+        if xm.abs() <= tol1 {
+            break;
+        }
+        if e.abs() >= tol1 && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q) = if a == c {
+                (2.0 * xm * s, 1.0 - s)
+            } else {
+                let (qa, r) = (fa / fc, fb / fc);
+                (
+                    s * (2.0 * xm * qa * (qa - r) - (b - a) * (r - 1.0)),
+                    (qa - 1.0) * (r - 1.0) * (s - 1.0),
+                )
+            };
+            if p > 0.0 {
+                q = -q;
+            } else {
+                p = -p;
+            }
+            if 2.0 * p < (3.0 * xm * q - (tol1 * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = xm;
+                e = d;
+            }
+        } else {
+            d = xm;
+            e = d;
+        }
+        (a, fa) = (b, fb);
+        b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
+        fb = g(b);
     }
-    (a * b).sqrt()
+    b.exp()
 }
 
 /// The stability margins of `L = k (sI - A)^{-1} b` (or its sampled counterpart with period
@@ -276,27 +370,32 @@ pub fn loop_margins(
     period: Option<f64>,
     settings: &MarginSettings,
 ) -> Result<LoopMargins, MarginError> {
-    let n = a.nrows();
-    if a.ncols() != n || b.len() != n || k.len() != n {
-        return Err(MarginError::Shape(format!(
-            "A is {}x{}, b has {} entries, k has {}: expected n x n, n, n",
-            a.nrows(),
-            a.ncols(),
-            b.len(),
-            k.len()
-        )));
-    }
-    if a.iter().chain(b).chain(k).any(|v| !v.is_finite()) {
-        return Err(MarginError::NonFinite);
-    }
+    check_loop(a, b, k)?;
     let closed = a - DVector::from_column_slice(b) * DVector::from_column_slice(k).transpose();
-    let stable = closed.complex_eigenvalues().iter().all(|e| match period {
+    loop_margins_with(a, b, k, period, &eigenvalues(&closed)?, settings)
+}
+
+/// [`loop_margins`] given the eigenvalues of the closed loop `A - b k^T`: the loops of a
+/// multi-input plant broken one channel at a time (the others closed inside `A`) share that
+/// closed loop, so its eigenvalues are computed once for all of them.
+pub fn loop_margins_with(
+    a: &DMatrix<f64>,
+    b: &[f64],
+    k: &[f64],
+    period: Option<f64>,
+    closed_eigenvalues: &[Complex64],
+    settings: &MarginSettings,
+) -> Result<LoopMargins, MarginError> {
+    check_loop(a, b, k)?;
+    let mut eigs = closed_eigenvalues.to_vec();
+    let stable = eigs.iter().all(|e| match period {
         None => e.re < 0.0,
         Some(_) => e.norm() < 1.0,
     });
     if !stable {
         return Ok(LoopMargins::undefined());
     }
+    eigs.extend(eigenvalues(a)?);
     let resp = Response::new(a, b, k);
     let l_at = |w: f64| -> Complex64 {
         let s = match period {
@@ -305,7 +404,7 @@ pub fn loop_margins(
         };
         resp.at(s)
     };
-    let (w_lo, w_hi) = band(a, &closed, period, settings.decades);
+    let (w_lo, w_hi) = band(&eigs, period, settings.decades);
     let np = settings.points.max(16);
     let ws: Vec<f64> = (0..np)
         .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / (np - 1) as f64))
@@ -332,6 +431,24 @@ pub fn loop_margins(
         delay_s,
         gain_crossover,
     })
+}
+
+/// Shapes and finiteness of a loop `(A, b, k)`.
+fn check_loop(a: &DMatrix<f64>, b: &[f64], k: &[f64]) -> Result<(), MarginError> {
+    let n = a.nrows();
+    if a.ncols() != n || b.len() != n || k.len() != n {
+        return Err(MarginError::Shape(format!(
+            "A is {}x{}, b has {} entries, k has {}: expected n x n, n, n",
+            a.nrows(),
+            a.ncols(),
+            b.len(),
+            k.len()
+        )));
+    }
+    if a.iter().chain(b).chain(k).any(|v| !v.is_finite()) {
+        return Err(MarginError::NonFinite);
+    }
+    Ok(())
 }
 
 /// The gains `kappa > 0` at which `1 + kappa L` has a root on the stability boundary: crossings
@@ -362,7 +479,7 @@ fn critical_gains(
     for i in 1..ws.len() {
         let (a, b) = (ls[i - 1].im, ls[i].im);
         if a.is_finite() && b.is_finite() && (a < 0.0) != (b < 0.0) {
-            let w = bisect(&im, ws[i - 1], ws[i], settings.refine);
+            let w = refine_root(&im, (ws[i - 1], a), (ws[i], b), settings.refine);
             push(l_at(w));
         }
     }
@@ -382,7 +499,7 @@ fn phase_margins(
     for i in 1..ws.len() {
         let (a, b) = (ls[i - 1].norm() - 1.0, ls[i].norm() - 1.0);
         if a.is_finite() && b.is_finite() && (a < 0.0) != (b < 0.0) {
-            let w = bisect(&mag, ws[i - 1], ws[i], settings.refine);
+            let w = refine_root(&mag, (ws[i - 1], a), (ws[i], b), settings.refine);
             let l = l_at(w);
             // the phase lag that takes L(jw) = e^{j phi} onto -1: (phi + 180) mod 360, in
             // [0, 360); the phase margin is the distance to -1 either way (lag or lead), the

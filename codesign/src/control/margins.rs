@@ -12,7 +12,7 @@
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use solvers::margins::{LoopMargins, Margin, MarginSettings, loop_margins};
+use solvers::margins::{LoopMargins, Margin, MarginError, MarginSettings, loop_margins_with};
 
 /// A margin as reported: finite, unbounded (`"inf"`), or undefined (`null`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,6 +121,9 @@ pub fn margins(
     let m = b.ncols();
     let mut channels = Vec::with_capacity(m);
     let (mut gm, mut pm, mut dm) = (Margin::Unbounded, Margin::Unbounded, Margin::Unbounded);
+    // every channel's loop, broken at its input with the others closed, has the same closed
+    // loop A - B K: its eigenvalues once for all
+    let closed = solvers::eigen::eigenvalues(&(a - b * k));
     for j in 0..m {
         // the other channels closed
         let mut aj = a.clone();
@@ -129,8 +132,11 @@ pub fn margins(
         }
         let bj: Vec<f64> = b.column(j).iter().copied().collect();
         let kj: Vec<f64> = k.row(j).iter().copied().collect();
-        let lm = loop_margins(&aj, &bj, &kj, period, &settings)
-            .unwrap_or_else(|_| LoopMargins::undefined());
+        let lm = match &closed {
+            Ok(ev) => loop_margins_with(&aj, &bj, &kj, period, ev, &settings),
+            Err(e) => Err(MarginError::Eigen(*e)),
+        }
+        .unwrap_or_else(|_| LoopMargins::undefined());
         gm = gm.min(lm.gain_db());
         pm = pm.min(lm.phase_deg);
         dm = dm.min(lm.delay_s);

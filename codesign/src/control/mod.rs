@@ -183,17 +183,22 @@ impl Controller {
     }
 }
 
-/// Eigenvalues of a real square matrix, sorted by (real, imaginary) part.
+/// Eigenvalues of a real square matrix, sorted by (real, imaginary) part
+/// ([`solvers::eigen::eigenvalues`]); NaN in every entry where they cannot be computed (a
+/// non-finite matrix, or no convergence), so that no test of them passes.
 pub fn sorted_eigenvalues(m: &DMatrix<f64>) -> Vec<Complex64> {
-    let mut ev: Vec<Complex64> = m.complex_eigenvalues().iter().copied().collect();
-    ev.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-    ev
+    solvers::eigen::eigenvalues(m)
+        .unwrap_or_else(|_| vec![Complex64::new(f64::NAN, f64::NAN); m.nrows()])
 }
 
-/// Largest real part of the eigenvalues (the spectral abscissa); `< 0` means stable.
+/// Largest real part of the eigenvalues (the spectral abscissa); `< 0` means stable, `+inf`
+/// where the eigenvalues cannot be computed (taken as unstable).
 pub fn spectral_abscissa(m: &DMatrix<f64>) -> f64 {
-    m.complex_eigenvalues()
-        .iter()
-        .map(|e| e.re)
-        .fold(f64::NEG_INFINITY, f64::max)
+    solvers::eigen::spectral_abscissa(m).unwrap_or(f64::INFINITY)
+}
+
+/// Largest modulus of the eigenvalues (the spectral radius); `< 1` means a stable sampled
+/// loop, `+inf` where the eigenvalues cannot be computed (taken as unstable).
+pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
+    solvers::eigen::spectral_radius(m).unwrap_or(f64::INFINITY)
 }

@@ -6,7 +6,9 @@ use nalgebra::DMatrix;
 
 use super::StudyError;
 use crate::component_law::{AppliedForce, ForceLaw};
-use crate::control::{Controller, ControllerOrigin, design_lqr, spectral_abscissa};
+use crate::control::{
+    Controller, ControllerOrigin, design_lqr, spectral_abscissa, spectral_radius,
+};
 use crate::problem::{AdaptationDef, Problem, StudyDef};
 use crate::sim::{LoopSpec, Method, Prepared, SimSettings};
 
@@ -156,12 +158,7 @@ impl<'a> Adapted<'a> {
             None => spectral_abscissa(&(&a - &b * &c.k)),
             Some(h) => match solvers::ode::zoh(&a, &b, h) {
                 Ok((ad, bd)) => {
-                    let m = ad - bd * &c.k;
-                    let r = m
-                        .complex_eigenvalues()
-                        .iter()
-                        .map(|e| e.norm())
-                        .fold(0.0, f64::max);
+                    let r = spectral_radius(&(ad - bd * &c.k));
                     r.ln() / h
                 }
                 Err(_) => f64::INFINITY,

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use solvers::riccati::{lyapunov, stein};
 
 use crate::control::margins::margins;
-use crate::control::{Controller, Margins, spectral_abscissa};
+use crate::control::{Controller, Margins, spectral_abscissa, spectral_radius};
 use crate::cost::{Tail, TailKind};
 use crate::problem::Problem;
 
@@ -59,11 +59,7 @@ pub fn analyse(
         Some(h) => match solvers::ode::zoh(a, b, h) {
             Ok((ad, bd)) => {
                 let phi = &ad - &bd * k;
-                let rho = phi
-                    .complex_eigenvalues()
-                    .iter()
-                    .map(|e| e.norm())
-                    .fold(0.0, f64::max);
+                let rho = spectral_radius(&phi);
                 let sa = rho.ln() / h;
                 (sa, margins(&ad, &bd, k, Some(h), sa), Some((phi, h)))
             }

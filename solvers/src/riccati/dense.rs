@@ -206,22 +206,11 @@ pub(crate) fn schur_eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
     out
 }
 
-/// Eigenvalues of a square matrix sorted by (re, im): faer's QR algorithm for large matrices,
-/// the capped real Schur form for small ones.
+/// Eigenvalues of a square matrix sorted by (re, im) ([`crate::eigen::eigenvalues`]).
 pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex64>, RiccatiError> {
-    if m.nrows() >= FAER_MIN_DIM {
-        let mut ev = to_faer(m)
-            .eigenvalues()
-            .map_err(|_| RiccatiError::DecompositionFailed {
-                what: "eigenvalues of A - BK",
-            })?;
-        sort_eigenvalues(&mut ev);
-        Ok(ev)
-    } else {
-        Ok(schur_eigenvalues(
-            &real_schur(m, "eigenvalues of A - BK")?.1,
-        ))
-    }
+    crate::eigen::eigenvalues(m).map_err(|_| RiccatiError::DecompositionFailed {
+        what: "eigenvalues of A - BK",
+    })
 }
 
 /// Sorts eigenvalues by real part, then imaginary part.

@@ -56,10 +56,10 @@
 
 mod care;
 mod dare;
-mod dense;
+pub(crate) mod dense;
 mod error;
 mod lyapunov;
-mod schur;
+pub(crate) mod schur;
 mod sign;
 mod stabilisability;
 mod stein;
