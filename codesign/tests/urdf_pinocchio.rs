@@ -188,3 +188,26 @@ fn held_out_baxter_tree_with_prismatic_joints_matches_pinocchio() {
 fn held_out_panda_matches_pinocchio() {
     check_robot("panda");
 }
+
+// The large fixed-base robots of example-robot-data (stripped of meshes in tests/fixtures/urdf/,
+// make_fixtures.py) and a generated 40-joint chain: past the 16 channels the simulator once had.
+
+#[test]
+fn unitree_g1_29_joints_matches_pinocchio() {
+    check_robot("g1");
+}
+
+#[test]
+fn icub_32_joints_with_unaligned_axes_matches_pinocchio() {
+    check_robot("icub");
+}
+
+#[test]
+fn talos_44_joints_with_mimic_and_coulomb_friction_matches_pinocchio() {
+    check_robot("talos");
+}
+
+#[test]
+fn generated_40_joint_chain_matches_pinocchio() {
+    check_robot("chain40");
+}

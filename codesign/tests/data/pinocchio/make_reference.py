@@ -38,6 +38,12 @@ ROBOTS = {
     "kinova": ("problems/robots/kinova/kinova.urdf", 3, 3),
     "baxter": ("problems/robots/baxter/baxter.urdf", 3, 3),
     "panda": ("problems/robots/panda/panda.urdf", 3, 3),
+    # the large fixed-base robots and the generated chain of tests/fixtures/urdf/
+    # (make_fixtures.py): one state and two operating points each (the files grow as nv^2)
+    "g1": ("tests/fixtures/urdf/g1_29dof_rev_1_0.urdf", 1, 2),
+    "icub": ("tests/fixtures/urdf/icub.urdf", 1, 2),
+    "talos": ("tests/fixtures/urdf/talos_full_v2.urdf", 1, 2),
+    "chain40": ("tests/fixtures/urdf/chain40.urdf", 1, 2),
 }
 
 
