@@ -38,7 +38,7 @@ fn bench(c: &mut Criterion) {
                         &paper,
                         &SimCache::new(None),
                         codesign::study::Stage::Report,
-                        |_, _| {},
+                        &codesign::progress::Silent,
                     )
                 })
             })

@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::cache::SimCache;
 use crate::control::ControllerOrigin;
 use crate::problem::Problem;
+use crate::progress::{Cancelled, Observer, Unit};
 use crate::study::result::ControllerSummary;
 use crate::study::{RunResult, StudyOutput, StudyRunner, run_study};
 
@@ -79,8 +80,9 @@ pub fn controller_summary(problem: &Problem) -> ControllerSummary {
 }
 
 /// Runs every study of a problem, then its `[explore]` table if any (validated when it was
-/// loaded: nothing here can fail); `progress` is called after each study, and after the
-/// exploration, with (done, total).
+/// loaded: nothing fails here). The observer hears of each study, and of the exploration, as
+/// one unit ([`Unit::Studies`]) and is asked after each whether to stop: then the run ends
+/// with [`Cancelled`].
 ///
 /// The outputs follow the result document: one per entry of `studies`, then one per entry of
 /// `designs` that ran (skipped pairs have none), in the designs' order.
@@ -88,28 +90,35 @@ pub fn run_problem(
     problem: &Problem,
     cache: &SimCache,
     until: crate::study::Stage,
-    mut progress: impl FnMut(usize, usize),
-) -> (RunResult, Vec<StudyOutput>) {
+    observer: &dyn Observer,
+) -> Result<(RunResult, Vec<StudyOutput>), Cancelled> {
     let t0 = Instant::now();
     let mut outputs = Vec::with_capacity(problem.studies.len());
     let mut timing = BTreeMap::new();
     let total = problem.studies.len() + usize::from(problem.explore.is_some());
+    observer.start(Unit::Studies, total, 0);
     for i in 0..problem.studies.len() {
         let ts = Instant::now();
         let mut runner = StudyRunner::new(problem, i, cache);
         runner.until = until;
         outputs.push(run_study(&runner));
         timing.insert(format!("study_{i}_s"), ts.elapsed().as_secs_f64());
-        progress(i + 1, total);
+        observer.advance(i + 1);
+        if observer.cancelled() {
+            return Err(Cancelled);
+        }
     }
     let designs = problem.explore.as_ref().map(|ex| {
         let ts = Instant::now();
         let e = crate::explore::run_explore(problem, ex, cache, until);
         timing.insert("explore_s".into(), ts.elapsed().as_secs_f64());
         outputs.extend(e.outputs);
-        progress(total, total);
+        observer.advance(total);
         e.designs
     });
+    if observer.cancelled() {
+        return Err(Cancelled);
+    }
     timing.insert("total_s".into(), t0.elapsed().as_secs_f64());
     timing.insert("trials_simulated".into(), cache.simulated() as f64);
     timing.insert("trials_reused".into(), cache.reused() as f64);
@@ -128,5 +137,5 @@ pub fn run_problem(
         designs,
         timing: Some(timing),
     };
-    (result, outputs)
+    Ok((result, outputs))
 }

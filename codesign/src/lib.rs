@@ -12,10 +12,10 @@
 //! 5. verify that the adapted portrait stays in the same class.
 #![warn(missing_docs)]
 
+pub mod api;
 pub mod atomic;
 pub mod batch;
 pub mod cache;
-pub mod cli;
 pub mod component_law;
 pub mod components;
 pub mod control;
@@ -24,10 +24,13 @@ pub mod data;
 pub mod engine;
 pub mod explore;
 pub mod fit;
+pub mod format;
 pub mod input;
+pub mod options;
 pub mod plant;
 pub mod portrait;
 pub mod problem;
+pub mod progress;
 pub mod recorded;
 pub mod report;
 pub mod sim;

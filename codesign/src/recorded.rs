@@ -11,6 +11,7 @@ use crate::fit::{
     Classification, FitError, FitSettings, Portrait, Record, RecordClassification, RecordSettings,
     SavitzkyGolay, VelocitySource, Window, classify, classify_record, derivative,
 };
+use crate::options::{Field, Names};
 
 /// Where each record's fit window starts.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -46,8 +47,6 @@ pub struct RecordedSettings {
     pub fit: FitSettings,
     /// Savitzky-Golay half-width (default: from the noise level).
     pub sg_half_width: Option<usize>,
-    /// How messages name the start setting (`--from`, `study[0].baseline.from`).
-    pub start_key: String,
 }
 
 /// Where the velocity eq (5)'s C uses came from.
@@ -100,9 +99,43 @@ pub enum RecordedError {
         /// What went wrong, naming the column.
         message: String,
     },
+    /// The fit window's start (the option [`Field::WindowFrom`]) lies outside the record.
+    #[error("{}: {} {from}: outside column '{time}' (0 to {span} s from its start)", path.display(), Field::WindowFrom)]
+    WindowOutside {
+        /// The file.
+        path: PathBuf,
+        /// The start given (s from the record's start).
+        from: f64,
+        /// The time column's name.
+        time: String,
+        /// The record's length (s).
+        span: f64,
+    },
     /// The trial average.
     #[error("{0}")]
     Average(String),
+}
+
+impl RecordedError {
+    /// The message with option fields spelled by `names` ([`crate::options`]).
+    pub fn render(&self, names: Names<'_>) -> String {
+        match self {
+            RecordedError::Data { path, error } => {
+                format!("{}: {}", path.display(), error.render(names))
+            }
+            RecordedError::WindowOutside {
+                path,
+                from,
+                time,
+                span,
+            } => format!(
+                "{}: {} {from}: outside column '{time}' (0 to {span} s from its start)",
+                path.display(),
+                names(Field::WindowFrom)
+            ),
+            other => other.to_string(),
+        }
+    }
 }
 
 fn fit_error(path: &Path, message: impl Into<String>) -> RecordedError {
@@ -164,29 +197,27 @@ pub fn fit_loaded(
         ..RecordSettings::default()
     };
     let q_name = &data.q_name;
-    let c = classify_record(&record, &rs).map_err(|e| {
-        fit_error(
+    let c = classify_record(&record, &rs).map_err(|e| match e {
+        FitError::ConstantSignal { .. } => fit_error(
             path,
-            match e {
-                FitError::ConstantSignal { .. } => {
-                    format!("column '{q_name}' is constant in the fit window: nothing to fit")
-                }
-                FitError::TooFewSamples { found, needed } => format!(
-                    "column '{q_name}': the fit window has {found} rows, at least {needed} are needed"
-                ),
-                FitError::WindowOutside { first, last, .. } => format!(
-                    "{} {}: outside column '{}' (0 to {} s from its start)",
-                    s.start_key,
-                    match s.start {
-                        Start::From(f) => f,
-                        _ => 0.0,
-                    },
-                    data.time_name,
-                    last - first
-                ),
-                other => other.to_string(),
+            format!("column '{q_name}' is constant in the fit window: nothing to fit"),
+        ),
+        FitError::TooFewSamples { found, needed } => fit_error(
+            path,
+            format!(
+                "column '{q_name}': the fit window has {found} rows, at least {needed} are needed"
+            ),
+        ),
+        FitError::WindowOutside { first, last, .. } => RecordedError::WindowOutside {
+            path: path.to_path_buf(),
+            from: match s.start {
+                Start::From(f) => f,
+                _ => 0.0,
             },
-        )
+            time: data.time_name.clone(),
+            span: last - first,
+        },
+        other => fit_error(path, other.to_string()),
     })?;
     let (qdot, velocity) = match (measured, c.velocity) {
         (Some((d, name)), _) => (d.to_vec(), Velocity::Column(name.to_string())),

@@ -1,16 +1,18 @@
 //! Conversions at the boundary: JSON documents to Python objects, Python dicts to TOML problem
-//! text, and problems (a path or a dict) to the validated [`Problem`] with errors as
-//! `codesign.ProblemError`.
+//! text, problems (a path or a dict) to the library's [`ProblemInput`], and the library's
+//! errors to Python exceptions (options named by their keywords, [`keyword`]).
 
 use std::path::PathBuf;
 
-use codesign::problem::{self, Problem, ProblemError as LibProblemError, Source};
-use pyo3::exceptions::PyTypeError;
+use codesign::api::{Error, ProblemInput};
+use codesign::options::Field;
+use codesign::problem::{Problem, ProblemError as LibProblemError};
+use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 
-use crate::ProblemError;
+use crate::{DataError, ProblemError};
 
 /// A JSON document as Python objects: objects become dicts, arrays lists, integers ints and
 /// other numbers floats, as `json.loads` reads the command-line tool's output.
@@ -163,25 +165,17 @@ pub fn dict_to_toml(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<String> {
 }
 
 /// A problem: a path (str or os.PathLike) to a TOML file, or a dict with the file's structure
-/// (relative paths in it resolve against the current directory). Errors are `ProblemError`s
-/// with the command-line tool's message; for a dict, the key names the place (no line: the
-/// TOML text is generated).
-pub fn load_problem(py: Python<'_>, problem: &Bound<'_, PyAny>) -> PyResult<(Problem, String)> {
+/// (its TOML text, relative paths in it resolved against the current directory).
+pub fn problem_input(py: Python<'_>, problem: &Bound<'_, PyAny>) -> PyResult<ProblemInput> {
     if let Ok(d) = problem.cast::<PyDict>() {
         let text = dict_to_toml(py, d)?;
         let cwd = std::env::current_dir().map_err(crate::internal)?;
-        let src = Source {
-            name: DICT_SOURCE,
-            text: &text,
-        };
-        return Problem::from_source(&src, "problem", Some(&cwd))
-            .map(|p| (p, DICT_SOURCE.to_string()))
-            .map_err(|mut e| {
-                if e.key.is_some() {
-                    e.location = None;
-                }
-                problem_error(py, &e)
-            });
+        return Ok(ProblemInput::Text {
+            name: DICT_SOURCE.into(),
+            text,
+            stem: "problem".into(),
+            dir: Some(cwd),
+        });
     }
     let Ok(path) = problem.extract::<PathBuf>() else {
         return Err(PyTypeError::new_err(format!(
@@ -189,8 +183,52 @@ pub fn load_problem(py: Python<'_>, problem: &Bound<'_, PyAny>) -> PyResult<(Pro
             problem.get_type().name()?
         )));
     };
-    let name = path.display().to_string();
-    problem::load(&path)
-        .map(|p| (p, name))
-        .map_err(|e| problem_error(py, &e))
+    Ok(ProblemInput::File(path))
+}
+
+/// A problem loaded ([`problem_input`], then [`ProblemInput::load`]). Errors are
+/// `ProblemError`s with the command-line tool's message; for a dict, the key names the place
+/// (no line: the TOML text is generated).
+pub fn load_problem(py: Python<'_>, problem: &Bound<'_, PyAny>) -> PyResult<Problem> {
+    let input = problem_input(py, problem)?;
+    input
+        .load()
+        .map_err(|e| problem_call_error(py, &input, e.into()))
+}
+
+/// The error of a call on `input`: [`library_error`], except that a problem error of a dict
+/// has no line and column (its TOML text is generated) where it names a key.
+pub fn problem_call_error(py: Python<'_>, input: &ProblemInput, e: Error) -> PyErr {
+    match e {
+        Error::Problem(mut p) if matches!(input, ProblemInput::Text { .. }) => {
+            if p.key.is_some() {
+                p.location = None;
+            }
+            problem_error(py, &p)
+        }
+        other => library_error(py, other),
+    }
+}
+
+/// A library error as the Python exception for it: `ProblemError` (with its attributes),
+/// `DataError` for data, `ValueError` naming the keyword for an option, `OSError` for a
+/// failed write, `RuntimeError` for an internal one.
+pub fn library_error(py: Python<'_>, e: Error) -> PyErr {
+    match e {
+        Error::Problem(e) => problem_error(py, &e),
+        Error::Library(e) => ProblemError::new_err(e.to_string()),
+        Error::Option(e) => PyValueError::new_err(e.render(&keyword)),
+        Error::Recorded(_) | Error::Series(_) => DataError::new_err(e.render(&keyword)),
+        Error::Io { .. } => PyOSError::new_err(e.to_string()),
+        other if other.is_user_input() => PyValueError::new_err(other.render(&keyword)),
+        other => crate::internal(other),
+    }
+}
+
+/// The keyword of an option field: its name, except `class`, which Python calls `cls`.
+pub fn keyword(f: Field) -> String {
+    match f {
+        Field::Class => "cls".into(),
+        other => other.name().into(),
+    }
 }

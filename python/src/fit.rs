@@ -1,108 +1,58 @@
-//! `fit`: one recorded series in memory through `codesign fit`'s code path
-//! ([`codesign::cli::fit::fit_series`]), so the document equals `codesign fit --json` on a file
-//! holding the same columns.
+//! `fit`: one recorded series in memory through the library's [`codesign::api::fit_series`]
+//! (the same [`FitOptions`] as `codesign fit`; the keywords are its fields), so the document
+//! equals `codesign fit --json` on a file holding the same columns.
 
-use std::path::PathBuf;
-
-use codesign::cli::CliError;
-use codesign::cli::fit::{FitArgs, check_args, fit_series};
-use codesign::data::Series;
+use codesign::api::{self, FitOptions, parse_equilibrium, parse_rule};
+use codesign::data::{Equilibrium, Series, SeriesNames};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::json_to_py;
+use crate::convert::{json_to_py, keyword, library_error};
 use crate::{DataError, guard, internal};
-
-/// The command-line flags in messages, as the Python keywords (longest first).
-const FLAGS: [(&str, &str); 6] = [
-    ("--from-peak-velocity", "from_peak_velocity"),
-    ("--sg-half-width", "sg_half_width"),
-    ("--equilibrium", "equilibrium"),
-    ("--rule", "rule"),
-    ("--from", "window_from"),
-    ("--to", "window_to"),
-];
-
-/// A library message with the flags named as this function's keywords.
-fn keywords(msg: &str) -> String {
-    let mut s = msg.to_string();
-    for (flag, kw) in FLAGS {
-        s = s.replace(flag, kw);
-    }
-    s
-}
 
 /// The source name of arrays in messages and in the document's `input.file`.
 const SOURCE: &str = "<arrays>";
 
-/// Copies a 1-D array, refusing NaN and infinite values.
-fn values(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
-    let v = a.as_array();
-    if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(DataError::new_err(format!(
-            "{name}[{i}] is {x}: every value must be finite"
-        )));
-    }
-    Ok(v.to_vec())
-}
-
-/// The series checked as a file's columns are when they are selected.
-fn series(
-    t: &PyReadonlyArray1<'_, f64>,
-    q: &PyReadonlyArray1<'_, f64>,
-    qdot: Option<&PyReadonlyArray1<'_, f64>>,
-    names: [&str; 3],
-    q_unit: Option<String>,
-) -> PyResult<Series> {
-    let [tn, qn, dn] = names;
-    let t = values(tn, t)?;
-    let q = values(qn, q)?;
-    let qdot = qdot.map(|d| values(dn, d)).transpose()?;
-    for (name, n) in [(qn, Some(q.len())), (dn, qdot.as_ref().map(Vec::len))] {
-        if let Some(n) = n
-            && n != t.len()
-        {
-            return Err(DataError::new_err(format!(
-                "{tn} and {name} differ in length ({} and {n})",
-                t.len()
-            )));
-        }
-    }
-    if let Some(i) = t.windows(2).position(|w| w[1] < w[0]) {
-        return Err(DataError::new_err(format!(
-            "{tn}[{}] = {} comes before {tn}[{i}] = {}: time must not go back",
-            i + 1,
-            t[i + 1],
-            t[i]
-        )));
-    }
-    Ok(Series {
-        t,
-        q,
-        qdot_name: qdot.as_ref().map(|_| dn.to_string()),
-        qdot,
-        time_name: tn.to_string(),
-        q_name: qn.to_string(),
-        q_unit,
-        qdot_unit: None,
-    })
-}
-
-/// A float or `"auto"`, as `--equilibrium` takes it.
-fn equilibrium(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
+/// A float or `"auto"`.
+fn equilibrium(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Equilibrium>> {
     let Some(v) = v else { return Ok(None) };
     if let Ok(x) = v.extract::<f64>() {
-        // Rust's shortest round-trip form: the library parses back the same number.
-        return Ok(Some(format!("{x:?}")));
+        return Ok(Some(Equilibrium::Value(x)));
     }
     match v.extract::<String>() {
-        Ok(s) => Ok(Some(s)),
+        Ok(s) => parse_equilibrium(&s)
+            .map(Some)
+            .map_err(|e| PyValueError::new_err(e.render(&keyword))),
         Err(_) => Err(PyValueError::new_err(
             "equilibrium: expected a number or 'auto'",
         )),
     }
+}
+
+/// The series, validated by the library's one constructor ([`Series::new`]).
+fn series(
+    t: &PyReadonlyArray1<'_, f64>,
+    q: &PyReadonlyArray1<'_, f64>,
+    qdot: Option<&PyReadonlyArray1<'_, f64>>,
+    [time, q_name, qdot_name]: [&str; 3],
+    q_unit: Option<String>,
+) -> PyResult<Series> {
+    let names = SeriesNames {
+        time: time.into(),
+        q: q_name.into(),
+        qdot: Some(qdot_name.into()),
+        q_unit,
+        qdot_unit: None,
+    };
+    Series::new(
+        t.as_array().to_vec(),
+        q.as_array().to_vec(),
+        qdot.map(|d| d.as_array().to_vec()),
+        names,
+    )
+    .map_err(|e| DataError::new_err(e.to_string()))
 }
 
 /// Fits one series `(t, q[, qdot])` as `codesign fit --json` fits a file with these columns.
@@ -141,38 +91,23 @@ pub fn fit<'py>(
     q_unit: Option<String>,
 ) -> PyResult<Bound<'py, PyTuple>> {
     guard(|| {
-        if degrees && radians {
-            return Err(PyValueError::new_err(
-                "degrees and radians cannot both be set",
-            ));
-        }
-        if from_peak_velocity && window_from.is_some() {
-            return Err(PyValueError::new_err(
-                "from_peak_velocity and window_from cannot both be set",
-            ));
-        }
-        let args = FitArgs {
-            data: vec![PathBuf::from(SOURCE)],
-            average: false,
-            time: None,
-            q: None,
-            qdot: None,
-            topic: None,
-            joint: None,
+        let options = FitOptions {
             degrees,
             radians,
             unwrap,
             equilibrium: self::equilibrium(equilibrium)?,
             from_peak_velocity,
-            from: window_from,
-            to: window_to,
+            window_from,
+            window_to,
             normalise,
             unstable,
-            rule: rule.to_string(),
+            rule: parse_rule(rule).map_err(|e| PyValueError::new_err(e.render(&keyword)))?,
             sg_half_width,
-            json: true,
+            ..FitOptions::default()
         };
-        check_args(&args).map_err(|e| PyValueError::new_err(keywords(&e.to_string())))?;
+        options
+            .validate()
+            .map_err(|e| PyValueError::new_err(e.render(&keyword)))?;
         let s = series(
             &t,
             &q,
@@ -180,15 +115,17 @@ pub fn fit<'py>(
             [time_name, q_name, qdot_name],
             q_unit,
         )?;
-        let f = py
-            .detach(|| fit_series(&args, SOURCE, s))
-            .map_err(|e| match e {
-                CliError::Input(m) => DataError::new_err(keywords(&m)),
-                CliError::Internal(e) => internal(format!("{e:#}")),
-            })?;
-        let c = &f.classification.classification;
+        let report = py
+            .detach(|| api::fit_series(s, SOURCE, &options))
+            .map_err(|e| library_error(py, e))?;
+        let doc = serde_json::to_value(&report).map_err(internal)?;
+        let Some(f) = report.files.into_iter().next() else {
+            return Err(internal("a series fit without a file"));
+        };
+        let c = &f.c.classification;
         let w = &c.window;
-        let tw = &f.t[w.start_index..(w.start_index + w.samples).min(f.t.len())];
+        let tp = &f.data.prepared.t;
+        let tw = &tp[w.start_index..(w.start_index + w.samples).min(tp.len())];
         let templates = PyDict::new(py);
         for ff in &c.fits {
             let (qh, qdh) = ff.evaluate(tw);
@@ -197,12 +134,13 @@ pub fn fit<'py>(
                 (PyArray1::from_vec(py, qh), PyArray1::from_vec(py, qdh)),
             )?;
         }
+        let prepared = f.data.prepared;
         PyTuple::new(
             py,
             [
-                json_to_py(py, &f.json)?,
-                PyArray1::from_vec(py, f.t).into_any(),
-                PyArray1::from_vec(py, f.q).into_any(),
+                json_to_py(py, &doc)?,
+                PyArray1::from_vec(py, prepared.t).into_any(),
+                PyArray1::from_vec(py, prepared.q).into_any(),
                 PyArray1::from_vec(py, f.qdot).into_any(),
                 templates.into_any(),
             ],

@@ -1,17 +1,23 @@
-//! `components` and `check`: the documents of `codesign components --json` and what
-//! `codesign check` reports.
+//! `components`, `check` and `linearise`: the library's [`api::components`],
+//! [`api::check_problem`] and [`api::linearise`], returned as their `--json` documents.
 
 use std::path::PathBuf;
 
-use codesign::cli::CliError;
-use codesign::cli::check::CheckSummary;
-use codesign::cli::components::{library_json, load_library, parse_class, ranking_json};
-use codesign::components::Library;
+use codesign::api::{self, ComponentsOptions, LineariseOptions};
+use codesign::fit::Family;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::{json_to_py, load_problem};
-use crate::{ProblemError, guard, internal};
+use crate::convert::{
+    json_to_py, keyword, library_error, load_problem, problem_call_error, problem_input,
+};
+use crate::{guard, internal};
+
+/// A class name for `cls`, as the library parses it.
+fn class(cls: Option<&str>) -> PyResult<Option<Family>> {
+    cls.map(|c| api::parse_class(c).map_err(|e| PyValueError::new_err(e.render(&keyword))))
+        .transpose()
+}
 
 /// The component library (embedded, extended by `library`), as `codesign components --json`;
 /// with `cls`, the components ranked for that portrait class as `--class CLS [--angular]
@@ -25,27 +31,17 @@ pub fn components<'py>(
     library: Option<PathBuf>,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<String>)> {
     guard(|| {
-        if angular && cls.is_none() {
-            return Err(PyValueError::new_err("angular: needs cls"));
-        }
-        let (lib, _) = load_library(library.as_deref()).map_err(|e| match e {
-            CliError::Input(m) => ProblemError::new_err(m),
-            CliError::Internal(e) => internal(format!("{e:#}")),
-        })?;
-        let doc = match cls {
-            Some(c) => {
-                let class =
-                    parse_class(c).map_err(|m| PyValueError::new_err(format!("cls: {m}")))?;
-                ranking_json(&lib, class, angular)
-            }
-            None => library_json(&lib),
+        let options = ComponentsOptions {
+            library,
+            class: class(cls)?,
+            angular,
         };
-        Ok((json_to_py(py, &doc)?, warnings(&lib)))
+        options
+            .validate()
+            .map_err(|e| PyValueError::new_err(e.render(&keyword)))?;
+        let report = api::components(&options).map_err(|e| library_error(py, e))?;
+        Ok((json_to_py(py, &report.to_json())?, report.warnings()))
     })
-}
-
-fn warnings(lib: &Library) -> Vec<String> {
-    lib.warnings().iter().map(|w| w.to_string()).collect()
 }
 
 /// The plant's linearisation at its operating point, as `codesign linearise --json`:
@@ -53,8 +49,12 @@ fn warnings(lib: &Library) -> Vec<String> {
 #[pyfunction]
 pub fn linearise<'py>(py: Python<'py>, problem: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     guard(|| {
-        let (p, _) = load_problem(py, problem)?;
-        let v = serde_json::to_value(codesign::engine::linearisation(&p)).map_err(internal)?;
+        let input = problem_input(py, problem)?;
+        let options = LineariseOptions {
+            problem: input.clone(),
+        };
+        let report = api::linearise(&options).map_err(|e| problem_call_error(py, &input, e))?;
+        let v = serde_json::to_value(&report).map_err(internal)?;
         json_to_py(py, &v)
     })
 }
@@ -65,8 +65,8 @@ pub fn linearise<'py>(py: Python<'py>, problem: &Bound<'py, PyAny>) -> PyResult<
 #[pyfunction]
 pub fn check<'py>(py: Python<'py>, problem: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     guard(|| {
-        let (p, _) = load_problem(py, problem)?;
-        let v = serde_json::to_value(CheckSummary::of(&p)).map_err(internal)?;
+        let p = load_problem(py, problem)?;
+        let v = serde_json::to_value(api::check_problem(&p).summary).map_err(internal)?;
         json_to_py(py, &v)
     })
 }

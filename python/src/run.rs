@@ -1,10 +1,11 @@
-//! `run`: the whole method on a problem, as `codesign run --json`.
+//! `run`: the whole method on a problem through the library's [`api::run`], as `codesign run
+//! --json`.
 //!
-//! The work runs on its own thread (inside a local rayon pool when `jobs` is given) while the
-//! calling thread waits with the GIL released and checks for signals every 50 ms. On Ctrl-C
-//! (or any exception a signal handler raises) the call returns at once with that exception,
-//! writes no report folder, and tells the worker to stop: it stops after the study it is in
-//! (the engine has no finer cancellation point) and its result is discarded.
+//! The work runs on its own thread while the calling thread waits with the GIL released and
+//! checks for signals every 50 ms. On Ctrl-C (or any exception a signal handler raises) the
+//! call returns at once with that exception and tells the worker to stop through its
+//! observer: the run stops after the study it is in (the engine has no finer cancellation
+//! point), writes no report folder, and its result is discarded.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -12,57 +13,38 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use codesign::cache::SimCache;
-use codesign::engine::run_problem;
-use codesign::problem::Problem;
+use codesign::api::{self, Observer, ReportDir, RunOptions, RunOutput};
 use codesign::report::csv::{sweep_csv, trials_csv};
-use codesign::study::{RunResult, Stage, StudyOutput};
-use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::convert::{json_to_py, load_problem};
+use crate::convert::{json_to_py, problem_call_error, problem_input};
 use crate::{guard, internal, panic_message};
 
-/// The unwinding payload that stops a cancelled run between studies.
-struct Cancelled;
+/// Stops the run when the caller was interrupted.
+struct Interrupt(Arc<AtomicBool>);
 
-/// What the worker sends back: the problem (for writing the report) and the run.
-type Outcome = (Problem, Result<(RunResult, Vec<StudyOutput>), String>);
+impl Observer for Interrupt {
+    fn cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// What the worker sends back: the run, or the panic's message.
+type Outcome = Result<Result<RunOutput, api::Error>, String>;
 
 /// Runs the problem on a new thread; the receiver gets the outcome.
-fn spawn(
-    problem: Problem,
-    pool: Option<rayon::ThreadPool>,
-    cancel: Arc<AtomicBool>,
-) -> PyResult<mpsc::Receiver<Outcome>> {
+fn spawn(options: RunOptions, cancel: Arc<AtomicBool>) -> PyResult<mpsc::Receiver<Outcome>> {
     let (tx, rx) = mpsc::channel();
     std::thread::Builder::new()
         .name("codesign-run".into())
         .spawn(move || {
-            let work = || {
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    let cache = SimCache::new(None);
-                    run_problem(&problem, &cache, Stage::Report, |_, _| {
-                        if cancel.load(Ordering::Relaxed) {
-                            // Not a panic: `resume_unwind` skips the panic hook.
-                            std::panic::resume_unwind(Box::new(Cancelled));
-                        }
-                    })
-                }))
-            };
-            let r = match &pool {
-                Some(p) => p.install(work),
-                None => work(),
-            };
-            let r = r.map_err(|payload| {
-                if payload.is::<Cancelled>() {
-                    "cancelled".to_string()
-                } else {
-                    panic_message(payload.as_ref())
-                }
-            });
+            let observer = Interrupt(cancel);
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                api::run(&options, &observer)
+            }))
+            .map_err(|payload| panic_message(payload.as_ref()));
             // The receiver is gone when the call was interrupted: nothing to report then.
-            let _ = tx.send((problem, r));
+            let _ = tx.send(r);
         })
         .map_err(|e| internal(format!("cannot start the worker thread: {e}")))?;
     Ok(rx)
@@ -108,31 +90,27 @@ pub fn run<'py>(
     out: Option<PathBuf>,
 ) -> PyResult<(Bound<'py, PyAny>, String, String)> {
     guard(|| {
-        let pool = match jobs {
-            None => None,
-            Some(n) if n >= 1 => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n as usize)
-                    .build()
-                    .map_err(|e| internal(format!("cannot set up {n} threads: {e}")))?,
-            ),
-            Some(n) => {
-                return Err(PyValueError::new_err(format!(
-                    "jobs: expected a positive number of threads, not {n}"
-                )));
-            }
+        let input = problem_input(py, problem)?;
+        let options = RunOptions {
+            problem: input.clone(),
+            // A negative count is no count of threads: the options' check refuses it as 0.
+            jobs: jobs.map(|n| usize::try_from(n).unwrap_or(0)),
+            report: out.map_or(ReportDir::None, ReportDir::At),
+            ..RunOptions::default()
         };
-        let (prob, _) = load_problem(py, problem)?;
+        options
+            .validate()
+            .map_err(|e| problem_call_error(py, &input, e))?;
         let cancel = Arc::new(AtomicBool::new(false));
-        let rx = spawn(prob, pool, Arc::clone(&cancel))?;
-        let (prob, outcome) = wait(py, rx, &cancel)?;
-        let (result, outputs) = outcome.map_err(internal)?;
-        if let Some(dir) = &out {
-            py.detach(|| codesign::cli::run::write_outputs(dir, &prob, &result, &outputs))
-                .map_err(|e| PyOSError::new_err(e.to_string()))?;
-        }
-        let doc = serde_json::to_value(&result).map_err(internal)?;
-        let (sweep, trials) = (sweep_csv(&result), trials_csv(&result, &outputs));
+        let rx = spawn(options, Arc::clone(&cancel))?;
+        let out = wait(py, rx, &cancel)?
+            .map_err(internal)?
+            .map_err(|e| problem_call_error(py, &input, e))?;
+        let doc = serde_json::to_value(&out.result).map_err(internal)?;
+        let (sweep, trials) = (
+            sweep_csv(&out.result),
+            trials_csv(&out.result, &out.outputs),
+        );
         Ok((json_to_py(py, &doc)?, sweep, trials))
     })
 }

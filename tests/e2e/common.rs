@@ -9,11 +9,13 @@ pub fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_codesign"))
 }
 
-/// The repository root (the workspace).
+/// The repository root (the workspace: the first folder above the binary's crate,
+/// `codesign/cli`, that holds `Cargo.lock`).
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
+        .ancestors()
+        .find(|d| d.join("Cargo.lock").is_file())
+        .expect("the workspace root")
         .to_path_buf()
 }
 

@@ -17,6 +17,7 @@
 //!    header, then one line per job it owns) and [`shard::collect`] checks and reduces them.
 //! 4. [`summary`]: `summary.json`, `summary.csv` and the table, built from the job lines in job
 //!    order, so a merge of shards writes the same bytes as the unsharded batch.
+//! 5. [`slurm`]: the bash script that runs a sharded batch as a SLURM job array, then merges.
 
 use std::path::PathBuf;
 
@@ -24,6 +25,7 @@ pub mod expand;
 pub mod explore;
 pub mod runner;
 pub mod shard;
+pub mod slurm;
 pub mod summary;
 
 pub use expand::{Job, KeyPathError, collect_files, expand_files, study_hash};

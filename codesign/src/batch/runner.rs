@@ -55,7 +55,13 @@ pub fn stored(dir: &Path, job: &Job) -> Option<String> {
 /// Runs one job and returns its result line (one line of JSON, no newline).
 pub fn run_one(job: &Job) -> Result<String, BatchError> {
     let cache = SimCache::new(None);
-    let (mut result, _) = run_problem(&job.problem, &cache, crate::study::Stage::Report, |_, _| {});
+    let (mut result, _) = run_problem(
+        &job.problem,
+        &cache,
+        crate::study::Stage::Report,
+        &crate::progress::Silent,
+    )
+    .map_err(|e| BatchError::Internal(e.to_string()))?;
     // Timings vary between runs; results must not.
     result.timing = None;
     let mut variant = serde_json::Map::new();

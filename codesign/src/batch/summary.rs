@@ -210,7 +210,7 @@ pub fn write(dir: &Path, s: &Summary) -> Result<[PathBuf; 2], BatchError> {
 
 /// A number as CSV text: shortest round-trip form, empty for none.
 fn num(x: Option<f64>) -> String {
-    x.map(|v| format!("{v:?}")).unwrap_or_default()
+    x.map(crate::format::round_trip).unwrap_or_default()
 }
 
 /// A JSON value as CSV text.
@@ -220,7 +220,7 @@ fn value_text(v: &Value) -> String {
         Value::Bool(b) => b.to_string(),
         Value::Number(n) => match (n.as_i64(), n.as_f64()) {
             (Some(i), _) => i.to_string(),
-            (None, Some(f)) => format!("{f:?}"),
+            (None, Some(f)) => crate::format::round_trip(f),
             _ => n.to_string(),
         },
         Value::String(s) => s.clone(),
@@ -329,7 +329,7 @@ fn table(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
         "acceptable range".into(),
         "failed".into(),
     ]];
-    let f4 = |x: Option<f64>| x.map(|v| format!("{v:.4}")).unwrap_or_else(|| "N/A".into());
+    let f4 = |x: Option<f64>| crate::format::fixed_or_na(x, 4);
     for (r, studies) in records.iter().zip(rows) {
         if studies.is_empty() {
             cells.push([

@@ -72,12 +72,7 @@ pub struct ClassDerivation {
 }
 
 fn num(x: f64) -> String {
-    let a = x.abs();
-    if a != 0.0 && !(1e-3..1e6).contains(&a) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
+    crate::format::compact(x)
 }
 
 /// The classes a law renders near `q_eq`, from `dF/dq` and `dF/dqd` at `(q_eq, 0)`; an error

@@ -121,7 +121,18 @@ pub enum DataError {
     /// A ROS 2 bag we cannot use (no MCAP storage, no topic, no joint).
     #[error("{0}")]
     Bag(String),
-    /// A preparation setting that does not fit the data (`--to` past the end, ...).
+    /// A preparation option that does not fit the data (`to` past the end, ...).
+    #[error("{field}: {reason}")]
+    Option {
+        /// The option.
+        field: crate::options::Field,
+        /// Why.
+        reason: String,
+    },
+    /// No samples to prepare.
+    #[error("data: no samples")]
+    NoSamples,
+    /// A setting that does not fit the data (the trials of an average, ...).
     #[error("{option}: {reason}")]
     Setting {
         /// The setting ("--to").
@@ -132,6 +143,14 @@ pub enum DataError {
 }
 
 impl DataError {
+    /// The message with option fields spelled by `names` ([`crate::options`]).
+    pub fn render(&self, names: crate::options::Names<'_>) -> String {
+        match self {
+            DataError::Option { field, reason } => format!("{}: {reason}", names(*field)),
+            other => other.to_string(),
+        }
+    }
+
     /// A [`DataError::Malformed`].
     pub(crate) fn malformed(at: impl Into<String>, reason: impl Into<String>) -> Self {
         DataError::Malformed {

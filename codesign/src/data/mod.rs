@@ -49,7 +49,7 @@ pub mod text;
 pub use average::{AverageSettings, Averaged, Trial, average_trials};
 pub use error::DataError;
 pub use prepare::{AngleUnit, Equilibrium, PrepareReport, PrepareSettings, Prepared, prepare};
-pub use select::{ColumnRef, Selection, Series};
+pub use select::{ColumnRef, Role, Selection, Series, SeriesError, SeriesNames};
 
 /// Options of the readers that need more than the file (ROS 2 bags).
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -19,6 +19,7 @@
 use serde_json::{Value, json};
 
 use super::{DataError, Series};
+use crate::options::Field;
 use std::f64::consts::{PI, TAU};
 
 /// The unit of the position.
@@ -146,20 +147,20 @@ fn median(v: &mut [f64]) -> f64 {
 
 fn crop(s: &mut Series, to: f64) -> Result<usize, DataError> {
     if !to.is_finite() || to <= 0.0 {
-        return Err(DataError::setting(
-            "--to",
-            format!("{to} s: must be a positive number of seconds"),
-        ));
+        return Err(DataError::Option {
+            field: Field::WindowTo,
+            reason: format!("{to} s: must be a positive number of seconds"),
+        });
     }
     let (t0, t1) = (s.t[0], s.t[s.t.len() - 1]);
     if to > (t1 - t0) * (1.0 + 1e-9) + 1e-12 {
-        return Err(DataError::setting(
-            "--to",
-            format!(
+        return Err(DataError::Option {
+            field: Field::WindowTo,
+            reason: format!(
                 "{to} s is after the record's end ({} s from its start)",
                 t1 - t0
             ),
-        ));
+        });
     }
     let end =
         s.t.partition_point(|&v| v - t0 <= to * (1.0 + 1e-12) + 1e-12);
@@ -251,7 +252,7 @@ fn sampling(t: &[f64]) -> ([f64; 3], (usize, f64)) {
 pub fn prepare(series: Series, settings: &PrepareSettings) -> Result<Prepared, DataError> {
     let mut s = series;
     if s.t.is_empty() {
-        return Err(DataError::setting("data", "no samples"));
+        return Err(DataError::NoSamples);
     }
     let cropped = match settings.to {
         Some(to) => crop(&mut s, to)?,
@@ -285,10 +286,10 @@ pub fn prepare(series: Series, settings: &PrepareSettings) -> Result<Prepared, D
             let (value, auto) = match e {
                 Equilibrium::Value(v) if v.is_finite() => (v * scale, false),
                 Equilibrium::Value(v) => {
-                    return Err(DataError::setting(
-                        "--equilibrium",
-                        format!("{v}: must be finite"),
-                    ));
+                    return Err(DataError::Option {
+                        field: Field::Equilibrium,
+                        reason: format!("{v}: must be finite"),
+                    });
                 }
                 Equilibrium::Auto => (tail(&s.q).1, true),
             };
@@ -550,6 +551,11 @@ mod tests {
             },
         )
         .unwrap_err();
-        assert!(e.to_string().starts_with("--to: 1 s is after"), "{e}");
+        assert!(e.to_string().starts_with("window_to: 1 s is after"), "{e}");
+        let flag = |f: Field| format!("--{f}");
+        assert!(
+            e.render(&flag).starts_with("--window_to: 1 s is after"),
+            "{e}"
+        );
     }
 }

@@ -53,8 +53,8 @@ pub struct Selection {
     pub qdot: Option<ColumnRef>,
 }
 
-/// One DoF's series as recorded: validated (finite values, equal lengths, time never going
-/// back; equal times are allowed here and merged by [`super::prepare()`]).
+/// One DoF's series as recorded: validated by [`Series::new`] (finite values, equal lengths,
+/// time never going back; equal times are allowed here and merged by [`super::prepare()`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
     /// Times (s).
@@ -163,46 +163,202 @@ impl Recording {
             Some(r) => Some(self.find(r)?),
             None => self.channels().iter().position(|c| c.name == "qdot"),
         };
-        let t = self.values(ti)?;
-        let q = self.values(qi)?;
         let chans = self.channels();
-        let same_length = |a: usize, b: usize| {
-            if chans[a].len() == chans[b].len() {
-                Ok(())
-            } else {
-                Err(DataError::LengthMismatch {
+        let t = self.values(ti)?.to_vec();
+        let q = self.values(qi)?.to_vec();
+        let qdot = di
+            .map(|d| self.values(d).map(<[f64]>::to_vec))
+            .transpose()?;
+        let names = SeriesNames {
+            time: chans[ti].name.clone(),
+            q: chans[qi].name.clone(),
+            qdot: di.map(|d| chans[d].name.clone()),
+            q_unit: chans[qi].unit.clone(),
+            qdot_unit: di.and_then(|d| chans[d].unit.clone()),
+        };
+        Series::new(t, q, qdot, names).map_err(|e| {
+            let channel = |role| match role {
+                Role::Time => ti,
+                Role::Q => qi,
+                Role::Qdot => di.unwrap_or(qi),
+            };
+            match e {
+                SeriesError::NotFinite {
+                    role, index, value, ..
+                } => DataError::BadValue {
+                    at: self.location(channel(role), index),
+                    problem: format!("{value} is not finite"),
+                },
+                SeriesError::Lengths {
+                    role,
+                    time_len,
+                    len,
+                    ..
+                } => DataError::LengthMismatch {
                     kind: self.kind(),
-                    a: chans[b].name.clone(),
-                    na: chans[b].len(),
-                    b: chans[a].name.clone(),
-                    nb: chans[a].len(),
-                })
+                    a: chans[channel(role)].name.clone(),
+                    na: len,
+                    b: chans[ti].name.clone(),
+                    nb: time_len,
+                },
+                SeriesError::TimeGoesBack {
+                    index,
+                    value,
+                    previous,
+                    ..
+                } => DataError::TimeNotIncreasing {
+                    at: self.location(ti, index),
+                    value,
+                    previous,
+                },
             }
-        };
-        same_length(ti, qi)?;
-        let qdot = match di {
-            Some(d) => {
-                same_length(ti, d)?;
-                Some(self.values(d)?.to_vec())
+        })
+    }
+}
+
+/// The names and units of a series' channels (a file's header, or what a caller with arrays
+/// calls them).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SeriesNames {
+    /// The time channel's name.
+    pub time: String,
+    /// The position channel's name.
+    pub q: String,
+    /// The velocity channel's name (`qdot` where a velocity is given without one).
+    pub qdot: Option<String>,
+    /// The position's unit, where known.
+    pub q_unit: Option<String>,
+    /// The velocity's unit, where known.
+    pub qdot_unit: Option<String>,
+}
+
+/// A channel of a series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The time.
+    Time,
+    /// The position.
+    Q,
+    /// The velocity.
+    Qdot,
+}
+
+/// Why arrays do not make a [`Series`], by 0-based index into them (a reader names the file's
+/// line instead: [`Recording::select`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SeriesError {
+    /// A NaN or infinite value.
+    #[error("{name}[{index}] is {value}: every value must be finite")]
+    NotFinite {
+        /// Which channel.
+        role: Role,
+        /// Its name.
+        name: String,
+        /// 0-based index of the value.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A position or velocity of another length than the time.
+    #[error("{time} and {name} differ in length ({time_len} and {len})")]
+    Lengths {
+        /// Which channel.
+        role: Role,
+        /// The time's name.
+        time: String,
+        /// The channel's name.
+        name: String,
+        /// The time's length.
+        time_len: usize,
+        /// The channel's length.
+        len: usize,
+    },
+    /// A time before the one before it.
+    #[error("{time}[{index}] = {value} comes before {time}[{}] = {previous}: time must not go back", index - 1)]
+    TimeGoesBack {
+        /// The time's name.
+        time: String,
+        /// 0-based index of the value (at least 1).
+        index: usize,
+        /// The value.
+        value: f64,
+        /// The value before it.
+        previous: f64,
+    },
+}
+
+impl Series {
+    /// The one way to a series: checks that every value is finite, that the position (and the
+    /// velocity, where given) has the time's length, and that time never goes back (equal
+    /// times are allowed and merged by [`super::prepare()`]).
+    ///
+    /// ```
+    /// use codesign::data::{Series, SeriesNames};
+    /// let names = SeriesNames { time: "t".into(), q: "q".into(), ..SeriesNames::default() };
+    /// let s = Series::new(vec![0.0, 0.1], vec![1.0, 0.5], None, names.clone()).unwrap();
+    /// assert_eq!(s.q_name, "q");
+    /// let e = Series::new(vec![0.0, f64::NAN], vec![1.0, 0.5], None, names).unwrap_err();
+    /// assert_eq!(e.to_string(), "t[1] is NaN: every value must be finite");
+    /// ```
+    pub fn new(
+        t: Vec<f64>,
+        q: Vec<f64>,
+        qdot: Option<Vec<f64>>,
+        names: SeriesNames,
+    ) -> Result<Series, SeriesError> {
+        let qdot_name = qdot
+            .as_ref()
+            .map(|_| names.qdot.clone().unwrap_or_else(|| "qdot".into()));
+        let channels = [
+            (Role::Time, &names.time, Some(&t)),
+            (Role::Q, &names.q, Some(&q)),
+            (
+                Role::Qdot,
+                qdot_name.as_ref().unwrap_or(&names.q),
+                qdot.as_ref(),
+            ),
+        ];
+        for (role, name, values) in channels {
+            let Some(v) = values else { continue };
+            if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(SeriesError::NotFinite {
+                    role,
+                    name: name.clone(),
+                    index,
+                    value,
+                });
             }
-            None => None,
-        };
+        }
+        for (role, name, values) in &channels[1..] {
+            if let Some(v) = values
+                && v.len() != t.len()
+            {
+                return Err(SeriesError::Lengths {
+                    role: *role,
+                    time: names.time.clone(),
+                    name: (*name).clone(),
+                    time_len: t.len(),
+                    len: v.len(),
+                });
+            }
+        }
         if let Some(i) = t.windows(2).position(|w| w[1] < w[0]) {
-            return Err(DataError::TimeNotIncreasing {
-                at: self.location(ti, i + 1),
+            return Err(SeriesError::TimeGoesBack {
+                time: names.time.clone(),
+                index: i + 1,
                 value: t[i + 1],
                 previous: t[i],
             });
         }
         Ok(Series {
-            t: t.to_vec(),
-            q: q.to_vec(),
+            t,
+            q,
             qdot,
-            time_name: chans[ti].name.clone(),
-            q_name: chans[qi].name.clone(),
-            qdot_name: di.map(|d| chans[d].name.clone()),
-            q_unit: chans[qi].unit.clone(),
-            qdot_unit: di.and_then(|d| chans[d].unit.clone()),
+            time_name: names.time,
+            q_name: names.q,
+            qdot_name,
+            q_unit: names.q_unit,
+            qdot_unit: names.qdot_unit,
         })
     }
 }

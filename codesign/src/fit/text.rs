@@ -5,6 +5,7 @@ use num_complex::Complex64;
 use std::fmt::Write as _;
 
 use super::record::{Method, RecordClassification, VelocitySource};
+use super::{Classification, FamilyFit};
 
 /// Writes a line; `String` writes never fail.
 fn line(s: &mut String, text: std::fmt::Arguments) {
@@ -12,22 +13,13 @@ fn line(s: &mut String, text: std::fmt::Arguments) {
     s.push('\n');
 }
 
-/// Eigenvalues as `re ± im i` or `l1, l2`.
-pub(crate) fn eigen_text(e: &[Complex64; 2]) -> String {
-    if e[0].im != 0.0 {
-        format!("{:.4} ± {:.4}i", e[0].re, e[0].im.abs())
-    } else {
-        format!("{:.4}, {:.4}", e[0].re, e[1].re)
-    }
+/// Eigenvalues as `re ± im i` or `l1, l2`, four decimals.
+fn eigen_text(e: &[Complex64; 2]) -> String {
+    crate::format::eigen_pair(e, 4)
 }
 
-/// Three significant digits.
 fn g(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
-    format!("{v:.digits$}")
+    crate::format::three_digits(v)
 }
 
 pub(crate) fn record_text(r: &RecordClassification) -> String {
@@ -38,13 +30,77 @@ pub(crate) fn record_text(r: &RecordClassification) -> String {
         format_args!("C of eq (5) against: {}", velocity_text(&r.velocity)),
     );
     noise_lines(&mut s, r);
-    window_line(&mut s, r);
+    window_line(&mut s, &r.classification);
     line(&mut s, format_args!(""));
     fits_table(&mut s, r);
     line(&mut s, format_args!(""));
     decision_lines(&mut s, r);
-    linear_model_line(&mut s, r);
+    linear_model_line(&mut s, &r.classification);
     s
+}
+
+impl Classification {
+    /// The text form without a record's noise analysis (a trial average): the fit window, the
+    /// table like the paper's Table 4, the decision and the linear model.
+    pub fn to_text(&self) -> String {
+        classification_text(self)
+    }
+}
+
+fn classification_text(c: &Classification) -> String {
+    let mut s = String::new();
+    window_line(&mut s, c);
+    line(&mut s, format_args!(""));
+    line(
+        &mut s,
+        format_args!(
+            "{:<9} {:>14}  {:<62} eigenvalues",
+            "family", "C (eq 5)", "parameters"
+        ),
+    );
+    for f in &c.fits {
+        let mark = if f.family == c.best { " <" } else { "" };
+        let conv = if f.converged { "" } else { " (not converged)" };
+        line(
+            &mut s,
+            format_args!(
+                "{:<9} {:>14.6}  {:<62} {}{}{}",
+                f.family.name(),
+                f.cost,
+                params_text(f),
+                eigen_text(&f.eigenvalues),
+                conv,
+                mark
+            ),
+        );
+    }
+    line(&mut s, format_args!(""));
+    let margin = c
+        .runner_up
+        .map(|(f, m)| format!(", margin {m:.2} over {f}"))
+        .unwrap_or_default();
+    line(
+        &mut s,
+        format_args!(
+            "decision: {} ({}), rule {}{margin}; the paper's argmin C: {}",
+            c.best,
+            if c.stable { "stable" } else { "unstable" },
+            c.rule,
+            c.paper_argmin
+        ),
+    );
+    linear_model_line(&mut s, c);
+    s
+}
+
+/// A fit's parameters as `chi = 0.50000, w = 5.00000`.
+fn params_text(f: &FamilyFit) -> String {
+    let params: Vec<String> = f
+        .params
+        .iter()
+        .map(|(n, v)| format!("{n} = {v:.5}"))
+        .collect();
+    params.join(", ")
 }
 
 fn method_text(m: Method) -> &'static str {
@@ -113,8 +169,8 @@ fn noise_lines(s: &mut String, r: &RecordClassification) {
     );
 }
 
-fn window_line(s: &mut String, r: &RecordClassification) {
-    let w = &r.classification.window;
+fn window_line(s: &mut String, c: &Classification) {
+    let w = &c.window;
     line(
         s,
         format_args!(
@@ -145,11 +201,6 @@ fn fits_table(s: &mut String, r: &RecordClassification) {
         ),
     );
     for f in &c.fits {
-        let params: Vec<String> = f
-            .params
-            .iter()
-            .map(|(n, v)| format!("{n} = {v:.5}"))
-            .collect();
         let mark = if f.family == c.best { " <" } else { "" };
         let conv = if f.converged { "" } else { " (not converged)" };
         line(
@@ -159,7 +210,7 @@ fn fits_table(s: &mut String, r: &RecordClassification) {
                 f.family.name(),
                 f.cost,
                 r.weight(f.family),
-                params.join(", "),
+                params_text(f),
                 eigen_text(&f.eigenvalues),
                 conv,
                 mark
@@ -202,8 +253,7 @@ fn decision_lines(s: &mut String, r: &RecordClassification) {
     }
 }
 
-fn linear_model_line(s: &mut String, r: &RecordClassification) {
-    let c = &r.classification;
+fn linear_model_line(s: &mut String, c: &Classification) {
     let lm = &c.linear_model;
     let model = if lm.first_order {
         format!("qdot = {:.5} q", lm.beta)

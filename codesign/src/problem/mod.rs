@@ -35,6 +35,10 @@ use std::path::Path;
 /// The embedded default problem: the paper's simulation study (section IV).
 pub const DEFAULT_PROBLEM: &str = include_str!("../../../problems/paper-simulation.toml");
 
+/// The commented starter problem `codesign init` writes (`problems/starter.toml`); it runs as
+/// written.
+pub const STARTER: &str = include_str!("../../../problems/starter.toml");
+
 /// Parses TOML text into the file-format structs (the `[plant]` table by its kind), mapping
 /// syntax and type errors to located [`ProblemError`]s.
 pub fn parse(src: &Source<'_>) -> Result<(spec::ProblemSpec, PlantSpec), ProblemError> {

@@ -13,6 +13,7 @@ use crate::data::{
     AngleUnit, ColumnRef, Equilibrium, LoadSettings, PrepareSettings, ReadOptions, Selection,
 };
 use crate::fit::FitSettings;
+use crate::options::Field;
 use crate::recorded::{RecordedBaseline, RecordedError, RecordedSettings, Start};
 
 /// Most files of one recorded baseline.
@@ -135,7 +136,6 @@ fn settings(
         start,
         fit: fit.clone(),
         sg_half_width: None,
-        start_key: format!("{base}.from"),
     })
 }
 
@@ -166,17 +166,27 @@ pub fn build_recorded(
         })
         .collect();
     let labels = files.iter().map(|f| f.get_ref().clone()).collect();
+    // The baseline's options are keys of the table: `study[0].baseline.to`.
+    let keys = |f: Field| match f {
+        Field::WindowFrom => format!("{base}.from"),
+        Field::WindowTo => format!("{base}.to"),
+        other => format!("{base}.{other}"),
+    };
     RecordedBaseline::load(&paths, labels, &settings)
         .map(Arc::new)
         .map_err(|e| {
             let at = match &e {
-                RecordedError::Data { path, .. } | RecordedError::Fit { path, .. } => {
-                    paths.iter().position(|p| p == path)
-                }
+                RecordedError::Data { path, .. }
+                | RecordedError::Fit { path, .. }
+                | RecordedError::WindowOutside { path, .. } => paths.iter().position(|p| p == path),
                 RecordedError::Average(_) => None,
             };
             match at {
-                Some(j) => src.at(files[j].span(), format!("{base}.files[{j}]"), e.to_string()),
+                Some(j) => src.at(
+                    files[j].span(),
+                    format!("{base}.files[{j}]"),
+                    e.render(&keys),
+                ),
                 None => src.at(
                     b.files.span(),
                     format!("{base}.files"),

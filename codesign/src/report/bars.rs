@@ -6,7 +6,9 @@
 use std::fmt::Write as _;
 
 use super::svg::{escape, palette, tick_label, ticks};
-use super::{SIG_DIGITS, fmt_sig};
+use crate::format::sig;
+
+use super::num;
 use crate::explore::{Design, DesignStatus};
 
 const W: f64 = 760.0;
@@ -132,14 +134,9 @@ pub fn reduction_chart(designs: &[Design]) -> String {
                         (bw - 2.0).max(1.0),
                         (b - a).max(0.5),
                         palette(ci),
-                        escape(&format!(
-                            "{} at {}: {} %",
-                            d.component,
-                            d.dof,
-                            fmt_sig(v, SIG_DIGITS)
-                        ))
+                        escape(&format!("{} at {}: {} %", d.component, d.dof, num(v)))
                     );
-                    (fmt_sig(v, 3), a.min(b))
+                    (sig(v, 3), a.min(b))
                 }
                 None => ("n/a".to_string(), y(0.0)),
             };

@@ -53,7 +53,7 @@ class_preserved,spectral_abscissa,J_codesign,disturbance,J,J_std,rms_u,failures,
 pub const TRIALS_HEADER: &str = "study,dof,point,value,values,disturbance,trial,J,j_state,j_input,rms_u,t_settle,settled,failure,failed_at";
 
 fn f(x: f64) -> String {
-    format!("{x}")
+    crate::format::plain(x)
 }
 
 fn opt(x: Option<f64>) -> String {

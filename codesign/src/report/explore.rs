@@ -5,8 +5,9 @@
 use std::fmt::Write as _;
 
 use super::figures::{Figure, param_label};
-use super::markdown::{class, margin, num, study, table, yes};
-use super::{FigureLinks, fmt_opt};
+use super::markdown::{class, margin, study, table, yes};
+use super::num;
+use super::{FigureLinks, num_or_na};
 use crate::explore::{Design, DesignStatus};
 use crate::study::{RunResult, StudyOutput, StudyResult};
 
@@ -85,8 +86,8 @@ fn row(d: &Design) -> Vec<String> {
         format!("`{}`", d.component),
         class(d.baseline_class),
         values,
-        fmt_opt(d.j),
-        fmt_opt(d.reduction_pct),
+        num_or_na(d.j),
+        num_or_na(d.reduction_pct),
         if d.status == DesignStatus::Skipped {
             "-".into()
         } else {
@@ -110,9 +111,9 @@ fn winner_line(out: &mut String, designs: &[Design]) {
                 d.component,
                 d.dof,
                 param_label(&d.parameters.join(","), d.values.as_deref().unwrap_or(&[])),
-                fmt_opt(d.j),
-                fmt_opt(d.j_baseline),
-                fmt_opt(d.reduction_pct)
+                num_or_na(d.j),
+                num_or_na(d.j_baseline),
+                num_or_na(d.reduction_pct)
             );
         }
         None => out.push_str("No design improves on the unadapted loop.\n\n"),

@@ -9,7 +9,7 @@
 //! `<tag>` is [`super::study_tag`]. A figure is produced only when its data exists.
 
 use super::svg::{Band, Marker, Plot, Series, Style, VLine, palette, ramp};
-use super::{SIG_DIGITS, fmt_sig, study_tag};
+use super::{num, study_tag};
 use crate::fit::Classification;
 use crate::portrait::AveragedPortrait;
 use crate::study::{StudyOutput, StudyResult};
@@ -23,10 +23,6 @@ pub struct Figure {
     pub caption: String,
     /// The SVG document.
     pub svg: String,
-}
-
-fn num(x: f64) -> String {
-    fmt_sig(x, SIG_DIGITS)
 }
 
 /// `name = v` for one parameter, `names = (v1, v2)` for several.
@@ -268,7 +264,7 @@ fn decay_bands(study: &StudyResult, j: &mut Plot) {
                 label: if study.constraints.min_decay_rate > 0.0 {
                     format!(
                         "decay rate < {} 1/s",
-                        fmt_sig(study.constraints.min_decay_rate, 3)
+                        crate::format::sig(study.constraints.min_decay_rate, 3)
                     )
                 } else {
                     "unstable".into()

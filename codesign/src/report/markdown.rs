@@ -7,13 +7,9 @@ use std::fmt::Write as _;
 
 use num_complex::Complex64;
 
-use super::{SIG_DIGITS, fmt_opt, fmt_sig};
+use super::{SIG_DIGITS, num, num_or_na};
 use crate::fit::Family;
 use crate::study::{RunResult, StudyOutput, StudyResult};
-
-pub(super) fn num(x: f64) -> String {
-    fmt_sig(x, SIG_DIGITS)
-}
 
 /// A table cell: `|` escaped, line breaks flattened.
 pub(super) fn cell(s: &str) -> String {
@@ -28,36 +24,17 @@ pub(super) fn yes(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
 }
 
-/// `re + im i` with fixed significant digits.
 fn complex(re: f64, im: f64) -> String {
-    if im == 0.0 {
-        num(re)
-    } else if im > 0.0 {
-        format!("{} + {}i", num(re), num(im))
-    } else {
-        format!("{} - {}i", num(re), num(-im))
-    }
+    crate::format::complex_sig(re, im, SIG_DIGITS)
 }
 
 fn eigen_pair(e: &[Complex64; 2]) -> String {
-    if e[0].im != 0.0 && (e[0].conj() - e[1]).norm() <= 1e-12 * e[0].norm().max(1.0) {
-        format!("{} ± {}i", num(e[0].re), num(e[0].im.abs()))
-    } else {
-        format!(
-            "{}, {}",
-            complex(e[0].re, e[0].im),
-            complex(e[1].re, e[1].im)
-        )
-    }
+    crate::format::eigen_pair_sig(e, SIG_DIGITS)
 }
 
 /// A margin: the number, `inf`, or `N/A`.
 pub(super) fn margin(m: crate::control::MarginValue) -> String {
-    match m.value() {
-        Some(v) if v.is_infinite() => "inf".into(),
-        Some(v) => num(v),
-        None => "N/A".into(),
-    }
+    crate::format::margin(m.value(), num)
 }
 
 /// Decay rate, gain, phase and delay margins in words.
@@ -266,8 +243,8 @@ fn baseline_section(
         out,
         "Baseline: {}; J = {}, RMS u = {}.\n",
         bvals.join(", "),
-        fmt_opt(b.j),
-        fmt_opt(b.rms_u)
+        num_or_na(b.j),
+        num_or_na(b.rms_u)
     );
     for p in &b.portraits {
         let _ = writeln!(
@@ -484,7 +461,7 @@ fn sweep_section(out: &mut String, s: &StudyResult, params: &[String], names: &[
         let rows: Vec<Vec<String>> = s
             .per_disturbance_optimum
             .iter()
-            .map(|d| vec![d.disturbance.clone(), fmt_opt(d.value), fmt_opt(d.j)])
+            .map(|d| vec![d.disturbance.clone(), num_or_na(d.value), num_or_na(d.j)])
             .collect();
         table(
             out,
@@ -524,9 +501,9 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
                 .map(|k| r.values.get(k).map_or_else(String::new, |x| num(*x)))
                 .collect();
             v.extend([
-                fmt_opt(r.j),
-                fmt_opt(r.j_std),
-                fmt_opt(r.rms_u),
+                num_or_na(r.j),
+                num_or_na(r.j_std),
+                num_or_na(r.rms_u),
                 class(r.class),
                 yes(r.feasible).to_string(),
                 yes(r.class_preserved).to_string(),
@@ -539,10 +516,11 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
                 },
             ]);
             v.extend(
-                (0..names.len()).map(|k| fmt_opt(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
+                (0..names.len())
+                    .map(|k| num_or_na(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
             );
             if codesign {
-                v.push(fmt_opt(r.j_codesign));
+                v.push(num_or_na(r.j_codesign));
             }
             v
         })
@@ -669,8 +647,8 @@ fn verification_lines(out: &mut String, v: &crate::study::verify::Verification) 
     let _ = writeln!(
         out,
         "  - re-simulated without the cache: J = {} (relative difference {})",
-        fmt_opt(v.j_resimulated),
-        fmt_opt(v.resimulation_rel_diff)
+        num_or_na(v.j_resimulated),
+        num_or_na(v.resimulation_rel_diff)
     );
     let o = &v.out_of_sample;
     let _ = writeln!(
@@ -678,15 +656,15 @@ fn verification_lines(out: &mut String, v: &crate::study::verify::Verification) 
         "  - out of sample ({} trials; {}): J = {} against the baseline's {}",
         o.trials,
         o.seeds,
-        fmt_opt(o.j),
-        fmt_opt(o.j_baseline)
+        num_or_na(o.j),
+        num_or_na(o.j_baseline)
     );
     let _ = writeln!(
         out,
         "  - second integration route ({}): J = {} (relative difference {})",
         v.integration.route,
-        fmt_opt(v.integration.j),
-        fmt_opt(v.integration.rel_diff)
+        num_or_na(v.integration.j),
+        num_or_na(v.integration.rel_diff)
     );
     for f in &v.failures {
         let _ = writeln!(out, "  - failed: {f}");

@@ -5,7 +5,9 @@
 //! significant digits, timings are left out) and written atomically with
 //! [`crate::atomic::write`].
 //!
+//! - [`write_outputs`]: the whole report folder of a run (`result.json`, then the report).
 //! - [`markdown`]: [`render_markdown`], the report text.
+//! - [`summary`]: [`render_summary`], the text summary `codesign run` prints.
 //! - [`csv`]: [`csv::sweep_csv`] and [`csv::trials_csv`].
 //! - [`figures`]: the figures of one study ([`figures::study_figures`]).
 //! - [`explore`]: the exploration's section ("Where to add what"), its chart ([`bars`]) and the
@@ -17,51 +19,27 @@ pub mod csv;
 pub mod explore;
 pub mod figures;
 pub mod markdown;
+pub mod summary;
 pub mod svg;
 
 use std::path::{Path, PathBuf};
 
 pub use markdown::render_markdown;
+pub use summary::render_summary;
 
 use crate::study::{RunResult, StudyOutput};
 
 /// Significant digits of numbers in `report.md`.
 pub const SIG_DIGITS: usize = 4;
 
-/// `x` with `digits` significant digits: fixed notation for magnitudes in `[1e-3, 1e5)`,
-/// scientific otherwise; `N/A` for `NaN`, `inf`/`-inf` for infinities, never `-0`.
-pub fn fmt_sig(x: f64, digits: usize) -> String {
-    if x.is_nan() {
-        return "N/A".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf".into() } else { "-inf".into() };
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let digits = digits.max(1);
-    let a = x.abs();
-    let s = if (1e-3..1e5).contains(&a) {
-        let exp = a.log10().floor() as i32;
-        let decimals = (digits as i32 - 1 - exp).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.prec$e}", prec = digits - 1)
-    };
-    if s.trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
-        "0".into()
-    } else {
-        s
-    }
+/// A number in `report.md`: [`SIG_DIGITS`] significant digits ([`crate::format::sig`]).
+pub fn num(x: f64) -> String {
+    crate::format::sig(x, SIG_DIGITS)
 }
 
-/// [`fmt_sig`] with [`SIG_DIGITS`], `N/A` for `None`.
-pub fn fmt_opt(x: Option<f64>) -> String {
-    x.map_or_else(|| "N/A".into(), |v| fmt_sig(v, SIG_DIGITS))
+/// [`num`], `N/A` for `None`.
+pub fn num_or_na(x: Option<f64>) -> String {
+    crate::format::sig_or_na(x, SIG_DIGITS)
 }
 
 /// A file-name-safe tag of study `index` (`<index>_<dof>`, characters other than ASCII
@@ -196,6 +174,47 @@ pub fn write_report(
     Ok(written)
 }
 
+/// A report folder that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", dir.display())]
+pub struct WriteError {
+    /// The report folder.
+    pub dir: PathBuf,
+    /// What failed.
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// Writes the report folder of a run into `dir`: `result.json` (the document `codesign run
+/// --json` prints), then the report ([`write_report`]: report.md, CSV, figures as the problem
+/// asks). Each file is written atomically, so a killed run leaves whole files (of this run or
+/// the one before) and perhaps temporary files, which the next run into `dir` removes first.
+pub fn write_outputs(
+    dir: &Path,
+    problem: &crate::problem::Problem,
+    result: &RunResult,
+    outputs: &[StudyOutput],
+) -> Result<(), WriteError> {
+    let err = |source| WriteError {
+        dir: dir.to_path_buf(),
+        source,
+    };
+    remove_stale(dir).map_err(err)?;
+    let mut doc = serde_json::to_string_pretty(result).map_err(|e| err(e.into()))?;
+    doc.push('\n');
+    crate::atomic::write(&dir.join("result.json"), doc.as_bytes()).map_err(err)?;
+    write_report(
+        dir,
+        &problem.name,
+        result,
+        outputs,
+        problem.figures,
+        problem.per_trial_csv,
+    )
+    .map_err(err)?;
+    Ok(())
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -208,15 +227,15 @@ pub(crate) mod tests {
     use std::collections::BTreeMap;
 
     #[test]
-    fn significant_digits() {
-        assert_eq!(fmt_sig(1.234567, 4), "1.235");
-        assert_eq!(fmt_sig(-0.000012346, 4), "-1.235e-5");
-        assert_eq!(fmt_sig(123456.0, 4), "1.235e5");
-        assert_eq!(fmt_sig(42.0, 4), "42.00");
-        assert_eq!(fmt_sig(0.0, 4), "0");
-        assert_eq!(fmt_sig(-1e-300 * 0.0, 4), "0");
-        assert_eq!(fmt_sig(f64::NAN, 4), "N/A");
-        assert_eq!(fmt_opt(None), "N/A");
+    fn significant_digits_and_tags() {
+        assert_eq!(num(1.234567), "1.235");
+        assert_eq!(num(-0.000012346), "-1.235e-5");
+        assert_eq!(num(123456.0), "1.235e5");
+        assert_eq!(num(42.0), "42.00");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(-1e-300 * 0.0), "0");
+        assert_eq!(num(f64::NAN), "N/A");
+        assert_eq!(num_or_na(None), "N/A");
         assert_eq!(study_tag(2, "left knee/θ"), "2_left_knee__");
     }
 

@@ -34,9 +34,7 @@ pub use result::{RunResult, StudyResult};
 pub const STABILITY_TOL: f64 = 1e-8;
 
 /// The stages of a run, in order; `--until STAGE` stops after one.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, clap::ValueEnum, serde::Serialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     /// Simulate the baseline and the grid (J, RMS u, feasibility).
@@ -55,4 +53,72 @@ pub enum Stage {
     Verify,
     /// Write the report folder.
     Report,
+}
+
+impl Stage {
+    /// Every stage, in order.
+    pub const ALL: [Stage; 8] = [
+        Stage::Simulate,
+        Stage::Portrait,
+        Stage::Fit,
+        Stage::Classify,
+        Stage::Suggest,
+        Stage::Optimise,
+        Stage::Verify,
+        Stage::Report,
+    ];
+
+    /// The stage's name (`simulate`, ..., as `--until` takes it).
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Simulate => "simulate",
+            Stage::Portrait => "portrait",
+            Stage::Fit => "fit",
+            Stage::Classify => "classify",
+            Stage::Suggest => "suggest",
+            Stage::Optimise => "optimise",
+            Stage::Verify => "verify",
+            Stage::Report => "report",
+        }
+    }
+
+    /// What the stage does, in a line.
+    pub fn about(self) -> &'static str {
+        match self {
+            Stage::Simulate => "Simulate the baseline and the grid (J, RMS u, feasibility)",
+            Stage::Portrait => {
+                "Average each disturbance's trials into its portrait (`baseline.portraits`)"
+            }
+            Stage::Fit => "Fit the template families (`baseline.costs`; no class decided yet)",
+            Stage::Classify => "Decide the class (step 2) and check class invariance (step 5)",
+            Stage::Suggest => "Rank components for the class (step 3)",
+            Stage::Optimise => "The continuous constrained search (step 4)",
+            Stage::Verify => "Re-check the optimum by fresh simulations",
+            Stage::Report => "Write the report folder",
+        }
+    }
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A stage name that is none of [`Stage::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown stage '{0}' (expected simulate, portrait, fit, classify, suggest, optimise, verify or report)"
+)]
+pub struct UnknownStage(pub String);
+
+impl std::str::FromStr for Stage {
+    type Err = UnknownStage;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Stage::ALL
+            .into_iter()
+            .find(|st| st.name() == s)
+            .ok_or_else(|| UnknownStage(s.to_string()))
+    }
 }

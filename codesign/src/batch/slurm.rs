@@ -13,12 +13,14 @@
 //! single-quoted; the job scripts go to `sbatch` on standard input through quoted here-documents,
 //! so nothing in them is expanded by the submitting shell.
 //!
-//! Generation is pure text ([`render_script`]); [`run`] resolves and validates the arguments.
+//! Generation is pure text ([`render_script`]); [`slurm_script`] resolves and validates the
+//! options ([`SlurmOptions`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::{CliError, CliResult};
+use crate::api::Error;
+use crate::options::{Field, OptionError};
 
 /// Default output directory (relative to the current directory) when `--out` is not given.
 pub const DEFAULT_OUT: &str = "codesign-batch";
@@ -29,41 +31,62 @@ pub const DEFAULT_JOB_NAME: &str = "codesign";
 /// Environment variable the generated script reads: `1` blocks like `--wait`, `0` (default) not.
 pub const WAIT_ENV: &str = "CODESIGN_SLURM_WAIT";
 
-/// Arguments of `codesign slurm-script`.
-#[derive(Debug, clap::Args)]
-pub struct SlurmScriptArgs {
+/// Options of [`slurm_script`] (`codesign slurm-script`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SlurmOptions {
     /// Problem files of the batch (TOML); they must exist and are written as absolute paths.
-    #[arg(required = true, value_name = "PROBLEM")]
     pub problems: Vec<PathBuf>,
-
-    /// Number of shards N: the job array runs tasks 0..N-1, one shard each.
-    #[arg(long, value_name = "N")]
+    /// Number of shards N: the job array runs tasks 0..N-1, one shard each (default 1).
     pub shards: u32,
-
-    /// CPUs per array task; the task runs with RAYON_NUM_THREADS set to it.
-    #[arg(long, value_name = "C")]
+    /// CPUs per array task; the task runs with RAYON_NUM_THREADS set to it (default 1).
     pub cpus_per_task: u32,
-
-    /// Output directory of the batch: shards go to DIR/shards/, the merged summary to
-    /// DIR/summary.json and DIR/summary.csv, SLURM logs to DIR/slurm-logs/.
-    #[arg(long, value_name = "DIR", default_value = DEFAULT_OUT)]
+    /// Output directory of the batch (default [`DEFAULT_OUT`]): shards go to DIR/shards/, the
+    /// merged summary to DIR/summary.json and DIR/summary.csv, SLURM logs to DIR/slurm-logs/.
     pub out: PathBuf,
-
-    /// The codesign binary the jobs run (default: this binary).
-    #[arg(long, value_name = "PATH")]
-    pub bin: Option<PathBuf>,
-
+    /// The codesign binary the jobs run (default `codesign`, resolved against the current
+    /// folder; the command-line tool gives itself).
+    pub bin: PathBuf,
     /// SLURM partition (or comma-separated partitions) for all jobs (default: the cluster's).
-    #[arg(long, value_name = "P")]
     pub partition: Option<String>,
-
     /// Time limit of each job, HH:MM:SS or D-HH:MM:SS (default: the partition's).
-    #[arg(long, value_name = "HH:MM:SS")]
     pub time: Option<String>,
-
-    /// SLURM job name of the array; the merge job is NAME-merge.
-    #[arg(long, value_name = "NAME", default_value = DEFAULT_JOB_NAME)]
+    /// SLURM job name of the array; the merge job is NAME-merge (default
+    /// [`DEFAULT_JOB_NAME`]).
     pub job_name: String,
+}
+
+impl Default for SlurmOptions {
+    fn default() -> Self {
+        SlurmOptions {
+            problems: Vec::new(),
+            shards: 1,
+            cpus_per_task: 1,
+            out: PathBuf::from(DEFAULT_OUT),
+            bin: PathBuf::from("codesign"),
+            partition: None,
+            time: None,
+            job_name: DEFAULT_JOB_NAME.into(),
+        }
+    }
+}
+
+impl SlurmOptions {
+    /// Checks the values that need no file: counts, time limit, partition, job name.
+    pub fn validate(&self) -> Result<(), OptionError> {
+        if self.shards < 1 {
+            return Err(OptionError::at(Field::Shards).text(" must be at least 1"));
+        }
+        if self.cpus_per_task < 1 {
+            return Err(OptionError::at(Field::CpusPerTask).text(" must be at least 1"));
+        }
+        if let Some(t) = &self.time {
+            validate_time(t)?;
+        }
+        if let Some(p) = &self.partition {
+            validate_partition(p)?;
+        }
+        validate_job_name(&self.job_name)
+    }
 }
 
 /// Validated, resolved inputs of the script: every path absolute, every value checked.
@@ -87,122 +110,101 @@ pub struct ScriptSpec {
     pub job_name: String,
 }
 
-/// Runs `codesign slurm-script`: prints the submit script on standard output.
-pub fn run(args: &SlurmScriptArgs) -> CliResult {
-    let cwd = std::env::current_dir().map_err(|e| {
-        CliError::Internal(anyhow::anyhow!("cannot read the current directory: {e}"))
-    })?;
-    let bin = match &args.bin {
-        Some(b) => b.clone(),
-        None => std::env::current_exe().map_err(|e| {
-            CliError::Internal(anyhow::anyhow!(
-                "cannot locate the codesign binary (pass --bin): {e}"
-            ))
-        })?,
-    };
-    let spec = resolve(args, &cwd, &bin)?;
-    let script = render_script(&spec);
-    use std::io::Write as _;
-    let mut stdout = std::io::stdout().lock();
-    stdout.write_all(script.as_bytes())?;
-    stdout.flush()?;
-    Ok(())
+/// The submit script of a batch: the options checked, every path made absolute against the
+/// current folder and the files checked ([`resolve`]), then [`render_script`].
+pub fn slurm_script(options: &SlurmOptions) -> Result<String, Error> {
+    let cwd = std::env::current_dir()
+        .map_err(|e| Error::Internal(format!("cannot read the current directory: {e}")))?;
+    Ok(render_script(&resolve(options, &cwd)?))
 }
 
-/// Checks the arguments and the files they name, and resolves every path against `cwd`.
-/// `bin` is the binary the jobs run (`--bin`, or this executable).
-pub fn resolve(args: &SlurmScriptArgs, cwd: &Path, bin: &Path) -> Result<ScriptSpec, CliError> {
-    if args.shards < 1 {
-        return Err(CliError::input("--shards must be at least 1"));
-    }
-    if args.cpus_per_task < 1 {
-        return Err(CliError::input("--cpus-per-task must be at least 1"));
-    }
-    if let Some(t) = &args.time {
-        validate_time(t)?;
-    }
-    if let Some(p) = &args.partition {
-        validate_partition(p)?;
-    }
-    validate_job_name(&args.job_name)?;
-
-    let bin_abs = absolute(bin, cwd, "--bin")?;
+/// Checks the options and the files they name, and resolves every path against `cwd`.
+pub fn resolve(options: &SlurmOptions, cwd: &Path) -> Result<ScriptSpec, Error> {
+    options.validate()?;
+    let bin_abs = absolute(&options.bin, cwd, What::Field(Field::Bin))?;
     check_executable(&bin_abs)?;
-    let mut problems = Vec::with_capacity(args.problems.len());
-    for p in &args.problems {
-        let abs = absolute(p, cwd, "problem file")?;
+    let mut problems = Vec::with_capacity(options.problems.len());
+    for p in &options.problems {
+        let abs = absolute(p, cwd, What::Problem)?;
         if !abs.is_file() {
-            return Err(CliError::input(format!(
+            return Err(Error::Input(format!(
                 "problem file {} does not exist or is not a file",
                 abs.display()
             )));
         }
-        problems.push(path_text(&abs, "problem file")?);
+        problems.push(path_text(&abs, What::Problem)?);
     }
-    let out_abs = absolute(&args.out, cwd, "--out")?;
+    let out_abs = absolute(&options.out, cwd, What::Field(Field::Out))?;
     if out_abs.exists() && !out_abs.is_dir() {
-        return Err(CliError::input(format!(
-            "--out {} exists and is not a directory",
-            out_abs.display()
-        )));
+        return Err(OptionError::at(Field::Out)
+            .text(format!(
+                " {} exists and is not a directory",
+                out_abs.display()
+            ))
+            .into());
     }
     Ok(ScriptSpec {
-        bin: path_text(&bin_abs, "--bin")?,
+        bin: path_text(&bin_abs, What::Field(Field::Bin))?,
         problems,
-        out: path_text(&out_abs, "--out")?,
-        shards: args.shards,
-        cpus_per_task: args.cpus_per_task,
-        partition: args.partition.clone(),
-        time: args.time.clone(),
-        job_name: args.job_name.clone(),
+        out: path_text(&out_abs, What::Field(Field::Out))?,
+        shards: options.shards,
+        cpus_per_task: options.cpus_per_task,
+        partition: options.partition.clone(),
+        time: options.time.clone(),
+        job_name: options.job_name.clone(),
     })
+}
+
+/// What a path is, in messages: an option's value or a problem file.
+#[derive(Debug, Clone, Copy)]
+enum What {
+    Field(Field),
+    Problem,
+}
+
+impl What {
+    /// An error about this path whose message starts with what it is.
+    fn error(self, rest: String) -> Error {
+        match self {
+            What::Field(f) => OptionError::at(f).text(rest).into(),
+            What::Problem => Error::Input(format!("problem file{rest}")),
+        }
+    }
 }
 
 /// `path` made absolute against `cwd` (lexically: `.` components dropped, symbolic links and
 /// `..` kept, so the script names the path the user named).
-fn absolute(path: &Path, cwd: &Path, what: &str) -> Result<PathBuf, CliError> {
+fn absolute(path: &Path, cwd: &Path, what: What) -> Result<PathBuf, Error> {
     if path.as_os_str().is_empty() {
-        return Err(CliError::input(format!("{what}: empty path")));
+        return Err(what.error(": empty path".into()));
     }
-    std::path::absolute(cwd.join(path))
-        .map_err(|e| CliError::input(format!("{what} {}: {e}", path.display())))
+    std::path::absolute(cwd.join(path)).map_err(|e| what.error(format!(" {}: {e}", path.display())))
 }
 
 /// The path as text for the script: UTF-8 without control characters (a newline in a path
 /// would otherwise end a here-document line).
-fn path_text(path: &Path, what: &str) -> Result<String, CliError> {
-    let s = path.to_str().ok_or_else(|| {
-        CliError::input(format!(
-            "{what} {}: path is not valid UTF-8",
-            path.display()
-        ))
-    })?;
+fn path_text(path: &Path, what: What) -> Result<String, Error> {
+    let s = path
+        .to_str()
+        .ok_or_else(|| what.error(format!(" {}: path is not valid UTF-8", path.display())))?;
     if s.chars().any(char::is_control) {
-        return Err(CliError::input(format!(
-            "{what} {s:?}: path contains control characters"
-        )));
+        return Err(what.error(format!(" {s:?}: path contains control characters")));
     }
     Ok(s.to_owned())
 }
 
 /// The binary must be an existing file with an execute bit.
-fn check_executable(bin: &Path) -> Result<(), CliError> {
-    let meta = std::fs::metadata(bin)
-        .map_err(|e| CliError::input(format!("--bin {}: {e}", bin.display())))?;
+fn check_executable(bin: &Path) -> Result<(), OptionError> {
+    let bad = |rest: String| OptionError::at(Field::Bin).text(rest);
+    let meta = std::fs::metadata(bin).map_err(|e| bad(format!(" {}: {e}", bin.display())))?;
     if !meta.is_file() {
-        return Err(CliError::input(format!(
-            "--bin {} is not a file",
-            bin.display()
-        )));
+        return Err(bad(format!(" {} is not a file", bin.display())));
     }
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt as _;
         if meta.permissions().mode() & 0o111 == 0 {
-            return Err(CliError::input(format!(
-                "--bin {} is not executable",
-                bin.display()
-            )));
+            return Err(bad(format!(" {} is not executable", bin.display())));
         }
     }
     Ok(())
@@ -210,46 +212,48 @@ fn check_executable(bin: &Path) -> Result<(), CliError> {
 
 /// Checks a SLURM time limit: `HH:MM:SS` or `D-HH:MM:SS`, hours of one or more digits, minutes
 /// and seconds of exactly two digits below 60, and not zero.
-pub fn validate_time(t: &str) -> Result<(), CliError> {
-    let bad =
-        || format!("--time {t:?}: expected HH:MM:SS or D-HH:MM:SS (e.g. 02:30:00, 1-00:00:00)");
+pub fn validate_time(t: &str) -> Result<(), OptionError> {
+    let bad = || {
+        OptionError::at(Field::Time).text(format!(
+            " {t:?}: expected HH:MM:SS or D-HH:MM:SS (e.g. 02:30:00, 1-00:00:00)"
+        ))
+    };
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     let (days, hms) = match t.split_once('-') {
         Some((d, rest)) => {
             if !digits(d) || d.len() > 5 {
-                return Err(CliError::input(bad()));
+                return Err(bad());
             }
-            (d.parse::<u64>().map_err(|_| CliError::input(bad()))?, rest)
+            (d.parse::<u64>().map_err(|_| bad())?, rest)
         }
         None => (0, t),
     };
     let parts: Vec<&str> = hms.split(':').collect();
     let [h, m, s] = parts.as_slice() else {
-        return Err(CliError::input(bad()));
+        return Err(bad());
     };
     if !digits(h) || h.len() > 6 || !digits(m) || m.len() != 2 || !digits(s) || s.len() != 2 {
-        return Err(CliError::input(bad()));
+        return Err(bad());
     }
     let (h, m, s): (u64, u64, u64) = (
-        h.parse().map_err(|_| CliError::input(bad()))?,
-        m.parse().map_err(|_| CliError::input(bad()))?,
-        s.parse().map_err(|_| CliError::input(bad()))?,
+        h.parse().map_err(|_| bad())?,
+        m.parse().map_err(|_| bad())?,
+        s.parse().map_err(|_| bad())?,
     );
     if m >= 60 || s >= 60 {
-        return Err(CliError::input(format!(
-            "--time {t:?}: minutes and seconds must be below 60"
-        )));
+        return Err(OptionError::at(Field::Time)
+            .text(format!(" {t:?}: minutes and seconds must be below 60")));
     }
     if days == 0 && h == 0 && m == 0 && s == 0 {
-        return Err(CliError::input(format!(
-            "--time {t:?}: the time limit must be above zero"
-        )));
+        return Err(
+            OptionError::at(Field::Time).text(format!(" {t:?}: the time limit must be above zero"))
+        );
     }
     Ok(())
 }
 
 /// Checks a partition name (or comma-separated list): letters, digits, `_`, `-`, `.`.
-pub fn validate_partition(p: &str) -> Result<(), CliError> {
+pub fn validate_partition(p: &str) -> Result<(), OptionError> {
     let ok_name = |n: &str| {
         !n.is_empty()
             && n.bytes()
@@ -258,25 +262,25 @@ pub fn validate_partition(p: &str) -> Result<(), CliError> {
     if p.split(',').all(ok_name) {
         Ok(())
     } else {
-        Err(CliError::input(format!(
-            "--partition {p:?}: expected a partition name (letters, digits, _ - .) or a comma-separated list of them"
+        Err(OptionError::at(Field::Partition).text(format!(
+            " {p:?}: expected a partition name (letters, digits, _ - .) or a comma-separated list of them"
         )))
     }
 }
 
 /// Checks a job name: 1 to 200 printable characters, no whitespace, no `%` (sbatch would not
 /// expand it, but log names built from it would be confusing).
-pub fn validate_job_name(n: &str) -> Result<(), CliError> {
+pub fn validate_job_name(n: &str) -> Result<(), OptionError> {
     if n.is_empty() || n.chars().count() > 200 {
-        return Err(CliError::input(format!(
-            "--job-name {n:?}: expected 1 to 200 characters"
-        )));
+        return Err(
+            OptionError::at(Field::JobName).text(format!(" {n:?}: expected 1 to 200 characters"))
+        );
     }
     if n.chars()
         .any(|c| c.is_whitespace() || c.is_control() || c == '%')
     {
-        return Err(CliError::input(format!(
-            "--job-name {n:?}: whitespace, control characters and % are not allowed"
+        return Err(OptionError::at(Field::JobName).text(format!(
+            " {n:?}: whitespace, control characters and % are not allowed"
         )));
     }
     Ok(())
@@ -454,17 +458,22 @@ mod tests {
         }
     }
 
-    fn args(problems: Vec<PathBuf>) -> SlurmScriptArgs {
-        SlurmScriptArgs {
+    fn args(problems: Vec<PathBuf>) -> SlurmOptions {
+        SlurmOptions {
             problems,
             shards: 4,
             cpus_per_task: 2,
             out: PathBuf::from("out"),
-            bin: None,
+            bin: PathBuf::from("bin"),
             partition: None,
             time: None,
             job_name: DEFAULT_JOB_NAME.into(),
         }
+    }
+
+    /// Options spelled as the command-line tool spells them.
+    fn flag(f: Field) -> String {
+        format!("--{}", f.name().replace('_', "-"))
     }
 
     /// A scratch directory with an executable `bin` and a problem file `p.toml`.
@@ -483,9 +492,9 @@ mod tests {
         dir
     }
 
-    fn input_msg(r: Result<ScriptSpec, CliError>) -> String {
+    fn input_msg(r: Result<ScriptSpec, Error>) -> String {
         match r {
-            Err(CliError::Input(m)) => m,
+            Err(e) if e.is_user_input() => e.render(&flag),
             other => panic!("expected an input error, got {other:?}"),
         }
     }
@@ -624,7 +633,7 @@ mod tests {
         let dir = scratch("resolve");
         let mut a = args(vec![PathBuf::from("./p.toml")]);
         a.time = Some("00:10:00".into());
-        let sp = resolve(&a, &dir, Path::new("bin")).unwrap();
+        let sp = resolve(&a, &dir).unwrap();
         assert_eq!(sp.bin, dir.join("bin").to_str().unwrap());
         assert_eq!(
             sp.problems,
@@ -634,41 +643,33 @@ mod tests {
         assert!(Path::new(&sp.out).is_absolute());
         assert_eq!(sp.time.as_deref(), Some("00:10:00"));
 
-        let m = input_msg(resolve(
-            &args(vec![PathBuf::from("nope.toml")]),
-            &dir,
-            Path::new("bin"),
-        ));
+        let m = input_msg(resolve(&args(vec![PathBuf::from("nope.toml")]), &dir));
         assert!(
             m.contains("nope.toml") && m.contains("does not exist"),
             "{m}"
         );
 
-        let m = input_msg(resolve(
-            &args(vec![PathBuf::from("p.toml")]),
-            &dir,
-            Path::new("missing"),
-        ));
+        let mut a = args(vec![PathBuf::from("p.toml")]);
+        a.bin = PathBuf::from("missing");
+        let m = input_msg(resolve(&a, &dir));
         assert!(m.contains("--bin"), "{m}");
 
         // A non-executable file is refused as the binary.
-        let m = input_msg(resolve(
-            &args(vec![PathBuf::from("p.toml")]),
-            &dir,
-            Path::new("p.toml"),
-        ));
+        let mut a = args(vec![PathBuf::from("p.toml")]);
+        a.bin = PathBuf::from("p.toml");
+        let m = input_msg(resolve(&a, &dir));
         assert!(m.contains("not executable"), "{m}");
 
         // --out naming an existing file is refused.
         let mut a = args(vec![PathBuf::from("p.toml")]);
         a.out = PathBuf::from("p.toml");
-        let m = input_msg(resolve(&a, &dir, Path::new("bin")));
+        let m = input_msg(resolve(&a, &dir));
         assert!(m.contains("not a directory"), "{m}");
 
         // A newline in a path could end a here-document line: refused.
         let mut a = args(vec![PathBuf::from("p.toml")]);
         a.out = PathBuf::from("out\nCODESIGN_SHARD_JOB");
-        let m = input_msg(resolve(&a, &dir, Path::new("bin")));
+        let m = input_msg(resolve(&a, &dir));
         assert!(m.contains("control characters"), "{m}");
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -679,19 +680,19 @@ mod tests {
         let base = || args(vec![PathBuf::from("p.toml")]);
         let mut a = base();
         a.shards = 0;
-        assert!(input_msg(resolve(&a, &dir, Path::new("bin"))).contains("--shards"));
+        assert!(input_msg(resolve(&a, &dir)).contains("--shards"));
         let mut a = base();
         a.cpus_per_task = 0;
-        assert!(input_msg(resolve(&a, &dir, Path::new("bin"))).contains("--cpus-per-task"));
+        assert!(input_msg(resolve(&a, &dir)).contains("--cpus-per-task"));
         let mut a = base();
         a.time = Some("1h".into());
-        assert!(input_msg(resolve(&a, &dir, Path::new("bin"))).contains("--time"));
+        assert!(input_msg(resolve(&a, &dir)).contains("--time"));
         let mut a = base();
         a.partition = Some("a b".into());
-        assert!(input_msg(resolve(&a, &dir, Path::new("bin"))).contains("--partition"));
+        assert!(input_msg(resolve(&a, &dir)).contains("--partition"));
         let mut a = base();
         a.job_name = "has space".into();
-        assert!(input_msg(resolve(&a, &dir, Path::new("bin"))).contains("--job-name"));
+        assert!(input_msg(resolve(&a, &dir)).contains("--job-name"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

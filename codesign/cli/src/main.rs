@@ -1,7 +1,23 @@
-//! The `codesign` command-line tool: a thin layer over the `codesign` library.
+//! The `codesign` command-line tool: a thin layer over the `codesign` library. Each subcommand
+//! (one file each) parses its arguments (clap), turns them into the library's options struct,
+//! makes one call of [`codesign::api`] and prints the result. Errors the user can fix (bad
+//! files, bad arguments) exit with code 2, others with 1 ([`error::CliError`]).
+
+mod batch;
+mod check;
+mod components;
+mod error;
+mod fit;
+mod init;
+mod linearise;
+mod lqr;
+mod merge;
+mod progress;
+mod run;
+mod slurm_script;
 
 use clap::{Parser, Subcommand};
-use codesign::cli::{self, CliError};
+use error::CliError;
 
 #[derive(Parser)]
 #[command(
@@ -17,27 +33,27 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Classify one DoF's trajectory from a CSV file (steps 1-2).
-    Fit(cli::fit::FitArgs),
+    Fit(fit::FitArgs),
     /// Design the LQR of a problem file: gain K, Riccati solution X, closed-loop eigenvalues.
-    Lqr(cli::lqr::LqrArgs),
+    Lqr(lqr::LqrArgs),
     /// Linearise a problem's plant at its operating point: A, B, the feed-forward u0.
-    Linearise(cli::linearise::LineariseArgs),
+    Linearise(linearise::LineariseArgs),
     /// Run the whole method on a problem file (default: the paper's simulation study).
-    Run(cli::run::RunArgs),
+    Run(run::RunArgs),
     /// The component library (step 3), or the components ranked for a portrait class.
-    Components(cli::components::ComponentsArgs),
+    Components(components::ComponentsArgs),
     /// Validate problem files without simulating.
-    Check(cli::check::CheckArgs),
+    Check(check::CheckArgs),
     /// Write a commented starter problem file.
-    Init(cli::init::InitArgs),
+    Init(init::InitArgs),
     /// Run many problems and their [batch] variants, resumably, optionally one shard of N.
-    Batch(cli::batch::BatchArgs),
+    Batch(batch::BatchArgs),
     /// Check the shards of a batch folder and write its summary.json and summary.csv.
-    Merge(cli::merge::MergeArgs),
+    Merge(merge::MergeArgs),
     /// Print the shards of a batch folder that have no result (a SLURM --array= list).
-    Missing(cli::merge::MissingArgs),
+    Missing(merge::MissingArgs),
     /// Print a bash script that runs a sharded batch as a SLURM job array, then merges it.
-    SlurmScript(cli::slurm_script::SlurmScriptArgs),
+    SlurmScript(slurm_script::SlurmScriptArgs),
 }
 
 fn main() {
@@ -56,17 +72,17 @@ fn main() {
         }
     };
     let result = match &cli.command {
-        Command::Fit(a) => cli::fit::run(a),
-        Command::Lqr(a) => cli::lqr::run(a),
-        Command::Linearise(a) => cli::linearise::run(a),
-        Command::Run(a) => cli::run::run(a),
-        Command::Components(a) => cli::components::run(a),
-        Command::Check(a) => cli::check::run(a),
-        Command::Init(a) => cli::init::run(a),
-        Command::Batch(a) => cli::batch::run(a),
-        Command::Merge(a) => cli::merge::run_merge(a),
-        Command::Missing(a) => cli::merge::run_missing(a),
-        Command::SlurmScript(a) => cli::slurm_script::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Lqr(a) => lqr::run(a),
+        Command::Linearise(a) => linearise::run(a),
+        Command::Run(a) => run::run(a),
+        Command::Components(a) => components::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Init(a) => init::run(a),
+        Command::Batch(a) => batch::run(a),
+        Command::Merge(a) => merge::run_merge(a),
+        Command::Missing(a) => merge::run_missing(a),
+        Command::SlurmScript(a) => slurm_script::run(a),
     };
     if let Err(e) = result {
         let code = e.exit_code();

@@ -1,19 +1,10 @@
-//! Subcommands of the `codesign` binary. Each file parses its arguments (clap `Args`), resolves
-//! them into validated library inputs, runs the library, and prints. Errors that the user can fix
-//! (bad files, bad arguments) are [`CliError::Input`] and exit with code 2.
+//! What a subcommand returns on failure, and how the tool spells the options a library message
+//! names ([`flag`]).
 
 use std::fmt;
 
-pub mod batch;
-pub mod check;
-pub mod components;
-pub mod fit;
-pub mod init;
-pub mod linearise;
-pub mod lqr;
-pub mod merge;
-pub mod run;
-pub mod slurm_script;
+use codesign::api;
+use codesign::options::Field;
 
 /// What a subcommand returns on failure.
 #[derive(Debug)]
@@ -49,6 +40,24 @@ impl fmt::Display for CliError {
     }
 }
 
+impl From<api::Error> for CliError {
+    /// The library's error with the options spelled as the tool's flags.
+    fn from(e: api::Error) -> Self {
+        let msg = e.render(&flag);
+        if e.is_user_input() {
+            CliError::input(msg)
+        } else {
+            CliError::Internal(anyhow::anyhow!(msg))
+        }
+    }
+}
+
+impl From<codesign::options::OptionError> for CliError {
+    fn from(e: codesign::options::OptionError) -> Self {
+        api::Error::from(e).into()
+    }
+}
+
 impl From<anyhow::Error> for CliError {
     fn from(e: anyhow::Error) -> Self {
         CliError::Internal(e)
@@ -59,6 +68,33 @@ impl From<std::io::Error> for CliError {
     fn from(e: std::io::Error) -> Self {
         CliError::Internal(e.into())
     }
+}
+
+/// The flag of an option field (`--from` for [`Field::WindowFrom`]).
+pub fn flag(f: Field) -> String {
+    match f {
+        Field::Jobs => "--jobs",
+        Field::Out => "--out",
+        Field::Force => "--force",
+        Field::Average => "--average",
+        Field::Rule => "--rule",
+        Field::WindowFrom => "--from",
+        Field::WindowTo => "--to",
+        Field::FromPeakVelocity => "--from-peak-velocity",
+        Field::SgHalfWidth => "--sg-half-width",
+        Field::Equilibrium => "--equilibrium",
+        Field::Degrees => "--degrees",
+        Field::Radians => "--radians",
+        Field::Class => "--class",
+        Field::Angular => "--angular",
+        Field::Shards => "--shards",
+        Field::CpusPerTask => "--cpus-per-task",
+        Field::Bin => "--bin",
+        Field::Time => "--time",
+        Field::Partition => "--partition",
+        Field::JobName => "--job-name",
+    }
+    .to_string()
 }
 
 /// `msg` with its control characters escaped (`\n`, `\u{1b}`), trailing white space dropped.
@@ -79,4 +115,4 @@ pub fn one_line(msg: &str) -> String {
 }
 
 /// Result of a subcommand.
-pub type CliResult = Result<(), CliError>;
+pub type CliResult<T = ()> = Result<T, CliError>;
