@@ -84,7 +84,11 @@ pub struct BatchReport {
     pub written: BatchWritten,
 }
 
-/// Runs a batch (see the [module docs](self)). The observer hears of each job done
+/// Runs a batch ([`crate::batch`]). Without a shard it runs everything and writes
+/// `DIR/summary.json` and `DIR/summary.csv`. With shard `I` of `N` it runs only the jobs `j`
+/// with `j mod N = I` and writes `DIR/shards/shard-I-of-N.jsonl`, which [`merge`] reduces.
+/// Every job's result is kept in `DIR/jobs/<hash>.json`, so a rerun (after a crash, a kill or
+/// a failed array task) only runs what is not there yet. The observer hears of each job done
 /// ([`Unit::Jobs`]).
 pub fn batch(options: &BatchOptions, observer: &dyn Observer) -> Result<BatchReport, Error> {
     options.validate()?;

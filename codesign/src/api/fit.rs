@@ -227,7 +227,15 @@ fn average_error(e: RecordedError) -> Error {
     }
 }
 
-/// Classifies recordings (see the [module docs](self)).
+/// Classifies recordings (steps 1-2; `codesign fit`).
+///
+/// Each recording is read through [`crate::data::read`] (delimited text, MATLAB v5, ROS 2 bag
+/// folder or `.mcap`), its time, position and (optionally) velocity channels selected,
+/// prepared ([`crate::data::prepare()`]: degrees, unwrap, equilibrium, `window_to`, repeated
+/// samples) and classified with [`crate::fit::classify_record`] (without a velocity the
+/// templates are fitted to the position alone, and eq (5)'s C uses a noise-aware
+/// Savitzky-Golay derivative). With several files each is fitted; `average` adds the
+/// trial-averaged portrait ([`crate::data::average_trials`]).
 pub fn fit(files: &[PathBuf], options: &FitOptions) -> Result<FitReport, Error> {
     options.validate()?;
     if options.average && files.len() < 2 {

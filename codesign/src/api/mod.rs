@@ -47,15 +47,15 @@
 
 use std::path::{Path, PathBuf};
 
-pub mod batch;
-pub mod check;
-pub mod components;
-pub mod fit;
+mod batch;
+mod check;
+mod components;
+mod fit;
 mod fit_render;
-pub mod init;
-pub mod linearise;
-pub mod lqr;
-pub mod run;
+mod init;
+mod linearise;
+mod lqr;
+mod run;
 
 pub use crate::batch::slurm::{SlurmOptions, slurm_script};
 pub use crate::options::{Field, OptionError};
