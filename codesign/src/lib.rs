@@ -3,13 +3,23 @@
 //! Control co-design by phase portraits (the method of "phase portraits as a design tool for
 //! physical adaptation", IEEE Access 7, 2019, extended). Given a robot model or recorded joint
 //! data and the controller it already has, find which physical change at one joint (a spring, a
-//! damper, a magnet) takes work off the controller, and how big it should be:
+//! damper, a magnet) takes work off the controller, and how big it should be. The method's five
+//! steps, numbered as in the paper, the README, `docs/` and the stages of `codesign run --until`:
 //!
-//! 1. phase portrait of one DoF ([`sim`] simulates closed-loop trials, [`data`] loads records);
-//! 2. fit the template families of the paper's Table 1 and classify ([`fit`]);
-//! 3. map the class to physical components;
-//! 4. tune the component's magnitude against the cost J of eq (6);
-//! 5. verify that the adapted portrait stays in the same class.
+//! 1. **Phase portrait** of one DoF: closed-loop trials simulated under the existing controller
+//!    ([`sim`]) or recordings loaded ([`data`]), each disturbance's trials averaged (stages
+//!    `simulate`, `portrait`);
+//! 2. **Closest template**: the template families of the paper's Table 1 fitted (eq 5) and the
+//!    class decided ([`fit`]; stages `fit`, `classify`);
+//! 3. **Physical equivalent**: the component library ranks the components that render the class
+//!    ([`components`]; stage `suggest`);
+//! 4. **Magnitude**: the component's parameters tuned against the cost J of eq (6) under the
+//!    constraints, with the acceptable range ([`study`]; stages `simulate` for the grid,
+//!    `optimise`);
+//! 5. **Same class**: every candidate's portrait must keep the baseline's class, and the optimum
+//!    is re-checked on fresh trials (stages `classify` for the grid, `verify`).
+//!
+//! The `report` stage ([`report`]) then writes the report folder.
 #![warn(missing_docs)]
 
 pub mod atomic;

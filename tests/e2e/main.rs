@@ -4,6 +4,7 @@
 mod batch;
 mod common;
 mod components;
+mod docs;
 mod explore;
 mod fit;
 mod hardening;
