@@ -1,11 +1,12 @@
 //! `codesign._codesign`: the native module of the Python package `codesign` (built by maturin
-//! from `pyproject.toml`). Every function here calls the `codesign` library through the same
-//! code path as the command-line tool and returns what its `--json` output holds, as Python
-//! objects; the package's `__init__.py` adds thin conveniences (result wrappers, DataFrames,
-//! plots) and the documented signatures.
+//! from `pyproject.toml`). Every function here turns its arguments into the options struct of a
+//! `codesign::api` call (keywords are the struct's fields), makes the same call as the
+//! command-line tool and returns the result's `--json` document as Python objects; errors name
+//! the keywords ([`convert::keyword`]). The package's `__init__.py` adds thin conveniences
+//! (result wrappers, DataFrames, plots) and the documented signatures.
 //!
 //! - `run`: a problem (file or dict) through the whole method, GIL released,
-//!   interruptible with Ctrl-C, on a local thread pool for `jobs`.
+//!   interruptible with Ctrl-C (through the run's observer), on a local thread pool for `jobs`.
 //! - `fit`: one recorded series in memory, as `codesign fit --json`.
 //! - `lqr`: `(K, X, E)` as python-control's `control.lqr`.
 //! - `components`, `check`, `linearise`.

@@ -295,3 +295,105 @@ pub fn fit_series(series: Series, source: &str, options: &FitOptions) -> Result<
         start: options.start(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flag(f: Field) -> String {
+        match f {
+            Field::WindowFrom => "--from".into(),
+            Field::WindowTo => "--to".into(),
+            other => format!("--{}", other.name().replace('_', "-")),
+        }
+    }
+
+    #[test]
+    fn options_are_checked_naming_the_fields() {
+        let o = FitOptions {
+            window_from: Some(2.0),
+            window_to: Some(1.0),
+            ..FitOptions::default()
+        };
+        let e = o.validate().unwrap_err();
+        assert_eq!(e.field, Field::WindowTo);
+        assert_eq!(e.to_string(), "window_to 1 must come after window_from 2");
+        assert_eq!(e.render(&flag), "--to 1 must come after --from 2");
+        let e = parse_rule("best").unwrap_err();
+        assert_eq!(
+            e.render(&flag),
+            "--rule: unknown rule 'best' (expected bic, aic or argmin)"
+        );
+        let e = parse_equilibrium("rest").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "equilibrium: 'rest' is neither a number nor 'auto'"
+        );
+        assert_eq!(parse_equilibrium(" 0.5").unwrap(), Equilibrium::Value(0.5));
+        for (o, field) in [
+            (
+                FitOptions {
+                    degrees: true,
+                    radians: true,
+                    ..FitOptions::default()
+                },
+                Field::Degrees,
+            ),
+            (
+                FitOptions {
+                    sg_half_width: Some(0),
+                    ..FitOptions::default()
+                },
+                Field::SgHalfWidth,
+            ),
+            (
+                FitOptions {
+                    window_from: Some(f64::NAN),
+                    ..FitOptions::default()
+                },
+                Field::WindowFrom,
+            ),
+            (
+                FitOptions {
+                    equilibrium: Some(Equilibrium::Value(f64::INFINITY)),
+                    ..FitOptions::default()
+                },
+                Field::Equilibrium,
+            ),
+        ] {
+            assert_eq!(o.validate().unwrap_err().field, field);
+        }
+        assert!(FitOptions::default().validate().is_ok());
+    }
+
+    #[test]
+    fn a_series_fits_as_its_file_would() {
+        let t: Vec<f64> = (0..400).map(|i| i as f64 * 0.01).collect();
+        let q: Vec<f64> = t
+            .iter()
+            .map(|t| (-0.5 * t).exp() * (5.0 * t).cos())
+            .collect();
+        let names = crate::data::SeriesNames {
+            time: "t".into(),
+            q: "q".into(),
+            ..Default::default()
+        };
+        let s = Series::new(t, q, None, names).unwrap();
+        let r = fit_series(s, "<arrays>", &FitOptions::default()).unwrap();
+        let doc = serde_json::to_value(&r).unwrap();
+        assert_eq!(doc["best"], "spiral");
+        assert_eq!(doc["input"]["format"], "arrays");
+        assert_eq!(doc["input"]["file"], "<arrays>");
+        assert!(r.to_text().contains("decision: spiral"), "{}", r.to_text());
+        let e = fit(
+            &[PathBuf::from("a.csv")],
+            &FitOptions {
+                average: true,
+                ..FitOptions::default()
+            },
+        )
+        .unwrap_err();
+        assert_eq!(e.render(&flag), "--average: needs at least two files");
+        assert!(e.is_user_input());
+    }
+}

@@ -274,3 +274,110 @@ pub(crate) fn with_jobs<T: Send>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use super::*;
+
+    /// Counts the studies reported and cancels after the first.
+    #[derive(Default)]
+    struct CancelAfterOne {
+        started: AtomicUsize,
+        done: AtomicUsize,
+        finished: AtomicUsize,
+    }
+
+    impl Observer for CancelAfterOne {
+        fn start(&self, unit: Unit, total: usize, done: usize) {
+            assert_eq!((unit, done), (Unit::Studies, 0));
+            self.started.store(total, Ordering::Relaxed);
+        }
+        fn advance(&self, done: usize) {
+            self.done.store(done, Ordering::Relaxed);
+        }
+        fn finish(&self) {
+            self.finished.fetch_add(1, Ordering::Relaxed);
+        }
+        fn cancelled(&self) -> bool {
+            self.done.load(Ordering::Relaxed) >= 1
+        }
+    }
+
+    fn starter(dir: &Path) -> RunOptions {
+        RunOptions {
+            problem: ProblemInput::text("<starter>", crate::problem::STARTER),
+            jobs: Some(1),
+            report: ReportDir::At(dir.to_path_buf()),
+            ..RunOptions::default()
+        }
+    }
+
+    #[test]
+    fn a_run_reports_progress_writes_its_report_and_stops_when_asked() {
+        let dir = std::env::temp_dir().join(format!("codesign-api-run-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = run(&starter(&dir), &Silent).unwrap();
+        assert_eq!(out.report_dir.as_deref(), Some(dir.as_path()));
+        assert!(dir.join("result.json").is_file() && dir.join("report.md").is_file());
+        assert_eq!(out.result.studies.len(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+
+        let o = CancelAfterOne::default();
+        let e = run(&starter(&dir), &o).map(|_| ()).unwrap_err();
+        assert!(matches!(e, Error::Cancelled) && !e.is_user_input(), "{e}");
+        assert_eq!(o.started.load(Ordering::Relaxed), 1);
+        assert_eq!(o.finished.load(Ordering::Relaxed), 1);
+        assert!(!dir.exists(), "a cancelled run writes no report");
+    }
+
+    #[test]
+    fn inputs_load_and_errors_say_whose_they_are() {
+        assert_eq!(
+            ProblemInput::Embedded.load().unwrap().name,
+            "paper-simulation"
+        );
+        assert_eq!(ProblemInput::Embedded.source_name(), EMBEDDED_NAME);
+        let e = ProblemInput::text("<t>", "name = 1\n").load().unwrap_err();
+        assert_eq!(e.file, "<t>");
+        let e = Error::from(e);
+        assert!(e.is_user_input());
+        let e = run(
+            &RunOptions {
+                jobs: Some(0),
+                ..RunOptions::default()
+            },
+            &Silent,
+        )
+        .map(|_| ())
+        .unwrap_err();
+        assert!(e.is_user_input());
+        assert_eq!(e.to_string(), "jobs: expected a positive number of threads");
+        let dashed = |f: Field| format!("--{f}");
+        assert_eq!(
+            e.render(&dashed),
+            "--jobs: expected a positive number of threads"
+        );
+        let e = Error::io(Path::new("out"), std::io::Error::other("disk full"));
+        assert!(!e.is_user_input());
+        assert_eq!(e.to_string(), "out: disk full");
+    }
+
+    #[test]
+    fn a_gains_controller_has_no_lqr_to_show() {
+        let text = crate::problem::STARTER.replace(
+            "kind = \"lqr\"                  # or \"gains\" with k = [...]\nq = [10.0, 1.0]               # state weight (a flat list is the diagonal)\nr = [[0.5]]                   # input weight",
+            "kind = \"gains\"\nk = [[10.0, 2.0]]",
+        );
+        assert!(text.contains("gains"), "the starter changed: {text}");
+        let e = lqr(&LqrOptions {
+            problem: ProblemInput::text("<gains>", text),
+        })
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "<gains>: controller.kind: is \"gains\": there is no LQR to design (use kind = \"lqr\" with q and r)"
+        );
+    }
+}

@@ -431,4 +431,46 @@ mod tests {
             .unwrap_err();
         assert!(matches!(e, DataError::AmbiguousChannel { .. }), "{e}");
     }
+
+    #[test]
+    fn series_are_checked_in_one_place_for_arrays_and_files() {
+        let names = SeriesNames {
+            time: "t".into(),
+            q: "angle".into(),
+            qdot: Some("rate".into()),
+            ..SeriesNames::default()
+        };
+        let new = |t: Vec<f64>, q: Vec<f64>, d: Option<Vec<f64>>| {
+            Series::new(t, q, d, names.clone())
+                .map(|_| ())
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            new(vec![0.0, 1.0], vec![0.0, f64::INFINITY], None),
+            "angle[1] is inf: every value must be finite"
+        );
+        assert_eq!(
+            new(vec![0.0, 1.0], vec![0.0, 1.0], Some(vec![0.0])),
+            "t and rate differ in length (2 and 1)"
+        );
+        assert_eq!(
+            new(vec![0.0, 1.0, 0.5], vec![0.0; 3], None),
+            "t[2] = 0.5 comes before t[1] = 1: time must not go back"
+        );
+        let s = Series::new(
+            vec![0.0, 0.0, 1.0],
+            vec![1.0; 3],
+            Some(vec![0.0; 3]),
+            names.clone(),
+        )
+        .unwrap();
+        assert_eq!(s.qdot_name.as_deref(), Some("rate"));
+        // A file's columns go through the same checks, located at the file's lines.
+        let r = rec("t,q,qdot\n0,1,0\n1,2,0\n0.5,3,0\n");
+        assert_eq!(
+            r.select(&Selection::default()).unwrap_err().to_string(),
+            "line 4, column 't': time 0.5 does not increase (previous 1)"
+        );
+    }
 }

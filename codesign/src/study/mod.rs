@@ -122,3 +122,19 @@ impl std::str::FromStr for Stage {
             .ok_or_else(|| UnknownStage(s.to_string()))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stage_names_read_back() {
+        for st in Stage::ALL {
+            assert_eq!(st.name().parse::<Stage>(), Ok(st));
+            assert_eq!(st.to_string(), st.name());
+        }
+        assert!(Stage::ALL.windows(2).all(|w| w[0] < w[1]));
+        let e = "simulation".parse::<Stage>().unwrap_err().to_string();
+        assert!(e.contains("'simulation'") && e.contains("optimise"), "{e}");
+    }
+}
