@@ -20,6 +20,11 @@
 //!    is re-checked on fresh trials (stages `classify` for the grid, `verify`).
 //!
 //! The `report` stage ([`report`]) then writes the report folder.
+//!
+//! Each command of the `codesign` tool is one call of [`api`] with a typed options struct and
+//! a typed result ([`api::run()`], [`api::fit()`], [`api::lqr()`], ...); the tool (the crate
+//! `codesign-cli`) and the Python package are thin skins over these calls. Numbers are written
+//! as text by [`mod@format`]; long calls report to a [`progress::Observer`].
 #![warn(missing_docs)]
 
 pub mod api;
