@@ -50,18 +50,13 @@ pub struct Tail {
 impl Tail {
     /// The tail from end state `x_end`, or why it is refused: for a linearised tail, the trial
     /// must have come within [`TAIL_NEAR`] of its peak deviation from the steady state.
-    pub fn cost(&self, x_end: &[f64], peak: f64) -> Result<f64, String> {
+    pub fn cost(&self, x_end: &[f64], peak: f64) -> Result<f64, TailRefusal> {
         let n = self.x_ss.len();
         let z: Vec<f64> = (0..n).map(|i| x_end[i] - self.x_ss[i]).collect();
         if self.kind == TailKind::Linearised {
             let end = z.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if end > TAIL_NEAR * peak {
-                return Err(format!(
-                    "infinite horizon: the trial ends {end:.3e} from the equilibrium (max |x - x_ss|), \
-                     over {:.0} % of its peak deviation {peak:.3e}: too far for the linearised tail \
-                     (lengthen simulation.horizon or use horizon = \"simulation\")",
-                    100.0 * TAIL_NEAR
-                ));
+                return Err(TailRefusal::TooFar { end, peak });
             }
         }
         let mut acc = 0.0;
@@ -72,6 +67,54 @@ impl Tail {
         }
         Ok(acc)
     }
+}
+
+/// Why the infinite-horizon tail of a trial cannot be formed (with `horizon = "infinite"`, the
+/// trial's failure reason).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TailRefusal {
+    /// The candidate's loop cannot be formed (its adaptation or discretisation failed).
+    #[error("infinite horizon: the loop cannot be formed")]
+    NoLoop,
+    /// The linearised closed loop is unstable.
+    #[error(
+        "infinite horizon: the linearised closed loop is unstable (spectral abscissa {spectral_abscissa:.4e}): J grows without bound"
+    )]
+    Unstable {
+        /// Its spectral abscissa (1/s).
+        spectral_abscissa: f64,
+    },
+    /// `Acl x + d = 0` has no solution.
+    #[error("infinite horizon: the closed loop has no steady state")]
+    NoSteadyState,
+    /// The steady state has a nonzero cost rate: J grows without bound.
+    #[error(
+        "infinite horizon: the loop settles at a cost rate of {rate:.4e} per second (an offset \
+         from the reference or a nonzero input), so J grows without bound: use horizon = \"simulation\""
+    )]
+    CostRate {
+        /// The cost rate at the steady state (per second).
+        rate: f64,
+    },
+    /// The Lyapunov or Stein equation of `P` failed.
+    #[error("infinite horizon: {0}")]
+    Lyapunov(solvers::riccati::RiccatiError),
+    /// Van Loan's hold-interval cost of a sampled loop failed.
+    #[error("infinite horizon: {0}")]
+    HoldCost(solvers::ode::OdeError),
+    /// A nonlinear loop's trial ends too far from the equilibrium for the linearised tail.
+    #[error(
+        "infinite horizon: the trial ends {end:.3e} from the equilibrium (max |x - x_ss|), \
+         over {pct:.0} % of its peak deviation {peak:.3e}: too far for the linearised tail \
+         (lengthen simulation.horizon or use horizon = \"simulation\")",
+        pct = 100.0 * TAIL_NEAR
+    )]
+    TooFar {
+        /// max |x(T) - x_ss|.
+        end: f64,
+        /// The trial's peak deviation from the steady state.
+        peak: f64,
+    },
 }
 
 /// When a trial counts as settled: every listed state's error stays inside its band from
@@ -149,8 +192,8 @@ impl Cost {
         &self,
         tr: &Trajectory<'_>,
         default_settle: &[usize],
-        tail: Result<&Tail, &str>,
-    ) -> Result<TrialCost, String> {
+        tail: Result<&Tail, &TailRefusal>,
+    ) -> Result<TrialCost, TailRefusal> {
         let Trajectory { x, u, n, m, dt } = *tr;
         let rows = x.len() / n;
         let mut e = vec![0.0; n];
@@ -214,7 +257,7 @@ impl Cost {
             Horizon::Infinite => match &tail_cost {
                 Ok(Ok(t)) => j_window + t,
                 Ok(Err(e)) => return Err(e.clone()),
-                Err(why) => return Err(why.to_string()),
+                Err(why) => return Err((*why).clone()),
             },
         };
         Ok(TrialCost {
@@ -278,7 +321,7 @@ mod tests {
             m: 1,
             dt,
         };
-        let r = c.evaluate(&tr, &[0], Err("no tail")).unwrap();
+        let r = c.evaluate(&tr, &[0], Err(&TailRefusal::NoLoop)).unwrap();
         let exact = (1.0 - (-8.0f64).exp()) / 2.0;
         assert!((r.j - exact).abs() < 1e-6, "{} vs {exact}", r.j);
         // settles when e^{-t} < 0.02: t = ln 50

@@ -12,6 +12,7 @@
 //! 5. verify that the adapted portrait stays in the same class.
 #![warn(missing_docs)]
 
+mod as_text;
 pub mod atomic;
 pub mod batch;
 pub mod cache;

@@ -73,7 +73,7 @@ pub fn run(args: &LqrArgs) -> CliResult {
     println!(
         "LQR design for {} ({} equation)",
         p.name,
-        design.equation.to_uppercase()
+        design.equation.name().to_uppercase()
     );
     print!("{}", fmt_matrix("K", &design.k));
     if p.plant.has_feedforward() {

@@ -227,7 +227,9 @@ pub fn summary(r: &RunResult) -> String {
                 margin(m.gain_margin_db),
                 margin(m.phase_margin_deg),
                 margin(m.delay_margin_s),
-                o.active_constraint.as_deref().unwrap_or("none (interior)")
+                o.active_constraint
+                    .as_ref()
+                    .map_or_else(|| "none (interior)".into(), ToString::to_string)
             ));
         }
         if let Some(o) = &st.fixed_gain_optimum {

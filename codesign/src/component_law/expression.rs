@@ -35,28 +35,56 @@ struct ExpressionSpec {
     constants: BTreeMap<String, f64>,
 }
 
+/// Why constants do not bind an expression exactly.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BindError {
+    /// A symbol of the expression has no constant.
+    #[error("column {column}: no value for {name:?} in {source_text:?}")]
+    Unbound {
+        /// The symbol.
+        name: String,
+        /// Its 1-based column in the expression.
+        column: usize,
+        /// The expression.
+        source_text: String,
+    },
+    /// A constant the expression does not use.
+    #[error("constant {name:?} is not used by {source_text:?}")]
+    Unused {
+        /// The constant.
+        name: String,
+        /// The expression.
+        source_text: String,
+    },
+    /// A constant named like a variable of the law.
+    #[error("{0} is a variable of the law, not a constant")]
+    Variable(&'static str),
+}
+
 impl ExpressionLaw {
     /// Binds `expr`'s symbols other than `q` and `qd` to `constants`. Errors: a symbol without
     /// a constant, or a constant the expression does not use.
-    pub fn new(expr: Arc<Expr>, constants: BTreeMap<String, f64>) -> Result<ExpressionLaw, String> {
+    pub fn new(
+        expr: Arc<Expr>,
+        constants: BTreeMap<String, f64>,
+    ) -> Result<ExpressionLaw, BindError> {
         for s in expr.symbols() {
             if !VARIABLES.contains(&s.name.as_str()) && !constants.contains_key(&s.name) {
-                return Err(format!(
-                    "column {}: no value for {:?} in {:?}",
-                    s.column,
-                    s.name,
-                    expr.source()
-                ));
+                return Err(BindError::Unbound {
+                    name: s.name.clone(),
+                    column: s.column,
+                    source_text: expr.source().to_string(),
+                });
             }
         }
         if let Some(unused) = constants.keys().find(|k| expr.symbol_index(k).is_none()) {
-            return Err(format!(
-                "constant {unused:?} is not used by {:?}",
-                expr.source()
-            ));
+            return Err(BindError::Unused {
+                name: unused.clone(),
+                source_text: expr.source().to_string(),
+            });
         }
         if let Some(v) = VARIABLES.iter().find(|v| constants.contains_key(**v)) {
-            return Err(format!("{v} is a variable of the law, not a constant"));
+            return Err(BindError::Variable(v));
         }
         let bind: Vec<Binding> = expr
             .symbols()

@@ -20,7 +20,7 @@ mod table;
 
 use serde::{Deserialize, Serialize};
 
-pub use expression::{ExpressionLaw, VARIABLES};
+pub use expression::{BindError, ExpressionLaw, VARIABLES};
 pub use table::{ForceTable, TableExtrapolation, TableLaw};
 
 /// A generalised force law `F(q, qd)` at one DoF. `q` is the DoF's position, `qd` its velocity.

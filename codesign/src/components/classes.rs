@@ -80,24 +80,62 @@ fn num(x: f64) -> String {
     }
 }
 
+/// Why a law's linearisation decides no class.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ClassError {
+    /// `dF/dq` or `dF/dqd` is not finite at the equilibrium.
+    #[error(
+        "its derivatives at q = {}, qd = 0 are not finite (dF/dq = {df_dq}, dF/dqd = {df_dqd})",
+        num(*q_eq)
+    )]
+    NotFinite {
+        /// The equilibrium.
+        q_eq: f64,
+        /// `dF/dq` there.
+        df_dq: f64,
+        /// `dF/dqd` there.
+        df_dqd: f64,
+    },
+    /// `dF/dqd > 0`: negative damping.
+    #[error(
+        "dF/dqd = {} > 0 at q = {}, qd = 0: negative damping renders unstable portraits, which the templates do not fit",
+        num(*df_dqd),
+        num(*q_eq)
+    )]
+    NegativeDamping {
+        /// The equilibrium.
+        q_eq: f64,
+        /// `dF/dqd` there.
+        df_dqd: f64,
+    },
+    /// Neither stiffness nor damping at the equilibrium.
+    #[error(
+        "dF/dq = 0 and dF/dqd = 0 at q = {}, qd = 0: the law has no stiffness or damping there",
+        num(*q_eq)
+    )]
+    Neutral {
+        /// The equilibrium.
+        q_eq: f64,
+    },
+}
+
 /// The classes a law renders near `q_eq`, from `dF/dq` and `dF/dqd` at `(q_eq, 0)`; an error
-/// (in words) when the linearisation is not finite or decides no class.
-pub fn derive_classes(law: &ForceLaw, q_eq: f64) -> Result<ClassDerivation, String> {
+/// when the linearisation is not finite or decides no class.
+pub fn derive_classes(law: &ForceLaw, q_eq: f64) -> Result<ClassDerivation, ClassError> {
     let (_, k, c) = law.linearise(q_eq);
     let (df_dq, df_dqd) = (-k, -c);
     let at = format!("at q = {}, qd = 0", num(q_eq));
     if !(df_dq.is_finite() && df_dqd.is_finite()) {
-        return Err(format!(
-            "its derivatives {at} are not finite (dF/dq = {df_dq}, dF/dqd = {df_dqd})"
-        ));
+        return Err(ClassError::NotFinite {
+            q_eq,
+            df_dq,
+            df_dqd,
+        });
     }
     let form = if df_dq > 0.0 {
         EnergyForm::NegativeStiffness
     } else if df_dqd > 0.0 {
-        return Err(format!(
-            "dF/dqd = {} > 0 {at}: negative damping renders unstable portraits, which the templates do not fit",
-            num(df_dqd)
-        ));
+        return Err(ClassError::NegativeDamping { q_eq, df_dqd });
     } else if df_dq < 0.0 && df_dqd < 0.0 {
         EnergyForm::ViscoElastic
     } else if df_dq < 0.0 {
@@ -105,9 +143,7 @@ pub fn derive_classes(law: &ForceLaw, q_eq: f64) -> Result<ClassDerivation, Stri
     } else if df_dqd < 0.0 {
         EnergyForm::Dissipative
     } else {
-        return Err(format!(
-            "dF/dq = 0 and dF/dqd = 0 {at}: the law has no stiffness or damping there"
-        ));
+        return Err(ClassError::Neutral { q_eq });
     };
     let classes = form.classes().to_vec();
     let names: Vec<&str> = classes.iter().map(|f| f.name()).collect();
@@ -136,7 +172,7 @@ pub fn derive_classes(law: &ForceLaw, q_eq: f64) -> Result<ClassDerivation, Stri
 impl Component {
     /// The derivation of its classes from its law with default parameters at `q = 0` (the
     /// DoF's zero, about which components act).
-    pub fn derive_classes(&self) -> Result<ClassDerivation, String> {
+    pub fn derive_classes(&self) -> Result<ClassDerivation, ClassError> {
         derive_classes(&self.default_law(), 0.0)
     }
 

@@ -48,7 +48,7 @@ use serde::{Deserialize, Serialize};
 #[cfg(doc)]
 use crate::component_law::ForceLaw;
 
-pub use classes::{ClassDerivation, EnergyForm, derive_classes};
+pub use classes::{ClassDerivation, ClassError, EnergyForm, derive_classes};
 pub use component::{ClassOrigin, Component, ComponentParam};
 pub use error::{ComponentError, LibraryWarning};
 pub use library::Library;

@@ -18,6 +18,32 @@ pub struct LqrSpec {
     pub discrete_period: Option<f64>,
 }
 
+/// Which algebraic Riccati equation an LQR design solved (JSON `"care"` or `"dare"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RiccatiEquation {
+    /// The continuous-time equation (continuous feedback).
+    Care,
+    /// The discrete-time equation of the zero-order-hold discretisation (sampled feedback).
+    Dare,
+}
+
+impl RiccatiEquation {
+    /// The lower-case name (`care`, `dare`), as in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            RiccatiEquation::Care => "care",
+            RiccatiEquation::Dare => "dare",
+        }
+    }
+}
+
+impl std::fmt::Display for RiccatiEquation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The result of an LQR design, kept for reports.
 #[derive(Debug, Clone)]
 pub struct LqrDesign {
@@ -31,8 +57,8 @@ pub struct LqrDesign {
     pub residual_rel: f64,
     /// Whether the solver flagged the problem as ill-conditioned.
     pub ill_conditioned: bool,
-    /// `"care"` or `"dare"`.
-    pub equation: &'static str,
+    /// The Riccati equation solved.
+    pub equation: RiccatiEquation,
     /// The weights and sampling the design used (for co-design re-designs).
     pub spec: LqrSpec,
 }
@@ -58,7 +84,7 @@ pub fn design_lqr(
                 x: s.x,
                 closed_loop_eigenvalues: s.closed_loop_eigenvalues,
                 residual_rel: s.residual_rel,
-                equation: "care",
+                equation: RiccatiEquation::Care,
                 spec: spec.clone(),
             })
         }
@@ -74,7 +100,7 @@ pub fn design_lqr(
                 x: s.x,
                 closed_loop_eigenvalues: s.closed_loop_eigenvalues,
                 residual_rel: s.residual_rel,
-                equation: "dare",
+                equation: RiccatiEquation::Dare,
                 spec: spec.clone(),
             })
         }

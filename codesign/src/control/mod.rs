@@ -5,7 +5,7 @@
 mod lqr;
 pub mod margins;
 
-pub use lqr::{LqrDesign, LqrSpec, design_lqr};
+pub use lqr::{LqrDesign, LqrSpec, RiccatiEquation, design_lqr};
 pub use margins::{MarginValue, Margins};
 
 use nalgebra::DMatrix;

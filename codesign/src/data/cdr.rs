@@ -6,6 +6,37 @@
 //! is checked against the bytes left first. Plain CDR (`CDR_BE`/`CDR_LE`) and XCDR2
 //! (`CDR2_BE`/`CDR2_LE`, 8-byte values aligned to 4) are read.
 
+/// Why a message is not a `JointState` we can read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub(crate) enum CdrError {
+    /// Fewer bytes than the 4-byte encapsulation header.
+    #[error("shorter than the 4-byte CDR header")]
+    NoHeader,
+    /// An encapsulation that is neither plain CDR nor XCDR2.
+    #[error("CDR encapsulation {0:#04x}{1:02x} (expected plain CDR or XCDR2)")]
+    Encapsulation(u8, u8),
+    /// The message ends inside a field.
+    #[error("truncated: {wanted} bytes wanted at byte {at}, {left} left")]
+    Truncated {
+        /// Bytes wanted.
+        wanted: usize,
+        /// At this byte.
+        at: usize,
+        /// Bytes left.
+        left: usize,
+    },
+    /// A sequence or string length longer than the rest of the message.
+    #[error("{what}: length {n} but only {left} bytes left in the message")]
+    Length {
+        /// The field.
+        what: &'static str,
+        /// The declared length.
+        n: usize,
+        /// Bytes left.
+        left: usize,
+    },
+}
+
 /// The fields of a `JointState` we use.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct JointState {
@@ -24,7 +55,7 @@ struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
-    fn align(&mut self, n: usize) -> Result<(), String> {
+    fn align(&mut self, n: usize) -> Result<(), CdrError> {
         let n = n.min(self.max_align);
         // Alignment counts from the end of the 4-byte encapsulation header.
         let off = self.pos - 4;
@@ -32,24 +63,22 @@ impl<'a> Reader<'a> {
         self.take(pad).map(|_| ())
     }
 
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], CdrError> {
         let end = self
             .pos
             .checked_add(n)
             .filter(|&e| e <= self.b.len())
-            .ok_or_else(|| {
-                format!(
-                    "truncated: {n} bytes wanted at byte {}, {} left",
-                    self.pos,
-                    self.b.len() - self.pos.min(self.b.len())
-                )
+            .ok_or_else(|| CdrError::Truncated {
+                wanted: n,
+                at: self.pos,
+                left: self.b.len() - self.pos.min(self.b.len()),
             })?;
         let s = &self.b[self.pos..end];
         self.pos = end;
         Ok(s)
     }
 
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, CdrError> {
         self.align(4)?;
         let s = self.take(4)?;
         let a = [s[0], s[1], s[2], s[3]];
@@ -61,25 +90,23 @@ impl<'a> Reader<'a> {
     }
 
     /// A sequence length, checked against the bytes left (each element at least `min` bytes).
-    fn len(&mut self, what: &str, min: usize) -> Result<usize, String> {
+    fn len(&mut self, what: &'static str, min: usize) -> Result<usize, CdrError> {
         let n = self.u32()? as usize;
         let left = self.b.len() - self.pos;
         if n.saturating_mul(min) > left {
-            return Err(format!(
-                "{what}: length {n} but only {left} bytes left in the message"
-            ));
+            return Err(CdrError::Length { what, n, left });
         }
         Ok(n)
     }
 
-    fn string(&mut self, what: &str) -> Result<String, String> {
+    fn string(&mut self, what: &'static str) -> Result<String, CdrError> {
         let n = self.len(what, 1)?;
         let s = self.take(n)?;
         let s = s.strip_suffix(&[0]).unwrap_or(s);
         Ok(String::from_utf8_lossy(s).into_owned())
     }
 
-    fn f64s(&mut self, what: &str) -> Result<Vec<f64>, String> {
+    fn f64s(&mut self, what: &'static str) -> Result<Vec<f64>, CdrError> {
         let n = self.len(what, 8)?;
         if n > 0 {
             self.align(8)?;
@@ -99,20 +126,16 @@ impl<'a> Reader<'a> {
 }
 
 /// Decodes a CDR-serialised `sensor_msgs/msg/JointState`.
-pub(crate) fn joint_state(data: &[u8]) -> Result<JointState, String> {
+pub(crate) fn joint_state(data: &[u8]) -> Result<JointState, CdrError> {
     if data.len() < 4 {
-        return Err("shorter than the 4-byte CDR header".into());
+        return Err(CdrError::NoHeader);
     }
     let (big, max_align) = match (data[0], data[1]) {
         (0, 0) => (true, 8),
         (0, 1) => (false, 8),
         (0, 6) => (true, 4),
         (0, 7) => (false, 4),
-        (a, b) => {
-            return Err(format!(
-                "CDR encapsulation {a:#04x}{b:02x} (expected plain CDR or XCDR2)"
-            ));
-        }
+        (a, b) => return Err(CdrError::Encapsulation(a, b)),
     };
     let mut r = Reader {
         b: data,
@@ -191,6 +214,16 @@ pub(crate) mod tests {
         }
         let mut huge = b.clone();
         huge[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
-        assert!(joint_state(&huge).unwrap_err().contains("length"));
+        assert!(matches!(
+            joint_state(&huge).unwrap_err(),
+            CdrError::Length {
+                what: "header.frame_id",
+                ..
+            }
+        ));
+        assert_eq!(
+            joint_state(&[0, 9, 0, 0]).unwrap_err().to_string(),
+            "CDR encapsulation 0x0009 (expected plain CDR or XCDR2)"
+        );
     }
 }

@@ -31,6 +31,66 @@ pub(crate) fn looks_like_mat(bytes: &[u8]) -> bool {
         || bytes.get(512..520) == Some(HDF5_MAGIC)
 }
 
+/// Why a variable of a MATLAB file cannot be read (the caller adds the variable's position).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub(crate) enum MatError {
+    /// The data ends inside a field.
+    #[error("truncated{}", wanted.map(|n| format!(" ({n} bytes wanted)")).unwrap_or_default())]
+    Truncated {
+        /// Bytes wanted, where known.
+        wanted: Option<usize>,
+    },
+    /// A small data element that claims more than 4 bytes.
+    #[error("small data element of {0} bytes (at most 4)")]
+    SmallElement(usize),
+    /// A data element longer than the rest of the file.
+    #[error("a data element of {n} bytes runs past the end ({left} left)")]
+    PastEnd {
+        /// Its declared length.
+        n: usize,
+        /// Bytes left.
+        left: usize,
+    },
+    /// Numeric data of a type that is no number type.
+    #[error("numeric data of type {0} (not a number type)")]
+    NumberType(u32),
+    /// A required sub-element of an array is missing.
+    #[error("{0} missing")]
+    Missing(&'static str),
+    /// Dimensions whose product overflows.
+    #[error("variable '{name}': dimensions {shape} overflow")]
+    Overflow {
+        /// The variable.
+        name: String,
+        /// Its dimensions (`r x c`).
+        shape: String,
+    },
+    /// A variable's data that does not fill its dimensions.
+    #[error("variable '{name}': {got} values for a {shape} array")]
+    Count {
+        /// The variable.
+        name: String,
+        /// Values found.
+        got: usize,
+        /// Its dimensions.
+        shape: String,
+    },
+    /// An error inside a named variable.
+    #[error("variable '{name}': {source}")]
+    InVariable {
+        /// The variable.
+        name: String,
+        /// What is wrong.
+        source: Box<MatError>,
+    },
+    /// zlib refused a compressed variable.
+    #[error("compressed variable cannot be inflated: {0}")]
+    Inflate(String),
+    /// A compressed variable past [`MAX_INFLATED`].
+    #[error("compressed variable inflates to over 2 GiB")]
+    TooLarge,
+}
+
 struct Cursor<'a> {
     b: &'a [u8],
     pos: usize,
@@ -38,11 +98,11 @@ struct Cursor<'a> {
 }
 
 impl<'a> Cursor<'a> {
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, MatError> {
         let s = self
             .b
             .get(self.pos..self.pos + 4)
-            .ok_or("truncated (4 bytes wanted)")?;
+            .ok_or(MatError::Truncated { wanted: Some(4) })?;
         self.pos += 4;
         let a = [s[0], s[1], s[2], s[3]];
         Ok(if self.big {
@@ -54,14 +114,17 @@ impl<'a> Cursor<'a> {
 
     /// The next element's type and data (small-element form or not), the cursor moved past
     /// its padding.
-    fn element(&mut self) -> Result<(u32, &'a [u8]), String> {
+    fn element(&mut self) -> Result<(u32, &'a [u8]), MatError> {
         let first = self.u32()?;
         if first >> 16 != 0 {
             let (ty, n) = (first & 0xffff, (first >> 16) as usize);
             if n > 4 {
-                return Err(format!("small data element of {n} bytes (at most 4)"));
+                return Err(MatError::SmallElement(n));
             }
-            let d = self.b.get(self.pos..self.pos + n).ok_or("truncated")?;
+            let d = self
+                .b
+                .get(self.pos..self.pos + n)
+                .ok_or(MatError::Truncated { wanted: None })?;
             self.pos += 4;
             return Ok((ty, d));
         }
@@ -70,11 +133,9 @@ impl<'a> Cursor<'a> {
             .pos
             .checked_add(n)
             .filter(|&e| e <= self.b.len())
-            .ok_or_else(|| {
-                format!(
-                    "a data element of {n} bytes runs past the end ({} left)",
-                    self.b.len() - self.pos
-                )
+            .ok_or_else(|| MatError::PastEnd {
+                n,
+                left: self.b.len() - self.pos,
             })?;
         let d = &self.b[self.pos..end];
         self.pos = if first == MI_COMPRESSED {
@@ -86,7 +147,7 @@ impl<'a> Cursor<'a> {
     }
 }
 
-fn numbers(ty: u32, d: &[u8], big: bool) -> Result<Vec<f64>, String> {
+fn numbers(ty: u32, d: &[u8], big: bool) -> Result<Vec<f64>, MatError> {
     macro_rules! conv {
         ($t:ty, $n:expr) => {
             d.chunks_exact($n)
@@ -112,7 +173,7 @@ fn numbers(ty: u32, d: &[u8], big: bool) -> Result<Vec<f64>, String> {
         9 => conv!(f64, 8),
         12 => conv!(i64, 8),
         13 => conv!(u64, 8),
-        other => return Err(format!("numeric data of type {other} (not a number type)")),
+        other => return Err(MatError::NumberType(other)),
     })
 }
 
@@ -138,11 +199,11 @@ enum Var {
     Skipped(String),
 }
 
-fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
+fn matrix(d: &[u8], big: bool) -> Result<(String, Var), MatError> {
     let mut c = Cursor { b: d, pos: 0, big };
     let (ty, flags) = c.element()?;
     if ty != 6 || flags.len() < 8 {
-        return Err("array flags missing".into());
+        return Err(MatError::Missing("array flags"));
     }
     let mut fc = Cursor {
         b: flags,
@@ -154,7 +215,7 @@ fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
     let complex = word & 0x800 != 0;
     let (ty, dims) = c.element()?;
     if ty != 5 || dims.len() < 8 || dims.len() % 4 != 0 {
-        return Err("dimensions missing".into());
+        return Err(MatError::Missing("dimensions"));
     }
     let mut dc = Cursor {
         b: dims,
@@ -167,7 +228,7 @@ fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
     }
     let (ty, name) = c.element()?;
     if ty != 1 && ty != 2 {
-        return Err("array name missing".into());
+        return Err(MatError::Missing("array name"));
     }
     let name = String::from_utf8_lossy(name).into_owned();
     let shape_text = shape
@@ -188,16 +249,22 @@ fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
         ));
     }
     let (r, k) = (shape[0] as usize, shape[1] as usize);
-    let count = r
-        .checked_mul(k)
-        .ok_or_else(|| format!("variable '{name}': dimensions {shape_text} overflow"))?;
-    let (ty, real) = c.element().map_err(|e| format!("variable '{name}': {e}"))?;
-    let values = numbers(ty, real, big).map_err(|e| format!("variable '{name}': {e}"))?;
+    let count = r.checked_mul(k).ok_or_else(|| MatError::Overflow {
+        name: name.clone(),
+        shape: shape_text.clone(),
+    })?;
+    let inside = |e: MatError| MatError::InVariable {
+        name: name.clone(),
+        source: Box::new(e),
+    };
+    let (ty, real) = c.element().map_err(inside)?;
+    let values = numbers(ty, real, big).map_err(inside)?;
     if values.len() != count {
-        return Err(format!(
-            "variable '{name}': {} values for a {shape_text} array",
-            values.len()
-        ));
+        return Err(MatError::Count {
+            name: name.clone(),
+            got: values.len(),
+            shape: shape_text,
+        });
     }
     if count == 0 {
         return Ok((name.clone(), Var::Skipped(format!("{name} (empty)"))));
@@ -249,14 +316,14 @@ fn matrix(d: &[u8], big: bool) -> Result<(String, Var), String> {
     Ok((name, Var::Channels(channels)))
 }
 
-fn inflate(d: &[u8]) -> Result<Vec<u8>, String> {
+fn inflate(d: &[u8]) -> Result<Vec<u8>, MatError> {
     let mut out = Vec::new();
     flate2::read::ZlibDecoder::new(d)
         .take(MAX_INFLATED)
         .read_to_end(&mut out)
-        .map_err(|e| format!("compressed variable cannot be inflated: {e}"))?;
+        .map_err(|e| MatError::Inflate(e.to_string()))?;
     if out.len() as u64 >= MAX_INFLATED {
-        return Err("compressed variable inflates to over 2 GiB".into());
+        return Err(MatError::TooLarge);
     }
     Ok(out)
 }
@@ -298,15 +365,15 @@ pub fn parse(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
     while c.pos + 8 <= bytes.len() {
         let at = c.pos;
         index += 1;
-        let (ty, d) = c
-            .element()
-            .map_err(|e| DataError::malformed(format!("variable {index} at byte {at}"), e))?;
+        let (ty, d) = c.element().map_err(|e| {
+            DataError::malformed(format!("variable {index} at byte {at}"), e.to_string())
+        })?;
         let (inner, inside) = match ty {
             MI_MATRIX => (None, d),
             MI_COMPRESSED => {
                 compressed = true;
                 let buf = inflate(d).map_err(|e| {
-                    DataError::malformed(format!("variable {index} at byte {at}"), e)
+                    DataError::malformed(format!("variable {index} at byte {at}"), e.to_string())
                 })?;
                 (Some(buf), &[][..])
             }
@@ -337,7 +404,7 @@ pub fn parse(source: &str, bytes: &[u8]) -> Result<Recording, DataError> {
             "variable {index} at byte {at}{}",
             if inner.is_some() { " (compressed)" } else { "" }
         );
-        match result.map_err(|e| DataError::malformed(where_, e))? {
+        match result.map_err(|e| DataError::malformed(where_, e.to_string()))? {
             (_, Var::Channels(cs)) => channels.extend(cs),
             (_, Var::Skipped(s)) => skipped.push(s),
         }

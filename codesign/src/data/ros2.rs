@@ -156,7 +156,10 @@ fn scan_file(
         }
         scan.messages += 1;
         let js: JointState = cdr::joint_state(m.data).map_err(|e| {
-            DataError::malformed(format!("{label}message {} on {topic}", scan.messages), e)
+            DataError::malformed(
+                format!("{label}message {} on {topic}", scan.messages),
+                e.to_string(),
+            )
         })?;
         for n in &js.name {
             if !scan.joints.contains(n) {

@@ -4,10 +4,15 @@
 
 use serde::{Deserialize, Serialize};
 
+use std::fmt;
+use std::str::FromStr;
+
+use super::plan::SkipReason;
+use crate::as_text::serde_as_text;
 use crate::components::Suggestion;
 use crate::control::Margins;
 use crate::fit::Family;
-use crate::study::StudyResult;
+use crate::study::{IntervalLimit, StudyResult, Violation};
 
 /// Where a design stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
@@ -33,6 +38,54 @@ impl DesignStatus {
     }
 }
 
+/// Why a design is skipped or inadmissible, or why it does not improve on the baseline (the
+/// document's `reason`, as its text).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DesignReason {
+    /// The pair was not run.
+    Skipped(SkipReason),
+    /// No value is admissible; the unadapted loop is not either, for this reason (`None`: it
+    /// is).
+    NoAdmissible(Option<Violation>),
+    /// The best admissible value is the baseline; these limits (not the bounds) end the
+    /// admissible interval next to it.
+    NoGain(Vec<Violation>),
+    /// A reason read back from a result document, as its text.
+    Recorded(String),
+}
+
+impl fmt::Display for DesignReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DesignReason::Skipped(s) => write!(f, "{s}"),
+            DesignReason::NoAdmissible(Some(v)) => {
+                write!(f, "no admissible value: the unadapted loop is not ({v})")
+            }
+            DesignReason::NoAdmissible(None) => write!(f, "no admissible value"),
+            DesignReason::NoGain(limits) => {
+                write!(f, "no admissible value improves on the unadapted loop")?;
+                if !limits.is_empty() {
+                    let l: Vec<String> = limits.iter().map(Violation::to_string).collect();
+                    write!(f, " (the admissible interval ends by {})", l.join(", "))?;
+                }
+                Ok(())
+            }
+            DesignReason::Recorded(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl FromStr for DesignReason {
+    type Err = std::convert::Infallible;
+
+    /// A reason read back from a document: [`DesignReason::Recorded`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(DesignReason::Recorded(s.to_string()))
+    }
+}
+
+serde_as_text!(DesignReason);
+
 /// One (DoF, component) design.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Design {
@@ -45,7 +98,7 @@ pub struct Design {
     /// Where it stands.
     pub status: DesignStatus,
     /// Why it is inadmissible or skipped, or why it does not improve on the baseline.
-    pub reason: Option<String>,
+    pub reason: Option<DesignReason>,
     /// The library's suggestion (with `components = "suggested"`).
     pub suggestion: Option<Suggestion>,
     /// The unadapted loop's class at the DoF (first disturbance).
@@ -71,7 +124,7 @@ pub struct Design {
     /// Stability and robustness margins at the tuned values.
     pub margins: Option<Margins>,
     /// The constraint that stops the search at the tuned values.
-    pub active_constraint: Option<String>,
+    pub active_constraint: Option<IntervalLimit>,
     /// `{p : J(p) < J(0), admissible}` around the tuned value (one parameter).
     pub acceptable_range: Option<[f64; 2]>,
     /// The tuned value re-checked by simulations the search never saw.
@@ -87,14 +140,14 @@ impl Design {
         component: &str,
         suggestion: Option<Suggestion>,
         baseline: (Option<Family>, Option<f64>),
-        reason: String,
+        reason: SkipReason,
     ) -> Design {
         Design {
             rank: 0,
             dof: dof.to_string(),
             component: component.to_string(),
             status: DesignStatus::Skipped,
-            reason: Some(reason),
+            reason: Some(DesignReason::Skipped(reason)),
             suggestion,
             baseline_class: baseline.0,
             j_baseline: baseline.1,
@@ -118,7 +171,7 @@ impl Design {
     pub fn of_study(
         s: StudyResult,
         suggestion: Option<Suggestion>,
-        baseline_violation: Option<String>,
+        baseline_violation: Option<Violation>,
     ) -> Design {
         let o = s.optimum.as_ref();
         let status = match o {
@@ -126,10 +179,7 @@ impl Design {
             None => DesignStatus::Inadmissible,
         };
         let reason = match o {
-            None => Some(match baseline_violation {
-                Some(v) => format!("no admissible value: the unadapted loop is not ({v})"),
-                None => "no admissible value".into(),
-            }),
+            None => Some(DesignReason::NoAdmissible(baseline_violation)),
             Some(o) if o.values == s.baseline.value => Some(no_gain(&s)),
             Some(_) => None,
         };
@@ -165,22 +215,17 @@ impl Design {
 }
 
 /// Why the best admissible value is the baseline: what ends the admissible interval next to it.
-fn no_gain(s: &StudyResult) -> String {
-    let limits: Vec<&str> = s
-        .admissible_interval_limits
-        .iter()
-        .flatten()
-        .map(String::as_str)
-        .filter(|l| *l != "bounds")
-        .collect();
-    if limits.is_empty() {
-        "no admissible value improves on the unadapted loop".into()
-    } else {
-        format!(
-            "no admissible value improves on the unadapted loop (the admissible interval ends by {})",
-            limits.join(", ")
-        )
-    }
+fn no_gain(s: &StudyResult) -> DesignReason {
+    DesignReason::NoGain(
+        s.admissible_interval_limits
+            .iter()
+            .flatten()
+            .filter_map(|l| match l {
+                IntervalLimit::Bounds => None,
+                IntervalLimit::Violation(v) => Some(v.clone()),
+            })
+            .collect(),
+    )
 }
 
 /// Sorts designs best first and numbers them: admissible by J (lowest first), then
@@ -203,7 +248,7 @@ mod tests {
     use super::*;
 
     fn d(dof: &str, status: DesignStatus, j: Option<f64>) -> (Design, usize) {
-        let mut x = Design::skipped(dof, "c", None, (None, Some(1.0)), "r".into());
+        let mut x = Design::skipped(dof, "c", None, (None, Some(1.0)), SkipReason::NothingToTune);
         x.status = status;
         x.j = j;
         (x, 0)

@@ -21,8 +21,8 @@ pub mod plan;
 
 use rayon::prelude::*;
 
-pub use design::{Design, DesignStatus};
-pub use plan::{DofBaseline, Plan, PlannedPair};
+pub use design::{Design, DesignReason, DesignStatus};
+pub use plan::{DofBaseline, Plan, PlannedPair, SkipReason};
 
 use crate::cache::SimCache;
 use crate::problem::{ExploreDef, Problem};

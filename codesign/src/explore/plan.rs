@@ -10,8 +10,8 @@ use crate::cache::SimCache;
 use crate::components::{Component, Domain, Suggestion};
 use crate::fit::Family;
 use crate::problem::{
-    AdaptationDef, ComponentChoice, ExploreDef, MAX_GRID, MAX_PARAMS, Objective, ParamDef, Problem,
-    SearchDef, StudyDef, default_tol, even_grid,
+    AdaptationDef, BaselineProblem, ComponentChoice, ExploreDef, MAX_GRID, MAX_PARAMS, Objective,
+    ParamDef, Problem, SearchDef, StudyDef, default_tol, even_grid,
 };
 use crate::study::{Stage, StudyRunner};
 
@@ -40,7 +40,87 @@ pub struct PlannedPair {
     /// The library's suggestion, with `components = "suggested"`.
     pub suggestion: Option<Suggestion>,
     /// The study to run, or why the pair is skipped.
-    pub study: Result<StudyDef, String>,
+    pub study: Result<StudyDef, SkipReason>,
+}
+
+/// Why a (DoF, component) pair of an exploration is not run (the design's `reason`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SkipReason {
+    /// An electrical analogue at a mechanical DoF.
+    #[error(
+        "an electrical analogue (force-voltage) acts on {} DoF only through an \
+         electromechanical transducer, which the plant does not model",
+        dof_kind(*angular)
+    )]
+    Transducer {
+        /// Whether the DoF is angular.
+        angular: bool,
+    },
+    /// A mechanical component of the other domain (rotational at a translational DoF, or the
+    /// reverse).
+    #[error(
+        "a {domain} component acts on {} DoF only through a transmission (lever, pulley, \
+         cable), which the plant does not model",
+        dof_kind(*angular)
+    )]
+    Transmission {
+        /// The component's domain.
+        domain: Domain,
+        /// Whether the DoF is angular.
+        angular: bool,
+    },
+    /// No force can act at the DoF (a state-space plant without its force input).
+    #[error("no force can act at DoF {dof:?}: a state_space plant needs plant.force_input.{dof}")]
+    NoForceInput {
+        /// The DoF's name.
+        dof: String,
+    },
+    /// The component is not "no component" at its baseline values.
+    #[error("{0}")]
+    Baseline(BaselineProblem),
+    /// `explore.fixed` holds every parameter.
+    #[error("every parameter is held fixed (explore.fixed): nothing to tune")]
+    NothingToTune,
+    /// More tunable parameters than a search takes.
+    #[error(
+        "{count} tunable parameters: a search takes at most {MAX_PARAMS} (hold some fixed with explore.fixed)"
+    )]
+    TooManyParameters {
+        /// How many.
+        count: usize,
+    },
+    /// The grid would have too many points.
+    #[error(
+        "{grid} grid points per parameter over {params} parameters make {candidates} candidates, more than {MAX_GRID}: lower explore.grid"
+    )]
+    TooManyCandidates {
+        /// `explore.grid`.
+        grid: usize,
+        /// Tunable parameters.
+        params: usize,
+        /// `grid ^ params`.
+        candidates: usize,
+    },
+    /// The DoF's baseline class is undecided, so there is nothing to suggest.
+    #[error("the baseline class at DoF {dof:?} is undecided: no suggestions")]
+    UndecidedClass {
+        /// The DoF's name.
+        dof: String,
+    },
+    /// No library component renders the DoF's baseline class.
+    #[error("no component of the library renders the {class} class")]
+    NoComponentFor {
+        /// The class.
+        class: Family,
+    },
+}
+
+fn dof_kind(angular: bool) -> &'static str {
+    if angular {
+        "an angular"
+    } else {
+        "a translational"
+    }
 }
 
 /// The plan of an exploration.
@@ -121,23 +201,12 @@ pub fn baselines(
 }
 
 /// Why `component` cannot act at the DoF (`None`: it can, in its own domain).
-fn domain_problem(component: &Component, b: &DofBaseline) -> Option<String> {
-    let own = Domain::of_dof(b.angular);
-    let dof = if b.angular {
-        "an angular"
-    } else {
-        "a translational"
-    };
+fn domain_problem(component: &Component, b: &DofBaseline) -> Option<SkipReason> {
+    let angular = b.angular;
     match component.domain() {
-        d if d == own => None,
-        Domain::Electrical => Some(format!(
-            "an electrical analogue (force-voltage) acts on {dof} DoF only through an \
-             electromechanical transducer, which the plant does not model"
-        )),
-        d => Some(format!(
-            "a {d} component acts on {dof} DoF only through a transmission (lever, pulley, \
-             cable), which the plant does not model"
-        )),
+        d if d == Domain::of_dof(angular) => None,
+        Domain::Electrical => Some(SkipReason::Transducer { angular }),
+        domain => Some(SkipReason::Transmission { domain, angular }),
     }
 }
 
@@ -148,18 +217,17 @@ fn pair_study(
     ex: &ExploreDef,
     b: &DofBaseline,
     component: &Component,
-) -> Result<StudyDef, String> {
+) -> Result<StudyDef, SkipReason> {
     if let Some(why) = domain_problem(component, b) {
         return Err(why);
     }
     if !problem.plant.dofs()[b.dof].accepts_force {
-        return Err(format!(
-            "no force can act at DoF {:?}: a state_space plant needs plant.force_input.{}",
-            b.name, b.name
-        ));
+        return Err(SkipReason::NoForceInput {
+            dof: b.name.clone(),
+        });
     }
     if let Some(why) = ex.baseline_problem(component) {
-        return Err(why);
+        return Err(SkipReason::Baseline(why));
     }
     let fixed = ex.fixed_of(component.name());
     let params: Vec<ParamDef> = component
@@ -176,21 +244,20 @@ fn pair_study(
         })
         .collect();
     if params.is_empty() {
-        return Err("every parameter is held fixed (explore.fixed): nothing to tune".into());
+        return Err(SkipReason::NothingToTune);
     }
     if params.len() > MAX_PARAMS {
-        return Err(format!(
-            "{} tunable parameters: a search takes at most {MAX_PARAMS} (hold some fixed with explore.fixed)",
-            params.len()
-        ));
+        return Err(SkipReason::TooManyParameters {
+            count: params.len(),
+        });
     }
     let candidates = ex.grid.saturating_pow(params.len() as u32);
     if candidates > MAX_GRID {
-        return Err(format!(
-            "{} grid points per parameter over {} parameters make {candidates} candidates, more than {MAX_GRID}: lower explore.grid",
-            ex.grid,
-            params.len()
-        ));
+        return Err(SkipReason::TooManyCandidates {
+            grid: ex.grid,
+            params: params.len(),
+            candidates,
+        });
     }
     Ok(StudyDef {
         dof: b.dof,
@@ -213,7 +280,7 @@ fn pair_study(
 }
 
 /// A pair with no component: the DoF has no suggestions.
-fn no_component(i: usize, why: String) -> PlannedPair {
+fn no_component(i: usize, why: SkipReason) -> PlannedPair {
     PlannedPair {
         baseline: i,
         component: "-".into(),
@@ -235,18 +302,14 @@ fn pairs_at(problem: &Problem, ex: &ExploreDef, i: usize, b: &DofBaseline) -> Ve
             let Some(class) = b.class else {
                 return vec![no_component(
                     i,
-                    format!(
-                        "the baseline class at DoF {:?} is undecided: no suggestions",
-                        b.name
-                    ),
+                    SkipReason::UndecidedClass {
+                        dof: b.name.clone(),
+                    },
                 )];
             };
             let ranked = lib.rank(class, b.angular);
             if ranked.is_empty() {
-                return vec![no_component(
-                    i,
-                    format!("no component of the library renders the {class} class"),
-                )];
+                return vec![no_component(i, SkipReason::NoComponentFor { class })];
             }
             ranked
                 .into_iter()

@@ -94,25 +94,52 @@ impl ExploreDef {
 
     /// Why `component` at its baseline values is not "no component" (`None`: its law there is
     /// identically zero, so every design is compared with the unadapted loop).
-    pub fn baseline_problem(&self, component: &Component) -> Option<String> {
+    pub fn baseline_problem(&self, component: &Component) -> Option<BaselineProblem> {
         let values = self.baseline_values(component);
-        let shown = values
-            .iter()
-            .map(|(n, v)| format!("{n} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", ");
         match component.force_law(&values) {
-            Err(e) => Some(format!(
-                "its law refuses the baseline values ({shown}): {e}"
-            )),
-            Ok(l) if !l.is_null() => Some(format!(
-                "at its baseline values ({shown}) it still applies a force: the exploration \
-                 compares every design with the unadapted loop, so each tuned parameter's bounds \
-                 must admit a value that removes the component"
-            )),
+            Err(e) => Some(BaselineProblem::Refused {
+                values,
+                source: Box::new(e),
+            }),
+            Ok(l) if !l.is_null() => Some(BaselineProblem::StillActs { values }),
             Ok(_) => None,
         }
     }
+}
+
+/// Why a component at its baseline values (each tuned parameter at 0 clamped into its bounds,
+/// the fixed ones as fixed) is not "no component", which an exploration's baseline needs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BaselineProblem {
+    /// Its law refuses the values.
+    #[error("its law refuses the baseline values ({}): {source}", shown(values))]
+    Refused {
+        /// The baseline values, by parameter.
+        values: Vec<(String, f64)>,
+        /// The library's reason.
+        #[source]
+        source: Box<crate::components::ComponentError>,
+    },
+    /// Its law still applies a force there.
+    #[error(
+        "at its baseline values ({}) it still applies a force: the exploration \
+         compares every design with the unadapted loop, so each tuned parameter's bounds \
+         must admit a value that removes the component",
+        shown(values)
+    )]
+    StillActs {
+        /// The baseline values, by parameter.
+        values: Vec<(String, f64)>,
+    },
+}
+
+/// `k = 0, c = 0`.
+fn shown(values: &[(String, f64)]) -> String {
+    values
+        .iter()
+        .map(|(n, v)| format!("{n} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Builds `[explore]`; `constraints` are the problem's.
@@ -165,29 +192,58 @@ pub fn build_explore(
     Ok(def)
 }
 
-/// A word or a list of names: `Err` with the message when it is neither.
-fn names(v: &toml::Value, word: &str, what: &str) -> Result<Option<Vec<String>>, String> {
+/// Why a value is neither the word nor a list of names (see [`names`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum NamesError {
+    /// Another string.
+    #[error("is {found:?}: {expected}")]
+    OtherWord { found: String, expected: String },
+    /// A list entry that is not a string.
+    #[error("holds {found}: {expected}")]
+    NotAString { found: String, expected: String },
+    /// A name listed twice.
+    #[error("names {0:?} twice")]
+    Twice(String),
+    /// An empty list.
+    #[error("is empty: {expected}")]
+    Empty { expected: String },
+    /// Neither a string nor a list.
+    #[error("is {found}: {expected}")]
+    OtherType { found: String, expected: String },
+}
+
+/// A word (`None`) or a list of names.
+fn names(v: &toml::Value, word: &str, what: &str) -> Result<Option<Vec<String>>, NamesError> {
     let expected = format!("expected \"{word}\" or a list of {what}");
     match v {
         toml::Value::String(s) if s == word => Ok(None),
-        toml::Value::String(s) => Err(format!("is {s:?}: {expected}")),
+        toml::Value::String(s) => Err(NamesError::OtherWord {
+            found: s.clone(),
+            expected,
+        }),
         toml::Value::Array(a) => {
             let mut out: Vec<String> = Vec::with_capacity(a.len());
             for x in a {
                 let Some(s) = x.as_str() else {
-                    return Err(format!("holds {x}: {expected}"));
+                    return Err(NamesError::NotAString {
+                        found: x.to_string(),
+                        expected,
+                    });
                 };
                 if out.iter().any(|o| o == s) {
-                    return Err(format!("names {s:?} twice"));
+                    return Err(NamesError::Twice(s.to_string()));
                 }
                 out.push(s.to_string());
             }
             if out.is_empty() {
-                return Err(format!("is empty: {expected}"));
+                return Err(NamesError::Empty { expected });
             }
             Ok(Some(out))
         }
-        other => Err(format!("is {other}: {expected}")),
+        other => Err(NamesError::OtherType {
+            found: other.to_string(),
+            expected,
+        }),
     }
 }
 
@@ -208,7 +264,7 @@ fn dofs(
         };
     };
     let at = |m: String| src.at(v.span(), "explore.dofs", m);
-    match names(v.get_ref(), "all", "DoF names").map_err(at)? {
+    match names(v.get_ref(), "all", "DoF names").map_err(|e| at(e.to_string()))? {
         None if all.is_empty() => Err(src.at(
             v.span(),
             "explore.dofs",
@@ -235,7 +291,8 @@ fn components(
         None => None,
         Some(v) => {
             let at = |m: String| src.at(v.span(), "explore.components", m);
-            let list = names(v.get_ref(), "suggested", "component names").map_err(at)?;
+            let list = names(v.get_ref(), "suggested", "component names")
+                .map_err(|e| at(e.to_string()))?;
             if let Some(l) = &list
                 && let Some(bad) = l.iter().find(|n| library.get(n).is_none())
             {

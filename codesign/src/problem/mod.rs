@@ -23,7 +23,7 @@ pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
-pub use explore::{ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
+pub use explore::{BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
 pub use matrix::MAX_DIM;
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use plants::PlantSpec;

@@ -102,7 +102,11 @@ pub fn sweep_csv(result: &RunResult) -> String {
                     d.failures.to_string(),
                     d.trials.to_string(),
                     d.class.map(|c| c.name().to_string()).unwrap_or_default(),
-                    d.reasons.join("; "),
+                    d.reasons
+                        .iter()
+                        .map(ToString::to_string)
+                        .collect::<Vec<_>>()
+                        .join("; "),
                 ]);
                 out.row(&cells);
             }
@@ -132,7 +136,10 @@ fn trials_of(out: &mut CsvText, study: usize, dof: &str, point: &str, e: &EvalPo
             opt(c.map(|c| c.rms_u)),
             opt(c.map(|c| c.t_settle)),
             c.map(|c| c.settled.to_string()).unwrap_or_default(),
-            t.failure.clone().unwrap_or_default(),
+            t.failure
+                .as_ref()
+                .map(ToString::to_string)
+                .unwrap_or_default(),
             opt(t.failed_at),
         ]);
     }

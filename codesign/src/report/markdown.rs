@@ -9,7 +9,7 @@ use num_complex::Complex64;
 
 use super::{SIG_DIGITS, fmt_opt, fmt_sig};
 use crate::fit::Family;
-use crate::study::{RunResult, StudyOutput, StudyResult};
+use crate::study::{IntervalLimit, RunResult, StudyOutput, StudyResult};
 
 pub(super) fn num(x: f64) -> String {
     fmt_sig(x, SIG_DIGITS)
@@ -557,7 +557,8 @@ fn failed_notes(out: &mut String, s: &StudyResult) {
             let why = if d.reasons.is_empty() {
                 String::new()
             } else {
-                format!(" ({})", d.reasons.join("; "))
+                let r: Vec<String> = d.reasons.iter().map(ToString::to_string).collect();
+                format!(" ({})", r.join("; "))
             };
             notes.push(format!(
                 "- {}: `{}`: {}/{} trials failed{why}",
@@ -611,7 +612,8 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
         "- Baseline margins: {}",
         margins_text(&s.baseline.margins)
     );
-    let limits = |l: &Option<String>| l.clone().unwrap_or_else(|| "-".into());
+    let limits =
+        |l: &Option<IntervalLimit>| l.as_ref().map_or_else(|| "-".into(), ToString::to_string);
     let _ = writeln!(
         out,
         "- Admissible interval: {} (ends: {} / {})",
@@ -641,8 +643,8 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
                 out,
                 "  - active constraint: {}",
                 opt.active_constraint
-                    .as_deref()
-                    .unwrap_or("none (an interior optimum)")
+                    .as_ref()
+                    .map_or_else(|| "none (an interior optimum)".into(), ToString::to_string)
             );
         }
         None => out.push_str("- Optimum: none (no admissible candidate)\n"),
@@ -654,7 +656,9 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
             super::figures::param_label(&s.parameter, &f.values),
             num(f.j),
             num(f.reduction_pct),
-            f.active_constraint.as_deref().unwrap_or("none")
+            f.active_constraint
+                .as_ref()
+                .map_or_else(|| "none".into(), ToString::to_string)
         );
     }
     let _ = writeln!(out, "- Acceptable range: {}", interval(s.acceptable_range));

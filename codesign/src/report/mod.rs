@@ -201,7 +201,16 @@ pub(crate) mod tests {
     use super::*;
     use crate::fit::{Family, FitSettings, Portrait, classify};
     use crate::portrait::AveragedPortrait;
+    use crate::sim::FailReason;
     use crate::study::evaluate::{DisturbanceStats, EvalPoint, TrialRecord};
+    use crate::study::{IntervalLimit, SearchMethod, TrialFailure, Violation};
+
+    fn min_decay() -> IntervalLimit {
+        IntervalLimit::Violation(Violation::MinDecayRate {
+            value: 0.125,
+            limit: 0.125,
+        })
+    }
     use crate::study::result::{
         Baseline, ControllerSummary, DisturbanceOptimum, Optimum, StudyResult, SweepRow,
     };
@@ -235,7 +244,7 @@ pub(crate) mod tests {
             trials: 2,
             class,
             reasons: if failures > 0 {
-                vec!["diverged".into()]
+                vec![TrialFailure::Simulation(FailReason::Diverged)]
             } else {
                 vec![]
             },
@@ -284,7 +293,8 @@ pub(crate) mod tests {
                         settled: true,
                     }),
                     peak_error: vec![0.1],
-                    failure: (failed && t == 1).then(|| "diverged, \"badly\"".to_string()),
+                    failure: (failed && t == 1)
+                        .then(|| TrialFailure::Recorded("diverged, \"badly\"".to_string())),
                     failed_at: (failed && t == 1).then_some(0.7),
                 })
             })
@@ -341,7 +351,9 @@ pub(crate) mod tests {
             j_codesign: p.j_codesign,
             margins: p.margins.clone(),
             admissible: p.feasible,
-            violation: (!p.feasible).then(|| "trial failed: diverged".to_string()),
+            violation: (!p.feasible).then(|| {
+                Violation::TrialFailed(Some(TrialFailure::Simulation(FailReason::Diverged)))
+            }),
             j_window: p.j_window,
             j_infinite: p.j_infinite,
         }
@@ -396,7 +408,7 @@ pub(crate) mod tests {
                 max_peak: BTreeMap::new(),
             },
             objective: crate::problem::Objective::Fixed,
-            admissible_interval_limits: [Some("bounds".into()), Some("min_decay_rate".into())],
+            admissible_interval_limits: [Some(IntervalLimit::Bounds), Some(min_decay())],
             admissible_interval: Some([0.0, 1.4]),
             optimum: Some(Optimum {
                 value: 1.0,
@@ -406,10 +418,10 @@ pub(crate) mod tests {
                 rms_u: 1.2f64.sqrt(),
                 rms_u_reduction_pct: 22.54,
                 class: Some(Family::Spiral),
-                method: "grid".into(),
+                method: SearchMethod::Grid,
                 j_codesign: None,
                 margins: sample_margins(0.4),
-                active_constraint: Some("min_decay_rate".into()),
+                active_constraint: Some(min_decay()),
             }),
             fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),

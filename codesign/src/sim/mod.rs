@@ -177,8 +177,8 @@ pub enum FailReason {
     },
     /// The state grew past the divergence threshold or became non-finite.
     Diverged,
-    /// The integrator gave up (step-count guard, step size too small).
-    Integrator(String),
+    /// The integrator stopped before the horizon.
+    Integrator(IntegratorStop),
     /// A component's force was not a finite number (an expression outside its domain, a table
     /// queried outside its range without `extrapolate`): the law's own diagnosis.
     Force {
@@ -200,6 +200,32 @@ impl std::fmt::Display for FailReason {
             FailReason::Diverged => write!(f, "diverged"),
             FailReason::Integrator(m) => write!(f, "integrator: {m}"),
             FailReason::Force { dof, message } => write!(f, "undefined force at {dof}: {message}"),
+        }
+    }
+}
+
+/// Why the integrator stopped a trial before the horizon (from [`solvers::ode::OdeStatus`] and
+/// [`solvers::ode::OdeError`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum IntegratorStop {
+    /// The step-count guard (`simulation.max_steps`) was reached.
+    MaxSteps,
+    /// The step size fell below the round-off level of the time (a singularity, or a very
+    /// stiff loop).
+    StepSizeTooSmall,
+    /// The loop has no state to integrate.
+    EmptyState,
+    /// The integrator refused its input (the solver's [`solvers::ode::OdeError`], in words).
+    Refused(String),
+}
+
+impl std::fmt::Display for IntegratorStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IntegratorStop::MaxSteps => write!(f, "step-count guard reached"),
+            IntegratorStop::StepSizeTooSmall => write!(f, "step size too small"),
+            IntegratorStop::EmptyState => write!(f, "empty state"),
+            IntegratorStop::Refused(m) => write!(f, "{m}"),
         }
     }
 }

@@ -15,8 +15,8 @@ use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents
 
 use super::noise::NoiseSampler;
 use super::{
-    Disturbance, FailReason, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings, StateLimit,
-    Trial, TrialStatus,
+    Disturbance, FailReason, IntegratorStop, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings,
+    StateLimit, Trial, TrialStatus,
 };
 use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::Controller;
@@ -251,7 +251,7 @@ impl NonlinearLoop {
         let ratio = ctx.ratio.unwrap_or(1);
         let Ok(mut rk) = Rk4::new(n) else {
             trial.status = TrialStatus::Failed {
-                reason: FailReason::Integrator("empty state".into()),
+                reason: FailReason::Integrator(IntegratorStop::EmptyState),
                 t: 0.0,
             };
             return;
@@ -306,7 +306,13 @@ impl NonlinearLoop {
         }
         let mut ode = match Dopri5::new(n, settings) {
             Ok(o) => o,
-            Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
+            Err(e) => {
+                return fail(
+                    trial,
+                    FailReason::Integrator(IntegratorStop::Refused(e.to_string())),
+                    0.0,
+                );
+            }
         };
         let bad_force = BadForce::new(None);
         let sys = LoopRhs::<CHECK>::new(self, d, None, &bad_force);
@@ -317,7 +323,13 @@ impl NonlinearLoop {
         let bps = d.breakpoints(s.horizon);
         let outcome = match ode.integrate(&sys, 0.0, &x0, &grid, &mut trial.x, &events, &bps) {
             Ok(o) => o,
-            Err(e) => return fail(trial, FailReason::Integrator(e.to_string()), 0.0),
+            Err(e) => {
+                return fail(
+                    trial,
+                    FailReason::Integrator(IntegratorStop::Refused(e.to_string())),
+                    0.0,
+                );
+            }
         };
         trial.rows = outcome.n_out;
         for k in 0..trial.rows {
@@ -349,7 +361,7 @@ impl NonlinearLoop {
             OdeStatus::MaxSteps { t } => fail(
                 trial,
                 self.explain(
-                    FailReason::Integrator("step-count guard reached".into()),
+                    FailReason::Integrator(IntegratorStop::MaxSteps),
                     bad_force.get(),
                 ),
                 t,
@@ -357,7 +369,7 @@ impl NonlinearLoop {
             OdeStatus::StepSizeTooSmall { t } => fail(
                 trial,
                 self.explain(
-                    FailReason::Integrator("step size too small".into()),
+                    FailReason::Integrator(IntegratorStop::StepSizeTooSmall),
                     bad_force.get(),
                 ),
                 t,

@@ -8,7 +8,7 @@ use solvers::riccati::{lyapunov, stein};
 
 use crate::control::margins::margins;
 use crate::control::{Controller, Margins, spectral_abscissa};
-use crate::cost::{Tail, TailKind};
+use crate::cost::{Tail, TailKind, TailRefusal};
 use crate::problem::Problem;
 
 /// The analysis.
@@ -20,7 +20,7 @@ pub struct Analysis {
     pub margins: Margins,
     /// The tail model, or why there is none (unstable, a steady state with a nonzero cost
     /// rate).
-    pub tail: Result<Tail, String>,
+    pub tail: Result<Tail, TailRefusal>,
 }
 
 impl Analysis {
@@ -35,7 +35,7 @@ impl Analysis {
                 delay_margin_s: crate::control::MarginValue(solvers::margins::Margin::Undefined),
                 channels: Vec::new(),
             },
-            tail: Err("infinite horizon: the loop cannot be formed".into()),
+            tail: Err(TailRefusal::NoLoop),
         }
     }
 }
@@ -73,9 +73,9 @@ pub fn analyse(
     let tail = if sa < 0.0 {
         tail(prob, a, b, c0, c, phi.as_ref(), linear)
     } else {
-        Err(format!(
-            "infinite horizon: the linearised closed loop is unstable (spectral abscissa {sa:.4e}): J grows without bound"
-        ))
+        Err(TailRefusal::Unstable {
+            spectral_abscissa: sa,
+        })
     };
     Analysis {
         spectral_abscissa: sa,
@@ -94,7 +94,7 @@ fn tail(
     c: &Controller,
     sampled: Option<&(DMatrix<f64>, f64)>,
     linear: bool,
-) -> Result<Tail, String> {
+) -> Result<Tail, TailRefusal> {
     let cost = &prob.cost;
     let k = &c.k;
     let n = a.nrows();
@@ -107,32 +107,29 @@ fn tail(
         .clone()
         .lu()
         .solve(&(-d))
-        .ok_or("infinite horizon: the closed loop has no steady state")?;
+        .ok_or(TailRefusal::NoSteadyState)?;
     let e_ss = &x_ss - DVector::from_column_slice(&cost.reference);
     let u_ss = &ur - k * (&x_ss - &xr);
     let rate = (e_ss.transpose() * &cost.gamma_x * &e_ss)[(0, 0)]
         + (u_ss.transpose() * &cost.gamma_u * &u_ss)[(0, 0)];
     let scale = cost.gamma_x.amax().max(cost.gamma_u.amax()).max(1.0);
     if rate.is_nan() || rate.abs() > 1e-12 * scale {
-        return Err(format!(
-            "infinite horizon: the loop settles at a cost rate of {rate:.4e} per second (an offset \
-             from the reference or a nonzero input), so J grows without bound: use horizon = \"simulation\""
-        ));
+        return Err(TailRefusal::CostRate { rate });
     }
     let p = match sampled {
         None => {
             let q = &cost.gamma_x + k.transpose() * &cost.gamma_u * k;
-            lyapunov(&acl, &q).map_err(|e| format!("infinite horizon: {e}"))?
+            lyapunov(&acl, &q).map_err(TailRefusal::Lyapunov)?
         }
         Some((phi, h)) => {
             let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *h)
-                .map_err(|e| format!("infinite horizon: {e}"))?;
+                .map_err(TailRefusal::HoldCost)?;
             let m = b.ncols();
             let mut t = DMatrix::zeros(n + m, n);
             t.view_mut((0, 0), (n, n)).fill_with_identity();
             t.view_mut((n, 0), (m, n)).copy_from(&(-k));
             let w = t.transpose() * wd * &t;
-            stein(phi, &w).map_err(|e| format!("infinite horizon: {e}"))?
+            stein(phi, &w).map_err(TailRefusal::Lyapunov)?
         }
     };
     let p = (&p + p.transpose()) * 0.5;

@@ -2,7 +2,9 @@
 
 use super::STABILITY_TOL;
 use super::evaluate::{EvalPoint, StudyRunner};
+use super::outcome::IntervalLimit;
 use super::result::{Baseline, DisturbanceOptimum, Optimum, StudyResult, SweepRow};
+use super::search::SearchMethod;
 use super::sweep::{Admissibility, Sweep};
 use super::verify::Verification;
 use crate::components::Suggestion;
@@ -15,11 +17,11 @@ pub struct Found {
     /// Where the decay rate crosses its minimum.
     pub decay_boundaries: Vec<f64>,
     /// What ends the admissible interval on each side.
-    pub interval_limits: [Option<String>; 2],
+    pub interval_limits: [Option<IntervalLimit>; 2],
     /// The best admissible point (sweep or search).
     pub optimum: Option<EvalPoint>,
     /// How it was found.
-    pub method: String,
+    pub method: SearchMethod,
     /// The admissible interval (one parameter).
     pub admissible_interval: Option<[f64; 2]>,
     /// The acceptable range (one parameter).
@@ -87,7 +89,7 @@ pub fn optimum(sweep: &Sweep, o: &EvalPoint, found: &Found, tol: f64) -> Option<
         rms_u: o.rms_u?,
         rms_u_reduction_pct: pct(b.rms_u?, o.rms_u?),
         class: o.class,
-        method: found.method.clone(),
+        method: found.method,
         j_codesign: o.j_codesign,
         margins: o.margins.clone(),
         active_constraint: active,

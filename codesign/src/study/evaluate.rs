@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Stage;
 use super::adapted::Adapted;
+use super::outcome::{SetupFailure, TrialFailure};
 use super::simulate::{Simulator, TrialSet};
 use super::summarise::TrialsOf;
 use crate::cache::SimCache;
@@ -21,7 +22,7 @@ use crate::sim::SimError;
 use std::borrow::Cow;
 
 /// Why a candidate cannot be evaluated (its trials are then failures with this reason).
-#[derive(Debug, Clone, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StudyError {
     /// The component's law refuses the parameter values.
     #[error("study[{study}]: {source}")]
@@ -63,7 +64,7 @@ pub struct TrialRecord {
     /// Peak |error| per state.
     pub peak_error: Vec<f64>,
     /// Failure reason, if it failed.
-    pub failure: Option<String>,
+    pub failure: Option<TrialFailure>,
     /// Failure time (s).
     pub failed_at: Option<f64>,
 }
@@ -85,8 +86,8 @@ pub struct DisturbanceStats {
     pub trials: usize,
     /// Class of the trial-averaged portrait (over completed trials).
     pub class: Option<Family>,
-    /// Distinct failure reasons.
-    pub reasons: Vec<String>,
+    /// Distinct failure reasons (in the order of their text).
+    pub reasons: Vec<TrialFailure>,
 }
 
 /// Everything known about one candidate.
@@ -221,20 +222,11 @@ impl<'a> StudyRunner<'a> {
             .par_iter()
             .map(|&ci| {
                 let p = &candidates[ci];
-                let of = match &sims[ci] {
-                    Ok(v) => TrialsOf {
-                        controller: &self.problem.controller,
-                        jobs: &set.jobs,
-                        trials: v.iter().map(Some).collect(),
-                        setup_error: None,
-                    },
-                    Err(e) => TrialsOf {
-                        controller: &self.problem.controller,
-                        jobs: &set.jobs,
-                        trials: vec![None; set.jobs.len()],
-                        setup_error: Some(e.to_string()),
-                    },
+                let trials = match &sims[ci] {
+                    Ok(v) => Ok(v.as_slice()),
+                    Err(e) => Err(SetupFailure::Study(e.clone())),
                 };
+                let of = TrialsOf::new(&self.problem.controller, &set.jobs, trials);
                 let mut pt = self.summarise(p, &of, keep_portraits);
                 if self.study.codesign
                     && let Some(c) = self.adapted().redesigned(p)
@@ -260,23 +252,12 @@ impl<'a> StudyRunner<'a> {
             Some(c) => self.simulator().simulate_many(&[p.to_vec()], c).pop(),
             None => None,
         };
-        let of = match (&c, &sims) {
-            (Some(c), Some(Ok(v))) => TrialsOf {
-                controller: c,
-                jobs: &set.jobs,
-                trials: v.iter().map(Some).collect(),
-                setup_error: None,
-            },
-            (c, sims) => TrialsOf {
-                controller: c.as_deref().unwrap_or(fixed),
-                jobs: &set.jobs,
-                trials: vec![None; set.jobs.len()],
-                setup_error: Some(match sims {
-                    Some(Err(e)) => e.to_string(),
-                    _ => "the LQR re-design on the adapted plant failed".into(),
-                }),
-            },
+        let trials = match &sims {
+            Some(Ok(v)) => Ok(v.as_slice()),
+            Some(Err(e)) => Err(SetupFailure::Study(e.clone())),
+            None => Err(SetupFailure::Redesign),
         };
+        let of = TrialsOf::new(c.as_deref().unwrap_or(fixed), &set.jobs, trials);
         let mut pt = self.summarise(p, &of, keep_portraits);
         pt.j_codesign = pt.j_mean;
         pt
@@ -302,11 +283,7 @@ impl<'a> StudyRunner<'a> {
             if !tr.status.is_ok() {
                 return None;
             }
-            js.push(
-                self.cost_of(tr, tail.as_ref().map_err(String::as_str))
-                    .ok()?
-                    .j,
-            );
+            js.push(self.cost_of(tr, tail.as_ref()).ok()?.j);
         }
         Some(js.iter().sum::<f64>() / js.len().max(1) as f64)
     }

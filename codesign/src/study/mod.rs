@@ -9,6 +9,9 @@
 //! - [`assemble`]: the result document ([`result`]);
 //! - [`pipeline`]: the driver, which stops after the stage `--until` names.
 //!
+//! [`outcome`] holds the outcomes reported about a candidate as values (why a trial failed, why a
+//! candidate is not admissible, what ends the admissible interval).
+//!
 //! [`adapted`] is the adapted system at a candidate (adaptation, linearisation, stability,
 //! co-design controller).
 
@@ -17,6 +20,7 @@ pub mod analysis;
 pub mod assemble;
 pub mod boundaries;
 pub mod evaluate;
+pub mod outcome;
 pub mod pipeline;
 pub mod result;
 pub mod search;
@@ -26,8 +30,10 @@ pub mod sweep;
 pub mod verify;
 
 pub use evaluate::{EvalPoint, StudyError, StudyRunner, TrialRecord};
+pub use outcome::{IntervalLimit, SetupFailure, TrialFailure, Violation};
 pub use pipeline::{StudyOutput, run_study};
 pub use result::{RunResult, StudyResult};
+pub use search::SearchMethod;
 
 /// A spectral abscissa up to this counts as stable: a marginal mode such as an unregulated cart
 /// position (an exact zero eigenvalue, computed as +-1e-15) is left to the trials to judge.

@@ -12,7 +12,8 @@ use super::boundaries::boundaries;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::result::StudyResult;
 use super::search::{
-    Bracketed, MagnitudeSearch, SearchCtx, SearchOutcome, TrustRegion, acceptable_range,
+    Bracketed, MagnitudeSearch, SearchCtx, SearchMethod, SearchOutcome, TrustRegion,
+    acceptable_range,
 };
 use super::sweep::Sweep;
 use super::verify::verify;
@@ -103,7 +104,7 @@ fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
         boundaries: stability,
         decay_boundaries: decay.clone(),
         optimum: sweep.best().cloned(),
-        method: "grid".into(),
+        method: SearchMethod::Grid,
         suggestions: suggest(r, &sweep),
         ..Default::default()
     };

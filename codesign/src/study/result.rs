@@ -4,6 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::DisturbanceStats;
+use super::outcome::{IntervalLimit, Violation};
+use super::search::SearchMethod;
 use crate::control::Margins;
 use crate::fit::Family;
 
@@ -90,7 +92,7 @@ pub struct SweepRow {
     /// Admissible (feasible, constraints met, class kept).
     pub admissible: bool,
     /// Why not, if not: the constraint's key, `class changed`, or the trial failure.
-    pub violation: Option<String>,
+    pub violation: Option<Violation>,
     /// Mean J over the simulated window.
     #[serde(rename = "J_window")]
     pub j_window: Option<f64>,
@@ -116,7 +118,7 @@ pub struct SearchPoint {
     /// Admissible.
     pub admissible: bool,
     /// Why not.
-    pub violation: Option<String>,
+    pub violation: Option<Violation>,
     /// Margins.
     pub margins: Margins,
 }
@@ -140,7 +142,7 @@ pub struct Optimum {
     /// Class.
     pub class: Option<Family>,
     /// How the search ended.
-    pub method: String,
+    pub method: SearchMethod,
     /// Co-design J at the optimum.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_codesign: Option<f64>,
@@ -148,7 +150,7 @@ pub struct Optimum {
     pub margins: Margins,
     /// The constraint that stops the search at the optimum (`null`: an interior optimum, or a
     /// grid-only study): a constraint's key, `class changed`, a trial failure, or `bounds`.
-    pub active_constraint: Option<String>,
+    pub active_constraint: Option<IntervalLimit>,
 }
 
 /// The best grid value per disturbance (Table 5's rows).
@@ -190,7 +192,7 @@ pub struct StudyResult {
     /// `[lo, hi]`.
     pub admissible_interval: Option<[f64; 2]>,
     /// What ends the admissible interval on each side.
-    pub admissible_interval_limits: [Option<String>; 2],
+    pub admissible_interval_limits: [Option<IntervalLimit>; 2],
     /// The optimum (of the study's objective).
     pub optimum: Option<Optimum>,
     /// With `objective = "codesign"`: the optimum with the controller held fixed, side by side.

@@ -4,23 +4,44 @@
 
 use super::Stage;
 use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mean_std};
-use crate::cost::TrialCost;
+use super::outcome::{SetupFailure, TrialFailure};
+use crate::cost::{Tail, TailRefusal, TrialCost};
 use crate::fit::{Classification, Family, classify};
 use crate::portrait::{AveragedPortrait, PortraitSummary, average_trials, fit_settings_for};
 use crate::sim::{Trial, TrialStatus};
 
-/// A candidate's trials as summarised: the trials of one (disturbance, trial) list, `None`
-/// where the candidate's loop could not be set up (with the reason), and the controller they
-/// ran under.
+/// A candidate's trials as summarised: the trials of one (disturbance, trial) list, or why the
+/// candidate's loop could not be set up, and the controller they ran under.
 pub struct TrialsOf<'t> {
     /// The controller.
     pub controller: &'t crate::control::Controller,
     /// `(disturbance, trial index)` of each entry.
     pub jobs: &'t [(usize, usize)],
-    /// The trials.
-    pub trials: Vec<Option<&'t Trial>>,
-    /// Why there are none.
-    pub setup_error: Option<String>,
+    /// The trials, one per job, or why there are none.
+    pub trials: Result<&'t [Trial], SetupFailure>,
+}
+
+impl<'t> TrialsOf<'t> {
+    /// The trials of `jobs` run under `controller`, or why there are none.
+    pub fn new(
+        controller: &'t crate::control::Controller,
+        jobs: &'t [(usize, usize)],
+        trials: Result<&'t [Trial], SetupFailure>,
+    ) -> Self {
+        TrialsOf {
+            controller,
+            jobs,
+            trials,
+        }
+    }
+
+    /// Job `i`'s trial, or why there is none.
+    fn trial(&self, i: usize) -> Result<&'t Trial, &SetupFailure> {
+        match &self.trials {
+            Ok(v) => Ok(&v[i]),
+            Err(e) => Err(e),
+        }
+    }
 }
 
 /// One disturbance's portrait stage and fit stage.
@@ -38,8 +59,8 @@ impl StudyRunner<'_> {
     pub fn cost_of(
         &self,
         tr: &Trial,
-        tail: Result<&crate::cost::Tail, &str>,
-    ) -> Result<TrialCost, String> {
+        tail: Result<&Tail, &TailRefusal>,
+    ) -> Result<TrialCost, TailRefusal> {
         let dof = &self.problem.plant.dofs()[self.study.dof];
         let traj = crate::cost::Trajectory {
             x: &tr.x,
@@ -54,19 +75,21 @@ impl StudyRunner<'_> {
     fn record(
         &self,
         (d, t): (usize, usize),
-        tr: Option<&Trial>,
-        setup: &Option<String>,
-        tail: Result<&crate::cost::Tail, &str>,
+        tr: Result<&Trial, &SetupFailure>,
+        tail: Result<&Tail, &TailRefusal>,
     ) -> TrialRecord {
-        let Some(tr) = tr else {
-            return TrialRecord {
-                disturbance: d,
-                trial: t,
-                cost: None,
-                peak_error: vec![],
-                failure: Some(setup.clone().unwrap_or_else(|| "setup failed".into())),
-                failed_at: Some(0.0),
-            };
+        let tr = match tr {
+            Ok(tr) => tr,
+            Err(setup) => {
+                return TrialRecord {
+                    disturbance: d,
+                    trial: t,
+                    cost: None,
+                    peak_error: vec![],
+                    failure: Some(TrialFailure::Setup(setup.clone())),
+                    failed_at: Some(0.0),
+                };
+            }
         };
         let reference = &self.problem.cost.reference;
         let peak_error = (0..tr.nx)
@@ -79,9 +102,17 @@ impl StudyRunner<'_> {
         let (cost, failure, failed_at) = match &tr.status {
             TrialStatus::Completed => match self.cost_of(tr, tail) {
                 Ok(c) => (Some(c), None, None),
-                Err(why) => (None, Some(why), Some(self.problem.sim.horizon)),
+                Err(why) => (
+                    None,
+                    Some(TrialFailure::Tail(why)),
+                    Some(self.problem.sim.horizon),
+                ),
             },
-            TrialStatus::Failed { reason, t: tf } => (None, Some(reason.to_string()), Some(*tf)),
+            TrialStatus::Failed { reason, t: tf } => (
+                None,
+                Some(TrialFailure::Simulation(reason.clone())),
+                Some(*tf),
+            ),
         };
         TrialRecord {
             disturbance: d,
@@ -152,15 +183,8 @@ impl StudyRunner<'_> {
         let records: Vec<TrialRecord> = of
             .jobs
             .iter()
-            .zip(&of.trials)
-            .map(|(&job, tr)| {
-                self.record(
-                    job,
-                    *tr,
-                    &of.setup_error,
-                    an.tail.as_ref().map_err(String::as_str),
-                )
-            })
+            .enumerate()
+            .map(|(i, &job)| self.record(job, of.trial(i), an.tail.as_ref()))
             .collect();
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
@@ -170,7 +194,7 @@ impl StudyRunner<'_> {
             let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
             let ok: Vec<&Trial> = idx
                 .iter()
-                .filter_map(|&i| of.trials[i])
+                .filter_map(|&i| of.trial(i).ok())
                 .filter(|tr| tr.status.is_ok())
                 .collect();
             let out = self.portrait_of(d, &ok, depth);
@@ -245,12 +269,15 @@ fn disturbance_stats(
         .collect();
     let failures = idx.len() - costs.len();
     let (j_mean, j_std, rms_u) = moments(failures == 0, &costs);
-    let mut reasons: Vec<String> = idx
+    // distinct reasons, in the order of their text
+    let mut reasons: Vec<(String, TrialFailure)> = idx
         .iter()
         .filter_map(|&i| records[i].failure.clone())
+        .map(|f| (f.to_string(), f))
         .collect();
-    reasons.sort();
-    reasons.dedup();
+    reasons.sort_by(|a, b| a.0.cmp(&b.0));
+    reasons.dedup_by(|a, b| a.0 == b.0);
+    let reasons = reasons.into_iter().map(|(_, f)| f).collect();
     DisturbanceStats {
         name: name.to_string(),
         j_mean,

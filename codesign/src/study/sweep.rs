@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::STABILITY_TOL;
 use super::evaluate::{EvalPoint, StudyRunner};
+use super::outcome::Violation;
 use crate::fit::Family;
 use crate::problem::{Bound, Constraints};
 
@@ -88,65 +89,103 @@ impl Admissibility {
     /// Whether the linear analysis alone admits a decay rate: the necessary condition checked
     /// before any simulation.
     pub fn decay_ok(&self, spectral_abscissa: f64) -> bool {
-        spectral_abscissa < STABILITY_TOL && -spectral_abscissa >= self.constraints.min_decay_rate
+        self.linear_violation(spectral_abscissa).is_none()
     }
 
-    /// The first reason `p` is not admissible (the constraint's key), or `None`.
-    pub fn violation(&self, p: &EvalPoint) -> Option<String> {
+    /// What the linear analysis alone refuses: an unstable loop (spectral abscissa from
+    /// [`STABILITY_TOL`] on), or a decay rate below the minimum.
+    pub fn linear_violation(&self, spectral_abscissa: f64) -> Option<Violation> {
+        let limit = self.constraints.min_decay_rate;
+        if !(spectral_abscissa < STABILITY_TOL) {
+            Some(Violation::Unstable { spectral_abscissa })
+        } else if !(-spectral_abscissa >= limit) {
+            Some(Violation::MinDecayRate {
+                value: -spectral_abscissa,
+                limit,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// The first rule `p` breaks, or `None` (admissible).
+    pub fn violation(&self, p: &EvalPoint) -> Option<Violation> {
         if let Some(r) = p.trials.iter().find_map(|t| t.failure.as_ref()) {
-            return Some(format!("trial failed: {r}"));
+            return Some(Violation::TrialFailed(Some(r.clone())));
         }
         if p.j_mean.is_none() {
-            return Some("trial failed".into());
+            return Some(Violation::TrialFailed(None));
         }
         if !p.feasible {
-            return Some("unstable".into());
+            return Some(Violation::Unstable {
+                spectral_abscissa: p.spectral_abscissa,
+            });
         }
-        if let Some(v) = self.constraint_violation(p) {
-            return Some(v);
-        }
-        if !(self.class_kept(p) && p.per_disturbance.iter().all(|d| d.class.is_some())) {
-            return Some("class changed".into());
-        }
-        None
+        self.constraint_violation(p)
+            .or_else(|| self.class_violation(p))
     }
 
-    fn constraint_violation(&self, p: &EvalPoint) -> Option<String> {
+    /// The first disturbance whose class differs from the baseline's, or is undecided.
+    fn class_violation(&self, p: &EvalPoint) -> Option<Violation> {
+        p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
+            let base = self.classes.get(i);
+            (base.is_some_and(|c| d.class != *c) || d.class.is_none()).then(|| {
+                Violation::ClassChanged {
+                    disturbance: d.name.clone(),
+                    from: base.copied().flatten(),
+                    to: d.class,
+                }
+            })
+        })
+    }
+
+    fn constraint_violation(&self, p: &EvalPoint) -> Option<Violation> {
         let c = &self.constraints;
         let m = &p.margins;
-        if !self.decay_ok(p.spectral_abscissa) {
-            return Some("min_decay_rate".into());
+        if let Some(v) = self.linear_violation(p.spectral_abscissa) {
+            return Some(v);
         }
-        if m.gain_margin_db
-            .value()
-            .is_none_or(|g| g < c.min_gain_margin_db)
-        {
-            return Some("min_gain_margin_db".into());
+        let gain = m.gain_margin_db.value();
+        if gain.is_none_or(|g| g < c.min_gain_margin_db) {
+            return Some(Violation::MinGainMarginDb {
+                value: gain,
+                limit: c.min_gain_margin_db,
+            });
         }
-        if m.phase_margin_deg
-            .value()
-            .is_none_or(|g| g < c.min_phase_margin_deg)
-        {
-            return Some("min_phase_margin_deg".into());
+        let phase = m.phase_margin_deg.value();
+        if phase.is_none_or(|g| g < c.min_phase_margin_deg) {
+            return Some(Violation::MinPhaseMarginDeg {
+                value: phase,
+                limit: c.min_phase_margin_deg,
+            });
         }
         let costs = p.trials.iter().filter_map(|t| t.cost.as_ref());
         if c.settle_within_horizon && costs.clone().any(|c| !c.settled) {
-            return Some("settle_within_horizon".into());
+            return Some(Violation::SettleWithinHorizon);
         }
-        if let Some(lim) = c.max_rms_u
-            && costs.clone().any(|c| c.rms_u > lim)
-        {
-            return Some("max_rms_u".into());
-        }
-        for (i, name, lim) in &self.peak_states {
-            if p.trials
-                .iter()
-                .any(|t| t.peak_error.get(*i).is_some_and(|v| v > lim))
-            {
-                return Some(format!("max_peak.{name}"));
+        if let Some(limit) = c.max_rms_u {
+            let value = costs.map(|c| c.rms_u).fold(f64::NEG_INFINITY, f64::max);
+            if value > limit {
+                return Some(Violation::MaxRmsU { value, limit });
             }
         }
-        None
+        self.peak_violation(p)
+    }
+
+    /// The first `max_peak` state some trial exceeds.
+    fn peak_violation(&self, p: &EvalPoint) -> Option<Violation> {
+        self.peak_states.iter().find_map(|(i, name, limit)| {
+            let value = p
+                .trials
+                .iter()
+                .filter_map(|t| t.peak_error.get(*i).copied())
+                .fold(f64::NEG_INFINITY, f64::max);
+            (value > *limit).then(|| Violation::MaxPeak {
+                state: name.clone(),
+                value,
+                limit: *limit,
+            })
+        })
     }
 }
 

@@ -115,20 +115,11 @@ fn judge(
         return r.evaluate(p, false);
     };
     let sims = r.simulator().simulate_fresh(p, &c, set, route);
-    let of = match &sims {
-        Ok(v) => TrialsOf {
-            controller: &c,
-            jobs: &set.jobs,
-            trials: v.iter().map(Some).collect(),
-            setup_error: None,
-        },
-        Err(e) => TrialsOf {
-            controller: &c,
-            jobs: &set.jobs,
-            trials: vec![None; set.jobs.len()],
-            setup_error: Some(e.to_string()),
-        },
+    let trials = match &sims {
+        Ok(v) => Ok(v.as_slice()),
+        Err(e) => Err(super::outcome::SetupFailure::Study(e.clone())),
     };
+    let of = TrialsOf::new(&c, &set.jobs, trials);
     match depth {
         Depth::Full => r.summarise(p, &of, false),
         Depth::Costs => r.summarise_to(p, &of, false, Stage::Simulate),

@@ -4,8 +4,12 @@
 
 use solvers::optim::{bisect_predicate, brent_minimise};
 
-use super::{MagnitudeSearch, SearchCtx, SearchOutcome};
+use super::{MagnitudeSearch, SearchCtx, SearchMethod, SearchOutcome};
 use crate::study::evaluate::EvalPoint;
+use crate::study::outcome::IntervalLimit;
+
+/// An end of the admissible interval and what ends it.
+type End = (f64, Option<IntervalLimit>);
 
 /// The one-parameter search.
 #[derive(Debug, Clone, Copy)]
@@ -24,9 +28,10 @@ impl Bracketed {
 
     /// The last admissible point between an admissible `good` and an inadmissible `bad`. A
     /// stability boundary between them brackets at no cost: probe just inside it first.
-    fn bracket(&self, ctx: &SearchCtx<'_, '_>, good: f64, bad: f64) -> (f64, Option<String>) {
+    fn bracket(&self, ctx: &SearchCtx<'_, '_>, good: f64, bad: f64) -> End {
         let tol = self.tol;
         let is_adm = |x: f64| self.is_adm(ctx, x);
+        let why = |x: f64| ctx.reason(x).map(IntervalLimit::Violation);
         if let Some(&bnd) = ctx
             .boundaries
             .iter()
@@ -35,20 +40,24 @@ impl Bracketed {
             let inside = bnd + (good - bnd).signum() * 0.5 * tol;
             let beyond = bnd - (good - bnd).signum() * 0.5 * tol;
             if (inside - good) * (bnd - good) <= 0.0 {
-                return (good, ctx.reason(beyond));
+                return (good, why(beyond));
             }
             if is_adm(inside) {
-                return (inside, ctx.reason(beyond));
+                return (inside, why(beyond));
             }
             let (g, b) = bisect_predicate(&is_adm, good, inside, tol, 40);
-            return (g, ctx.reason(b));
+            return (g, why(b));
         }
         let (g, b) = bisect_predicate(&is_adm, good, bad, tol, 40);
-        (g, ctx.reason(b))
+        (g, why(b))
     }
 
     /// The admissible interval around `x_b`, walking over the sweep's points first.
-    fn interval(&self, ctx: &SearchCtx<'_, '_>, x_b: f64) -> ([f64; 2], [Option<String>; 2]) {
+    fn interval(
+        &self,
+        ctx: &SearchCtx<'_, '_>,
+        x_b: f64,
+    ) -> ([f64; 2], [Option<IntervalLimit>; 2]) {
         let (lo, hi) = ctx.runner.study.params[0].bounds;
         let mut pts: Vec<(f64, bool)> = ctx
             .sweep
@@ -85,11 +94,11 @@ impl Bracketed {
     }
 
     /// Past the outermost admissible sweep point `x` towards the bound `bound`.
-    fn end(&self, ctx: &SearchCtx<'_, '_>, x: f64, bound: f64) -> (f64, Option<String>) {
+    fn end(&self, ctx: &SearchCtx<'_, '_>, x: f64, bound: f64) -> End {
         if x == bound {
-            (x, Some("bounds".into()))
+            (x, Some(IntervalLimit::Bounds))
         } else if self.is_adm(ctx, bound) {
-            (bound, Some("bounds".into()))
+            (bound, Some(IntervalLimit::Bounds))
         } else {
             self.bracket(ctx, x, bound)
         }
@@ -135,12 +144,14 @@ impl MagnitudeSearch for Bracketed {
         let method = match edge {
             Some((xe, je, probe)) if fj(probe) > je => {
                 evaluated.borrow_mut().push(ctx.eval(&[xe]));
-                "at the edge of the admissible interval (J falls towards it; constraint active)"
-                    .to_string()
+                SearchMethod::Edge
             }
             _ => {
                 let res = brent_minimise(fj, a_lo, a_hi, self.tol, self.max_evals);
-                format!("brent ({:?}, {} evaluations)", res.status, res.evals).to_lowercase()
+                SearchMethod::Brent {
+                    status: res.status,
+                    evals: res.evals,
+                }
             }
         };
         let evaluated = evaluated.into_inner();

@@ -9,14 +9,17 @@
 
 mod acceptable;
 mod bracketed;
+mod method;
 mod trust_region;
 
 use std::cell::RefCell;
 
 pub use bracketed::Bracketed;
+pub use method::{SearchMethod, UnknownMethod};
 pub use trust_region::TrustRegion;
 
 use super::evaluate::{EvalPoint, StudyRunner};
+use super::outcome::{IntervalLimit, Violation};
 use super::result::SearchPoint;
 use super::sweep::Sweep;
 
@@ -31,7 +34,7 @@ pub struct SearchCtx<'r, 'a> {
     /// Every candidate evaluated, as (first value, J, admissible), sweep points first.
     log: RefCell<Vec<(f64, Option<f64>, bool)>>,
     /// Why each inadmissible candidate was refused, by first value.
-    reasons: RefCell<Vec<(f64, String)>>,
+    reasons: RefCell<Vec<(f64, Violation)>>,
     /// The candidates evaluated here, as reported.
     points: RefCell<Vec<SearchPoint>>,
 }
@@ -86,14 +89,10 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
 
     /// Why first value `x` is not admissible, as far as known: the linear analysis (no
     /// simulation), then the reason recorded when it was evaluated.
-    pub fn reason(&self, x: f64) -> Option<String> {
-        if !self.stable(x) {
-            let sa = self.runner.abscissa_at(&[x]);
-            return Some(if sa < super::STABILITY_TOL {
-                "min_decay_rate".into()
-            } else {
-                "unstable".into()
-            });
+    pub fn reason(&self, x: f64) -> Option<Violation> {
+        let sa = self.runner.abscissa_at(&[x]);
+        if let Some(v) = self.sweep.admissibility.linear_violation(sa) {
+            return Some(v);
         }
         self.reasons
             .borrow()
@@ -148,12 +147,12 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
 pub struct SearchOutcome {
     /// A better admissible point than the sweep's best, if found.
     pub improved: Option<EvalPoint>,
-    /// How the search ended, in words.
-    pub method: String,
+    /// How the search ended.
+    pub method: SearchMethod,
     /// The admissible interval bracketed around the start (one parameter).
     pub admissible_interval: Option<[f64; 2]>,
-    /// What ends the interval on each side: `"bounds"` or the reason just beyond it.
-    pub interval_limits: [Option<String>; 2],
+    /// What ends the interval on each side: the bounds or the violation just beyond it.
+    pub interval_limits: [Option<IntervalLimit>; 2],
 }
 
 /// A magnitude search.

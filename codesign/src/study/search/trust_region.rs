@@ -3,7 +3,7 @@
 
 use solvers::optim::{TrustQp, TrustQpSettings};
 
-use super::{MagnitudeSearch, SearchCtx, SearchOutcome};
+use super::{MagnitudeSearch, SearchCtx, SearchMethod, SearchOutcome};
 use crate::study::evaluate::EvalPoint;
 
 /// Margin the constraint keeps the spectral abscissa below 0 by.
@@ -47,13 +47,12 @@ impl MagnitudeSearch for TrustRegion {
             &lo,
             &hi,
         );
-        let method = format!(
-            "trust-region QP (clarabel): {} steps, {} QPs, {} evaluations{}",
-            res.steps,
-            res.qps,
-            res.evals,
-            if res.converged { ", converged" } else { "" }
-        );
+        let method = SearchMethod::TrustRegion {
+            steps: res.steps,
+            qps: res.qps,
+            evals: res.evals,
+            converged: res.converged,
+        };
         let evaluated = evaluated.into_inner();
         SearchOutcome {
             improved: ctx.best_of(&evaluated, start).cloned(),

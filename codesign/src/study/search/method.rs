@@ -1,0 +1,188 @@
+//! [`SearchMethod`]: how a study's optimum was found, with the search's statistics.
+
+use std::fmt;
+use std::str::FromStr;
+
+use solvers::optim::ScalarStatus;
+
+use crate::as_text::serde_as_text;
+
+/// How the optimum was found (the document's `optimum.method`, as its text).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SearchMethod {
+    /// The best admissible grid point (no continuous search ran): `grid`.
+    #[default]
+    Grid,
+    /// Brent's method inside the admissible interval:
+    /// `brent (converged, 8 evaluations)`.
+    Brent {
+        /// Why it stopped.
+        status: ScalarStatus,
+        /// Its evaluations.
+        evals: usize,
+    },
+    /// The interval's end, where J falls towards it (a constraint is active there):
+    /// `at the edge of the admissible interval (J falls towards it; constraint active)`.
+    Edge,
+    /// The several-parameter trust region with clarabel QP subproblems:
+    /// `trust-region QP (clarabel): 7 steps, 8 QPs, 40 evaluations[, converged]`.
+    TrustRegion {
+        /// Accepted steps.
+        steps: usize,
+        /// QP subproblems solved.
+        qps: usize,
+        /// Evaluations of the objective.
+        evals: usize,
+        /// Whether it converged (rather than ran out of budget).
+        converged: bool,
+    },
+}
+
+const EDGE: &str = "at the edge of the admissible interval (J falls towards it; constraint active)";
+const TRUST: &str = "trust-region QP (clarabel): ";
+
+fn status_name(s: ScalarStatus) -> &'static str {
+    match s {
+        ScalarStatus::Converged => "converged",
+        ScalarStatus::Budget => "budget",
+        ScalarStatus::Degenerate => "degenerate",
+    }
+}
+
+impl fmt::Display for SearchMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            SearchMethod::Grid => write!(f, "grid"),
+            SearchMethod::Brent { status, evals } => {
+                write!(f, "brent ({}, {evals} evaluations)", status_name(status))
+            }
+            SearchMethod::Edge => write!(f, "{EDGE}"),
+            SearchMethod::TrustRegion {
+                steps,
+                qps,
+                evals,
+                converged,
+            } => write!(
+                f,
+                "{TRUST}{steps} steps, {qps} QPs, {evals} evaluations{}",
+                if converged { ", converged" } else { "" }
+            ),
+        }
+    }
+}
+
+/// Text that is no search method's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown search method {0:?}")]
+pub struct UnknownMethod(pub String);
+
+/// `"<n> <unit>"` -> n.
+fn counted(part: Option<&str>, unit: &str) -> Option<usize> {
+    part?.strip_suffix(unit)?.trim_end().parse().ok()
+}
+
+impl FromStr for SearchMethod {
+    type Err = UnknownMethod;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || UnknownMethod(s.to_string());
+        if s == "grid" {
+            return Ok(SearchMethod::Grid);
+        }
+        if s == EDGE {
+            return Ok(SearchMethod::Edge);
+        }
+        if let Some(inner) = s.strip_prefix("brent (").and_then(|r| r.strip_suffix(')')) {
+            let (status, evals) = inner.split_once(", ").ok_or_else(bad)?;
+            let status = [
+                ScalarStatus::Converged,
+                ScalarStatus::Budget,
+                ScalarStatus::Degenerate,
+            ]
+            .into_iter()
+            .find(|x| status_name(*x) == status)
+            .ok_or_else(bad)?;
+            let evals = counted(Some(evals), "evaluations").ok_or_else(bad)?;
+            return Ok(SearchMethod::Brent { status, evals });
+        }
+        let rest = s.strip_prefix(TRUST).ok_or_else(bad)?;
+        let (rest, converged) = match rest.strip_suffix(", converged") {
+            Some(r) => (r, true),
+            None => (rest, false),
+        };
+        let mut parts = rest.split(", ");
+        let steps = counted(parts.next(), "steps").ok_or_else(bad)?;
+        let qps = counted(parts.next(), "QPs").ok_or_else(bad)?;
+        let evals = counted(parts.next(), "evaluations").ok_or_else(bad)?;
+        if parts.next().is_some() {
+            return Err(bad());
+        }
+        Ok(SearchMethod::TrustRegion {
+            steps,
+            qps,
+            evals,
+            converged,
+        })
+    }
+}
+
+serde_as_text!(SearchMethod);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn methods_write_the_documented_text_and_read_it_back() {
+        let cases = [
+            (SearchMethod::Grid, "grid"),
+            (
+                SearchMethod::Brent {
+                    status: ScalarStatus::Converged,
+                    evals: 8,
+                },
+                "brent (converged, 8 evaluations)",
+            ),
+            (
+                SearchMethod::Brent {
+                    status: ScalarStatus::Budget,
+                    evals: 40,
+                },
+                "brent (budget, 40 evaluations)",
+            ),
+            (SearchMethod::Edge, EDGE),
+            (
+                SearchMethod::TrustRegion {
+                    steps: 7,
+                    qps: 8,
+                    evals: 40,
+                    converged: false,
+                },
+                "trust-region QP (clarabel): 7 steps, 8 QPs, 40 evaluations",
+            ),
+            (
+                SearchMethod::TrustRegion {
+                    steps: 0,
+                    qps: 4,
+                    evals: 4,
+                    converged: true,
+                },
+                "trust-region QP (clarabel): 0 steps, 4 QPs, 4 evaluations, converged",
+            ),
+        ];
+        for (m, text) in cases {
+            assert_eq!(m.to_string(), text);
+            let json = serde_json::to_string(&m).unwrap();
+            assert_eq!(json, serde_json::to_string(text).unwrap());
+            assert_eq!(serde_json::from_str::<SearchMethod>(&json).unwrap(), m);
+        }
+        for bad in [
+            "brent",
+            "brent (fast, 3 evaluations)",
+            "trust-region QP (clarabel): 7 steps",
+            "newton",
+        ] {
+            assert!(bad.parse::<SearchMethod>().is_err(), "{bad}");
+        }
+    }
+}
