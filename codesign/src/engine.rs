@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::cache::SimCache;
 use crate::control::ControllerOrigin;
 use crate::problem::Problem;
-use crate::study::result::ControllerSummary;
+use crate::study::result::{ControllerKind, ControllerSummary};
 use crate::study::{RunResult, StudyOutput, StudyRunner, run_study};
 
 /// A plant's linearisation at its operating point, as `codesign linearise` reports it:
@@ -63,8 +63,8 @@ pub fn controller_summary(problem: &Problem) -> ControllerSummary {
     let ev = c.closed_loop_eigenvalues(&lin.a, &lin.b);
     ControllerSummary {
         kind: match &c.origin {
-            ControllerOrigin::Lqr(_) => "lqr".into(),
-            ControllerOrigin::Given => "given".into(),
+            ControllerOrigin::Lqr(_) => ControllerKind::Lqr,
+            ControllerOrigin::Given => ControllerKind::Given,
         },
         gain: (0..c.k.nrows())
             .map(|i| (0..c.k.ncols()).map(|j| c.k[(i, j)]).collect())

@@ -1,16 +1,20 @@
 //! Steps 1-2 from recordings: each file read, selected and prepared ([`crate::data::load`]),
 //! classified from its window ([`classify_record`]: the templates fitted to the position alone
 //! where no velocity is measured), and with several files the trial-averaged portrait
-//! ([`crate::data::average_trials`], the paper's 20 trials) classified too. `codesign fit` and a
+//! ([`crate::portrait::average_trials`], the paper's 20 trials) classified too. `codesign fit` and a
 //! study's recorded baseline (`[[study]] baseline = { files = [...] }`) both go through here.
 
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
-use crate::data::{self, AverageSettings, Averaged, LoadSettings, Trial};
+use crate::as_text::serde_as_text;
+
+use crate::data::{self, LoadSettings};
 use crate::fit::{
     Classification, FitError, FitSettings, Portrait, Record, RecordClassification, RecordSettings,
     SavitzkyGolay, VelocitySource, Window, classify, classify_record, derivative,
 };
+use crate::portrait::{AverageSettings, Averaged, Trial, average_trials};
 
 /// Where each record's fit window starts.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -24,16 +28,41 @@ pub enum Start {
     FromPeakVelocity,
 }
 
-impl Start {
-    /// How the trials are aligned, in words (`"from_peak_velocity"`, `"from 0.356 s"`, ...).
-    pub fn describe(self) -> String {
+/// How the trials are aligned, in words (`from_peak_velocity`, `from 0.356 s`, `record start`):
+/// the document's `alignment`.
+impl std::fmt::Display for Start {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Start::FromPeakVelocity => "from_peak_velocity".into(),
-            Start::From(f) => format!("from {f} s"),
-            Start::Whole => "record start".into(),
+            Start::FromPeakVelocity => f.write_str("from_peak_velocity"),
+            Start::From(t) => write!(f, "from {t} s"),
+            Start::Whole => f.write_str("record start"),
         }
     }
 }
+
+/// Text that is no alignment's or velocity source's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown recording description {0:?}")]
+pub struct UnknownDescription(pub String);
+
+impl FromStr for Start {
+    type Err = UnknownDescription;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "from_peak_velocity" => Ok(Start::FromPeakVelocity),
+            "record start" => Ok(Start::Whole),
+            _ => s
+                .strip_prefix("from ")
+                .and_then(|r| r.strip_suffix(" s"))
+                .and_then(|t| t.parse().ok())
+                .map(Start::From)
+                .ok_or_else(|| UnknownDescription(s.to_string())),
+        }
+    }
+}
+
+serde_as_text!(Start);
 
 /// How recordings are read and classified.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -65,6 +94,50 @@ pub enum Velocity {
     /// The mean of the trials' velocities.
     Averaged,
 }
+
+const ESTIMATED: &str =
+    "none measured: templates fitted to the position; Savitzky-Golay derivative for C (degree ";
+
+/// The velocity's source in words (the document's `velocity`).
+impl std::fmt::Display for Velocity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Velocity::Column(n) => write!(f, "column '{n}'"),
+            Velocity::Estimated { half_width, degree } => {
+                write!(f, "{ESTIMATED}{degree}, {} samples)", 2 * half_width + 1)
+            }
+            Velocity::Averaged => f.write_str("trial average"),
+        }
+    }
+}
+
+impl FromStr for Velocity {
+    type Err = UnknownDescription;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "trial average" {
+            return Ok(Velocity::Averaged);
+        }
+        if let Some(n) = s
+            .strip_prefix("column '")
+            .and_then(|r| r.strip_suffix('\''))
+        {
+            return Ok(Velocity::Column(n.to_string()));
+        }
+        s.strip_prefix(ESTIMATED)
+            .and_then(|r| r.strip_suffix(" samples)"))
+            .and_then(|r| r.split_once(", "))
+            .and_then(|(d, n)| Some((d.parse().ok()?, n.parse::<usize>().ok()?)))
+            .filter(|(_, n)| n % 2 == 1)
+            .map(|(degree, n)| Velocity::Estimated {
+                half_width: n / 2,
+                degree,
+            })
+            .ok_or_else(|| UnknownDescription(s.to_string()))
+    }
+}
+
+serde_as_text!(Velocity);
 
 /// One recording classified.
 #[derive(Debug, Clone)]
@@ -234,7 +307,7 @@ pub fn average(
             start: f.c.classification.window.start_index,
         })
         .collect();
-    let m = data::average_trials(&trials, &AverageSettings::default())
+    let m = average_trials(&trials, &AverageSettings::default())
         .map_err(|e| RecordedError::Average(e.to_string()))?;
     let settings = FitSettings {
         window: Window::Whole,
@@ -350,15 +423,7 @@ impl RecordedBaseline {
                     confidence: f.c.confidence,
                     ambiguous: f.c.ambiguous.clone(),
                     params: params(&f.c.classification),
-                    velocity: match &f.velocity {
-                        Velocity::Column(n) => format!("column '{n}'"),
-                        Velocity::Estimated { half_width, degree } => format!(
-                            "none measured: templates fitted to the position; Savitzky-Golay \
-                             derivative for C (degree {degree}, {} samples)",
-                            2 * half_width + 1
-                        ),
-                        Velocity::Averaged => "trial average".into(),
-                    },
+                    velocity: f.velocity.clone(),
                     noise_q: f.c.noise.q,
                 })
                 .collect(),
@@ -370,10 +435,10 @@ impl RecordedBaseline {
                 spread: m.spread,
                 class: c.best,
             }),
-            alignment: self.start.describe(),
+            alignment: self.start,
             class,
             params: params(self.classification()),
-            rule: self.classification().rule.clone(),
+            rule: self.classification().rule,
             model_classes: model.to_vec(),
             model_agrees: model.iter().all(|c| *c == Some(class)),
         }
@@ -388,13 +453,13 @@ pub struct RecordedSummary {
     /// With several files: the average.
     pub average: Option<RecordedAverage>,
     /// How each window starts and the trials are aligned.
-    pub alignment: String,
+    pub alignment: Start,
     /// The decided class: the reference for step 3's ranking and step 5's class constraint.
     pub class: crate::fit::Family,
     /// The decided template's parameters.
     pub params: std::collections::BTreeMap<String, f64>,
     /// The decision rule.
-    pub rule: String,
+    pub rule: crate::fit::DecisionRule,
     /// The model's baseline class per disturbance (its simulated portraits).
     pub model_classes: Vec<Option<crate::fit::Family>>,
     /// Whether the model's baseline has the recorded class at every disturbance.
@@ -421,7 +486,7 @@ pub struct RecordedFileSummary {
     /// The decided template's parameters.
     pub params: std::collections::BTreeMap<String, f64>,
     /// Where the velocity came from.
-    pub velocity: String,
+    pub velocity: Velocity,
     /// Estimated noise of q about the template (the file's unit after preparation).
     pub noise_q: f64,
 }

@@ -44,7 +44,7 @@ pub struct StudyRow {
     /// Tuned parameter.
     pub parameter: String,
     /// Class of the baseline portrait.
-    pub baseline_class: Option<String>,
+    pub baseline_class: Option<crate::fit::Family>,
     /// Baseline J.
     pub baseline_J: Option<f64>,
     /// Optimal parameter value.
@@ -56,7 +56,7 @@ pub struct StudyRow {
     /// RMS u reduction against the baseline (%).
     pub rms_u_reduction_pct: Option<f64>,
     /// Class at the optimum.
-    pub optimum_class: Option<String>,
+    pub optimum_class: Option<crate::fit::Family>,
     /// Acceptable range, low end.
     pub acceptable_lo: Option<f64>,
     /// Acceptable range, high end.
@@ -122,19 +122,18 @@ fn study_row(i: usize, s: &StudyResult) -> StudyRow {
         trials += d.trials;
     }
     let opt = s.optimum.as_ref();
-    let name = |c: Option<crate::fit::Family>| c.map(|c| c.name().to_string());
     StudyRow {
         study: i,
         dof: s.dof.clone(),
         component: s.component.clone(),
         parameter: s.parameter.clone(),
-        baseline_class: name(s.baseline.class),
+        baseline_class: s.baseline.class,
         baseline_J: s.baseline.j,
         optimum_value: opt.map(|o| o.value),
         optimum_J: opt.map(|o| o.j),
         J_reduction_pct: opt.map(|o| o.reduction_pct),
         rms_u_reduction_pct: opt.map(|o| o.rms_u_reduction_pct),
-        optimum_class: name(opt.and_then(|o| o.class)),
+        optimum_class: opt.and_then(|o| o.class),
         acceptable_lo: s.acceptable_range.map(|r| r[0]),
         acceptable_hi: s.acceptable_range.map(|r| r[1]),
         verified: s.verified,
@@ -282,13 +281,13 @@ fn csv(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
                 s.dof.clone(),
                 s.component.clone(),
                 s.parameter.clone(),
-                s.baseline_class.clone().unwrap_or_default(),
+                s.baseline_class.map(|c| c.to_string()).unwrap_or_default(),
                 num(s.baseline_J),
                 num(s.optimum_value),
                 num(s.optimum_J),
                 num(s.J_reduction_pct),
                 num(s.rms_u_reduction_pct),
-                s.optimum_class.clone().unwrap_or_default(),
+                s.optimum_class.map(|c| c.to_string()).unwrap_or_default(),
                 num(s.acceptable_lo),
                 num(s.acceptable_hi),
                 s.verified.to_string(),
@@ -363,7 +362,8 @@ fn table(records: &[Record], rows: &[Vec<StudyRow>]) -> String {
             cells.push([
                 r.job.to_string(),
                 name,
-                s.baseline_class.clone().unwrap_or_else(|| "N/A".into()),
+                s.baseline_class
+                    .map_or_else(|| "N/A".into(), |c| c.to_string()),
                 optimum,
                 red,
                 range,

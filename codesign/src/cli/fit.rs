@@ -347,7 +347,7 @@ fn alignment(args: &FitArgs) -> String {
         (false, Some(f)) => Start::From(f),
         (false, None) => Start::Whole,
     }
-    .describe()
+    .to_string()
 }
 
 fn eig(e: &[num_complex::Complex64; 2]) -> String {

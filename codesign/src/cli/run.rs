@@ -128,7 +128,7 @@ pub fn summary(r: &RunResult) -> String {
                 .class
                 .map(|c| c.to_string())
                 .unwrap_or_else(|| "N/A".into()),
-            st.baseline.rule.clone().unwrap_or_else(|| "-".into()),
+            st.baseline.rule.map_or("-", |r| r.name()),
             st.baseline
                 .paper_argmin
                 .map(|c| c.to_string())

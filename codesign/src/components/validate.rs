@@ -291,11 +291,11 @@ fn not_a_field(ctx: &Ctx<'_>, name: &str, fields: &[String], named: bool) -> Str
     }
 }
 
+/// The law's fields that are set, each with the key that sets it.
+type SetFields = BTreeMap<String, String>;
+
 /// Checks the fixed fields; returns the set fields, each with the key that sets it.
-fn check_fixed(
-    ctx: &Ctx<'_>,
-    fields: &[String],
-) -> Result<BTreeMap<String, String>, ComponentError> {
+fn check_fixed(ctx: &Ctx<'_>, fields: &[String]) -> Result<SetFields, ComponentError> {
     let c = ctx.spec;
     let mut set = BTreeMap::new();
     for (f, &v) in &c.fixed {

@@ -4,9 +4,11 @@
 
 mod lqr;
 pub mod margins;
+mod stability;
 
 pub use lqr::{LqrDesign, LqrSpec, RiccatiEquation, design_lqr};
 pub use margins::{MarginValue, Margins};
+pub use stability::{LoopStability, SampledLoop, loop_stability};
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;

@@ -23,8 +23,9 @@
 //! - [`prepare()`]: degrees to radians, `--unwrap`, `--equilibrium`, `--to`, repeated samples
 //!   merged, the sampling described ([`Prepared`], [`PrepareReport`]).
 //! - [`load`]: the three steps above in one call ([`LoadSettings`] -> [`Loaded`]).
-//! - [`average`]: several trials aligned at their window starts and averaged on a common grid
-//!   ([`average_trials`]), as the paper averages 20 trials.
+//! - [`average_trials`]: several trials aligned at their window starts and averaged on a common
+//!   grid, as the paper averages 20 trials (the one averaging of [`crate::portrait`], shared with
+//!   a study's simulated trials).
 //!
 //! ```
 //! use codesign::data::{ColumnRef, Recording, Selection};
@@ -37,7 +38,6 @@
 use std::fmt;
 use std::path::Path;
 
-pub mod average;
 mod cdr;
 mod error;
 pub mod mat;
@@ -46,7 +46,7 @@ pub mod ros2;
 pub mod select;
 pub mod text;
 
-pub use average::{AverageSettings, Averaged, Trial, average_trials};
+pub use crate::portrait::average::{AverageSettings, Averaged, Trial, average_trials};
 pub use error::DataError;
 pub use prepare::{AngleUnit, Equilibrium, PrepareReport, PrepareSettings, Prepared, prepare};
 pub use select::{ColumnRef, Selection, Series};

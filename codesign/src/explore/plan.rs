@@ -11,7 +11,7 @@ use crate::components::{Component, Domain, Suggestion};
 use crate::fit::Family;
 use crate::problem::{
     AdaptationDef, BaselineProblem, ComponentChoice, ExploreDef, MAX_GRID, MAX_PARAMS, Objective,
-    ParamDef, Problem, SearchDef, StudyDef, default_tol, even_grid,
+    ParamDef, Problem, SearchDef, StudyDef, default_tol, grid_points,
 };
 use crate::study::{Stage, StudyRunner};
 
@@ -236,11 +236,7 @@ fn pair_study(
         .filter(|p| !fixed.iter().any(|(n, _)| *n == p.name))
         .map(|p| {
             let bounds = ex.bounds_of(component, &p.name).unwrap_or(p.bounds);
-            ParamDef {
-                name: p.name.clone(),
-                grid: even_grid(bounds, ex.grid),
-                bounds,
-            }
+            ParamDef::over_bounds(p.name.clone(), bounds, ex.grid)
         })
         .collect();
     if params.is_empty() {
@@ -251,7 +247,7 @@ fn pair_study(
             count: params.len(),
         });
     }
-    let candidates = ex.grid.saturating_pow(params.len() as u32);
+    let candidates = grid_points(&params);
     if candidates > MAX_GRID {
         return Err(SkipReason::TooManyCandidates {
             grid: ex.grid,

@@ -176,7 +176,7 @@ pub struct Classification {
     /// Whether the decided fit is stable.
     pub stable: bool,
     /// Which rule decided (`bic`, `aic` or `argmin`).
-    pub rule: String,
+    pub rule: DecisionRule,
     /// The runner-up under the rule, and its score margin (0 with a single family).
     pub runner_up: Option<(Family, f64)>,
     /// Plain `argmin C`, the paper's rule.
@@ -219,7 +219,7 @@ impl Classification {
         json!({
             "best": self.best.name(),
             "stable": self.stable,
-            "rule": self.rule,
+            "rule": self.rule.name(),
             "paper_argmin": self.paper_argmin.name(),
             "agree": self.agree,
             "runner_up": self.runner_up.map(|(f, m)| json!({"family": f.name(), "margin": m})),
@@ -310,7 +310,7 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
         fits,
         best,
         stable,
-        rule: s.rule.name().to_string(),
+        rule: s.rule,
         runner_up,
         paper_argmin,
         linear_model,

@@ -670,7 +670,7 @@ pub fn classify_record(r: &Record, s: &RecordSettings) -> Result<RecordClassific
             fits,
             best,
             stable,
-            rule: fs.rule.name().to_string(),
+            rule: fs.rule,
             runner_up,
             paper_argmin,
             linear_model: p.linear_model,

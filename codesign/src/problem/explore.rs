@@ -11,8 +11,11 @@ use toml::Spanned;
 use super::constraints::Constraints;
 use super::error::{ProblemError, Source};
 use super::matrix::count;
+use super::params::{
+    DEFAULT_GRID, Role, bounds_pair, component_param, fixed_value, inside, outside_message,
+};
 use super::spec::{ExploreSpec, Objective, Overrides};
-use super::study::{DEFAULT_GRID, objective, search_settings};
+use super::study::{objective, search_settings};
 use crate::components::{Component, Library};
 use crate::control::Controller;
 use crate::plant::Plant;
@@ -349,27 +352,6 @@ fn override_component<'l, T>(
     Ok(c)
 }
 
-fn param_of<'c, T>(
-    src: &Source<'_>,
-    c: &'c Component,
-    key: &str,
-    name: &str,
-    v: &Spanned<T>,
-) -> Result<&'c crate::components::ComponentParam, ProblemError> {
-    c.param(name).ok_or_else(|| {
-        let known: Vec<&str> = c.params().iter().map(|p| p.name.as_str()).collect();
-        src.at(
-            v.span(),
-            key,
-            format!(
-                "component {:?} has no tunable parameter {name:?} (its parameters: {})",
-                c.name(),
-                known.join(", ")
-            ),
-        )
-    })
-}
-
 fn bounds(
     src: &Source<'_>,
     library: &Library,
@@ -383,23 +365,12 @@ fn bounds(
         let mut v = Vec::new();
         for (pname, b) in table.get_ref() {
             let key = format!("{ckey}.{pname}");
-            let p = param_of(src, c, &key, pname, b)?;
-            let x = b.get_ref();
-            if x.len() != 2 || !x.iter().all(|x| x.is_finite()) || x[0] >= x[1] {
-                return Err(src.at(b.span(), key, "expected [lo, hi] with finite lo < hi"));
+            let p = component_param(src, b.span(), &key, c, pname, Role::Tuned)?;
+            let (lo, hi) = bounds_pair(src, b, &key)?;
+            if !inside(p, &[lo, hi]) {
+                return Err(src.at(b.span(), key, outside_message(c, p, "")));
             }
-            let (lo, hi) = p.bounds;
-            if x[0] < lo || x[1] > hi {
-                return Err(src.at(
-                    b.span(),
-                    key,
-                    format!(
-                        "must lie inside the bounds of component {cname:?}'s parameter {pname:?}: [{lo}, {hi}] {}",
-                        p.unit
-                    ),
-                ));
-            }
-            v.push((pname.clone(), (x[0], x[1])));
+            v.push((pname.clone(), (lo, hi)));
         }
         out.insert(cname.clone(), v);
     }
@@ -419,19 +390,8 @@ fn fixed(
         let mut v = Vec::new();
         for (pname, x) in table.get_ref() {
             let key = format!("{ckey}.{pname}");
-            let p = param_of(src, c, &key, pname, x)?;
-            let value = *x.get_ref();
-            if !value.is_finite() || !p.admits(value) {
-                return Err(src.at(
-                    x.span(),
-                    key,
-                    format!(
-                        "is {value}, outside the component's bounds [{}, {}] {}",
-                        p.bounds.0, p.bounds.1, p.unit
-                    ),
-                ));
-            }
-            v.push((pname.clone(), value));
+            let p = component_param(src, x.span(), &key, c, pname, Role::Tuned)?;
+            v.push((pname.clone(), fixed_value(src, x, key, p)?));
         }
         out.insert(cname.clone(), v);
     }

@@ -13,6 +13,7 @@ pub mod error;
 mod explore;
 pub mod matrix;
 mod model;
+mod params;
 pub mod plants;
 mod recorded;
 mod simulation;
@@ -26,9 +27,10 @@ pub use error::{ProblemError, Source};
 pub use explore::{BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
 pub use matrix::MAX_DIM;
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
+pub use params::{DEFAULT_GRID, even_grid, grid_points};
 pub use plants::PlantSpec;
 pub use spec::Objective;
-pub use study::{DEFAULT_GRID, DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol, even_grid};
+pub use study::{DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol};
 
 use std::path::Path;
 

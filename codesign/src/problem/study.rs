@@ -8,6 +8,10 @@ use super::constraints::Constraints;
 use super::error::{ProblemError, Source};
 use super::matrix::{Flat, count, matrix, number};
 use super::model::{AdaptationDef, ParamDef, SearchDef, StudyDef};
+use super::params::{
+    DEFAULT_GRID, Role, bounds_pair, component_param, fixed_value, grid_points, inside,
+    outside_message,
+};
 use super::spec::Objective;
 use super::spec::{AdaptationSpec, ParameterSpec, SearchSpec, StudySpec};
 use crate::components::{Component, Library};
@@ -34,7 +38,7 @@ pub fn build_study(
     let dof = dof_index(src, plant, &base, &st.dof)?;
     let adaptation = adaptation(src, plant, library, &base, dof, st)?;
     let params = params(src, &base, st)?;
-    grid_points(src, &base, &params)?;
+    check_grid_points(src, &base, &params)?;
     if let AdaptationDef::Component { component, fixed } = &adaptation {
         check_component_params(src, &base, st, component, fixed, &params)?;
     }
@@ -174,41 +178,13 @@ fn component_adaptation(
     let mut fixed = Vec::new();
     for (k, v) in &st.fixed {
         let fkey = format!("{base}.fixed.{k}");
-        let value = number(src, v, &fkey, |_| true, "")?;
-        let Some(p) = component.param(k) else {
-            return Err(src.at(
-                v.span(),
-                fkey,
-                format!(
-                    "component {name:?} has no parameter {k:?} (its parameters: {})",
-                    param_names(component)
-                ),
-            ));
-        };
-        if !p.admits(value) {
-            return Err(src.at(
-                v.span(),
-                fkey,
-                format!(
-                    "is {value}, outside the component's bounds [{}, {}] {}",
-                    p.bounds.0, p.bounds.1, p.unit
-                ),
-            ));
-        }
-        fixed.push((k.clone(), value));
+        let p = component_param(src, v.span(), &fkey, component, k, Role::Fixed)?;
+        fixed.push((k.clone(), fixed_value(src, v, fkey, p)?));
     }
     Ok(AdaptationDef::Component {
         component: Box::new(component.clone()),
         fixed,
     })
-}
-
-fn param_names(c: &Component) -> String {
-    c.params()
-        .iter()
-        .map(|p| p.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// Each tuned parameter must be one of the component's, not also fixed, with its grid and
@@ -232,18 +208,14 @@ fn check_component_params(
         (None, None) => Vec::new(),
     };
     for ((spec, key), def) in specs.iter().zip(params) {
-        let Some(cp) = component.param(&def.name) else {
-            return Err(src.at(
-                spec.name.span(),
-                format!("{key}.name"),
-                format!(
-                    "component {:?} has no tunable parameter {:?} (its parameters: {})",
-                    component.name(),
-                    def.name,
-                    param_names(component)
-                ),
-            ));
-        };
+        let cp = component_param(
+            src,
+            spec.name.span(),
+            format!("{key}.name"),
+            component,
+            &def.name,
+            Role::Tuned,
+        )?;
         if fixed.iter().any(|(n, _)| *n == def.name) {
             return Err(src.at(
                 spec.name.span(),
@@ -251,22 +223,13 @@ fn check_component_params(
                 format!("{:?} is also held fixed in {base}.fixed", def.name),
             ));
         }
-        let (lo, hi) = cp.bounds;
-        let outside = |x: f64| x < lo || x > hi;
-        let msg = |what: &str| {
-            format!(
-                "{what} must lie inside the bounds of component {:?}'s parameter {:?}: [{lo}, {hi}] {}",
-                component.name(),
-                def.name,
-                cp.unit
-            )
-        };
+        let msg = |what: &str| outside_message(component, cp, what);
         if let Some(g) = &spec.grid
-            && g.get_ref().iter().any(|&x| outside(x))
+            && !inside(cp, g.get_ref())
         {
             return Err(src.at(g.span(), format!("{key}.grid"), msg("grid values")));
         }
-        if outside(def.bounds.0) || outside(def.bounds.1) {
+        if !inside(cp, &[def.bounds.0, def.bounds.1]) {
             return Err(match &spec.bounds {
                 Some(b) => src.at(b.span(), format!("{key}.bounds"), msg("the bounds")),
                 None => src.key(format!("{key}.bounds"), msg("the bounds")),
@@ -274,18 +237,6 @@ fn check_component_params(
         }
     }
     Ok(())
-}
-
-/// Grid points of a parameter given by its bounds alone.
-pub const DEFAULT_GRID: usize = 7;
-
-/// `n >= 2` evenly spaced values from `lo` to `hi`, both included: the grid of a parameter
-/// given by its bounds alone (a study's, and every pair's of an exploration).
-pub fn even_grid((lo, hi): (f64, f64), n: usize) -> Vec<f64> {
-    let last = (n.max(2) - 1) as f64;
-    (0..n.max(2))
-        .map(|i| lo + (hi - lo) * i as f64 / last)
-        .collect()
 }
 
 fn params(src: &Source<'_>, base: &str, st: &StudySpec) -> Result<Vec<ParamDef>, ProblemError> {
@@ -313,10 +264,12 @@ fn params(src: &Source<'_>, base: &str, st: &StudySpec) -> Result<Vec<ParamDef>,
 
 /// Checks that the study's grid (the product of its parameters' grids) has at most
 /// [`MAX_GRID`] points; returns their number.
-fn grid_points(src: &Source<'_>, base: &str, params: &[ParamDef]) -> Result<usize, ProblemError> {
-    let points = params
-        .iter()
-        .fold(1usize, |n, p| n.saturating_mul(p.grid.len()));
+fn check_grid_points(
+    src: &Source<'_>,
+    base: &str,
+    params: &[ParamDef],
+) -> Result<usize, ProblemError> {
+    let points = grid_points(params);
     if points > MAX_GRID {
         let sizes: Vec<String> = params.iter().map(|p| p.grid.len().to_string()).collect();
         return Err(src.key(
@@ -332,37 +285,22 @@ fn grid_points(src: &Source<'_>, base: &str, params: &[ParamDef]) -> Result<usiz
 
 fn param(src: &Source<'_>, key: &str, p: &ParameterSpec) -> Result<ParamDef, ProblemError> {
     let bounds = match &p.bounds {
-        Some(b) => {
-            let v = b.get_ref();
-            if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] >= v[1] {
-                return Err(src.at(
-                    b.span(),
-                    format!("{key}.bounds"),
-                    "expected [lo, hi] with finite lo < hi",
-                ));
-            }
-            Some((v[0], v[1]))
-        }
+        Some(b) => Some(bounds_pair(src, b, format!("{key}.bounds"))?),
         None => None,
     };
-    let grid = match &p.grid {
-        Some(g) => grid(src, key, g, bounds)?,
-        None => match bounds {
-            Some(b) => even_grid(b, DEFAULT_GRID),
-            None => {
-                return Err(src.key(
-                    format!("{key}.grid"),
-                    "missing: give a grid, bounds, or both",
-                ));
-            }
-        },
-    };
-    let bounds = bounds.unwrap_or((grid[0], grid[grid.len() - 1]));
-    Ok(ParamDef {
-        name: p.name.get_ref().clone(),
-        grid,
-        bounds,
-    })
+    let name = p.name.get_ref().clone();
+    match (&p.grid, bounds) {
+        (Some(g), _) => {
+            let grid = grid(src, key, g, bounds)?;
+            let bounds = bounds.unwrap_or((grid[0], grid[grid.len() - 1]));
+            Ok(ParamDef { name, grid, bounds })
+        }
+        (None, Some(b)) => Ok(ParamDef::over_bounds(name, b, DEFAULT_GRID)),
+        (None, None) => Err(src.key(
+            format!("{key}.grid"),
+            "missing: give a grid, bounds, or both",
+        )),
+    }
 }
 
 fn grid(

@@ -289,7 +289,7 @@ fn baseline_section(
         out,
         "Decided class: **{}** (rule `{}`); the paper's rule (argmin C): {}.",
         class(b.class),
-        b.rule.as_deref().unwrap_or("N/A"),
+        b.rule.map_or("N/A", |r| r.name()),
         class(b.paper_argmin)
     );
     if !b.classes.is_empty() {
@@ -348,7 +348,7 @@ fn recorded_section(out: &mut String, r: &crate::recorded::RecordedSummary, name
                 f.class.to_string(),
                 format!("{:.3}", f.confidence),
                 params_text(&f.params),
-                f.velocity.clone(),
+                f.velocity.to_string(),
             ]
         })
         .collect();

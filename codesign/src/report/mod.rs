@@ -386,7 +386,7 @@ pub(crate) mod tests {
                 value: vec![0.0],
                 class: Some(c.best),
                 costs,
-                rule: Some(c.rule.clone()),
+                rule: Some(c.rule),
                 paper_argmin: Some(c.paper_argmin),
                 j: baseline.j_mean,
                 rms_u: baseline.rms_u,
@@ -446,7 +446,7 @@ pub(crate) mod tests {
         let result = RunResult {
             problem: "toy".into(),
             controller: ControllerSummary {
-                kind: "lqr".into(),
+                kind: crate::study::result::ControllerKind::Lqr,
                 gain: vec![vec![3.0, 1.5]],
                 closed_loop_eigenvalues: vec![[-1.0, 2.0], [-1.0, -2.0]],
                 residual_rel: Some(1e-14),

@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 
 use super::StudyError;
 use crate::component_law::{AppliedForce, ForceLaw};
-use crate::control::{Controller, ControllerOrigin, design_lqr, spectral_abscissa};
+use crate::control::{Controller, ControllerOrigin, design_lqr, loop_stability};
 use crate::problem::{AdaptationDef, Problem, StudyDef};
 use crate::sim::{LoopSpec, Method, Prepared, SimSettings};
 
@@ -147,26 +147,13 @@ impl<'a> Adapted<'a> {
     }
 
     /// Spectral abscissa of the linearised closed loop at `p` with controller `c` (for a
-    /// sampled controller, `ln(max |eig(Ad - Bd K)|) / T`); `+inf` where it cannot be formed.
+    /// sampled controller, `ln(max |eig(Ad - Bd K)|) / T`: [`loop_stability`]); `+inf` where
+    /// it cannot be formed.
     pub fn spectral_abscissa(&self, p: &[f64], c: &Controller) -> f64 {
-        let Ok((a, b)) = self.linear(p) else {
-            return f64::INFINITY;
-        };
-        match c.sample_period {
-            None => spectral_abscissa(&(&a - &b * &c.k)),
-            Some(h) => match solvers::ode::zoh(&a, &b, h) {
-                Ok((ad, bd)) => {
-                    let m = ad - bd * &c.k;
-                    let r = m
-                        .complex_eigenvalues()
-                        .iter()
-                        .map(|e| e.norm())
-                        .fold(0.0, f64::max);
-                    r.ln() / h
-                }
-                Err(_) => f64::INFINITY,
-            },
-        }
+        self.linear(p)
+            .ok()
+            .and_then(|(a, b)| loop_stability(&a, &b, &c.k, c.sample_period).ok())
+            .map_or(f64::INFINITY, |s| s.spectral_abscissa)
     }
 
     /// The co-design controller at `p`: an LQR with the problem's weights re-designed on the

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use solvers::riccati::{lyapunov, stein};
 
 use crate::control::margins::margins;
-use crate::control::{Controller, Margins, spectral_abscissa};
+use crate::control::{Controller, Margins, SampledLoop, loop_stability};
 use crate::cost::{Tail, TailKind, TailRefusal};
 use crate::problem::Problem;
 
@@ -51,27 +51,16 @@ pub fn analyse(
     linear: bool,
 ) -> Analysis {
     let k = &c.k;
-    let (sa, m, phi) = match c.sample_period {
-        None => {
-            let sa = spectral_abscissa(&(a - b * k));
-            (sa, margins(a, b, k, None, sa), None)
-        }
-        Some(h) => match solvers::ode::zoh(a, b, h) {
-            Ok((ad, bd)) => {
-                let phi = &ad - &bd * k;
-                let rho = phi
-                    .complex_eigenvalues()
-                    .iter()
-                    .map(|e| e.norm())
-                    .fold(0.0, f64::max);
-                let sa = rho.ln() / h;
-                (sa, margins(&ad, &bd, k, Some(h), sa), Some((phi, h)))
-            }
-            Err(_) => return Analysis::unavailable(),
-        },
+    let Ok(st) = loop_stability(a, b, k, c.sample_period) else {
+        return Analysis::unavailable();
+    };
+    let sa = st.spectral_abscissa;
+    let m = match &st.sampled {
+        None => margins(a, b, k, None, sa),
+        Some(s) => margins(&s.ad, &s.bd, k, Some(s.period), sa),
     };
     let tail = if sa < 0.0 {
-        tail(prob, a, b, c0, c, phi.as_ref(), linear)
+        tail(prob, a, b, c0, c, st.sampled.as_ref(), linear)
     } else {
         Err(TailRefusal::Unstable {
             spectral_abscissa: sa,
@@ -92,7 +81,7 @@ fn tail(
     b: &DMatrix<f64>,
     c0: &[f64],
     c: &Controller,
-    sampled: Option<&(DMatrix<f64>, f64)>,
+    sampled: Option<&SampledLoop>,
     linear: bool,
 ) -> Result<Tail, TailRefusal> {
     let cost = &prob.cost;
@@ -121,8 +110,8 @@ fn tail(
             let q = &cost.gamma_x + k.transpose() * &cost.gamma_u * k;
             lyapunov(&acl, &q).map_err(TailRefusal::Lyapunov)?
         }
-        Some((phi, h)) => {
-            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *h)
+        Some(SampledLoop { phi, period, .. }) => {
+            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *period)
                 .map_err(TailRefusal::HoldCost)?;
             let m = b.ncols();
             let mut t = DMatrix::zeros(n + m, n);

@@ -137,7 +137,7 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
                 .iter()
                 .map(|f| (f.family.name().to_string(), f.cost))
                 .collect(),
-            (r.until >= super::Stage::Classify).then(|| cl.rule.clone()),
+            (r.until >= super::Stage::Classify).then_some(cl.rule),
             Some(cl.paper_argmin),
         ),
         None => (Default::default(), None, None),

@@ -9,11 +9,30 @@ use super::search::SearchMethod;
 use crate::control::Margins;
 use crate::fit::Family;
 
+/// Where the controller's gain came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Designed by LQR.
+    Lqr,
+    /// Given in the problem file.
+    Given,
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ControllerKind::Lqr => "lqr",
+            ControllerKind::Given => "given",
+        })
+    }
+}
+
 /// The controller as reported.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
     /// `lqr` or `given`.
-    pub kind: String,
+    pub kind: ControllerKind,
     /// Gain K rows.
     pub gain: Vec<Vec<f64>>,
     /// Eigenvalues of the nominal linearised closed loop, `[re, im]`.
@@ -36,8 +55,8 @@ pub struct Baseline {
     pub class: Option<Family>,
     /// Fit costs C per family (eq 5).
     pub costs: std::collections::BTreeMap<String, f64>,
-    /// The rule that decided, and the paper's argmin.
-    pub rule: Option<String>,
+    /// The rule that decided.
+    pub rule: Option<crate::fit::DecisionRule>,
     /// The paper's rule (argmin C).
     pub paper_argmin: Option<Family>,
     /// Mean J.

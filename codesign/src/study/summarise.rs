@@ -7,7 +7,7 @@ use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mea
 use super::outcome::{SetupFailure, TrialFailure};
 use crate::cost::{Tail, TailRefusal, TrialCost};
 use crate::fit::{Classification, Family, classify};
-use crate::portrait::{AveragedPortrait, PortraitSummary, average_trials, fit_settings_for};
+use crate::portrait::{AveragedPortrait, PortraitSummary, average_simulated, fit_settings_for};
 use crate::sim::{Trial, TrialStatus};
 
 /// A candidate's trials as summarised: the trials of one (disturbance, trial) list, or why the
@@ -139,7 +139,7 @@ impl StudyRunner<'_> {
         let prob = self.problem;
         let dof = &prob.plant.dofs()[self.study.dof];
         let grid = prob.sim.grid();
-        let Some(mut portrait) = average_trials(ok, dof.position, dof.velocity, &grid) else {
+        let Some(mut portrait) = average_simulated(ok, dof.position, dof.velocity, &grid) else {
             return none;
         };
         // the portrait is about the equilibrium, where the templates converge (a robot's

@@ -11,6 +11,9 @@
 //!    at tightened tolerances for continuous feedback, RK4 with twice the sub-steps, a 16x
 //!    smaller step error, for sampled feedback); J must agree to [`ROUTE_TOL`].
 
+use std::fmt;
+use std::str::FromStr;
+
 use serde::{Deserialize, Serialize};
 
 use super::Stage;
@@ -18,6 +21,7 @@ use super::evaluate::{EvalPoint, StudyRunner};
 use super::simulate::TrialSet;
 use super::summarise::TrialsOf;
 use super::sweep::Sweep;
+use crate::as_text::serde_as_text;
 use crate::sim::Method;
 
 /// Relative agreement of the re-simulated J with the search's.
@@ -29,13 +33,186 @@ pub const OOS_FACTOR: usize = 2;
 /// Tolerance factor of the second Dormand-Prince route.
 pub const ROUTE_TIGHTEN: f64 = 1e-2;
 
+/// Which trials the out-of-sample check ran (the document's `seeds`, as its text).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Seeds {
+    /// Trial indices `n` to `(factor + 1) n` of each disturbance (`n` its trial count).
+    Fresh {
+        /// Out-of-sample trials per in-sample trial ([`OOS_FACTOR`]).
+        factor: usize,
+    },
+    /// No sensor noise: every seed gives the same trial, so the re-simulation stands for it.
+    Noiseless,
+}
+
+const NOISELESS: &str = "noiseless: every seed gives the same trial (the re-simulation)";
+
+impl fmt::Display for Seeds {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Seeds::Fresh { factor } => write!(
+                f,
+                "trial indices n to {}n of each disturbance (n = its trial count)",
+                factor + 1
+            ),
+            Seeds::Noiseless => f.write_str(NOISELESS),
+        }
+    }
+}
+
+impl FromStr for Seeds {
+    type Err = UnknownCheck;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == NOISELESS {
+            return Ok(Seeds::Noiseless);
+        }
+        s.strip_prefix("trial indices n to ")
+            .and_then(|r| r.strip_suffix("n of each disturbance (n = its trial count)"))
+            .and_then(|k| k.parse::<usize>().ok())
+            .filter(|k| *k >= 1)
+            .map(|k| Seeds::Fresh { factor: k - 1 })
+            .ok_or_else(|| UnknownCheck(s.to_string()))
+    }
+}
+
+serde_as_text!(Seeds);
+
+/// The second integration route (the document's `route`, as its text).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Route {
+    /// Dormand-Prince at this relative tolerance: `dopri5, rtol 1e-10`.
+    Dopri5 {
+        /// The tightened tolerance.
+        rtol: f64,
+    },
+    /// RK4 with this many sub-steps per output step (sampled feedback):
+    /// `rk4, 2 sub-steps per output step`.
+    Rk4 {
+        /// Sub-steps.
+        substeps: usize,
+    },
+}
+
+impl fmt::Display for Route {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Route::Dopri5 { rtol } => write!(f, "dopri5, rtol {rtol:e}"),
+            Route::Rk4 { substeps } => write!(f, "rk4, {substeps} sub-steps per output step"),
+        }
+    }
+}
+
+impl FromStr for Route {
+    type Err = UnknownCheck;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || UnknownCheck(s.to_string());
+        if let Some(r) = s.strip_prefix("dopri5, rtol ") {
+            return r
+                .parse()
+                .map(|rtol| Route::Dopri5 { rtol })
+                .map_err(|_| bad());
+        }
+        s.strip_prefix("rk4, ")
+            .and_then(|r| r.strip_suffix(" sub-steps per output step"))
+            .and_then(|n| n.parse().ok())
+            .map(|substeps| Route::Rk4 { substeps })
+            .ok_or_else(bad)
+    }
+}
+
+serde_as_text!(Route);
+
+/// A verification check that failed (the document's `failures`, as text).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CheckFailure {
+    /// The re-simulated optimum is not admissible.
+    ResimulatedInadmissible,
+    /// The re-simulated J differs from the search's by more than [`RESIM_TOL`].
+    Resimulated {
+        /// J re-simulated (`None`: a trial failed).
+        j: Option<f64>,
+        /// J the search had.
+        search: Option<f64>,
+    },
+    /// Out of sample, the optimum is not admissible.
+    OutOfSampleInadmissible,
+    /// Out of sample, the optimum does not beat the baseline.
+    OutOfSampleWorse {
+        /// The optimum's J there.
+        j: Option<f64>,
+        /// The baseline's.
+        baseline: Option<f64>,
+    },
+    /// By the second integration route J differs by more than [`ROUTE_TOL`].
+    Route {
+        /// The route.
+        route: Route,
+        /// J by that route.
+        j: Option<f64>,
+        /// J the search had.
+        search: Option<f64>,
+    },
+    /// A failure read back from a result document, as its text.
+    Recorded(String),
+}
+
+impl fmt::Display for CheckFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CheckFailure::ResimulatedInadmissible => {
+                f.write_str("the optimum re-simulated is not admissible")
+            }
+            CheckFailure::Resimulated { j, search } => write!(
+                f,
+                "the optimum re-simulated gives J = {}, the search had {}",
+                show(*j),
+                show(*search)
+            ),
+            CheckFailure::OutOfSampleInadmissible => {
+                f.write_str("out of sample, the optimum is not admissible")
+            }
+            CheckFailure::OutOfSampleWorse { j, baseline } => write!(
+                f,
+                "out of sample, the optimum's J = {} does not beat the baseline's {}",
+                show(*j),
+                show(*baseline)
+            ),
+            CheckFailure::Route { route, j, search } => write!(
+                f,
+                "by the second route ({route}) J = {}, the search had {}",
+                show(*j),
+                show(*search)
+            ),
+            CheckFailure::Recorded(s) => f.write_str(s),
+        }
+    }
+}
+
+impl FromStr for CheckFailure {
+    type Err = std::convert::Infallible;
+
+    /// A failure read back from a document: [`CheckFailure::Recorded`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(CheckFailure::Recorded(s.to_string()))
+    }
+}
+
+serde_as_text!(CheckFailure);
+
+/// Text that is no seed set's or route's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown verification text {0:?}")]
+pub struct UnknownCheck(pub String);
+
 /// The out-of-sample check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OutOfSample {
     /// Trials per candidate.
     pub trials: usize,
     /// Which seeds.
-    pub seeds: String,
+    pub seeds: Seeds,
     /// Mean J of the optimum on them (`null`: a trial failed).
     #[serde(rename = "J")]
     pub j: Option<f64>,
@@ -51,8 +228,8 @@ pub struct OutOfSample {
 /// The second-route check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RouteCheck {
-    /// The route, in words.
-    pub route: String,
+    /// The route.
+    pub route: Route,
     /// Mean J by that route.
     #[serde(rename = "J")]
     pub j: Option<f64>,
@@ -65,8 +242,8 @@ pub struct RouteCheck {
 pub struct Verification {
     /// Every check passed.
     pub verified: bool,
-    /// The checks that failed, in words (empty when verified).
-    pub failures: Vec<String>,
+    /// The checks that failed (empty when verified).
+    pub failures: Vec<CheckFailure>,
     /// Mean J of the optimum re-simulated without the cache (same seeds).
     #[serde(rename = "J_resimulated")]
     pub j_resimulated: Option<f64>,
@@ -145,22 +322,14 @@ fn judge(
 }
 
 /// The second route: its method, tolerance factor and description.
-fn second_route(r: &StudyRunner<'_>) -> (Method, f64, String) {
+fn second_route(r: &StudyRunner<'_>) -> (Method, f64, Route) {
     let s = &r.problem.sim;
     if r.problem.controller.sample_period.is_some() {
-        let sub = (s.substeps * 2).min(crate::sim::SimSettings::MAX_SUBSTEPS);
-        (
-            Method::Rk4,
-            1.0,
-            format!("rk4, {sub} sub-steps per output step"),
-        )
+        let substeps = (s.substeps * 2).min(crate::sim::SimSettings::MAX_SUBSTEPS);
+        (Method::Rk4, 1.0, Route::Rk4 { substeps })
     } else {
         let rtol = (s.rtol * ROUTE_TIGHTEN).max(1e-13);
-        (
-            Method::Dopri5,
-            ROUTE_TIGHTEN,
-            format!("dopri5, rtol {rtol:e}"),
-        )
+        (Method::Dopri5, ROUTE_TIGHTEN, Route::Dopri5 { rtol })
     }
 }
 
@@ -174,29 +343,22 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
     let again = judge(r, x, &in_set, None, Depth::SameTrials(optimum));
     let resim_diff = rel(again.j_mean, optimum.j_mean);
     if !adm.ok(&again) {
-        failures.push("the optimum re-simulated is not admissible".to_string());
+        failures.push(CheckFailure::ResimulatedInadmissible);
     } else if !resim_diff.is_some_and(|d| d <= RESIM_TOL) {
-        failures.push(format!(
-            "the optimum re-simulated gives J = {}, the search had {}",
-            show(again.j_mean),
-            show(optimum.j_mean)
-        ));
+        failures.push(CheckFailure::Resimulated {
+            j: again.j_mean,
+            search: optimum.j_mean,
+        });
     }
     // 2. out of sample
     let noisy = !r.problem.noise.is_noiseless();
     let (oos, seeds) = if noisy {
         (
             TrialSet::out_of_sample(&r.adapted(), OOS_FACTOR),
-            format!(
-                "trial indices n to {}n of each disturbance (n = its trial count)",
-                OOS_FACTOR + 1
-            ),
+            Seeds::Fresh { factor: OOS_FACTOR },
         )
     } else {
-        (
-            in_set.clone(),
-            "noiseless: every seed gives the same trial (the re-simulation)".to_string(),
-        )
+        (in_set.clone(), Seeds::Noiseless)
     };
     let (opt_oos, base_oos) = if noisy {
         let o = judge(r, x, &oos, None, Depth::Full);
@@ -211,24 +373,23 @@ pub fn verify(r: &StudyRunner<'_>, sweep: &Sweep, optimum: &EvalPoint) -> Verifi
         _ => false,
     };
     if !adm.ok(&opt_oos) {
-        failures.push("out of sample, the optimum is not admissible".to_string());
+        failures.push(CheckFailure::OutOfSampleInadmissible);
     } else if !beats {
-        failures.push(format!(
-            "out of sample, the optimum's J = {} does not beat the baseline's {}",
-            show(opt_oos.j_mean),
-            show(base_oos)
-        ));
+        failures.push(CheckFailure::OutOfSampleWorse {
+            j: opt_oos.j_mean,
+            baseline: base_oos,
+        });
     }
     // 3. second integration route
     let (method, tighten, route) = second_route(r);
     let by_route = judge(r, x, &in_set, Some((method, tighten)), Depth::Costs);
     let route_diff = rel(by_route.j_mean, optimum.j_mean);
     if !route_diff.is_some_and(|d| d <= ROUTE_TOL) {
-        failures.push(format!(
-            "by the second route ({route}) J = {}, the search had {}",
-            show(by_route.j_mean),
-            show(optimum.j_mean)
-        ));
+        failures.push(CheckFailure::Route {
+            route,
+            j: by_route.j_mean,
+            search: optimum.j_mean,
+        });
     }
     Verification {
         verified: failures.is_empty(),
@@ -284,11 +445,15 @@ mod tests {
         let v = verify(&r, &sweep, &claimed);
         assert!(!v.verified);
         assert!(
-            v.failures.iter().any(|f| f.contains("re-simulated")),
+            v.failures
+                .iter()
+                .any(|f| matches!(f, CheckFailure::Resimulated { .. })),
             "{v:?}"
         );
         assert!(
-            v.failures.iter().any(|f| f.contains("second route")),
+            v.failures
+                .iter()
+                .any(|f| matches!(f, CheckFailure::Route { .. })),
             "{v:?}"
         );
         // a claimed point whose trials fail (k beyond the stability boundary near 17.5)
@@ -296,7 +461,10 @@ mod tests {
         unstable.j_mean = best.j_mean;
         let v = verify(&r, &sweep, &unstable);
         assert!(
-            !v.verified && v.failures.iter().any(|f| f.contains("not admissible")),
+            !v.verified
+                && v.failures
+                    .iter()
+                    .any(|f| matches!(f, CheckFailure::ResimulatedInadmissible)),
             "{v:?}"
         );
     }

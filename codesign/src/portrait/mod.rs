@@ -2,13 +2,17 @@
 //! of one DoF, from simulated trials or from recordings.
 //!
 //! The paper classifies the portrait averaged over the trials of one disturbance (section V: 20
-//! trials per disturbance); studies and `codesign fit` both build it here, so the fit sees the
-//! same thing whichever way the data came in.
+//! trials per disturbance); studies and `codesign fit` both build it here ([`average`]: one
+//! averaging of aligned trials), so the fit sees the same thing whichever way the data came in.
+
+pub mod average;
 
 use serde::{Deserialize, Serialize};
 
+pub use average::{AverageSettings, Averaged, GridRule, Trial, average_trials};
+
 use crate::fit::{FitSettings, Portrait, Window};
-use crate::sim::{Disturbance, Trial};
+use crate::sim::Disturbance;
 
 /// A trial-averaged portrait of one DoF.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,31 +65,34 @@ pub struct PortraitSummary {
     pub qdot_peak: f64,
 }
 
-/// The average over `trials` (all completed, equally long) of the DoF's position and velocity
-/// states, on the output grid `grid`; `None` without trials.
-pub fn average_trials(
-    trials: &[&Trial],
+/// The average over simulated `trials` (completed, on the output grid `grid`) of the DoF's
+/// position and velocity states: [`average_trials`] on their shared grid. `None` without
+/// trials (or with fewer than two samples).
+pub fn average_simulated(
+    trials: &[&crate::sim::Trial],
     position: usize,
     velocity: usize,
     grid: &[f64],
 ) -> Option<AveragedPortrait> {
-    let first = trials.first()?;
-    let rows = first.rows;
-    let mut q = vec![0.0; rows];
-    let mut qd = vec![0.0; rows];
-    for tr in trials {
-        for k in 0..rows {
-            q[k] += tr.x[k * tr.nx + position];
-            qd[k] += tr.x[k * tr.nx + velocity];
-        }
-    }
-    let inv = 1.0 / trials.len() as f64;
-    q.iter_mut().for_each(|v| *v *= inv);
-    qd.iter_mut().for_each(|v| *v *= inv);
+    let columns: Vec<(Vec<f64>, Vec<f64>)> = trials
+        .iter()
+        .map(|tr| (tr.state(position).collect(), tr.state(velocity).collect()))
+        .collect();
+    let series: Vec<Trial<'_>> = trials
+        .iter()
+        .zip(&columns)
+        .map(|(tr, (q, qdot))| Trial {
+            t: &grid[..tr.rows.min(grid.len())],
+            q: &q[..tr.rows],
+            qdot: &qdot[..tr.rows],
+            start: 0,
+        })
+        .collect();
+    let m = average_trials(&series, &AverageSettings::shared()).ok()?;
     Some(AveragedPortrait {
-        t: grid[..rows].to_vec(),
-        q,
-        qdot: qd,
+        t: m.t,
+        q: m.q,
+        qdot: m.qdot,
     })
 }
 
@@ -102,7 +109,7 @@ pub fn fit_settings_for(fit: &FitSettings, disturbance: &Disturbance) -> FitSett
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::TrialStatus;
+    use crate::sim::{Trial, TrialStatus};
 
     fn trial(x: Vec<f64>) -> Trial {
         Trial {
@@ -119,13 +126,13 @@ mod tests {
     fn averages_position_and_velocity_states() {
         let a = trial(vec![1.0, 10.0, 2.0, 20.0]);
         let b = trial(vec![3.0, 30.0, 4.0, 40.0]);
-        let p = average_trials(&[&a, &b], 0, 1, &[0.0, 0.5, 1.0]).unwrap();
+        let p = average_simulated(&[&a, &b], 0, 1, &[0.0, 0.5, 1.0]).unwrap();
         assert_eq!(p.t, vec![0.0, 0.5]);
         assert_eq!(p.q, vec![2.0, 3.0]);
         assert_eq!(p.qdot, vec![20.0, 30.0]);
         let s = p.summary("d", 2);
         assert_eq!((s.samples, s.trials), (2, 2));
         assert!((s.duration - 0.5).abs() < 1e-15 && s.q_peak == 3.0 && s.qdot_peak == 30.0);
-        assert!(average_trials(&[], 0, 1, &[0.0]).is_none());
+        assert!(average_simulated(&[], 0, 1, &[0.0]).is_none());
     }
 }

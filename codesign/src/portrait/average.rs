@@ -1,11 +1,15 @@
-//! The trial-averaged portrait (the paper averages 20 trials per disturbance, section V).
+//! The trial-averaged portrait (the paper averages 20 trials per disturbance, section V): one
+//! algorithm for a study's simulated trials and for recordings.
 //!
 //! Each trial is aligned at its own window start (the sample its start rule picks, e.g.
 //! [`crate::fit::window::window_start`] with the fit's [`crate::fit::Window`]): its time is
-//! counted from there. The trials are then resampled by linear interpolation on one common grid,
-//! `tau = 0, dt, 2 dt, ...` up to the shortest trial's length (`dt`: by default the coarsest of
-//! the trials' median steps, so no trial is upsampled beyond its own rate), and `q` and `qdot`
-//! are averaged sample by sample.
+//! counted from there. The trials are then brought onto one common grid, up to the shortest
+//! trial's length, and `q` and `qdot` are averaged sample by sample:
+//! - [`GridRule::Resample`] (recordings): linear interpolation on `tau = 0, dt, 2 dt, ...`
+//!   (`dt`: by default the coarsest of the trials' median steps, so no trial is upsampled
+//!   beyond its own rate);
+//! - [`GridRule::Shared`] (a simulation's trials on its output grid): the trials' own common
+//!   time samples, no interpolation.
 //!
 //! ```
 //! use codesign::data::{average_trials, AverageSettings, Trial};
@@ -21,9 +25,9 @@
 //! assert!((m.q[0] - 2.0).abs() < 1e-12 && m.t.len() == 101);
 //! ```
 
-use super::DataError;
+use crate::data::DataError;
 
-/// One trial: a prepared series and the index of its window start.
+/// One trial: a series of the DoF and the index of its window start.
 #[derive(Debug, Clone, Copy)]
 pub struct Trial<'a> {
     /// Times (s), strictly increasing.
@@ -36,13 +40,37 @@ pub struct Trial<'a> {
     pub start: usize,
 }
 
+/// How the common grid is formed.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum GridRule {
+    /// Interpolate every trial onto `0, dt, 2 dt, ...`.
+    #[default]
+    Resample,
+    /// The trials share their time samples from the start on (an error otherwise): average
+    /// them as they are.
+    Shared,
+}
+
 /// Settings of [`average_trials`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AverageSettings {
-    /// Grid step (s) (default: the largest of the trials' median steps).
+    /// Grid step (s) of [`GridRule::Resample`] (default: the largest of the trials' median
+    /// steps).
     pub dt: Option<f64>,
     /// Length of the grid (s) (default, and at most: the shortest aligned trial).
     pub duration: Option<f64>,
+    /// How the grid is formed.
+    pub grid: GridRule,
+}
+
+impl AverageSettings {
+    /// A simulation's trials: their shared output grid, whole.
+    pub fn shared() -> Self {
+        AverageSettings {
+            grid: GridRule::Shared,
+            ..Default::default()
+        }
+    }
 }
 
 /// The averaged portrait on its grid.
@@ -56,7 +84,7 @@ pub struct Averaged {
     pub qdot: Vec<f64>,
     /// Number of trials.
     pub trials: usize,
-    /// Grid step (s).
+    /// Grid step (s) (the median step of a shared grid).
     pub dt: f64,
     /// Grid length (s).
     pub duration: f64,
@@ -77,6 +105,10 @@ fn bad(k: usize, reason: impl std::fmt::Display) -> DataError {
     DataError::setting(format!("trial {}", k + 1), reason.to_string())
 }
 
+fn setting(reason: String) -> DataError {
+    DataError::setting("average", reason)
+}
+
 /// Linear interpolation of `(t, y)` at increasing `x`, from the sample `start` on.
 fn resample(t: &[f64], y: &[f64], start: usize, grid: &[f64], out: &mut [f64]) {
     let t0 = t[start];
@@ -92,14 +124,8 @@ fn resample(t: &[f64], y: &[f64], start: usize, grid: &[f64], out: &mut [f64]) {
     }
 }
 
-/// Averages trials aligned at their starts on a common grid (see the [module docs](self)).
-pub fn average_trials(
-    trials: &[Trial<'_>],
-    settings: &AverageSettings,
-) -> Result<Averaged, DataError> {
-    if trials.is_empty() {
-        return Err(DataError::setting("average", "no trials"));
-    }
+/// Checks each trial; returns the shortest aligned duration and the coarsest median step.
+fn check(trials: &[Trial<'_>]) -> Result<(f64, f64), DataError> {
     let mut duration = f64::INFINITY;
     let mut coarsest = 0.0f64;
     for (k, tr) in trials.iter().enumerate() {
@@ -123,59 +149,109 @@ pub fn average_trials(
         duration = duration.min(t[t.len() - 1] - t[0]);
         coarsest = coarsest.max(median_step(t));
     }
+    Ok((duration, coarsest))
+}
+
+/// The resampling grid `0, dt, ...` and its step.
+fn even_grid(
+    settings: &AverageSettings,
+    mut duration: f64,
+    coarsest: f64,
+) -> Result<(Vec<f64>, f64), DataError> {
     let dt = settings.dt.unwrap_or(coarsest);
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(DataError::setting(
-            "average",
-            format!("grid step {dt}: must be positive"),
-        ));
+        return Err(setting(format!("grid step {dt}: must be positive")));
     }
     if let Some(d) = settings.duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(DataError::setting(
-                "average",
-                format!("duration {d}: must be positive"),
-            ));
+            return Err(setting(format!("duration {d}: must be positive")));
         }
         duration = duration.min(d);
     }
     let m = (duration / dt * (1.0 + 1e-12)).floor() as usize + 1;
     if m < 2 {
-        return Err(DataError::setting(
-            "average",
-            format!("the shortest trial lasts {duration} s, under one grid step of {dt} s"),
-        ));
+        return Err(setting(format!(
+            "the shortest trial lasts {duration} s, under one grid step of {dt} s"
+        )));
     }
-    let grid: Vec<f64> = (0..m).map(|j| j as f64 * dt).collect();
+    Ok(((0..m).map(|j| j as f64 * dt).collect(), dt))
+}
+
+/// The trials' shared grid (times from the first trial's start), up to `settings.duration`.
+fn shared_grid(trials: &[Trial<'_>], settings: &AverageSettings) -> Result<Vec<f64>, DataError> {
+    let first = &trials[0];
+    let mut m = trials
+        .iter()
+        .map(|tr| tr.t.len() - tr.start)
+        .min()
+        .unwrap_or(0);
+    let t0 = first.t[first.start];
+    if let Some(d) = settings.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(setting(format!("duration {d}: must be positive")));
+        }
+        m = m.min(first.t[first.start..].partition_point(|t| t - t0 <= d));
+    }
+    let own = &first.t[first.start..first.start + m];
+    if let Some(k) = trials
+        .iter()
+        .position(|tr| tr.t[tr.start..tr.start + m] != *own)
+    {
+        return Err(bad(k, "its times differ from trial 1's (a shared grid)"));
+    }
+    if m < 2 {
+        return Err(setting("the shared grid has fewer than 2 samples".into()));
+    }
+    Ok(own.iter().map(|t| t - t0).collect())
+}
+
+/// Averages trials aligned at their starts on a common grid (see the [module docs](self)).
+pub fn average_trials(
+    trials: &[Trial<'_>],
+    settings: &AverageSettings,
+) -> Result<Averaged, DataError> {
+    if trials.is_empty() {
+        return Err(setting("no trials".into()));
+    }
+    let (duration, coarsest) = check(trials)?;
+    let (grid, dt) = match settings.grid {
+        GridRule::Resample => even_grid(settings, duration, coarsest)?,
+        GridRule::Shared => (shared_grid(trials, settings)?, coarsest),
+    };
+    let m = grid.len();
     let (mut q, mut qdot) = (vec![0.0; m], vec![0.0; m]);
     let mut sq = vec![0.0; m];
     let mut buf = vec![0.0; m];
     for tr in trials {
-        resample(tr.t, tr.q, tr.start, &grid, &mut buf);
+        let on_grid = |y: &[f64], buf: &mut [f64]| match settings.grid {
+            GridRule::Resample => resample(tr.t, y, tr.start, &grid, buf),
+            GridRule::Shared => buf.copy_from_slice(&y[tr.start..tr.start + m]),
+        };
+        on_grid(tr.q, &mut buf);
         for j in 0..m {
             q[j] += buf[j];
             sq[j] += buf[j] * buf[j];
         }
-        resample(tr.t, tr.qdot, tr.start, &grid, &mut buf);
+        on_grid(tr.qdot, &mut buf);
         for j in 0..m {
             qdot[j] += buf[j];
         }
     }
-    let k = trials.len() as f64;
+    let inv = 1.0 / trials.len() as f64;
     let (mut var, mut ms) = (0.0, 0.0);
     for j in 0..m {
-        q[j] /= k;
-        qdot[j] /= k;
-        var += (sq[j] / k - q[j] * q[j]).max(0.0);
+        q[j] *= inv;
+        qdot[j] *= inv;
+        var += (sq[j] * inv - q[j] * q[j]).max(0.0);
         ms += q[j] * q[j];
     }
     Ok(Averaged {
+        duration: grid[m - 1] - grid[0],
         t: grid,
         q,
         qdot,
         trials: trials.len(),
         dt,
-        duration: (m - 1) as f64 * dt,
         starts: trials.iter().map(|tr| tr.t[tr.start]).collect(),
         spread: if ms > 0.0 { (var / ms).sqrt() } else { 0.0 },
     })
@@ -242,5 +318,40 @@ mod tests {
                 .to_string()
                 .contains("trial 1")
         );
+        // the shared rule refuses trials on different grids
+        let e = average_trials(&trials, &AverageSettings::shared()).unwrap_err();
+        assert!(e.to_string().contains("trial 2"), "{e}");
+    }
+
+    #[test]
+    fn a_shared_grid_averages_sample_by_sample_exactly() {
+        let t: Vec<f64> = (0..5).map(|i| i as f64 * 0.1).collect();
+        let a = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let b = [3.0, 2.0, 1.0, 0.0];
+        let tb = &t[..4];
+        let (da, db) = ([10.0; 5], [30.0; 4]);
+        let trials = [
+            Trial {
+                t: &t,
+                q: &a,
+                qdot: &da,
+                start: 0,
+            },
+            Trial {
+                t: tb,
+                q: &b,
+                qdot: &db,
+                start: 0,
+            },
+        ];
+        let m = average_trials(&trials, &AverageSettings::shared()).unwrap();
+        assert_eq!(m.t, tb);
+        assert_eq!(m.q, [2.0, 2.0, 2.0, 2.0]);
+        assert_eq!(m.qdot, [20.0; 4]);
+        assert_eq!(m.trials, 2);
+        assert!((m.duration - 0.3).abs() < 1e-15);
+        // the spread of q about its mean: std 1, 0, 1, 2 over a mean of 2
+        let expect = ((1.0 + 0.0 + 1.0 + 4.0) / 16.0f64).sqrt();
+        assert!((m.spread - expect).abs() < 1e-15, "{}", m.spread);
     }
 }
