@@ -75,34 +75,29 @@ pub fn design_lqr(
         what: "controller".into(),
         source,
     };
-    match spec.discrete_period {
-        None => {
-            let s = care(a, b, &spec.q, &spec.r, &settings).map_err(wrap)?;
-            Ok(LqrDesign {
-                ill_conditioned: s.info.ill_conditioned,
-                k: s.k,
-                x: s.x,
-                closed_loop_eigenvalues: s.closed_loop_eigenvalues,
-                residual_rel: s.residual_rel,
-                equation: RiccatiEquation::Care,
-                spec: spec.clone(),
-            })
-        }
+    let (s, equation) = match spec.discrete_period {
+        None => (
+            care(a, b, &spec.q, &spec.r, &settings).map_err(wrap)?,
+            RiccatiEquation::Care,
+        ),
         Some(h) => {
             let (ad, bd) = solvers::ode::zoh(a, b, h).map_err(|e| ControllerError::Value {
                 what: "controller.sample_rate".into(),
                 message: e.to_string(),
             })?;
-            let s = dare(&ad, &bd, &spec.q, &spec.r, &settings).map_err(wrap)?;
-            Ok(LqrDesign {
-                ill_conditioned: s.info.ill_conditioned,
-                k: s.k,
-                x: s.x,
-                closed_loop_eigenvalues: s.closed_loop_eigenvalues,
-                residual_rel: s.residual_rel,
-                equation: RiccatiEquation::Dare,
-                spec: spec.clone(),
-            })
+            (
+                dare(&ad, &bd, &spec.q, &spec.r, &settings).map_err(wrap)?,
+                RiccatiEquation::Dare,
+            )
         }
-    }
+    };
+    Ok(LqrDesign {
+        ill_conditioned: s.info.ill_conditioned,
+        k: s.k,
+        x: s.x,
+        closed_loop_eigenvalues: s.closed_loop_eigenvalues,
+        residual_rel: s.residual_rel,
+        equation,
+        spec: spec.clone(),
+    })
 }

@@ -130,20 +130,17 @@ impl MagnitudeSearch for Bracketed {
     fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome {
         let (interval, limits) = self.interval(ctx, start.values[0]);
         let [a_lo, a_hi] = interval;
-        let evaluated = std::cell::RefCell::new(Vec::<EvalPoint>::new());
+        let mark = ctx.mark();
         let fj = |x: f64| -> f64 {
             if !ctx.stable(x) {
                 return f64::INFINITY;
             }
-            let p = ctx.eval(&[x]);
-            let v = ctx.objective(&p).unwrap_or(f64::INFINITY);
-            evaluated.borrow_mut().push(p);
-            v
+            ctx.objective_at(&[x]).unwrap_or(f64::INFINITY)
         };
         let edge = self.edge(ctx, interval);
         let method = match edge {
             Some((xe, je, probe)) if fj(probe) > je => {
-                evaluated.borrow_mut().push(ctx.eval(&[xe]));
+                ctx.eval(&[xe]);
                 SearchMethod::Edge
             }
             _ => {
@@ -154,9 +151,8 @@ impl MagnitudeSearch for Bracketed {
                 }
             }
         };
-        let evaluated = evaluated.into_inner();
         SearchOutcome {
-            improved: ctx.best_of(&evaluated, start).cloned(),
+            improved: ctx.best_since(mark, start),
             method,
             admissible_interval: Some(interval),
             interval_limits: limits,

@@ -37,6 +37,8 @@ pub struct SearchCtx<'r, 'a> {
     reasons: RefCell<Vec<(f64, Violation)>>,
     /// The candidates evaluated here, as reported.
     points: RefCell<Vec<SearchPoint>>,
+    /// The candidates evaluated here, in order ([`SearchCtx::best_since`]).
+    evaluated: RefCell<Vec<EvalPoint>>,
 }
 
 impl<'r, 'a> SearchCtx<'r, 'a> {
@@ -57,6 +59,7 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             log: RefCell::new(log),
             reasons: RefCell::new(reasons),
             points: RefCell::new(Vec::new()),
+            evaluated: RefCell::new(Vec::new()),
         }
     }
 
@@ -79,7 +82,25 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));
         }
+        self.evaluated.borrow_mut().push(p.clone());
         p
+    }
+
+    /// The objective at `x` ([`SearchCtx::eval`], then [`SearchCtx::objective`]).
+    pub fn objective_at(&self, x: &[f64]) -> Option<f64> {
+        self.objective(&self.eval(x))
+    }
+
+    /// How many candidates have been evaluated here (a mark for [`SearchCtx::best_since`]).
+    pub fn mark(&self) -> usize {
+        self.evaluated.borrow().len()
+    }
+
+    /// The best admissible candidate evaluated since `mark`, if it beats `than`.
+    pub fn best_since(&self, mark: usize, than: &EvalPoint) -> Option<EvalPoint> {
+        let evaluated = self.evaluated.borrow();
+        self.best_of(&evaluated[mark.min(evaluated.len())..], than)
+            .cloned()
     }
 
     /// The candidates evaluated here, in order.

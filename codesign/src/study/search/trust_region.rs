@@ -21,13 +21,8 @@ impl MagnitudeSearch for TrustRegion {
         let r = ctx.runner;
         let lo: Vec<f64> = r.study.params.iter().map(|p| p.bounds.0).collect();
         let hi: Vec<f64> = r.study.params.iter().map(|p| p.bounds.1).collect();
-        let evaluated = std::cell::RefCell::new(Vec::<EvalPoint>::new());
-        let f = |x: &[f64]| -> Option<f64> {
-            let p = ctx.eval(x);
-            let v = ctx.objective(&p);
-            evaluated.borrow_mut().push(p);
-            v
-        };
+        let mark = ctx.mark();
+        let f = |x: &[f64]| ctx.objective_at(x);
         let min_decay = ctx.sweep.admissibility.constraints.min_decay_rate;
         let cons = |x: &[f64], out: &mut [f64]| {
             out[0] = r.abscissa_at(x) + min_decay.max(STABILITY_MARGIN);
@@ -53,9 +48,8 @@ impl MagnitudeSearch for TrustRegion {
             evals: res.evals,
             converged: res.converged,
         };
-        let evaluated = evaluated.into_inner();
         SearchOutcome {
-            improved: ctx.best_of(&evaluated, start).cloned(),
+            improved: ctx.best_since(mark, start),
             method,
             admissible_interval: None,
             interval_limits: [None, None],
