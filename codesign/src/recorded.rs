@@ -507,3 +507,36 @@ pub struct RecordedAverage {
     /// The average's class.
     pub class: crate::fit::Family,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn alignments_and_velocity_sources_write_their_documented_text() {
+        for (s, text) in [
+            (Start::FromPeakVelocity, "from_peak_velocity"),
+            (Start::From(0.356), "from 0.356 s"),
+            (Start::Whole, "record start"),
+        ] {
+            assert_eq!(serde_json::to_value(s).unwrap(), text);
+            assert_eq!(serde_json::from_value::<Start>(text.into()).unwrap(), s);
+        }
+        for (v, text) in [
+            (Velocity::Column("qd".into()), "column 'qd'"),
+            (Velocity::Averaged, "trial average"),
+            (
+                Velocity::Estimated {
+                    half_width: 15,
+                    degree: 3,
+                },
+                "none measured: templates fitted to the position; Savitzky-Golay derivative for C (degree 3, 31 samples)",
+            ),
+        ] {
+            assert_eq!(v.to_string(), text);
+            assert_eq!(text.parse::<Velocity>().unwrap(), v);
+        }
+        assert!("from soon".parse::<Start>().is_err());
+        assert!("column qd".parse::<Velocity>().is_err());
+    }
+}

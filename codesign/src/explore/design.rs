@@ -255,6 +255,42 @@ mod tests {
     }
 
     #[test]
+    fn design_reasons_read_as_before_and_back_as_text() {
+        let decay = Violation::MinDecayRate {
+            value: 0.1,
+            limit: 0.2,
+        };
+        let cases = [
+            (
+                DesignReason::NoAdmissible(Some(Violation::Unstable {
+                    spectral_abscissa: 0.3,
+                })),
+                "no admissible value: the unadapted loop is not (unstable)",
+            ),
+            (DesignReason::NoAdmissible(None), "no admissible value"),
+            (
+                DesignReason::NoGain(vec![]),
+                "no admissible value improves on the unadapted loop",
+            ),
+            (
+                DesignReason::NoGain(vec![decay]),
+                "no admissible value improves on the unadapted loop (the admissible interval ends by min_decay_rate)",
+            ),
+            (
+                DesignReason::Skipped(SkipReason::NothingToTune),
+                "every parameter is held fixed (explore.fixed): nothing to tune",
+            ),
+        ];
+        for (r, text) in cases {
+            let json = serde_json::to_value(&r).unwrap();
+            assert_eq!(json, text);
+            let back: DesignReason = serde_json::from_value(json).unwrap();
+            assert_eq!(back, DesignReason::Recorded(text.into()));
+            assert_eq!(back.to_string(), text);
+        }
+    }
+
+    #[test]
     fn admissible_by_j_then_inadmissible_then_skipped_in_plan_order() {
         let mut v = vec![
             d("a", DesignStatus::Skipped, None),

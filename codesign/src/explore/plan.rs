@@ -335,3 +335,46 @@ pub fn plan(problem: &Problem, ex: &ExploreDef, cache: &SimCache, until: Stage) 
         .collect();
     Plan { baselines, pairs }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn skip_reasons_read_as_before() {
+        let cases = [
+            (
+                SkipReason::Transducer { angular: true },
+                "an electrical analogue (force-voltage) acts on an angular DoF only through an electromechanical transducer, which the plant does not model",
+            ),
+            (
+                SkipReason::Transmission {
+                    domain: Domain::Rotational,
+                    angular: false,
+                },
+                "a rotational component acts on a translational DoF only through a transmission (lever, pulley, cable), which the plant does not model",
+            ),
+            (
+                SkipReason::NoForceInput { dof: "x".into() },
+                "no force can act at DoF \"x\": a state_space plant needs plant.force_input.x",
+            ),
+            (
+                SkipReason::TooManyCandidates {
+                    grid: 50,
+                    params: 3,
+                    candidates: 125_000,
+                },
+                "50 grid points per parameter over 3 parameters make 125000 candidates, more than 10000: lower explore.grid",
+            ),
+            (
+                SkipReason::NoComponentFor {
+                    class: Family::Saddle,
+                },
+                "no component of the library renders the saddle class",
+            ),
+        ];
+        for (r, text) in cases {
+            assert_eq!(r.to_string(), text);
+        }
+    }
+}

@@ -252,3 +252,34 @@ pub struct RunResult {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<std::collections::BTreeMap<String, f64>>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every checked-in `result.json` read through these types and written again is the same
+    /// document: the typed outcomes (violations, limits, methods, reasons, seeds, routes, rules,
+    /// skip reasons) write exactly the text the reports hold.
+    #[test]
+    fn the_checked_in_results_round_trip_through_the_types() {
+        let reports = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../reports");
+        let mut seen = 0;
+        for e in std::fs::read_dir(&reports).unwrap() {
+            let path = e.unwrap().path().join("result.json");
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let typed: RunResult = serde_json::from_value(stored.clone())
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let again = serde_json::to_value(&typed).unwrap();
+            assert!(
+                again == stored,
+                "{} changed on the round trip",
+                path.display()
+            );
+            seen += 1;
+        }
+        assert!(seen >= 10, "{seen} reports");
+    }
+}

@@ -430,6 +430,46 @@ mod tests {
     }
 
     #[test]
+    fn seeds_routes_and_failures_write_their_documented_text() {
+        let cases: [(Seeds, &str); 2] = [
+            (
+                Seeds::Noiseless,
+                "noiseless: every seed gives the same trial (the re-simulation)",
+            ),
+            (
+                Seeds::Fresh { factor: 2 },
+                "trial indices n to 3n of each disturbance (n = its trial count)",
+            ),
+        ];
+        for (s, text) in cases {
+            assert_eq!(s.to_string(), text);
+            assert_eq!(text.parse::<Seeds>().unwrap(), s);
+        }
+        let routes = [
+            (Route::Dopri5 { rtol: 1e-10 }, "dopri5, rtol 1e-10"),
+            (
+                Route::Rk4 { substeps: 2 },
+                "rk4, 2 sub-steps per output step",
+            ),
+        ];
+        for (r, text) in routes {
+            let json = serde_json::to_string(&r).unwrap();
+            assert_eq!(json, format!("\"{text}\""));
+            assert_eq!(serde_json::from_str::<Route>(&json).unwrap(), r);
+        }
+        assert!("euler".parse::<Route>().is_err() && "trial indices".parse::<Seeds>().is_err());
+        let f = CheckFailure::Route {
+            route: Route::Rk4 { substeps: 4 },
+            j: Some(1.5),
+            search: None,
+        };
+        assert_eq!(
+            f.to_string(),
+            "by the second route (rk4, 4 sub-steps per output step) J = 1.5, the search had N/A (a trial failed)"
+        );
+    }
+
+    #[test]
     fn a_true_optimum_verifies_and_a_perturbed_one_does_not() {
         let prob = paper();
         let cache = SimCache::new(None);
