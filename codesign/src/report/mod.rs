@@ -351,9 +351,9 @@ pub(crate) mod tests {
             j_codesign: p.j_codesign,
             margins: p.margins.clone(),
             admissible: p.feasible,
-            violation: (!p.feasible).then(|| {
-                Violation::TrialFailed(Some(TrialFailure::Simulation(FailReason::Diverged)))
-            }),
+            violation: (!p.feasible).then_some(Violation::TrialFailed(Some(
+                TrialFailure::Simulation(FailReason::Diverged),
+            ))),
             j_window: p.j_window,
             j_infinite: p.j_infinite,
         }

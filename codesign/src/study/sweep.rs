@@ -96,9 +96,12 @@ impl Admissibility {
     /// [`STABILITY_TOL`] on), or a decay rate below the minimum.
     pub fn linear_violation(&self, spectral_abscissa: f64) -> Option<Violation> {
         let limit = self.constraints.min_decay_rate;
-        if !(spectral_abscissa < STABILITY_TOL) {
+        // NaN counts as unstable
+        let stable = spectral_abscissa < STABILITY_TOL;
+        let fast_enough = -spectral_abscissa >= limit;
+        if !stable {
             Some(Violation::Unstable { spectral_abscissa })
-        } else if !(-spectral_abscissa >= limit) {
+        } else if !fast_enough {
             Some(Violation::MinDecayRate {
                 value: -spectral_abscissa,
                 limit,
