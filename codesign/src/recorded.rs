@@ -175,7 +175,18 @@ pub enum RecordedError {
     },
     /// The trial average.
     #[error("{0}")]
-    Average(String),
+    Average(AverageFailure),
+}
+
+/// Why several recordings give no classified trial average.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AverageFailure {
+    /// The trials cannot be averaged.
+    #[error("{0}")]
+    Data(data::DataError),
+    /// The averaged portrait cannot be fitted.
+    #[error("the averaged portrait: {0}")]
+    Fit(FitError),
 }
 
 fn fit_error(path: &Path, message: impl Into<String>) -> RecordedError {
@@ -308,12 +319,12 @@ pub fn average(
         })
         .collect();
     let m = average_trials(&trials, &AverageSettings::default())
-        .map_err(|e| RecordedError::Average(e.to_string()))?;
+        .map_err(|e| RecordedError::Average(AverageFailure::Data(e)))?;
     let settings = FitSettings {
         window: Window::Whole,
         ..fit.clone()
     };
-    let err = |e: FitError| RecordedError::Average(format!("the averaged portrait: {e}"));
+    let err = |e: FitError| RecordedError::Average(AverageFailure::Fit(e));
     let c = if average_velocity_measured(fits) {
         classify(&Portrait::new(&m.t, &m.q, &m.qdot), &settings).map_err(err)?
     } else {
