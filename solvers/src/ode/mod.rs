@@ -11,6 +11,8 @@
 //! - [`discretise`]: exact zero-order-hold discretisation `(Ad, Bd)` of `x' = A x + B u`, a fast
 //!   row-major stepper [`DiscreteLti`] for small dense systems, and Van Loan's exact per-step
 //!   quadratic cost.
+//! - [`interval_cost`]: Van Loan's exact quadratic cost of an autonomous linear system over
+//!   one interval, and its exact derivative along a parameter direction.
 //!
 //! All integrators allocate their buffers when they are built; the step loops do not allocate.
 //! Bad input returns an [`OdeError`]; failure to integrate (too many steps, step size underflow,
@@ -32,6 +34,7 @@ pub mod discretise;
 pub mod dopri5;
 mod error;
 pub mod expm;
+pub mod interval_cost;
 mod outcome;
 pub mod rk4;
 pub mod system;
@@ -40,6 +43,9 @@ pub use discretise::{DiscreteLti, van_loan_cost, zoh};
 pub use dopri5::{Dopri5, Dopri5Settings};
 pub use error::OdeError;
 pub use expm::expm;
+pub use interval_cost::{
+    IntervalCost, IntervalCostDerivative, expm_derivative, interval_cost, interval_cost_derivatives,
+};
 pub use outcome::{OdeOutcome, OdeStats, OdeStatus};
 pub use rk4::Rk4;
 pub use system::{FnEvents, FnSystem, NoEvents, OdeSystem, StopEvents};

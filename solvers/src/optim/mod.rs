@@ -3,13 +3,16 @@
 //! - [`brent`]: bounded scalar minimisation (argmin's Brent, driven with an evaluation budget);
 //! - [`bracket`]: bisection on a predicate, to bracket the boundary where a constraint (class
 //!   invariance, feasibility) is lost, and on a sign change (a stability boundary, a cost level).
+//! - [`sample`]: seeded space-filling (scrambled Sobol) samples of a box, for global phases;
 //! - [`trust_qp`]: a trust-region method for several parameters whose convex quadratic
 //!   subproblems clarabel solves.
 
 pub mod bracket;
 pub mod brent;
+pub mod sample;
 pub mod trust_qp;
 
 pub use bracket::{bisect_predicate, bisect_sign};
 pub use brent::{ScalarMin, ScalarStatus, brent_minimise};
+pub use sample::{MAX_SAMPLE_DIMENSIONS, MAX_SAMPLE_POINTS, SampleError, sobol_box};
 pub use trust_qp::{TrustQp, TrustQpResult, TrustQpSettings};

@@ -6,6 +6,9 @@
 //! - [`lyapunov`] (`A^T X + X A + C = 0`) and [`stein`] (`A^T X A - X + C = 0`): Bartels-Stewart
 //!   on a real Schur form.
 //! - [`is_stabilisable`] / [`is_stabilisable_discrete`]: the PBH rank test.
+//! - [`LyapunovOperator`], [`care_sensitivity`], [`dare_sensitivity`]: derivatives of the
+//!   Lyapunov, Stein and Riccati solutions along a parameter of the system (one Schur form for
+//!   every parameter).
 //!
 //! Both Riccati solvers return the stabilising solution `X` (the one that makes `A - B K`
 //! stable), the gain, the closed-loop eigenvalues, a relative residual and an accuracy
@@ -60,6 +63,7 @@ mod dense;
 mod error;
 mod lyapunov;
 mod schur;
+mod sensitivity;
 mod sign;
 mod stabilisability;
 mod stein;
@@ -69,6 +73,7 @@ pub use care::care;
 pub use dare::dare;
 pub use error::RiccatiError;
 pub use lyapunov::lyapunov;
+pub use sensitivity::{LqrSensitivity, LyapunovOperator, care_sensitivity, dare_sensitivity};
 pub use stabilisability::{is_stabilisable, is_stabilisable_discrete};
 pub use stein::stein;
 
