@@ -28,6 +28,7 @@
 #![warn(missing_docs)]
 
 pub mod api;
+mod as_text;
 pub mod atomic;
 pub mod batch;
 pub mod cache;

@@ -60,7 +60,7 @@ fn average_json(a: &AverageFit, r: &FitReport) -> Value {
             json!({
                 "files": r.files.iter().map(|f| f.path.display().to_string()).collect::<Vec<_>>(),
                 "trials": m.trials,
-                "alignment": r.start.describe(),
+                "alignment": r.start.to_string(),
                 "starts": m.starts,
                 "grid": {"dt": m.dt, "samples": m.t.len(), "duration": m.duration},
                 "spread": m.spread,
@@ -133,7 +133,7 @@ fn average_text(a: &AverageFit, r: &FitReport) -> String {
     let mut s = format!(
         "== average of {} trials (aligned at {}; grid dt = {:.6} s, {} samples, {:.4} s; spread {:.4}) ==\n",
         m.trials,
-        r.start.describe(),
+        r.start,
         m.dt,
         m.t.len(),
         m.duration,

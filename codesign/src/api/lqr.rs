@@ -56,7 +56,7 @@ impl LqrReport {
         let mut s = format!(
             "LQR design for {} ({} equation)\n",
             self.problem,
-            d.equation.to_string().to_uppercase()
+            d.equation.name().to_uppercase()
         );
         s.push_str(&matrix_text("K", &d.k));
         if self.has_feedforward {

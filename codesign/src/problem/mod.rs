@@ -13,6 +13,7 @@ pub mod error;
 mod explore;
 pub mod matrix;
 mod model;
+mod params;
 pub mod plants;
 mod recorded;
 mod simulation;
@@ -23,12 +24,13 @@ pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
-pub use explore::{ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
+pub use explore::{BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
 pub use matrix::MAX_DIM;
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
+pub use params::{DEFAULT_GRID, even_grid, grid_points};
 pub use plants::PlantSpec;
 pub use spec::Objective;
-pub use study::{DEFAULT_GRID, DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol, even_grid};
+pub use study::{DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol};
 
 use std::path::Path;
 

@@ -9,7 +9,7 @@ use num_complex::Complex64;
 
 use super::{SIG_DIGITS, num, num_or_na};
 use crate::fit::Family;
-use crate::study::{RunResult, StudyOutput, StudyResult};
+use crate::study::{IntervalLimit, RunResult, StudyOutput, StudyResult};
 
 /// A table cell: `|` escaped, line breaks flattened.
 pub(super) fn cell(s: &str) -> String {
@@ -266,7 +266,7 @@ fn baseline_section(
         out,
         "Decided class: **{}** (rule `{}`); the paper's rule (argmin C): {}.",
         class(b.class),
-        b.rule.as_deref().unwrap_or("N/A"),
+        b.rule.map_or("N/A", |r| r.name()),
         class(b.paper_argmin)
     );
     if !b.classes.is_empty() {
@@ -325,7 +325,7 @@ fn recorded_section(out: &mut String, r: &crate::recorded::RecordedSummary, name
                 f.class.to_string(),
                 format!("{:.3}", f.confidence),
                 params_text(&f.params),
-                f.velocity.clone(),
+                f.velocity.to_string(),
             ]
         })
         .collect();
@@ -535,7 +535,8 @@ fn failed_notes(out: &mut String, s: &StudyResult) {
             let why = if d.reasons.is_empty() {
                 String::new()
             } else {
-                format!(" ({})", d.reasons.join("; "))
+                let r: Vec<String> = d.reasons.iter().map(ToString::to_string).collect();
+                format!(" ({})", r.join("; "))
             };
             notes.push(format!(
                 "- {}: `{}`: {}/{} trials failed{why}",
@@ -589,7 +590,8 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
         "- Baseline margins: {}",
         margins_text(&s.baseline.margins)
     );
-    let limits = |l: &Option<String>| l.clone().unwrap_or_else(|| "-".into());
+    let limits =
+        |l: &Option<IntervalLimit>| l.as_ref().map_or_else(|| "-".into(), ToString::to_string);
     let _ = writeln!(
         out,
         "- Admissible interval: {} (ends: {} / {})",
@@ -619,8 +621,8 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
                 out,
                 "  - active constraint: {}",
                 opt.active_constraint
-                    .as_deref()
-                    .unwrap_or("none (an interior optimum)")
+                    .as_ref()
+                    .map_or_else(|| "none (an interior optimum)".into(), ToString::to_string)
             );
         }
         None => out.push_str("- Optimum: none (no admissible candidate)\n"),
@@ -632,7 +634,9 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
             super::figures::param_label(&s.parameter, &f.values),
             num(f.j),
             num(f.reduction_pct),
-            f.active_constraint.as_deref().unwrap_or("none")
+            f.active_constraint
+                .as_ref()
+                .map_or_else(|| "none".into(), ToString::to_string)
         );
     }
     let _ = writeln!(out, "- Acceptable range: {}", interval(s.acceptable_range));

@@ -94,7 +94,7 @@ fn baseline(s: &mut String, st: &StudyResult) {
         format_args!(
             "  baseline class: {} (rule {}, paper's argmin {})",
             class(b.class),
-            b.rule.as_deref().unwrap_or("-"),
+            b.rule.map_or("-", |r| r.name()),
             b.paper_argmin
                 .map(|c| c.to_string())
                 .unwrap_or_else(|| "-".into()),
@@ -243,7 +243,9 @@ fn outcome(s: &mut String, st: &StudyResult) {
                     margin(m.gain_margin_db),
                     margin(m.phase_margin_deg),
                     margin(m.delay_margin_s),
-                    o.active_constraint.as_deref().unwrap_or("none (interior)")
+                    o.active_constraint
+                        .as_ref()
+                        .map_or_else(|| "none (interior)".into(), ToString::to_string)
                 ),
             );
         }

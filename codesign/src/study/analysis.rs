@@ -7,8 +7,8 @@ use nalgebra::{DMatrix, DVector};
 use solvers::riccati::{lyapunov, stein};
 
 use crate::control::margins::margins;
-use crate::control::{Controller, Margins, spectral_abscissa};
-use crate::cost::{Tail, TailKind};
+use crate::control::{Controller, Margins, SampledLoop, loop_stability};
+use crate::cost::{Tail, TailKind, TailRefusal};
 use crate::problem::Problem;
 
 /// The analysis.
@@ -20,7 +20,7 @@ pub struct Analysis {
     pub margins: Margins,
     /// The tail model, or why there is none (unstable, a steady state with a nonzero cost
     /// rate).
-    pub tail: Result<Tail, String>,
+    pub tail: Result<Tail, TailRefusal>,
 }
 
 impl Analysis {
@@ -35,7 +35,7 @@ impl Analysis {
                 delay_margin_s: crate::control::MarginValue(solvers::margins::Margin::Undefined),
                 channels: Vec::new(),
             },
-            tail: Err("infinite horizon: the loop cannot be formed".into()),
+            tail: Err(TailRefusal::NoLoop),
         }
     }
 }
@@ -51,31 +51,20 @@ pub fn analyse(
     linear: bool,
 ) -> Analysis {
     let k = &c.k;
-    let (sa, m, phi) = match c.sample_period {
-        None => {
-            let sa = spectral_abscissa(&(a - b * k));
-            (sa, margins(a, b, k, None, sa), None)
-        }
-        Some(h) => match solvers::ode::zoh(a, b, h) {
-            Ok((ad, bd)) => {
-                let phi = &ad - &bd * k;
-                let rho = phi
-                    .complex_eigenvalues()
-                    .iter()
-                    .map(|e| e.norm())
-                    .fold(0.0, f64::max);
-                let sa = rho.ln() / h;
-                (sa, margins(&ad, &bd, k, Some(h), sa), Some((phi, h)))
-            }
-            Err(_) => return Analysis::unavailable(),
-        },
+    let Ok(st) = loop_stability(a, b, k, c.sample_period) else {
+        return Analysis::unavailable();
+    };
+    let sa = st.spectral_abscissa;
+    let m = match &st.sampled {
+        None => margins(a, b, k, None, sa),
+        Some(s) => margins(&s.ad, &s.bd, k, Some(s.period), sa),
     };
     let tail = if sa < 0.0 {
-        tail(prob, a, b, c0, c, phi.as_ref(), linear)
+        tail(prob, a, b, c0, c, st.sampled.as_ref(), linear)
     } else {
-        Err(format!(
-            "infinite horizon: the linearised closed loop is unstable (spectral abscissa {sa:.4e}): J grows without bound"
-        ))
+        Err(TailRefusal::Unstable {
+            spectral_abscissa: sa,
+        })
     };
     Analysis {
         spectral_abscissa: sa,
@@ -92,9 +81,9 @@ fn tail(
     b: &DMatrix<f64>,
     c0: &[f64],
     c: &Controller,
-    sampled: Option<&(DMatrix<f64>, f64)>,
+    sampled: Option<&SampledLoop>,
     linear: bool,
-) -> Result<Tail, String> {
+) -> Result<Tail, TailRefusal> {
     let cost = &prob.cost;
     let k = &c.k;
     let n = a.nrows();
@@ -107,32 +96,29 @@ fn tail(
         .clone()
         .lu()
         .solve(&(-d))
-        .ok_or("infinite horizon: the closed loop has no steady state")?;
+        .ok_or(TailRefusal::NoSteadyState)?;
     let e_ss = &x_ss - DVector::from_column_slice(&cost.reference);
     let u_ss = &ur - k * (&x_ss - &xr);
     let rate = (e_ss.transpose() * &cost.gamma_x * &e_ss)[(0, 0)]
         + (u_ss.transpose() * &cost.gamma_u * &u_ss)[(0, 0)];
     let scale = cost.gamma_x.amax().max(cost.gamma_u.amax()).max(1.0);
     if rate.is_nan() || rate.abs() > 1e-12 * scale {
-        return Err(format!(
-            "infinite horizon: the loop settles at a cost rate of {rate:.4e} per second (an offset \
-             from the reference or a nonzero input), so J grows without bound: use horizon = \"simulation\""
-        ));
+        return Err(TailRefusal::CostRate { rate });
     }
     let p = match sampled {
         None => {
             let q = &cost.gamma_x + k.transpose() * &cost.gamma_u * k;
-            lyapunov(&acl, &q).map_err(|e| format!("infinite horizon: {e}"))?
+            lyapunov(&acl, &q).map_err(TailRefusal::Lyapunov)?
         }
-        Some((phi, h)) => {
-            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *h)
-                .map_err(|e| format!("infinite horizon: {e}"))?;
+        Some(SampledLoop { phi, period, .. }) => {
+            let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *period)
+                .map_err(TailRefusal::HoldCost)?;
             let m = b.ncols();
             let mut t = DMatrix::zeros(n + m, n);
             t.view_mut((0, 0), (n, n)).fill_with_identity();
             t.view_mut((n, 0), (m, n)).copy_from(&(-k));
             let w = t.transpose() * wd * &t;
-            stein(phi, &w).map_err(|e| format!("infinite horizon: {e}"))?
+            stein(phi, &w).map_err(TailRefusal::Lyapunov)?
         }
     };
     let p = (&p + p.transpose()) * 0.5;
