@@ -2,7 +2,7 @@
 //! from `pyproject.toml`). Every function here turns its arguments into the options struct of a
 //! `codesign::api` call (keywords are the struct's fields), makes the same call as the
 //! command-line tool and returns the result's `--json` document as Python objects; errors name
-//! the keywords ([`convert::keyword`]). The package's `__init__.py` adds thin conveniences
+//! the keywords (`convert::keyword`). The package's `__init__.py` adds thin conveniences
 //! (result wrappers, DataFrames, plots) and the documented signatures.
 //!
 //! - `run`: a problem (file or dict) through the whole method, GIL released,
