@@ -3,19 +3,35 @@
 //! Control co-design by phase portraits (the method of "phase portraits as a design tool for
 //! physical adaptation", IEEE Access 7, 2019, extended). Given a robot model or recorded joint
 //! data and the controller it already has, find which physical change at one joint (a spring, a
-//! damper, a magnet) takes work off the controller, and how big it should be:
+//! damper, a magnet) takes work off the controller, and how big it should be. The method's five
+//! steps, numbered as in the paper, the README, `docs/` and the stages of `codesign run --until`:
 //!
-//! 1. phase portrait of one DoF ([`sim`] simulates closed-loop trials, [`data`] loads records);
-//! 2. fit the template families of the paper's Table 1 and classify ([`fit`]);
-//! 3. map the class to physical components;
-//! 4. tune the component's magnitude against the cost J of eq (6);
-//! 5. verify that the adapted portrait stays in the same class.
+//! 1. **Phase portrait** of one DoF: closed-loop trials simulated under the existing controller
+//!    ([`sim`]) or recordings loaded ([`data`]), each disturbance's trials averaged (stages
+//!    `simulate`, `portrait`);
+//! 2. **Closest template**: the template families of the paper's Table 1 fitted (eq 5) and the
+//!    class decided ([`fit`]; stages `fit`, `classify`);
+//! 3. **Physical equivalent**: the component library ranks the components that render the class
+//!    ([`components`]; stage `suggest`);
+//! 4. **Magnitude**: the component's parameters tuned against the cost J of eq (6) under the
+//!    constraints, with the acceptable range ([`study`]; stages `simulate` for the grid,
+//!    `optimise`);
+//! 5. **Same class**: every candidate's portrait must keep the baseline's class, and the optimum
+//!    is re-checked on fresh trials (stages `classify` for the grid, `verify`).
+//!
+//! The `report` stage ([`report`]) then writes the report folder.
+//!
+//! Each command of the `codesign` tool is one call of [`api`] with a typed options struct and
+//! a typed result ([`api::run()`], [`api::fit()`], [`api::lqr()`], ...); the tool (the crate
+//! `codesign-cli`) and the Python package are thin skins over these calls. Numbers are written
+//! as text by [`mod@format`]; long calls report to a [`progress::Observer`].
 #![warn(missing_docs)]
 
+pub mod api;
+mod as_text;
 pub mod atomic;
 pub mod batch;
 pub mod cache;
-pub mod cli;
 pub mod component_law;
 pub mod components;
 pub mod control;
@@ -24,10 +40,13 @@ pub mod data;
 pub mod engine;
 pub mod explore;
 pub mod fit;
+pub mod format;
 pub mod input;
+pub mod options;
 pub mod plant;
 pub mod portrait;
 pub mod problem;
+pub mod progress;
 pub mod recorded;
 pub mod report;
 pub mod sim;

@@ -4,14 +4,35 @@
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::DisturbanceStats;
+use super::outcome::{IntervalLimit, Violation};
+use super::search::SearchMethod;
 use crate::control::Margins;
 use crate::fit::Family;
+
+/// Where the controller's gain came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Designed by LQR.
+    Lqr,
+    /// Given in the problem file.
+    Given,
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ControllerKind::Lqr => "lqr",
+            ControllerKind::Given => "given",
+        })
+    }
+}
 
 /// The controller as reported.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
     /// `lqr` or `given`.
-    pub kind: String,
+    pub kind: ControllerKind,
     /// Gain K rows.
     pub gain: Vec<Vec<f64>>,
     /// Eigenvalues of the nominal linearised closed loop, `[re, im]`.
@@ -34,8 +55,8 @@ pub struct Baseline {
     pub class: Option<Family>,
     /// Fit costs C per family (eq 5).
     pub costs: std::collections::BTreeMap<String, f64>,
-    /// The rule that decided, and the paper's argmin.
-    pub rule: Option<String>,
+    /// The rule that decided.
+    pub rule: Option<crate::fit::DecisionRule>,
     /// The paper's rule (argmin C).
     pub paper_argmin: Option<Family>,
     /// Mean J.
@@ -90,7 +111,7 @@ pub struct SweepRow {
     /// Admissible (feasible, constraints met, class kept).
     pub admissible: bool,
     /// Why not, if not: the constraint's key, `class changed`, or the trial failure.
-    pub violation: Option<String>,
+    pub violation: Option<Violation>,
     /// Mean J over the simulated window.
     #[serde(rename = "J_window")]
     pub j_window: Option<f64>,
@@ -116,7 +137,7 @@ pub struct SearchPoint {
     /// Admissible.
     pub admissible: bool,
     /// Why not.
-    pub violation: Option<String>,
+    pub violation: Option<Violation>,
     /// Margins.
     pub margins: Margins,
 }
@@ -140,7 +161,7 @@ pub struct Optimum {
     /// Class.
     pub class: Option<Family>,
     /// How the search ended.
-    pub method: String,
+    pub method: SearchMethod,
     /// Co-design J at the optimum.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_codesign: Option<f64>,
@@ -148,7 +169,7 @@ pub struct Optimum {
     pub margins: Margins,
     /// The constraint that stops the search at the optimum (`null`: an interior optimum, or a
     /// grid-only study): a constraint's key, `class changed`, a trial failure, or `bounds`.
-    pub active_constraint: Option<String>,
+    pub active_constraint: Option<IntervalLimit>,
 }
 
 /// The best grid value per disturbance (Table 5's rows).
@@ -190,7 +211,7 @@ pub struct StudyResult {
     /// `[lo, hi]`.
     pub admissible_interval: Option<[f64; 2]>,
     /// What ends the admissible interval on each side.
-    pub admissible_interval_limits: [Option<String>; 2],
+    pub admissible_interval_limits: [Option<IntervalLimit>; 2],
     /// The optimum (of the study's objective).
     pub optimum: Option<Optimum>,
     /// With `objective = "codesign"`: the optimum with the controller held fixed, side by side.
@@ -230,4 +251,35 @@ pub struct RunResult {
     /// Wall-clock timings (s): the only part that varies between runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<std::collections::BTreeMap<String, f64>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every checked-in `result.json` read through these types and written again is the same
+    /// document: the typed outcomes (violations, limits, methods, reasons, seeds, routes, rules,
+    /// skip reasons) write exactly the text the reports hold.
+    #[test]
+    fn the_checked_in_results_round_trip_through_the_types() {
+        let reports = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../reports");
+        let mut seen = 0;
+        for e in std::fs::read_dir(&reports).unwrap() {
+            let path = e.unwrap().path().join("result.json");
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let typed: RunResult = serde_json::from_value(stored.clone())
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let again = serde_json::to_value(&typed).unwrap();
+            assert!(
+                again == stored,
+                "{} changed on the round trip",
+                path.display()
+            );
+            seen += 1;
+        }
+        assert!(seen >= 10, "{seen} reports");
+    }
 }
