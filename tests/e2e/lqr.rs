@@ -53,3 +53,72 @@ fn human_output_names_the_pieces() {
         assert!(s.contains(needle), "{s}");
     }
 }
+
+fn matrix(v: &serde_json::Value) -> Vec<Vec<f64>> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// Relative Frobenius distance of `a` from `b`.
+fn rel(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let (mut d, mut n) = (0.0, 0.0);
+    for (ra, rb) in a.iter().zip(b) {
+        assert_eq!(ra.len(), rb.len());
+        for (x, y) in ra.iter().zip(rb) {
+            d += (x - y) * (x - y);
+            n += y * y;
+        }
+    }
+    (d / n).sqrt()
+}
+
+#[test]
+fn large_carex_cases_match_scipy() {
+    // CAREX 15 (l = 20: 39 states, 20 inputs) and CAREX 16 (n = 64: 64 states, 64 inputs),
+    // past the 16 channels the simulator once had; references from scipy's
+    // solve_continuous_are (tests/fixtures/care/make_care.py)
+    let reference: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(fixture("care/care_reference.json")).unwrap())
+            .unwrap();
+    for case in ["carex15_39x20", "carex16_64x64"] {
+        let want = &reference[case];
+        let file = fixture(&format!("care/{case}.toml"));
+        let v = json(&run(&["lqr", file.to_str().unwrap(), "--json"]));
+        let x = matrix(&v["X"]);
+        let (n, m) = (
+            want["states"].as_u64().unwrap() as usize,
+            want["inputs"].as_u64().unwrap() as usize,
+        );
+        assert_eq!((x.len(), matrix(&v["K"]).len()), (n, m), "{case}");
+        let residual = v["residual_rel"].as_f64().unwrap();
+        assert!(residual <= 1e-10, "{case}: residual {residual:e}");
+        assert_eq!(v["ill_conditioned"], false, "{case}");
+        let dx = rel(&x, &matrix(&want["x"]));
+        assert!(dx <= 1e-10, "{case}: X off scipy's by {dx:e}");
+        let ev = matrix(&v["closed_loop_eigenvalues"]);
+        let re = want["eigenvalues_re"].as_array().unwrap();
+        let im = want["eigenvalues_im"].as_array().unwrap();
+        assert_eq!(ev.len(), n, "{case}");
+        let mut got: Vec<(f64, f64)> = ev.iter().map(|e| (e[0], e[1])).collect();
+        got.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        for (i, (g, (r, m))) in got.iter().zip(re.iter().zip(im)).enumerate() {
+            let (r, m) = (r.as_f64().unwrap(), m.as_f64().unwrap());
+            let d = ((g.0 - r).powi(2) + (g.1 - m).powi(2)).sqrt();
+            assert!(
+                d <= 1e-8 * (1.0 + r.abs()),
+                "{case} eigenvalue {i}: {g:?} vs {r} {m}"
+            );
+            assert!(g.0 < 0.0, "{case}: not stabilising");
+        }
+    }
+}

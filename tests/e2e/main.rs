@@ -13,6 +13,7 @@ mod margins;
 mod problems;
 mod recorded;
 mod reports;
+mod size;
 mod stages;
 mod study;
 mod urdf;

@@ -89,8 +89,21 @@ fn linearise_matches_pinocchio_on_every_vendored_robot() {
         "allegro_hand",
         "baxter",
     ];
+    linearise_matches_pinocchio(&robots);
+}
+
+#[test]
+fn linearise_matches_pinocchio_on_whole_large_robots() {
+    // fixed-base Unitree G1 (29 joints), iCub (32), TALOS (44) from example-robot-data and a
+    // generated 40-joint chain (tests/fixtures/urdf/make_fixtures.py)
+    linearise_matches_pinocchio(&["g1", "icub", "talos", "chain40"]);
+}
+
+/// `codesign linearise` of each robot at each of its reference operating points against
+/// Pinocchio's computeABADerivatives (A, B) and RNEA (u0): 1e-9 relative.
+fn linearise_matches_pinocchio(robots: &[&str]) {
     let mut worst: f64 = 0.0;
-    for robot in robots {
+    for &robot in robots {
         let data = root().join(format!("codesign/tests/data/pinocchio/{robot}.json"));
         let r: Value = serde_json::from_slice(&std::fs::read(&data).unwrap()).unwrap();
         let joints: Vec<String> = r["joints"]
@@ -133,6 +146,49 @@ fn linearise_matches_pinocchio_on_every_vendored_robot() {
     }
     // what the library tests hold it to; the issue asks 1e-6
     assert!(worst < 1e-9, "worst relative difference {worst:e}");
+}
+
+#[test]
+fn lqr_stabilises_whole_large_robots() {
+    // every joint actuated, at the first reference operating point (a random pose held by the
+    // gravity feed-forward): Baxter (19 joints), G1 (29), iCub (32), TALOS (44), the 40-chain
+    for robot in ["baxter", "g1", "icub", "talos", "chain40"] {
+        let data = root().join(format!("codesign/tests/data/pinocchio/{robot}.json"));
+        let r: Value = serde_json::from_slice(&std::fs::read(&data).unwrap()).unwrap();
+        let joints: Vec<String> = r["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_str().unwrap().to_string())
+            .collect();
+        let n = joints.len();
+        let urdf = root().join(r["urdf"].as_str().unwrap());
+        let dir = temp_dir(&format!("urdf_lqr_{robot}"));
+        let op = &r["operating_points"][0];
+        let q0 = vector(&op["q0"]);
+        let p = urdf_problem(&dir, &urdf, &joints, &q0);
+        // the zero gains replaced by an LQR design
+        let text = std::fs::read_to_string(&p).unwrap();
+        let head = text.split("[controller]").next().unwrap();
+        let ones = |k: usize| format!("[{}]", vec!["1.0"; k].join(", "));
+        let text = format!(
+            "{head}[controller]\nkind = \"lqr\"\nq = {}\nr = {}\n",
+            ones(2 * n),
+            ones(n)
+        );
+        std::fs::write(&p, text).unwrap();
+        let v = json_of(&run(&["lqr", p.to_str().unwrap(), "--json"]));
+        assert_eq!(matrix(&v["K"]).len(), n, "{robot}");
+        let residual = v["residual_rel"].as_f64().unwrap();
+        assert!(residual <= 1e-10, "{robot}: residual {residual:e}");
+        let ev = matrix(&v["closed_loop_eigenvalues"]);
+        assert_eq!(ev.len(), 2 * n, "{robot}");
+        let abscissa = ev.iter().map(|e| e[0]).fold(f64::NEG_INFINITY, f64::max);
+        assert!(abscissa < 0.0, "{robot}: spectral abscissa {abscissa}");
+        // the feed-forward is Pinocchio's gravity torque at the pose
+        let du = rel(&[vector(&v["u0"])], &[vector(&op["u0"])]);
+        assert!(du < 1e-9, "{robot}: u0 off by {du:e}");
+    }
 }
 
 #[test]
