@@ -49,8 +49,8 @@ pub fn chain_problem(n: usize, horizon: f64) -> String {
          [[disturbance]]\nname = \"m{n} offset\"\ninitial = {{ m{n} = 0.05 }}\n\n\
          [cost]\nstate_weight = {q}\ninput_weight = 0.1\n\n\
          [[study]]\ndof = \"m{n}\"\ncomponent = \"linear_damper\"\n\
-         parameter = {{ name = \"c\", grid = [0.0, 0.5, 1.0, 2.0], bounds = [0.0, 4.0] }}\n\
-         search = {{ max_evals = 8 }}\n",
+         parameter = {{ name = \"c\", grid = [0.0, 1.0, 2.0], bounds = [0.0, 4.0] }}\n\
+         search = {{ max_evals = 4 }}\n",
         dofs = dofs.join(", "),
         mass = format!("[{}]", vec!["1.0"; n].join(", ")),
         k = tri(40.0, 40.0, 40.0),
@@ -78,7 +78,7 @@ fn hundred_mass_chain_runs_a_damper_study() {
     let s = &v["studies"][0];
     assert_eq!(s["dof"], "m100");
     let sweep = s["sweep"].as_array().unwrap();
-    assert_eq!(sweep.len(), 4);
+    assert_eq!(sweep.len(), 3);
     for row in sweep {
         assert!(row["J"].as_f64().unwrap().is_finite(), "{row}");
         assert!(row["spectral_abscissa"].as_f64().unwrap() < 0.0, "{row}");

@@ -7,7 +7,7 @@ states, one input). Not a test: CI does not run it; the figure goes in docs/limi
 The problem is the one `tests/e2e/size.rs` (`chain_problem`) writes: `n` unit masses, fixed to
 the ground at m1, 40 N/m and 0.2 N s/m between neighbours, LQR on the motor at m1 (Q = diag(10
 for positions, 1 for velocities), R = 0.1), the last mass 5 cm off, a linear damper at the last
-mass over the grid c = 0, 0.5, 1, 2 N s/m (bounds [0, 4]) and a search of at most 8 evaluations;
+mass over the grid c = 0, 1, 2 N s/m (bounds [0, 4]) and a search of at most 4 evaluations;
 dt = 0.01 s, horizon 5 s here (2 s in the e2e test). Prints the wall time of each run (the best
 of `--repeat`) and the run's own `timing` section.
 """
@@ -52,8 +52,8 @@ def chain_problem(n, horizon):
         f'[[disturbance]]\nname = "m{n} offset"\ninitial = {{ m{n} = 0.05 }}\n\n'
         f"[cost]\nstate_weight = {q}\ninput_weight = 0.1\n\n"
         f'[[study]]\ndof = "m{n}"\ncomponent = "linear_damper"\n'
-        'parameter = { name = "c", grid = [0.0, 0.5, 1.0, 2.0], bounds = [0.0, 4.0] }\n'
-        "search = { max_evals = 8 }\n"
+        'parameter = { name = "c", grid = [0.0, 1.0, 2.0], bounds = [0.0, 4.0] }\n'
+        "search = { max_evals = 4 }\n"
     )
 
 
