@@ -1,6 +1,6 @@
 //! Constrained search over a few physical parameters.
 //!
-//! - [`brent`]: bounded scalar minimisation (Brent's method, driven with an evaluation budget);
+//! - [`brent`]: bounded scalar minimisation (argmin's Brent, driven with an evaluation budget);
 //! - [`bracket`]: bisection on a predicate, to bracket the boundary where a constraint (class
 //!   invariance, feasibility) is lost, and on a sign change (a stability boundary, a cost level).
 //! - [`sample`]: seeded space-filling (scrambled Sobol) samples of a box, for global phases;
