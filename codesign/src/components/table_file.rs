@@ -1,17 +1,24 @@
-//! The CSV file of a table law.
+//! The CSV file of a table law, read through the recordings' text reader
+//! ([`crate::data::text`]), so that it takes what a spreadsheet or a logger writes: a UTF-8
+//! byte-order mark, `,`, `;`, tab or whitespace separators, decimal commas (with `;`, tab or
+//! whitespace), CRLF, comment lines (`#`, `%`, `//`) and blank lines anywhere, title lines
+//! above the header, units in the header (`q [rad]`, `force (N m)`) or in a row under it.
 //!
-//! Format: lines starting with `#` and blank lines are ignored; the first other line is a
-//! header naming the columns `q` and `force`, and optionally `qd` (comma- or tab-separated, any
-//! order, names may be quoted); every further line is one row of numbers.
+//! The header names the columns `q` and `force`, and optionally `qd` (any order, names may be
+//! quoted); every further row is one row of numbers.
 //! - Without `qd`: a curve `F(q)`, rows strictly increasing in `q`, at least 2.
 //! - With `qd`: a surface on a full grid, rows grouped by `q` (non-decreasing), each group
 //!   listing the same `qd` values, strictly increasing; at least 2 of each.
 //!
-//! Every cell must be a finite number; errors name the line.
+//! Every cell must be a finite number and every row complete; units, where the file gives
+//! them, must be the law's SI units (`q` in rad or m, `qd` in rad/s or m/s, `force` in N m or
+//! N). Errors name the line.
 
 use std::path::Path;
 
 use crate::component_law::{ForceTable, TableExtrapolation};
+use crate::data::text::{LastLine, TextOptions};
+use crate::data::{DataError, Format, Recording};
 
 /// A table file error: `line` is 1-based, `None` for the file as a whole.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,63 +41,88 @@ fn whole(message: impl Into<String>) -> TableFileError {
     }
 }
 
-/// Column positions of the header.
+/// Channel positions of the header's columns.
 struct Columns {
     q: usize,
     qd: Option<usize>,
     force: usize,
-    n: usize,
-    sep: char,
 }
 
 /// One data row: `(line, q, qd, force)`.
 type Row = (usize, f64, f64, f64);
 
+const EXPECTED: &str = "expected a header naming the columns q and force (and optionally qd)";
+
 /// Reads and validates a table file.
 pub(super) fn load(path: &Path, ext: TableExtrapolation) -> Result<ForceTable, TableFileError> {
     let bytes = crate::input::read(path, crate::input::MAX_TEXT_BYTES)
         .map_err(|e| whole(format!("cannot read the table: {e}")))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        whole(format!(
-            "not a UTF-8 text file (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ))
-    })?;
-    parse(&text, ext)
+    parse_bytes(&path.display().to_string(), &bytes, ext)
 }
 
 /// Parses a table file's text.
+#[cfg(test)]
 pub(super) fn parse(text: &str, ext: TableExtrapolation) -> Result<ForceTable, TableFileError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let Some((hline, header)) = lines.next() else {
-        return Err(whole(
-            "the table is empty: expected a header naming the columns q and force (and optionally qd)",
-        ));
+    parse_bytes("table", text.as_bytes(), ext)
+}
+
+/// Parses a table file's bytes (`source` names it).
+pub(super) fn parse_bytes(
+    source: &str,
+    bytes: &[u8],
+    ext: TableExtrapolation,
+) -> Result<ForceTable, TableFileError> {
+    // every row of a law counts: a short last line is an error, not a truncated log
+    let options = TextOptions {
+        last_line: LastLine::Strict,
     };
-    let cols = header_columns(hline, header)?;
-    let mut rows: Vec<Row> = Vec::new();
-    for (line, l) in lines {
-        rows.push(row(&cols, line, l)?);
-    }
+    let rec = crate::data::text::parse_with(source, bytes, &options).map_err(data_error)?;
+    let cols = columns(&rec)?;
+    let rows = rows(&rec, &cols)?;
     match cols.qd {
         None => curve(&rows, ext),
         Some(_) => surface(&rows, ext),
     }
 }
 
-fn header_columns(line: usize, header: &str) -> Result<Columns, TableFileError> {
-    let sep = if header.contains(',') { ',' } else { '\t' };
-    let names: Vec<String> = header
-        .split(sep)
-        .map(|s| s.trim().trim_matches('"').trim().to_string())
-        .collect();
-    let find = |n: &str| names.iter().position(|c| c == n);
+fn data_error(e: DataError) -> TableFileError {
+    match e {
+        DataError::Empty => whole(format!("the table is empty: {EXPECTED}")),
+        DataError::Ragged {
+            line,
+            expected,
+            found,
+            ..
+        } => at(line, format!("expected {expected} values, found {found}")),
+        DataError::NoRows { line } if line > 0 => at(line, "no rows of numbers after the header"),
+        other => whole(other.to_string()),
+    }
+}
+
+/// Whether `unit` (as the file writes it) is the SI unit of column `name`.
+fn si_unit(name: &str, unit: &str) -> bool {
+    let u = unit.trim().to_lowercase().replace(['·', '*', '.'], " ");
+    let u = u.split_whitespace().collect::<Vec<_>>().join(" ");
+    match name {
+        "q" => matches!(u.as_str(), "rad" | "m"),
+        "qd" => matches!(u.as_str(), "rad/s" | "m/s"),
+        _ => matches!(u.as_str(), "n" | "n m" | "nm"),
+    }
+}
+
+/// The header's columns: `q`, `force` and optionally `qd`, nothing else, units SI.
+fn columns(rec: &Recording) -> Result<Columns, TableFileError> {
+    let Format::Text {
+        header_line: Some(line),
+        ..
+    } = rec.format()
+    else {
+        return Err(whole(format!("no header line: {EXPECTED}")));
+    };
+    let line = *line;
+    let names: Vec<&str> = rec.channels().iter().map(|c| c.name.as_str()).collect();
     for (i, n) in names.iter().enumerate() {
-        if !["q", "qd", "force"].contains(&n.as_str()) {
+        if !["q", "qd", "force"].contains(n) {
             return Err(at(
                 line,
                 format!("unknown column {n:?}: the columns are q, force and optionally qd"),
@@ -99,45 +131,61 @@ fn header_columns(line: usize, header: &str) -> Result<Columns, TableFileError> 
         if names[..i].contains(n) {
             return Err(at(line, format!("column {n:?} appears twice")));
         }
+        if let Some(u) = &rec.channels()[i].unit
+            && !si_unit(n, u)
+        {
+            return Err(at(
+                line,
+                format!(
+                    "column {n:?} is in {u:?}: a table law takes q in rad (or m), qd in rad/s \
+                     (or m/s) and force in N m (or N)"
+                ),
+            ));
+        }
     }
+    let find = |n: &str| names.iter().position(|c| *c == n);
     let (Some(q), Some(force)) = (find("q"), find("force")) else {
         return Err(at(
             line,
-            format!("the header {header:?} must name the columns q and force (and optionally qd)"),
+            format!(
+                "the header names {} but must name the columns q and force (and optionally qd)",
+                names.join(", ")
+            ),
         ));
     };
     Ok(Columns {
         q,
         qd: find("qd"),
         force,
-        n: names.len(),
-        sep,
     })
 }
 
-fn row(cols: &Columns, line: usize, text: &str) -> Result<Row, TableFileError> {
-    let cells: Vec<&str> = text.split(cols.sep).map(str::trim).collect();
-    if cells.len() != cols.n {
-        return Err(at(
-            line,
-            format!("expected {} values, found {}", cols.n, cells.len()),
-        ));
+/// Every row as `(line, q, qd, force)`; the first unusable cell (in file order) is an error
+/// naming its line and column.
+fn rows(rec: &Recording, cols: &Columns) -> Result<Vec<Row>, TableFileError> {
+    let used: Vec<usize> = [Some(cols.q), cols.qd, Some(cols.force)]
+        .into_iter()
+        .flatten()
+        .collect();
+    let first_bad = used
+        .iter()
+        .filter_map(|&ch| rec.bad_cell(ch).map(|(row, why)| (row, ch, why)))
+        .min_by_key(|&(row, ch, _)| (row, ch));
+    let line = |row: usize| rec.row_line(row).unwrap_or(0);
+    if let Some((row, ch, why)) = first_bad {
+        let name = &rec.channels()[ch].name;
+        return Err(at(line(row), format!("{name}: {why}")));
     }
-    let cell = |i: usize, name: &str| -> Result<f64, TableFileError> {
-        let s = cells[i].trim_matches('"');
-        let v: f64 = s
-            .parse()
-            .map_err(|_| at(line, format!("{name}: {s:?} is not a number")))?;
-        if !v.is_finite() {
-            return Err(at(line, format!("{name}: {s} is not finite")));
-        }
-        Ok(v)
-    };
+    let values = |ch: usize| rec.values(ch).map_err(|e| whole(e.to_string()));
+    let q = values(cols.q)?;
+    let force = values(cols.force)?;
     let qd = match cols.qd {
-        Some(i) => cell(i, "qd")?,
-        None => 0.0,
+        Some(ch) => Some(values(ch)?),
+        None => None,
     };
-    Ok((line, cell(cols.q, "q")?, qd, cell(cols.force, "force")?))
+    Ok((0..q.len())
+        .map(|r| (line(r), q[r], qd.map_or(0.0, |v| v[r]), force[r]))
+        .collect())
 }
 
 fn curve(rows: &[Row], ext: TableExtrapolation) -> Result<ForceTable, TableFileError> {

@@ -511,14 +511,18 @@ fn bad_tables_are_errors_naming_the_line() {
         ("# only a comment\n", None, "the table is empty"),
         ("q,torque\n0,1\n", Some(1), "unknown column \"torque\""),
         ("q\n0\n1\n", Some(1), "must name the columns q and force"),
-        ("q,force,q\n", Some(1), "column \"q\" appears twice"),
-        ("q,force\n0,1\n0.5\n", Some(3), "expected 2 values, found 1"),
         (
-            "q,force\n0,1\n1,x\n",
-            Some(3),
-            "force: \"x\" is not a number",
+            "q,force,q\n0,1,2\n1,2,3\n",
+            Some(1),
+            "column \"q\" appears twice",
         ),
-        ("q,force\n0,1\n1,nan\n", Some(3), "force: nan is not finite"),
+        ("q,force\n0,1\n0.5\n", Some(3), "expected 2 values, found 1"),
+        ("q,force\n0,1\n1,x\n", Some(3), "force: 'x' is not a number"),
+        (
+            "q,force\n0,1\n1,nan\n",
+            Some(3),
+            "force: 'nan' is not finite",
+        ),
         (
             "q,force\n0,1\n# gap\n\n0,2\n",
             Some(5),
@@ -565,6 +569,30 @@ fn bad_tables_are_errors_naming_the_line() {
         assert_eq!(l, line, "{text:?}: {m}");
         assert!(m.contains(needle), "{text:?}: {m}");
     }
+}
+
+#[test]
+fn a_spreadsheet_export_reads_as_the_plain_table() {
+    let plain = "q,force\n-1,2\n0,0\n0.5,-1.25\n1,-2\n";
+    let want = table_file::parse(plain, TableExtrapolation::Error).unwrap();
+    for text in [
+        // a BOM, `;`, decimal commas and CRLF (a spreadsheet in a decimal-comma locale)
+        "\u{feff}q;force\r\n-1;2\r\n0;0\r\n0,5;-1,25\r\n1;-2\r\n",
+        // comments, quoted names with units, tabs
+        "# bench run 3\n\"q [rad]\"\t\"force (N m)\"\n-1\t2\n0\t0\n// mid\n0,5\t-1,25\n1\t-2\n",
+        // a title line and a units row
+        "Spring pack bench\nq,force\nrad,N m\n-1,2\n0,0\n0.5,-1.25\n1,-2\n",
+        "q force\n-1 2\n0 0\n0.5 -1.25\n1 -2\n",
+    ] {
+        let t = table_file::parse(text, TableExtrapolation::Error);
+        assert_eq!(t.as_ref().ok(), Some(&want), "{text:?}: {t:?}");
+    }
+    let (l, m) = table_err("q [deg],force\n-1,2\n0,0\n1,-2\n");
+    assert_eq!(l, Some(1));
+    assert!(m.contains("column \"q\" is in \"deg\""), "{m}");
+    let (l, m) = table_err("0,1\n1,2\n2,3\n3,4\n");
+    assert_eq!(l, None);
+    assert!(m.contains("no header line"), "{m}");
 }
 
 #[test]

@@ -68,6 +68,18 @@ pub enum DataError {
         /// What there is, comma-separated.
         available: String,
     },
+    /// No position channel named `q`, and several numeric channels it could be.
+    #[error(
+        "no {kind} 'q', and several numeric {kind}s besides the time '{time}': {candidates}; choose the position with --q"
+    )]
+    WhichPosition {
+        /// "column", "variable" or "channel".
+        kind: &'static str,
+        /// The time channel's name.
+        time: String,
+        /// The numeric channels, comma-separated.
+        candidates: String,
+    },
     /// A name that matches several channels.
     #[error("{kind} '{name}' is ambiguous: it matches {kind}s {positions}; give its 1-based index")]
     AmbiguousChannel {

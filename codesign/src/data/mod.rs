@@ -294,6 +294,20 @@ impl Recording {
         }
     }
 
+    /// The file line of row `row` (0-based), for text tables.
+    pub(crate) fn row_line(&self, row: usize) -> Option<usize> {
+        match &self.locator {
+            Locator::Lines(lines) => lines.get(row).map(|&l| l as usize),
+            _ => None,
+        }
+    }
+
+    /// The first unusable value of channel `ch`: its row (0-based) and what is wrong.
+    pub(crate) fn bad_cell(&self, ch: usize) -> Option<(usize, &str)> {
+        let b = self.channels.get(ch)?.bad.as_ref()?;
+        Some((b.row, b.problem.as_str()))
+    }
+
     /// The values of channel `ch`, or the error of its first unusable value.
     pub fn values(&self, ch: usize) -> Result<&[f64], DataError> {
         let c = &self.channels[ch];
@@ -426,8 +440,9 @@ pub struct Loaded {
 /// Reads, selects and prepares one recording: [`read`], [`Recording::select`], [`prepare()`].
 pub fn load(path: &Path, settings: &LoadSettings) -> Result<Loaded, DataError> {
     let recording = read(path, &settings.read)?;
-    let series = recording.select(&settings.selection)?;
-    let (format, notes) = (recording.format().name(), recording.notes().to_vec());
+    let (series, chosen) = recording.select_noted(&settings.selection)?;
+    let (format, mut notes) = (recording.format().name(), recording.notes().to_vec());
+    notes.extend(chosen);
     drop(recording);
     let (time_name, q_name) = (series.time_name.clone(), series.q_name.clone());
     let (q_unit, qdot_name) = (series.q_unit.clone(), series.qdot_name.clone());

@@ -5,7 +5,10 @@
 //! case if only one channel matches. Defaults ([`Selection`] fields left `None`):
 //! - time: the first channel named `t`, `time`, `timestamp` or `times` (any case); in text
 //!   without a header, column 1;
-//! - position: the channel `q`; in text without a header, column 2;
+//! - position: the channel `q`; else, when exactly one channel besides the time (and the
+//!   velocity) holds numbers only, that one (a `t,angle_deg` file; noted in the notes of
+//!   [`Recording::select_noted`]); with several, an error listing them; in text without a
+//!   header, column 2;
 //! - velocity: the channel `qdot` if there is one, else none (the caller estimates it).
 
 use std::str::FromStr;
@@ -148,20 +151,70 @@ impl Recording {
         })
     }
 
+    /// The default position: `q`, else the only numeric channel besides the time `ti` and
+    /// the velocity `di`, with a note saying so.
+    fn default_q(
+        &self,
+        ti: usize,
+        di: Option<usize>,
+    ) -> Result<(usize, Option<String>), DataError> {
+        let named = self.find(&ColumnRef::Name("q".into()));
+        if let Ok(i) = named {
+            return Ok((i, None));
+        }
+        let chans = self.channels();
+        let numeric: Vec<usize> = (0..chans.len())
+            .filter(|&i| i != ti && Some(i) != di && chans[i].bad.is_none())
+            .collect();
+        match numeric.as_slice() {
+            [] => Err(named.unwrap_err()),
+            [i] => Ok((
+                *i,
+                Some(format!(
+                    "position: {} '{}', the only numeric {} besides the time '{}'",
+                    self.kind(),
+                    chans[*i].name,
+                    self.kind(),
+                    chans[ti].name
+                )),
+            )),
+            many => Err(DataError::WhichPosition {
+                kind: self.kind(),
+                time: chans[ti].name.clone(),
+                candidates: many
+                    .iter()
+                    .map(|&i| chans[i].name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }),
+        }
+    }
+
     /// The series of a selection (see the [module docs](self)).
     pub fn select(&self, sel: &Selection) -> Result<Series, DataError> {
+        self.select_noted(sel).map(|(s, _)| s)
+    }
+
+    /// [`Recording::select`], with what the selection chose by itself that a user should
+    /// know (the position taken as the only numeric column).
+    pub fn select_noted(&self, sel: &Selection) -> Result<(Series, Vec<String>), DataError> {
         let ti = match &sel.time {
             Some(r) => self.find(r)?,
             None => self.default_time()?,
         };
-        let qi = match &sel.q {
-            Some(r) => self.find(r)?,
-            None if !self.has_names() => self.find(&ColumnRef::Index(2))?,
-            None => self.find(&ColumnRef::Name("q".into()))?,
-        };
         let di = match &sel.qdot {
             Some(r) => Some(self.find(r)?),
             None => self.channels().iter().position(|c| c.name == "qdot"),
+        };
+        let mut notes = Vec::new();
+        let qi = match &sel.q {
+            Some(r) => self.find(r)?,
+            None if !self.has_names() => self.find(&ColumnRef::Index(2))?,
+            None => {
+                let (i, note) = self.default_q(ti, di)?;
+                notes.extend(note);
+                i
+            }
         };
         let t = self.values(ti)?;
         let q = self.values(qi)?;
@@ -194,7 +247,7 @@ impl Recording {
                 previous: t[i],
             });
         }
-        Ok(Series {
+        let series = Series {
             t: t.to_vec(),
             q: q.to_vec(),
             qdot,
@@ -203,7 +256,8 @@ impl Recording {
             qdot_name: di.map(|d| chans[d].name.clone()),
             q_unit: chans[qi].unit.clone(),
             qdot_unit: di.and_then(|d| chans[d].unit.clone()),
-        })
+        };
+        Ok((series, notes))
     }
 }
 
@@ -274,5 +328,44 @@ mod tests {
             })
             .unwrap_err();
         assert!(matches!(e, DataError::AmbiguousChannel { .. }), "{e}");
+    }
+
+    #[test]
+    fn one_numeric_column_besides_the_time_is_the_position() {
+        let r = rec("t,angle_deg\n0,1\n1,2\n2,3\n3,4\n");
+        let (s, notes) = r.select_noted(&Selection::default()).unwrap();
+        assert_eq!(s.q_name, "angle_deg");
+        assert_eq!(s.q, vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            notes,
+            ["position: column 'angle_deg', the only numeric column besides the time 't'"]
+        );
+        // text columns and the velocity do not count
+        let r = rec("time,flag,angle,qdot\n0,False,1,0\n1,False,2,0\n2,True,3,0\n3,False,4,0\n");
+        let (s, notes) = r.select_noted(&Selection::default()).unwrap();
+        assert_eq!(
+            (s.q_name.as_str(), s.qdot_name.as_deref()),
+            ("angle", Some("qdot"))
+        );
+        assert_eq!(notes.len(), 1);
+        // a column named q needs no note
+        let (_, notes) = rec("t,q,x\n0,1,0\n1,2,0\n2,3,0\n3,4,0\n")
+            .select_noted(&Selection::default())
+            .unwrap();
+        assert!(notes.is_empty());
+        // several: an error listing them and saying --q
+        let e = rec("t,angle,angleD,position\n0,1,0,0\n1,2,0,0\n2,3,0,0\n3,4,0,0\n")
+            .select(&Selection::default())
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "no column 'q', and several numeric columns besides the time 't': angle, angleD, \
+             position; choose the position with --q"
+        );
+        // none: the plain missing-column error
+        let e = rec("t,qdot\n0,1\n1,2\n2,3\n3,4\n")
+            .select(&Selection::default())
+            .unwrap_err();
+        assert!(matches!(e, DataError::MissingChannel { .. }), "{e}");
     }
 }
