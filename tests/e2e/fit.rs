@@ -143,8 +143,27 @@ fn missing_file() {
 
 #[test]
 fn missing_column() {
-    let o = run(&["fit", &path("fit_free_swing_01.csv")]);
-    assert_input_error(&o, &["no column 'q'", "angle_deg"]);
+    let d = temp_dir("fit_missing_column");
+    let f = d.join("three.csv");
+    let mut text = String::from("t,angle,angleD,position\n");
+    for i in 0..40 {
+        let t = 0.01 * i as f64;
+        text.push_str(&format!(
+            "{t},{},{},0\n",
+            (5.0 * t).cos(),
+            -5.0 * (5.0 * t).sin()
+        ));
+    }
+    std::fs::write(&f, text).unwrap();
+    let o = run(&["fit", f.to_str().unwrap()]);
+    assert_input_error(
+        &o,
+        &[
+            "no column 'q'",
+            "several numeric columns besides the time 't': angle, angleD, position",
+            "--q",
+        ],
+    );
     let o = run(&[
         "fit",
         &path("fit_free_swing_01.csv"),
@@ -488,7 +507,10 @@ fn mat_files() {
     );
     assert_input_error(
         &run(&["fit", &rec("free_swing_01.mat")]),
-        &["no variable 'q' (variables: t, angle_deg, data:1, data:2)"],
+        &[
+            "no variable 'q', and several numeric variables besides the time 't': angle_deg, \
+             data:1, data:2; choose the position with --q",
+        ],
     );
     assert_input_error(
         &run(&["fit", &rec("free_swing_01_rows.mat"), "--q", "note"]),
@@ -550,6 +572,7 @@ fn damaged_files_never_panic() {
         ("free_swing_01.mcap", "x.mcap"),
         ("free_swing_01_semicolon.csv", "x.csv"),
         ("cartpole_logger.csv", "y.csv"),
+        ("cartpole_swing_log.csv", "z.csv"),
     ];
     for (src, name) in sources {
         let bytes = std::fs::read(fixture(&format!("recordings/{src}"))).unwrap();
@@ -572,11 +595,114 @@ fn damaged_files_never_panic() {
     }
 }
 
-/// The committed fixture is the real recording in shared/data, unchanged.
+/// SHA-256 of `shared/data/free_swing_01.csv`, the real encoder recording (see
+/// `shared/data/README.md`), taken when the fixture was copied from it.
+const FREE_SWING_SHA256: &str = "c2189e1ccc0e6c7f8ab203cc819e2cefb0d26b58fdde0c8e766aaeb5e7181d0d";
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The committed fixture is the real recording in shared/data, unchanged: by its checksum
+/// (the shared folder is not beside every clone, e.g. a worktree or CI), and, where the
+/// shared folder is there, by the shared file's checksum too.
 #[test]
 fn fixture_is_the_shared_recording() {
-    let shared = crate::common::shared_data("free_swing_01.csv");
-    if let Ok(b) = std::fs::read(&shared) {
-        assert_eq!(b, std::fs::read(fixture("fit_free_swing_01.csv")).unwrap());
+    let b = std::fs::read(fixture("fit_free_swing_01.csv")).unwrap();
+    assert_eq!(b.len(), 50_073, "the fixture's size changed");
+    assert_eq!(sha256_hex(&b), FREE_SWING_SHA256);
+    if let Ok(shared) = std::fs::read(crate::common::shared_data("free_swing_01.csv")) {
+        assert_eq!(sha256_hex(&shared), FREE_SWING_SHA256);
     }
+}
+
+/// One numeric column besides the time is the position, noted in `input.notes`.
+#[test]
+fn one_value_column_is_the_position() {
+    let f = path("fit_free_swing_01.csv");
+    let v = json(&["fit", &f, "--from", "0.356", "--json"]);
+    assert_eq!(v["best"], "spiral");
+    assert_eq!(v["input"]["q"], "angle_deg");
+    let notes = v["input"]["notes"].to_string();
+    assert!(
+        notes
+            .contains("position: column 'angle_deg', the only numeric column besides the time 't'"),
+        "{notes}"
+    );
+    // the same fit as with --q
+    let w = json(&["fit", &f, "--q", "angle_deg", "--from", "0.356", "--json"]);
+    assert_eq!(v["params"], w["params"]);
+}
+
+/// A cart-pole logger's file (tests/fixtures/recordings/make_cartpole_swing.py): 42 `#` lines,
+/// 31 columns with text and boolean ones, ~49 Hz with jitter and 201 repeated rows, the time
+/// from 7.312 s, the angle wrapped at +-pi about the hanging pole, a truncated last line. The
+/// simulated swing's linearised pair is -0.326549 +- 6.840728i (printed by the script).
+#[test]
+fn cartpole_logger_with_text_columns_is_a_stable_spiral() {
+    let f = rec("cartpole_swing_log.csv");
+    let v = json(&[
+        "fit",
+        &f,
+        "--time",
+        "time",
+        "--q",
+        "angle",
+        "--unwrap",
+        "--equilibrium",
+        "auto",
+        "--from",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(v["best"], "spiral");
+    assert_eq!(v["stable"], true);
+    // the swing is nonlinear (0.44 rad at 3 s): its frequency is a little below the linear one
+    let (chi, w) = (spiral(&v, "chi"), spiral(&v, "w"));
+    assert!((w / 6.840728 - 1.0).abs() < 0.02, "w {w}");
+    assert!((chi / -0.326549 - 1.0).abs() < 0.05, "chi {chi}");
+    let start = v["window"]["start_time"].as_f64().unwrap();
+    assert!((start - (7.312 + 3.0)).abs() < 0.03, "window start {start}");
+    let p = &v["input"]["preparation"];
+    assert_eq!(p["repeated_merged"], 201);
+    assert_eq!(p["uneven"], true);
+    assert!(p["unwrapped"].as_u64().unwrap() > 0);
+    let e = p["equilibrium"]["value"].as_f64().unwrap();
+    assert!((e.abs() - std::f64::consts::PI).abs() < 0.01, "{e}");
+    let notes = v["input"]["notes"].to_string();
+    for n in [
+        "comma-separated",
+        "42 comment lines skipped",
+        "header on line 43",
+        "last line 1225 dropped: truncated (12 of 31 fields)",
+    ] {
+        assert!(notes.contains(n), "{n}: {notes}");
+    }
+    // a text column selected: an error naming its line and column
+    let o = run(&["fit", &f, "--time", "time", "--q", "controller"]);
+    assert_input_error(
+        &o,
+        &[
+            "line 44, column 'controller'",
+            "'idle:sp:-0.5:Q:0.0' is not a number",
+        ],
+    );
+    let o = run(&[
+        "fit",
+        &f,
+        "--time",
+        "time",
+        "--q",
+        "angle",
+        "--qdot",
+        "limit_left",
+    ]);
+    assert_input_error(
+        &o,
+        &["line 44, column 'limit_left'", "'False' is not a number"],
+    );
 }
