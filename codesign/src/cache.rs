@@ -3,7 +3,8 @@
 //! The key of a candidate's simulations ([`CacheKey::of`]) is the SHA-256 of a canonical
 //! serialisation (serde + postcard) of exactly what they depend on — plant (every number of its
 //! dynamics, including anything read from a file), controller, adaptation, limits, simulation
-//! settings, disturbances, trial indices, noise, seed — together with the program version
+//! settings, disturbances, trial indices, noise, seed, and the content hash of every file the
+//! problem read ([`crate::problem::Problem::inputs`]) — together with the program version
 //! ([`PROGRAM_VERSION`]: the crate version and a fingerprint of the simulator's sources). The
 //! cost and the fit settings are not in it, so changing only those re-uses the simulations.
 //!
@@ -11,6 +12,9 @@
 //! per key, written atomically, in a versioned binary format (postcard) with a checksum. A
 //! record that is corrupt, truncated, of another format or program version, or filed under the
 //! wrong key is ignored (and counted) and the trials are simulated again: never trusted.
+//! [`SimCache::open`] checks that the folder can be written before any work; a record that
+//! cannot be written later costs only a re-simulation next time, and is counted
+//! ([`SimCache::write_failures`]).
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -114,6 +118,16 @@ fn decode(b: &[u8], key: &CacheKey) -> Option<Vec<Trial>> {
     (rec.version == PROGRAM_VERSION && rec.key == *key).then_some(rec.trials)
 }
 
+/// Why a cache folder cannot be used ([`SimCache::open`]).
+#[derive(Debug, thiserror::Error)]
+#[error("{}: cannot keep simulations there: {reason}", path.display())]
+pub struct CacheDirError {
+    /// The folder.
+    pub path: PathBuf,
+    /// What failed.
+    pub reason: String,
+}
+
 /// The simulation cache.
 #[derive(Debug, Default)]
 pub struct SimCache {
@@ -123,15 +137,41 @@ pub struct SimCache {
     reused: AtomicUsize,
     rejected: AtomicUsize,
     resimulated: AtomicUsize,
+    write_failures: AtomicUsize,
 }
 
 impl SimCache {
-    /// An in-memory cache, with an optional folder for entries that outlive the run.
+    /// An in-memory cache, with an optional folder for entries that outlive the run (not
+    /// checked: see [`SimCache::open`]).
     pub fn new(dir: Option<PathBuf>) -> Self {
         SimCache {
             dir,
             ..Default::default()
         }
+    }
+
+    /// A cache keeping its entries in `dir` across runs, checked before any work: the folder
+    /// is created if needed, and a probe file written into it and removed.
+    pub fn open(dir: PathBuf) -> Result<Self, CacheDirError> {
+        let fail = |reason: String| CacheDirError {
+            path: dir.clone(),
+            reason,
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| fail(format!("cannot create it ({e})")))?;
+        if !dir.is_dir() {
+            return Err(fail("not a folder".into()));
+        }
+        let probe = dir.join(format!(".codesign-probe-{}", std::process::id()));
+        crate::atomic::write(&probe, b"probe")
+            .map_err(|e| fail(format!("cannot write into it ({e})")))?;
+        std::fs::remove_file(&probe).map_err(|e| fail(format!("cannot remove a file ({e})")))?;
+        Ok(Self::new(Some(dir)))
+    }
+
+    /// Records that could not be written to the cache folder (each costs a re-simulation in a
+    /// later run, nothing in this one).
+    pub fn write_failures(&self) -> usize {
+        self.write_failures.load(Ordering::Relaxed)
     }
 
     /// Trials simulated so far (through [`SimCache::put`]).
@@ -184,11 +224,13 @@ impl SimCache {
     pub fn put(&self, key: &CacheKey, trials: Vec<Trial>) -> Arc<Vec<Trial>> {
         self.simulated.fetch_add(trials.len(), Ordering::Relaxed);
         // encoded (and checksummed) only when there is a folder to keep it in
-        if let Some(p) = self.path(key)
-            && let Some(bytes) = encode(key, &trials)
-        {
-            // A failed cache write only costs a re-simulation later.
-            let _ = crate::atomic::write(&p, &bytes);
+        if let Some(p) = self.path(key) {
+            // A failed cache write only costs a re-simulation later: counted, not fatal.
+            let written =
+                encode(key, &trials).is_some_and(|b| crate::atomic::write(&p, &b).is_ok());
+            if !written {
+                self.write_failures.fetch_add(1, Ordering::Relaxed);
+            }
         }
         let trials = Arc::new(trials);
         if let Ok(mut m) = self.memory.lock() {
@@ -262,6 +304,38 @@ mod tests {
         assert_eq!(a, CacheKey::of(&(1.5f64, vec![1u8, 2])).unwrap());
         assert_ne!(a, CacheKey::of(&(1.5f64, vec![1u8, 3])).unwrap());
         assert_eq!(a.as_str().len(), 64);
+    }
+
+    #[test]
+    fn an_unusable_folder_fails_at_open_and_failed_writes_are_counted() {
+        let dir = std::env::temp_dir().join(format!("codesign-cache-open-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let ok = SimCache::open(dir.join("new")).unwrap();
+        ok.put(&CacheKey::of(&1u8).unwrap(), trials());
+        assert_eq!(ok.write_failures(), 0);
+        // a file where the folder should be, and a folder under it
+        let file = dir.join("file");
+        std::fs::write(&file, b"x").unwrap();
+        for bad in [file.clone(), file.join("sub")] {
+            let e = SimCache::open(bad.clone()).unwrap_err();
+            assert_eq!(e.path, bad);
+            assert!(
+                e.to_string().contains("cannot keep simulations there"),
+                "{e}"
+            );
+        }
+        assert!(SimCache::open("/proc/self/no/such".into()).is_err());
+        // a folder that goes away after the check: every record written is counted
+        let gone = dir.join("gone");
+        let cache = SimCache::open(gone.clone()).unwrap();
+        std::fs::remove_dir_all(&gone).unwrap();
+        std::fs::write(&gone, b"now a file").unwrap();
+        cache.put(&CacheKey::of(&1u8).unwrap(), trials());
+        cache.put(&CacheKey::of(&2u8).unwrap(), trials());
+        assert_eq!(cache.write_failures(), 2);
+        // the run itself goes on: the trials are kept in memory
+        assert!(cache.get(&CacheKey::of(&2u8).unwrap()).is_some());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

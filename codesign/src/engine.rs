@@ -118,6 +118,7 @@ pub fn run_problem(
         cache.resimulated() as f64,
     );
     timing.insert("cache_records_rejected".into(), cache.rejected() as f64);
+    timing.insert("cache_write_failures".into(), cache.write_failures() as f64);
     let result = RunResult {
         problem: problem.name.clone(),
         controller: controller_summary(problem),

@@ -7,6 +7,7 @@ mod components;
 mod explore;
 mod fit;
 mod hardening;
+mod inputs;
 mod lqr;
 mod margins;
 mod problems;

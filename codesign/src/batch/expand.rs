@@ -28,7 +28,7 @@ pub struct Job {
     pub variant: Vec<(String, Value)>,
     /// The resolved TOML document (what runs, and what the hash covers).
     pub text: String,
-    /// Content hash of the resolved document, its component library and the tool version.
+    /// Content hash of the resolved document, the files its problem read and the tool version.
     pub hash: String,
     /// The validated problem.
     pub problem: Problem,
@@ -249,12 +249,12 @@ pub fn mix_seed(seed: u64, id: usize) -> u64 {
     mix64(seed ^ (id as u64).wrapping_add(1).wrapping_mul(GOLDEN)) >> 1
 }
 
-/// Content hash of a resolved document (with its component library's bytes, if any).
-pub fn job_hash(text: &str, library: Option<&[u8]>) -> String {
+/// Content hash of a resolved document and of every file its problem read
+/// ([`Problem::inputs`]: recordings, URDF, component libraries and their tables), in the order
+/// read: editing one of those files changes the hash of exactly the jobs that read it.
+pub fn job_hash(text: &str, inputs: &[crate::input::InputFile]) -> String {
     let mut parts: Vec<&[u8]> = vec![b"codesign batch job", VERSION.as_bytes(), text.as_bytes()];
-    if let Some(lib) = library {
-        parts.push(lib);
-    }
+    parts.extend(inputs.iter().map(|f| f.sha256.as_bytes()));
     crate::cache::hash_parts(&parts)
 }
 
@@ -395,13 +395,11 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
         .parse()
         .map_err(|e: toml::de::Error| BatchError::Input(format!("{file}: {}", e.message())))?;
     if let Some(ex) = &base.explore {
-        let library = read_library(&file, &base)?;
         let ctx = super::explore::FileCtx {
             file: &file,
             source: &source,
             stem: &stem,
             dir,
-            library: library.as_deref(),
         };
         return super::explore::explore_jobs(&ctx, &base, ex, &doc, first);
     }
@@ -410,7 +408,6 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
         None => vec![Vec::new()],
     };
     let is_batch = base.batch.is_some();
-    let library = read_library(&file, &base)?;
     let mut jobs = Vec::with_capacity(list.len());
     for (k, variant) in list.into_iter().enumerate() {
         let id = first + k;
@@ -467,7 +464,7 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
         };
         let prob = Problem::from_source(&rsrc, &stem, dir)
             .map_err(|e| BatchError::Input(variant_error(&src, &base, &file, &what, &e)))?;
-        let hash = job_hash(&resolved, library.as_deref());
+        let hash = job_hash(&resolved, &prob.inputs);
         jobs.push(Job {
             id,
             name,
@@ -480,19 +477,6 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
         });
     }
     Ok(jobs)
-}
-
-/// The bytes of the problem's component library file, if it names one (hashed into each job).
-fn read_library(file: &str, base: &Problem) -> Result<Option<Vec<u8>>, BatchError> {
-    match &base.components {
-        Some(p) => Ok(Some(std::fs::read(p).map_err(|e| {
-            BatchError::Input(format!(
-                "{file}: components: cannot read {}: {e}",
-                p.display()
-            ))
-        })?)),
-        None => Ok(None),
-    }
 }
 
 /// A variant that fails validation: the message names the file, the `[batch]` key it most
@@ -664,10 +648,22 @@ mod tests {
 
     #[test]
     fn hashes_are_stable_and_cover_the_version_and_text() {
-        let a = job_hash("x = 1\n", None);
-        assert_eq!(a, job_hash("x = 1\n", None));
-        assert_ne!(a, job_hash("x = 2\n", None));
-        assert_ne!(a, job_hash("x = 1\n", Some(b"lib")));
+        let a = job_hash("x = 1\n", &[]);
+        assert_eq!(a, job_hash("x = 1\n", &[]));
+        assert_ne!(a, job_hash("x = 2\n", &[]));
+        let file = |sha: &str| crate::input::InputFile {
+            path: "lib.toml".into(),
+            sha256: sha.into(),
+        };
+        let one = job_hash("x = 1\n", &[file("aa")]);
+        assert_ne!(a, one);
+        assert_ne!(one, job_hash("x = 1\n", &[file("ab")]));
+        // the content counts, not where the file was opened from
+        let moved = crate::input::InputFile {
+            path: "elsewhere/lib.toml".into(),
+            sha256: "aa".into(),
+        };
+        assert_eq!(one, job_hash("x = 1\n", &[moved]));
         assert_eq!(a.len(), 32);
         assert_ne!(
             study_hash([a.as_str()]),

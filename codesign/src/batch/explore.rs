@@ -25,8 +25,6 @@ pub struct FileCtx<'a> {
     pub stem: &'a str,
     /// Its folder.
     pub dir: Option<&'a Path>,
-    /// Its component library's bytes.
-    pub library: Option<&'a [u8]>,
 }
 
 /// One job from a resolved document.
@@ -57,7 +55,7 @@ fn job(
         source: ctx.source.to_string(),
         file: label,
         variant,
-        hash: job_hash(&text, ctx.library),
+        hash: job_hash(&text, &problem.inputs),
         text,
         problem,
     })

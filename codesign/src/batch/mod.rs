@@ -5,7 +5,8 @@
 //!    product in key order, the last key fastest; `mode = "list"`: the lists zipped). A job's
 //!    resolved input is the file's TOML with the varied keys set, `[batch]` removed, its seed
 //!    replaced by [`expand::mix_seed`]`(seed, job id)` and serialised deterministically; its
-//!    content hash covers that text and the tool version. The study hash covers every job's
+//!    content hash covers that text, the tool version and the bytes of every file its problem
+//!    reads (recordings, URDF, component libraries and their tables: [`expand::job_hash`]). The study hash covers every job's
 //!    hash in order, so two runs of the same batch agree on it and nothing else does.
 //!    A file with `[explore]` becomes one job per (DoF, component) pair that runs
 //!    ([`explore`]): the file with `[explore]` replaced by that pair's `[[study]]`, its seed

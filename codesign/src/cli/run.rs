@@ -324,6 +324,11 @@ pub fn write_outputs(
 /// Runs `codesign run`.
 pub fn run(args: &RunArgs) -> CliResult {
     set_jobs(args.jobs)?;
+    let cache = match &args.cache {
+        Some(dir) => crate::cache::SimCache::open(dir.clone())
+            .map_err(|e| CliError::input(format!("--cache: {e}")))?,
+        None => crate::cache::SimCache::new(None),
+    };
     let (prob, _file) = load_problem(args.problem.as_ref())?;
     let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
     let bar = if show {
@@ -339,7 +344,6 @@ pub fn run(args: &RunArgs) -> CliResult {
     } else {
         None
     };
-    let cache = crate::cache::SimCache::new(args.cache.clone());
     let (result, outputs) = run_problem(&prob, &cache, args.until, |done, _| {
         if let Some(b) = &bar {
             b.set_position(done as u64);
@@ -347,6 +351,15 @@ pub fn run(args: &RunArgs) -> CliResult {
     });
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if cache.write_failures() > 0
+        && let Some(dir) = &args.cache
+    {
+        eprintln!(
+            "warning: --cache: {} simulation records could not be written to {} (a later run simulates them again)",
+            cache.write_failures(),
+            dir.display()
+        );
     }
     if !args.no_write && args.until == crate::study::Stage::Report {
         let dir = args

@@ -84,3 +84,49 @@ pub fn load(path: &Path) -> Result<Problem, ProblemError> {
         .unwrap_or_else(|| "problem".into());
     Problem::from_source(&src, &stem, path.parent())
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    fn read(name: &str) -> Vec<String> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../problems");
+        let p = super::load(&dir.join(name)).unwrap();
+        for f in &p.inputs {
+            let bytes = std::fs::read(&f.path).unwrap();
+            assert_eq!(f.sha256.len(), 64);
+            assert_eq!(
+                crate::input::recording(|| crate::input::read(Path::new(&f.path), 1 << 30)).1[0]
+                    .sha256,
+                f.sha256,
+                "{} ({} bytes)",
+                f.path,
+                bytes.len()
+            );
+        }
+        p.inputs
+            .iter()
+            .map(|f| {
+                Path::new(&f.path)
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_problem_lists_every_file_it_read_in_order() {
+        assert_eq!(
+            read("ur5-shoulder-spring.toml"),
+            [
+                "ur5_robot.urdf",
+                "ur5-balancers.toml",
+                "ur5_shoulder_balancer_unit.csv"
+            ]
+        );
+        assert_eq!(read("pendulum-rig-recorded.toml"), ["free_swing_01.csv"]);
+        assert!(read("paper-simulation.toml").is_empty());
+    }
+}

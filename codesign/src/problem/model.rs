@@ -136,6 +136,9 @@ pub struct Problem {
     pub batch: Option<super::spec::BatchSpec>,
     /// The `[explore]` table, if any.
     pub explore: Option<super::explore::ExploreDef>,
+    /// Every file read while validating (recordings, URDF, component libraries and their
+    /// tables), with its content hash: batch job hashes and cache keys cover them.
+    pub inputs: Vec<crate::input::InputFile>,
 }
 
 impl Problem {
@@ -150,8 +153,20 @@ impl Problem {
         Self::from_spec(src, spec, &plant, stem, dir)
     }
 
-    /// Builds the model from parsed structs: the one validation phase.
+    /// Builds the model from parsed structs: the one validation phase. The files it reads
+    /// are listed in [`Problem::inputs`].
     pub fn from_spec(
+        src: &Source<'_>,
+        spec: ProblemSpec,
+        plant: &PlantSpec,
+        stem: &str,
+        dir: Option<&Path>,
+    ) -> Result<Problem, ProblemError> {
+        let (built, inputs) = crate::input::recording(|| Self::build(src, spec, plant, stem, dir));
+        built.map(|p| Problem { inputs, ..p })
+    }
+
+    fn build(
         src: &Source<'_>,
         spec: ProblemSpec,
         plant: &PlantSpec,
@@ -241,6 +256,7 @@ impl Problem {
             components,
             batch: spec.batch.clone(),
             explore,
+            inputs: Vec::new(),
         })
     }
 }

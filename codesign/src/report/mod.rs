@@ -64,11 +64,18 @@ pub fn fmt_opt(x: Option<f64>) -> String {
     x.map_or_else(|| "N/A".into(), |v| fmt_sig(v, SIG_DIGITS))
 }
 
-/// A file-name-safe tag of study `index` (`<index>_<dof>`, characters other than ASCII
-/// alphanumerics, `-` and `_` replaced by `_`).
+/// Most characters of a DoF name kept in a figure's file name: with the longest prefix
+/// (`portraits_by_p_design<rank>_`), `.svg` and the temporary suffix of an atomic write
+/// (`.NAME.PID.tmp`), a name stays well under the 255 bytes a file name may have.
+pub const MAX_TAG_DOF: usize = 64;
+
+/// A file-name-safe tag of study `index` (`<index>_<dof>`, the DoF name cut to
+/// [`MAX_TAG_DOF`] characters and characters other than ASCII alphanumerics, `-` and `_`
+/// replaced by `_`). The index keeps tags unique when DoF names are alike or cut alike.
 pub fn study_tag(index: usize, dof: &str) -> String {
     let clean: String = dof
         .chars()
+        .take(MAX_TAG_DOF)
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
                 c
@@ -218,6 +225,13 @@ pub(crate) mod tests {
         assert_eq!(fmt_sig(f64::NAN, 4), "N/A");
         assert_eq!(fmt_opt(None), "N/A");
         assert_eq!(study_tag(2, "left knee/θ"), "2_left_knee__");
+        // long names are cut; the index keeps two cut alike apart
+        let long = "ü".repeat(300);
+        let (a, b) = (study_tag(0, &long), study_tag(1, &long));
+        assert_eq!(a.len(), 2 + MAX_TAG_DOF);
+        assert_ne!(a, b);
+        let file = crate::atomic::temp_name(&format!("portraits_by_p_design{b}.svg"), u32::MAX);
+        assert!(file.len() < 255, "{file}");
     }
 
     fn stats(

@@ -63,6 +63,9 @@ struct SimInputs<'a> {
     noise: &'a crate::sim::NoiseModel,
     seed: u64,
     x_eq: &'a [f64],
+    /// The content hashes of the files the problem read (not their paths: a run from another
+    /// folder re-uses the entries).
+    inputs: Vec<&'a str>,
 }
 
 /// Simulates a study's candidates.
@@ -98,6 +101,7 @@ impl<'a> Simulator<'a> {
             noise: &prob.noise,
             seed: prob.seed,
             x_eq: &prob.x_eq,
+            inputs: prob.inputs.iter().map(|f| f.sha256.as_str()).collect(),
         };
         CacheKey::of(&inputs).map_err(|e| StudyError::Cache {
             study: self.adapted.index,
