@@ -176,11 +176,20 @@ fn nonlinear_cart_pole_under_gains_stays_near_upright_after_a_small_pulse() {
     let tr = prep.run(&d, &NoiseModel::default(), 1);
     let xmax = tr.state(0).map(f64::abs).fold(0.0, f64::max);
     let thmax = tr.state(2).map(f64::abs).fold(0.0, f64::max);
+    let last: Vec<f64> = (0..4).map(|i| tr.state(i).last().unwrap()).collect();
     assert!(
         tr.status.is_ok(),
         "{:?} xmax {xmax} thmax {thmax}",
         tr.status
     );
+    assert_eq!(tr.rows, 3001, "the whole 6 s horizon");
+    // the 5.68 N, 0.2 s pulse tips the pole by a few degrees (it acts: > 0.01 rad) and the
+    // loop keeps it near upright (< 0.1 rad) and the cart well inside its 0.35 m rail
+    assert!(thmax > 0.01 && thmax < 0.1, "peak angle {thmax} rad");
+    assert!(xmax < 0.2, "peak cart travel {xmax} m");
+    // and after 5.3 s it is back upright, at rest, near the middle of the rail
+    assert!(last[2].abs() < 1e-3 && last[3].abs() < 1e-2, "{last:?}");
+    assert!(last[0].abs() < 0.02 && last[1].abs() < 0.02, "{last:?}");
 }
 
 #[test]

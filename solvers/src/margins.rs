@@ -17,6 +17,16 @@
 //! `A` reduced once to upper Hessenberg form so that each frequency costs one `O(n^2)` solve;
 //! crossings found on the grid are refined by bisection. The margins are those of the nominal
 //! closed loop, which must be stable (else they are undefined).
+//!
+//! **The range searched** ([`frequency_range`]): from a thousandth (`10^-decades`) of the
+//! slowest mode of the open or the closed loop to a thousand times the fastest (continuous) or
+//! to the Nyquist frequency `pi / h` (sampled), a mode's rate being `|s|` (sampled: `|ln z| / h`).
+//! Modes slower than `sqrt(eps)` times the fastest are numerical zeros (integrators, a joint
+//! without stiffness, whose double zero eigenvalue round-off splits into `+-1e-8`) and set no
+//! bound; where the open loop has one, `L(0)` is infinite and the `w = 0` crossing does not
+//! exist. A margin with no crossing in the range is unbounded (`"inf"`): beyond it `|L|` is
+//! either tiny or huge, where the crossings round-off makes are no margins (gain factors of
+//! `1e-15` or `1e8`, 150 to 500 dB).
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -216,21 +226,67 @@ impl Response {
     }
 }
 
-/// The frequency grid `(w_lo, w_hi)` over the loop's dynamics.
-fn band(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>, decades: f64) -> (f64, f64) {
+/// A mode's continuous-time rate: `|s|`, or `|ln z| / h` for a sampled loop.
+fn rate(ev: Complex64, period: Option<f64>) -> f64 {
+    match period {
+        None => ev.norm(),
+        Some(h) => (ev.ln() / h).norm(),
+    }
+}
+
+/// The loop's modes as [`frequency_range`] sees them.
+struct Modes {
+    /// Rates of the open loop's eigenvalues.
+    open: Vec<f64>,
+    /// Rates of the closed loop's eigenvalues.
+    closed: Vec<f64>,
+    /// Rates at or below this are numerical zeros: `sqrt(eps)` times the fastest rate.
+    zero: f64,
+}
+
+impl Modes {
+    fn new(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>) -> Self {
+        let rates = |m: &DMatrix<f64>| -> Vec<f64> {
+            m.complex_eigenvalues()
+                .iter()
+                .map(|&e| rate(e, period))
+                .filter(|r| r.is_finite())
+                .collect()
+        };
+        let (open, closed) = (rates(a), rates(closed));
+        let fastest = open.iter().chain(&closed).fold(0.0f64, |m, &r| m.max(r));
+        Modes {
+            open,
+            closed,
+            zero: f64::EPSILON.sqrt() * fastest,
+        }
+    }
+
+    /// Whether the open loop has a (numerically) zero mode: `L(0)` is then infinite.
+    fn open_loop_integrates(&self) -> bool {
+        self.open.iter().any(|&r| r <= self.zero)
+    }
+}
+
+/// The frequency range `(w_lo, w_hi)` searched for crossings (rad/s): `10^-decades` times the
+/// slowest mode of the open or closed loop that is not a numerical zero, to `10^decades` times
+/// the fastest (continuous) or `pi / h` (sampled; see the [module docs](self)).
+pub fn frequency_range(
+    a: &DMatrix<f64>,
+    b: &[f64],
+    k: &[f64],
+    period: Option<f64>,
+    decades: f64,
+) -> (f64, f64) {
+    let closed = a - DVector::from_column_slice(b) * DVector::from_column_slice(k).transpose();
+    band(&Modes::new(a, &closed, period), period, decades)
+}
+
+fn band(modes: &Modes, period: Option<f64>, decades: f64) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi: f64 = 0.0;
-    for ev in a
-        .complex_eigenvalues()
-        .iter()
-        .chain(closed.complex_eigenvalues().iter())
-    {
-        let r = match period {
-            None => ev.norm(),
-            // the equivalent continuous-time rate of a discrete eigenvalue
-            Some(h) => (ev.ln() / h).norm(),
-        };
-        if r.is_finite() && r > 1e-9 {
+    for &r in modes.open.iter().chain(&modes.closed) {
+        if r > modes.zero && r > 0.0 {
             lo = lo.min(r);
             hi = hi.max(r);
         }
@@ -305,13 +361,15 @@ pub fn loop_margins(
         };
         resp.at(s)
     };
-    let (w_lo, w_hi) = band(a, &closed, period, settings.decades);
+    let modes = Modes::new(a, &closed, period);
+    let (w_lo, w_hi) = band(&modes, period, settings.decades);
     let np = settings.points.max(16);
     let ws: Vec<f64> = (0..np)
         .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / (np - 1) as f64))
         .collect();
     let ls: Vec<Complex64> = ws.iter().map(|&w| l_at(w)).collect();
-    let mut critical = critical_gains(&ws, &ls, &l_at, &resp, period, settings);
+    let dc = !modes.open_loop_integrates();
+    let mut critical = critical_gains(&ws, &ls, &l_at, &resp, period, dc, settings);
     critical.sort_by(f64::total_cmp);
     let gain_up = critical
         .iter()
@@ -335,13 +393,15 @@ pub fn loop_margins(
 }
 
 /// The gains `kappa > 0` at which `1 + kappa L` has a root on the stability boundary: crossings
-/// of the negative real axis by the Nyquist plot, at `w = 0` and (sampled) at Nyquist too.
+/// of the negative real axis by the Nyquist plot on the grid, at `w = 0` where `dc` (the open
+/// loop has no zero mode, so `L(0)` is finite) and (sampled) at Nyquist too.
 fn critical_gains(
     ws: &[f64],
     ls: &[Complex64],
     l_at: &dyn Fn(f64) -> Complex64,
     resp: &Response,
     period: Option<f64>,
+    dc: bool,
     settings: &MarginSettings,
 ) -> Vec<f64> {
     let mut out = Vec::new();
@@ -351,10 +411,12 @@ fn critical_gains(
         }
     };
     // w = 0 (s = 0 or z = 1): L is real there
-    push(resp.at(match period {
-        None => Complex64::new(0.0, 0.0),
-        Some(_) => Complex64::new(1.0, 0.0),
-    }));
+    if dc {
+        push(resp.at(match period {
+            None => Complex64::new(0.0, 0.0),
+            Some(_) => Complex64::new(1.0, 0.0),
+        }));
+    }
     if period.is_some() {
         push(resp.at(Complex64::new(-1.0, 0.0)));
     }
@@ -440,6 +502,56 @@ mod tests {
         assert_eq!(r.gain_up, Margin::Unbounded);
         assert_eq!(r.gain_down, Margin::Unbounded);
         assert_eq!(r.gain_db(), Margin::Unbounded);
+    }
+
+    #[test]
+    fn a_joint_without_stiffness_has_unbounded_gain_margins_not_round_off() {
+        // x'' = u under PD, with round-off eps in A's stiffness entry as a linearisation leaves
+        // it: the double zero eigenvalue splits into +-1e-8 and L(0) = -kp / eps is a finite
+        // number only by round-off (a gain factor of 1e-16: 320 dB). The zero mode sets no
+        // bound and L(0) is no crossing: the margins are the exact double integrator's.
+        let (kp, kd) = (1.0, 1.0);
+        for eps in [0.0, 1e-16, -1e-16, 1e-17] {
+            let a = dmatrix![0.0, 1.0; eps, 0.0];
+            let r = m(a.clone(), &[0.0, 1.0], &[kp, kd]);
+            assert_eq!(r.gain_up, Margin::Unbounded, "{eps}: {r:?}");
+            assert_eq!(r.gain_down, Margin::Unbounded, "{eps}: {r:?}");
+            let w = ((kd * kd + (kd.powi(4) + 4.0 * kp * kp).sqrt()) / 2.0).sqrt();
+            let pm = (kd * w / kp).atan().to_degrees();
+            assert!(
+                (r.phase_deg.finite().unwrap() - pm).abs() < 1e-7,
+                "{eps}: {r:?}"
+            );
+            // the range: the closed loop's modes (|s| = 1), three decades either way
+            let (lo, hi) = frequency_range(&a, &[0.0, 1.0], &[kp, kd], None, 3.0);
+            assert!(
+                (lo - 1e-3).abs() < 1e-12 && (hi - 1e3).abs() < 1e-6,
+                "{lo} {hi}"
+            );
+        }
+        // with the joint coupled to a fast one (rates up to ~100), still no finite margin
+        let a = dmatrix![
+            0.0, 1.0, 0.0, 0.0;
+            1e-15, -1e-14, 50.0, 0.0;
+            0.0, 0.0, 0.0, 1.0;
+            0.0, 0.0, -1e4, -20.0
+        ];
+        let r = m(a, &[0.0, 1.0, 0.0, 0.0], &[2.0, 3.0, 0.0, 0.0]);
+        assert_eq!(r.gain_down, Margin::Unbounded, "{r:?}");
+    }
+
+    #[test]
+    fn the_range_spans_the_modes_and_ends_at_nyquist_when_sampled() {
+        // modes at 1 (open) and 3 (closed): [1e-3, 3e3]; sampled with h = 0.01: up to pi / h
+        let (lo, hi) = frequency_range(&dmatrix![-1.0], &[1.0], &[2.0], None, 3.0);
+        assert!(
+            (lo - 1e-3).abs() < 1e-15 && (hi - 3e3).abs() < 1e-9,
+            "{lo} {hi}"
+        );
+        let h: f64 = 0.01;
+        let (lo, hi) = frequency_range(&dmatrix![(-h).exp()], &[h], &[2.0], Some(h), 3.0);
+        assert!((lo - 1e-3).abs() < 1e-9, "{lo}");
+        assert!((hi - std::f64::consts::PI / h).abs() < 1e-9, "{hi}");
     }
 
     #[test]

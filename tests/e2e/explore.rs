@@ -275,6 +275,12 @@ fn the_report_says_where_to_add_what() {
     let best = &designs(&v)[0];
     let tag = format!("design1_{}", best["dof"].as_str().unwrap());
     assert!(out.join(format!("cost_vs_p_{tag}.svg")).is_file());
+    // the first line counts the designs, not the (absent) studies
+    let n = designs(&v).len();
+    assert!(n > 1);
+    let first = format!("an exploration of {n} designs. Numbers are shown");
+    assert!(md.contains(&first), "{}", md.lines().nth(2).unwrap_or(""));
+    assert!(!md.contains("0 studies"));
 }
 
 #[test]

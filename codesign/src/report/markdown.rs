@@ -127,15 +127,10 @@ pub fn render_with_links(
     let _ = writeln!(out, "# Co-design report: {problem_name}\n");
     let _ = writeln!(
         out,
-        "Problem `{}`, {} stud{}. Numbers are shown to {SIG_DIGITS} significant digits; `N/A` marks a value \
+        "Problem `{}`, {}. Numbers are shown to {SIG_DIGITS} significant digits; `N/A` marks a value \
          where some trial failed.\n",
         result.problem,
-        result.studies.len(),
-        if result.studies.len() == 1 {
-            "y"
-        } else {
-            "ies"
-        }
+        contents(result)
     );
     controller(&mut out, result);
     for (i, s) in result.studies.iter().enumerate() {
@@ -150,6 +145,24 @@ pub fn render_with_links(
     }
     super::explore::section(&mut out, result, outputs, links);
     out
+}
+
+/// What the report holds: "2 studies", "an exploration of 9 designs", or both.
+fn contents(r: &RunResult) -> String {
+    let plural =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let studies = plural(r.studies.len(), "study", "studies");
+    match &r.designs {
+        None => studies,
+        Some(d) => {
+            let explore = format!("an exploration of {}", plural(d.len(), "design", "designs"));
+            if r.studies.is_empty() {
+                explore
+            } else {
+                format!("{studies} and {explore}")
+            }
+        }
+    }
 }
 
 fn controller(out: &mut String, r: &RunResult) {
