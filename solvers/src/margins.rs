@@ -20,13 +20,15 @@
 //!
 //! **The range searched** ([`frequency_range`]): from a thousandth (`10^-decades`) of the
 //! slowest mode of the open or the closed loop to a thousand times the fastest (continuous) or
-//! to the Nyquist frequency `pi / h` (sampled), a mode's rate being `|s|` (sampled: `|ln z| / h`).
-//! Modes slower than `sqrt(eps)` times the fastest are numerical zeros (integrators, a joint
-//! without stiffness, whose double zero eigenvalue round-off splits into `+-1e-8`) and set no
-//! bound; where the open loop has one, `L(0)` is infinite and the `w = 0` crossing does not
-//! exist. A margin with no crossing in the range is unbounded (`"inf"`): beyond it `|L|` is
-//! either tiny or huge, where the crossings round-off makes are no margins (gain factors of
-//! `1e-15` or `1e8`, 150 to 500 dB).
+//! to the Nyquist frequency `pi / h` (sampled), a mode's rate being `|s|` (sampled: `|ln z| / h`),
+//! plus `w = 0`. An open-loop mode slower than a thousandth of the closed loop's slowest, or
+//! than `sqrt(eps)` times the fastest mode, acts as an integrator: a joint without stiffness
+//! (whose double zero eigenvalue round-off splits into `+-1e-8`), or one whose gravity load
+//! nearly vanishes at the pose (`+-7e-4` rad/s under a closed loop at 8 rad/s). It sets no
+//! bound of the range, and the open loop's `L(0)` is then no crossing: it is infinite, or a
+//! number (`-1e8` to `-1e26`, gain factors of `1e-8` to `1e-26`) that only round-off or a
+//! mode a thousand times slower than the loop makes. A margin with no crossing in the range is
+//! unbounded (`"inf"`).
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -240,12 +242,13 @@ struct Modes {
     open: Vec<f64>,
     /// Rates of the closed loop's eigenvalues.
     closed: Vec<f64>,
-    /// Rates at or below this are numerical zeros: `sqrt(eps)` times the fastest rate.
+    /// Open-loop rates at or below this act as integrators: the larger of `sqrt(eps)` times
+    /// the fastest rate (round-off) and `10^-decades` times the closed loop's slowest.
     zero: f64,
 }
 
 impl Modes {
-    fn new(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>) -> Self {
+    fn new(a: &DMatrix<f64>, closed: &DMatrix<f64>, period: Option<f64>, decades: f64) -> Self {
         let rates = |m: &DMatrix<f64>| -> Vec<f64> {
             m.complex_eigenvalues()
                 .iter()
@@ -255,14 +258,17 @@ impl Modes {
         };
         let (open, closed) = (rates(a), rates(closed));
         let fastest = open.iter().chain(&closed).fold(0.0f64, |m, &r| m.max(r));
-        Modes {
-            open,
-            closed,
-            zero: f64::EPSILON.sqrt() * fastest,
-        }
+        let slowest_closed = closed.iter().fold(f64::INFINITY, |m, &r| m.min(r));
+        let zero = (f64::EPSILON.sqrt() * fastest).max(if slowest_closed.is_finite() {
+            slowest_closed * 10f64.powf(-decades)
+        } else {
+            0.0
+        });
+        Modes { open, closed, zero }
     }
 
-    /// Whether the open loop has a (numerically) zero mode: `L(0)` is then infinite.
+    /// Whether the open loop has a mode that acts as an integrator: `L(0)` is then infinite
+    /// (or a number only round-off or a mode slower than anything the loop does makes).
     fn open_loop_integrates(&self) -> bool {
         self.open.iter().any(|&r| r <= self.zero)
     }
@@ -279,14 +285,15 @@ pub fn frequency_range(
     decades: f64,
 ) -> (f64, f64) {
     let closed = a - DVector::from_column_slice(b) * DVector::from_column_slice(k).transpose();
-    band(&Modes::new(a, &closed, period), period, decades)
+    band(&Modes::new(a, &closed, period, decades), period, decades)
 }
 
 fn band(modes: &Modes, period: Option<f64>, decades: f64) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi: f64 = 0.0;
-    for &r in modes.open.iter().chain(&modes.closed) {
-        if r > modes.zero && r > 0.0 {
+    let open = modes.open.iter().filter(|&&r| r > modes.zero);
+    for &r in open.chain(&modes.closed) {
+        if r > 0.0 {
             lo = lo.min(r);
             hi = hi.max(r);
         }
@@ -361,7 +368,7 @@ pub fn loop_margins(
         };
         resp.at(s)
     };
-    let modes = Modes::new(a, &closed, period);
+    let modes = Modes::new(a, &closed, period, settings.decades);
     let (w_lo, w_hi) = band(&modes, period, settings.decades);
     let np = settings.points.max(16);
     let ws: Vec<f64> = (0..np)
@@ -538,6 +545,24 @@ mod tests {
         ];
         let r = m(a, &[0.0, 1.0, 0.0, 0.0], &[2.0, 3.0, 0.0, 0.0]);
         assert_eq!(r.gain_down, Margin::Unbounded, "{r:?}");
+    }
+
+    #[test]
+    fn a_mode_a_thousand_times_slower_than_the_loop_acts_as_an_integrator() {
+        // x'' = e x + u (a joint that gravity barely topples) under PD: L = (kd s + kp) /
+        // (s^2 - e), L(0) = -kp / e, so the loop is lost below the gain factor e / kp. With e =
+        // 0.01 (a mode at 0.1 rad/s) that is a margin of 40 dB; with e = 1e-8 (1e-4 rad/s, a
+        // ten-thousandth of the closed loop's 1 rad/s) it would be 160 dB: unbounded.
+        let (kp, kd) = (1.0, 1.0);
+        let r = m(dmatrix![0.0, 1.0; 0.01, 0.0], &[0.0, 1.0], &[kp, kd]);
+        assert!(
+            (r.gain_down.finite().unwrap() - 0.01 / kp).abs() < 1e-12,
+            "{r:?}"
+        );
+        assert!((r.gain_db().finite().unwrap() - 40.0).abs() < 1e-9);
+        let r = m(dmatrix![0.0, 1.0; 1e-8, 0.0], &[0.0, 1.0], &[kp, kd]);
+        assert_eq!(r.gain_down, Margin::Unbounded, "{r:?}");
+        assert_eq!(r.gain_db(), Margin::Unbounded);
     }
 
     #[test]

@@ -102,3 +102,48 @@ fn checked_in_reports_match_a_fresh_run() {
     );
     assert!(root().join("reports/paper-reproduction.md").exists());
 }
+
+/// Every finite margin in dB (`*_db`) of a result document, with its path.
+fn finite_db(v: &Value, path: &str, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, w) in m {
+                let here = format!("{path}.{k}");
+                match w {
+                    Value::Number(x) if k.ends_with("_db") => out.push((here, x.as_f64().unwrap())),
+                    _ => finite_db(w, &here, out),
+                }
+            }
+        }
+        Value::Array(a) => {
+            for (i, w) in a.iter().enumerate() {
+                finite_db(w, &format!("{path}[{i}]"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// No shipped problem reports a numerically unbounded gain margin as a finite number: a margin
+/// beyond the searched frequency range is `"inf"` (docs/costs-and-constraints.md).
+#[test]
+fn no_shipped_margin_is_a_finite_number_above_150_db() {
+    let mut margins = Vec::new();
+    for e in std::fs::read_dir(root().join("reports")).unwrap() {
+        let dir = e.unwrap().path();
+        for file in ["result.json", "summary.json"] {
+            if let Ok(b) = std::fs::read(dir.join(file)) {
+                let v: Value = serde_json::from_slice(&b).unwrap();
+                finite_db(&v, &format!("{}/{file}", dir.display()), &mut margins);
+            }
+        }
+    }
+    assert!(margins.len() > 1000, "only {} margins found", margins.len());
+    let big: Vec<_> = margins.iter().filter(|(_, x)| *x > 150.0).collect();
+    assert!(
+        big.is_empty(),
+        "{} margins above 150 dB: {:?}",
+        big.len(),
+        &big[..big.len().min(5)]
+    );
+}
