@@ -335,3 +335,43 @@ fn a_300_character_dof_name_runs_and_writes_its_report() {
         assert!(md.contains(&format!("({svg})")), "{svg} not linked");
     }
 }
+
+/// The shipped user-laws problem with its measured table saved as a spreadsheet in a
+/// decimal-comma locale writes it (a BOM, `;` separators, decimal commas, CRLF, the units in
+/// the header): the same law, so the same results.
+#[test]
+fn a_spreadsheet_saved_table_gives_the_shipped_user_laws_results() {
+    let d = temp_dir("inputs_table_export");
+    copy("problems/user-laws-cart-pole.toml", &d.join("problem.toml"));
+    copy(
+        "problems/libraries/pivot-laws.toml",
+        &d.join("libraries/pivot-laws.toml"),
+    );
+    let plain =
+        std::fs::read_to_string(root().join("problems/libraries/pivot_spring_bench.csv")).unwrap();
+    let mut export = String::from("\u{feff}");
+    let mut rows = 0;
+    for line in plain.lines() {
+        let out = if line.starts_with('#') {
+            line.to_string()
+        } else if line == "q,force" {
+            "q [rad];force [N m]".to_string()
+        } else {
+            rows += 1;
+            line.replace(',', ";").replace('.', ",")
+        };
+        export.push_str(&out);
+        export.push_str("\r\n");
+    }
+    assert!(rows > 50 && export.contains("-0,60;0,8784\r\n"), "{export}");
+    std::fs::write(d.join("libraries/pivot_spring_bench.csv"), &export).unwrap();
+    let mut got = fresh(&d.join("problem.toml"));
+    let mut want = fresh(&root().join("problems/user-laws-cart-pole.toml"));
+    let table_study = &want["studies"][1];
+    assert_eq!(table_study["component"], "measured_spring_pack");
+    assert!(table_study["optimum"]["value"].as_f64().unwrap() > 0.0);
+    // the results are equal, number for number (only the problem's path differs, nowhere here)
+    got.as_object_mut().unwrap().remove("problem");
+    want.as_object_mut().unwrap().remove("problem");
+    assert_eq!(got, want);
+}
