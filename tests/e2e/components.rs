@@ -515,7 +515,7 @@ fn malformed_expressions_and_tables_exit_2_naming_the_component_or_file() {
             Some("q,force\n0,0\n1,inf\n"),
             &[
                 "curve.csv:3:",
-                "force: inf is not finite",
+                "force: 'inf' is not finite",
                 "\"bad_law\"",
                 "bad.toml",
             ],
