@@ -6,8 +6,9 @@
 //!    resolved input is the file's TOML with the varied keys set, `[batch]` removed, its seed
 //!    replaced by [`expand::mix_seed`]`(seed, job id)` and serialised deterministically; its
 //!    content hash covers that text, the tool version and the bytes of every file its problem
-//!    reads (recordings, URDF, component libraries and their tables: [`expand::job_hash`]). The study hash covers every job's
-//!    hash in order, so two runs of the same batch agree on it and nothing else does.
+//!    reads (recordings, URDF, component libraries and their tables: [`expand::job_hash`]).
+//!    The study hash covers every job's hash in order, so two runs of the same batch agree on
+//!    it and nothing else does.
 //!    A file with `[explore]` becomes one job per (DoF, component) pair that runs
 //!    ([`explore`]): the file with `[explore]` replaced by that pair's `[[study]]`, its seed
 //!    kept (every pair sees the same noise, as in `codesign run`), plus one job with the file's
@@ -18,6 +19,7 @@
 //!    header, then one line per job it owns) and [`shard::collect`] checks and reduces them.
 //! 4. [`summary`]: `summary.json`, `summary.csv` and the table, built from the job lines in job
 //!    order, so a merge of shards writes the same bytes as the unsharded batch.
+//! 5. [`slurm`]: the bash script that runs a sharded batch as a SLURM job array, then merges.
 
 use std::path::PathBuf;
 
@@ -25,6 +27,7 @@ pub mod expand;
 pub mod explore;
 pub mod runner;
 pub mod shard;
+pub mod slurm;
 pub mod summary;
 
 pub use expand::{Job, KeyPathError, collect_files, expand_files, study_hash};

@@ -13,6 +13,7 @@ pub mod error;
 mod explore;
 pub mod matrix;
 mod model;
+mod params;
 pub mod plants;
 mod recorded;
 mod simulation;
@@ -23,17 +24,22 @@ pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
-pub use explore::{ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
+pub use explore::{BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
 pub use matrix::MAX_DIM;
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
+pub use params::{DEFAULT_GRID, even_grid, grid_points};
 pub use plants::PlantSpec;
 pub use spec::Objective;
-pub use study::{DEFAULT_GRID, DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol, even_grid};
+pub use study::{DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol};
 
 use std::path::Path;
 
 /// The embedded default problem: the paper's simulation study (section IV).
 pub const DEFAULT_PROBLEM: &str = include_str!("../../../problems/paper-simulation.toml");
+
+/// The commented starter problem `codesign init` writes (`problems/starter.toml`); it runs as
+/// written.
+pub const STARTER: &str = include_str!("../../../problems/starter.toml");
 
 /// Parses TOML text into the file-format structs (the `[plant]` table by its kind), mapping
 /// syntax and type errors to located [`ProblemError`]s.

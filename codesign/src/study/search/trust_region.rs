@@ -3,7 +3,7 @@
 
 use solvers::optim::{TrustQp, TrustQpSettings};
 
-use super::{MagnitudeSearch, SearchCtx, SearchOutcome};
+use super::{MagnitudeSearch, SearchCtx, SearchMethod, SearchOutcome};
 use crate::study::evaluate::EvalPoint;
 
 /// Margin the constraint keeps the spectral abscissa below 0 by.
@@ -21,13 +21,8 @@ impl MagnitudeSearch for TrustRegion {
         let r = ctx.runner;
         let lo: Vec<f64> = r.study.params.iter().map(|p| p.bounds.0).collect();
         let hi: Vec<f64> = r.study.params.iter().map(|p| p.bounds.1).collect();
-        let evaluated = std::cell::RefCell::new(Vec::<EvalPoint>::new());
-        let f = |x: &[f64]| -> Option<f64> {
-            let p = ctx.eval(x);
-            let v = ctx.objective(&p);
-            evaluated.borrow_mut().push(p);
-            v
-        };
+        let mark = ctx.mark();
+        let f = |x: &[f64]| ctx.objective_at(x);
         let min_decay = ctx.sweep.admissibility.constraints.min_decay_rate;
         let cons = |x: &[f64], out: &mut [f64]| {
             out[0] = r.abscissa_at(x) + min_decay.max(STABILITY_MARGIN);
@@ -47,16 +42,14 @@ impl MagnitudeSearch for TrustRegion {
             &lo,
             &hi,
         );
-        let method = format!(
-            "trust-region QP (clarabel): {} steps, {} QPs, {} evaluations{}",
-            res.steps,
-            res.qps,
-            res.evals,
-            if res.converged { ", converged" } else { "" }
-        );
-        let evaluated = evaluated.into_inner();
+        let method = SearchMethod::TrustRegion {
+            steps: res.steps,
+            qps: res.qps,
+            evals: res.evals,
+            converged: res.converged,
+        };
         SearchOutcome {
-            improved: ctx.best_of(&evaluated, start).cloned(),
+            improved: ctx.best_since(mark, start),
             method,
             admissible_interval: None,
             interval_limits: [None, None],
