@@ -8,6 +8,7 @@ mod docs;
 mod explore;
 mod fit;
 mod hardening;
+mod inputs;
 mod lqr;
 mod margins;
 mod problems;
