@@ -17,6 +17,18 @@
 //! `A` reduced once to upper Hessenberg form so that each frequency costs one `O(n^2)` solve;
 //! crossings found on the grid are refined by Brent's method. The margins are those of the nominal
 //! closed loop, which must be stable (else they are undefined).
+//!
+//! **The range searched** ([`frequency_range`]): from a thousandth (`10^-decades`) of the
+//! slowest mode of the open or the closed loop to a thousand times the fastest (continuous) or
+//! to the Nyquist frequency `pi / h` (sampled), a mode's rate being `|s|` (sampled: `|ln z| / h`),
+//! plus `w = 0`. An open-loop mode slower than a thousandth of the closed loop's slowest, or
+//! than `sqrt(eps)` times the fastest mode, acts as an integrator: a joint without stiffness
+//! (whose double zero eigenvalue round-off splits into `+-1e-8`), or one whose gravity load
+//! nearly vanishes at the pose (`+-7e-4` rad/s under a closed loop at 8 rad/s). It sets no
+//! bound of the range, and the open loop's `L(0)` is then no crossing: it is infinite, or a
+//! number (`-1e8` to `-1e26`, gain factors of `1e-8` to `1e-26`) that only round-off or a
+//! mode a thousand times slower than the loop makes. A margin with no crossing in the range is
+//! unbounded (`"inf"`).
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -250,18 +262,79 @@ impl Response {
     }
 }
 
-/// The frequency grid `(w_lo, w_hi)` over the loop's dynamics: the eigenvalues `eigs` of the
-/// open and the closed loop.
-fn band(eigs: &[Complex64], period: Option<f64>, decades: f64) -> (f64, f64) {
+/// A mode's continuous-time rate: `|s|`, or `|ln z| / h` for a sampled loop.
+fn rate(ev: Complex64, period: Option<f64>) -> f64 {
+    match period {
+        None => ev.norm(),
+        Some(h) => (ev.ln() / h).norm(),
+    }
+}
+
+/// The loop's modes as [`frequency_range`] sees them.
+struct Modes {
+    /// Rates of the open loop's eigenvalues.
+    open: Vec<f64>,
+    /// Rates of the closed loop's eigenvalues.
+    closed: Vec<f64>,
+    /// Open-loop rates at or below this act as integrators: the larger of `sqrt(eps)` times
+    /// the fastest rate (round-off) and `10^-decades` times the closed loop's slowest.
+    zero: f64,
+}
+
+impl Modes {
+    /// From the eigenvalues of the open and the closed loop.
+    fn new(open: &[Complex64], closed: &[Complex64], period: Option<f64>, decades: f64) -> Self {
+        let rates = |eigs: &[Complex64]| -> Vec<f64> {
+            eigs.iter()
+                .map(|&e| rate(e, period))
+                .filter(|r| r.is_finite())
+                .collect()
+        };
+        let (open, closed) = (rates(open), rates(closed));
+        let fastest = open.iter().chain(&closed).fold(0.0f64, |m, &r| m.max(r));
+        let slowest_closed = closed.iter().fold(f64::INFINITY, |m, &r| m.min(r));
+        let zero = (f64::EPSILON.sqrt() * fastest).max(if slowest_closed.is_finite() {
+            slowest_closed * 10f64.powf(-decades)
+        } else {
+            0.0
+        });
+        Modes { open, closed, zero }
+    }
+
+    /// Whether the open loop has a mode that acts as an integrator: `L(0)` is then infinite
+    /// (or a number only round-off or a mode slower than anything the loop does makes).
+    fn open_loop_integrates(&self) -> bool {
+        self.open.iter().any(|&r| r <= self.zero)
+    }
+}
+
+/// The frequency range `(w_lo, w_hi)` searched for crossings (rad/s): `10^-decades` times the
+/// slowest mode of the open or closed loop that is not a numerical zero, to `10^decades` times
+/// the fastest (continuous) or `pi / h` (sampled; see the [module docs](self)).
+pub fn frequency_range(
+    a: &DMatrix<f64>,
+    b: &[f64],
+    k: &[f64],
+    period: Option<f64>,
+    decades: f64,
+) -> (f64, f64) {
+    let closed = a - DVector::from_column_slice(b) * DVector::from_column_slice(k).transpose();
+    // the loop's modes (none where an eigenvalue problem fails: the range is then empty)
+    let open = eigenvalues(a).unwrap_or_default();
+    let closed = eigenvalues(&closed).unwrap_or_default();
+    band(
+        &Modes::new(&open, &closed, period, decades),
+        period,
+        decades,
+    )
+}
+
+fn band(modes: &Modes, period: Option<f64>, decades: f64) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi: f64 = 0.0;
-    for ev in eigs {
-        let r = match period {
-            None => ev.norm(),
-            // the equivalent continuous-time rate of a discrete eigenvalue
-            Some(h) => (ev.ln() / h).norm(),
-        };
-        if r.is_finite() && r > 1e-9 {
+    let open = modes.open.iter().filter(|&&r| r > modes.zero);
+    for &r in open.chain(&modes.closed) {
+        if r > 0.0 {
             lo = lo.min(r);
             hi = hi.max(r);
         }
@@ -387,15 +460,14 @@ pub fn loop_margins_with(
     settings: &MarginSettings,
 ) -> Result<LoopMargins, MarginError> {
     check_loop(a, b, k)?;
-    let mut eigs = closed_eigenvalues.to_vec();
-    let stable = eigs.iter().all(|e| match period {
+    let stable = closed_eigenvalues.iter().all(|e| match period {
         None => e.re < 0.0,
         Some(_) => e.norm() < 1.0,
     });
     if !stable {
         return Ok(LoopMargins::undefined());
     }
-    eigs.extend(eigenvalues(a)?);
+    let open = eigenvalues(a)?;
     let resp = Response::new(a, b, k);
     let l_at = |w: f64| -> Complex64 {
         let s = match period {
@@ -404,13 +476,15 @@ pub fn loop_margins_with(
         };
         resp.at(s)
     };
-    let (w_lo, w_hi) = band(&eigs, period, settings.decades);
+    let modes = Modes::new(&open, closed_eigenvalues, period, settings.decades);
+    let (w_lo, w_hi) = band(&modes, period, settings.decades);
     let np = settings.points.max(16);
     let ws: Vec<f64> = (0..np)
         .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / (np - 1) as f64))
         .collect();
     let ls: Vec<Complex64> = ws.iter().map(|&w| l_at(w)).collect();
-    let mut critical = critical_gains(&ws, &ls, &l_at, &resp, period, settings);
+    let dc = !modes.open_loop_integrates();
+    let mut critical = critical_gains(&ws, &ls, &l_at, &resp, period, dc, settings);
     critical.sort_by(f64::total_cmp);
     let gain_up = critical
         .iter()
@@ -452,13 +526,15 @@ fn check_loop(a: &DMatrix<f64>, b: &[f64], k: &[f64]) -> Result<(), MarginError>
 }
 
 /// The gains `kappa > 0` at which `1 + kappa L` has a root on the stability boundary: crossings
-/// of the negative real axis by the Nyquist plot, at `w = 0` and (sampled) at Nyquist too.
+/// of the negative real axis by the Nyquist plot on the grid, at `w = 0` where `dc` (the open
+/// loop has no zero mode, so `L(0)` is finite) and (sampled) at Nyquist too.
 fn critical_gains(
     ws: &[f64],
     ls: &[Complex64],
     l_at: &dyn Fn(f64) -> Complex64,
     resp: &Response,
     period: Option<f64>,
+    dc: bool,
     settings: &MarginSettings,
 ) -> Vec<f64> {
     let mut out = Vec::new();
@@ -468,10 +544,12 @@ fn critical_gains(
         }
     };
     // w = 0 (s = 0 or z = 1): L is real there
-    push(resp.at(match period {
-        None => Complex64::new(0.0, 0.0),
-        Some(_) => Complex64::new(1.0, 0.0),
-    }));
+    if dc {
+        push(resp.at(match period {
+            None => Complex64::new(0.0, 0.0),
+            Some(_) => Complex64::new(1.0, 0.0),
+        }));
+    }
     if period.is_some() {
         push(resp.at(Complex64::new(-1.0, 0.0)));
     }
@@ -557,6 +635,74 @@ mod tests {
         assert_eq!(r.gain_up, Margin::Unbounded);
         assert_eq!(r.gain_down, Margin::Unbounded);
         assert_eq!(r.gain_db(), Margin::Unbounded);
+    }
+
+    #[test]
+    fn a_joint_without_stiffness_has_unbounded_gain_margins_not_round_off() {
+        // x'' = u under PD, with round-off eps in A's stiffness entry as a linearisation leaves
+        // it: the double zero eigenvalue splits into +-1e-8 and L(0) = -kp / eps is a finite
+        // number only by round-off (a gain factor of 1e-16: 320 dB). The zero mode sets no
+        // bound and L(0) is no crossing: the margins are the exact double integrator's.
+        let (kp, kd) = (1.0, 1.0);
+        for eps in [0.0, 1e-16, -1e-16, 1e-17] {
+            let a = dmatrix![0.0, 1.0; eps, 0.0];
+            let r = m(a.clone(), &[0.0, 1.0], &[kp, kd]);
+            assert_eq!(r.gain_up, Margin::Unbounded, "{eps}: {r:?}");
+            assert_eq!(r.gain_down, Margin::Unbounded, "{eps}: {r:?}");
+            let w = ((kd * kd + (kd.powi(4) + 4.0 * kp * kp).sqrt()) / 2.0).sqrt();
+            let pm = (kd * w / kp).atan().to_degrees();
+            assert!(
+                (r.phase_deg.finite().unwrap() - pm).abs() < 1e-7,
+                "{eps}: {r:?}"
+            );
+            // the range: the closed loop's modes (|s| = 1), three decades either way
+            let (lo, hi) = frequency_range(&a, &[0.0, 1.0], &[kp, kd], None, 3.0);
+            assert!(
+                (lo - 1e-3).abs() < 1e-12 && (hi - 1e3).abs() < 1e-6,
+                "{lo} {hi}"
+            );
+        }
+        // with the joint coupled to a fast one (rates up to ~100), still no finite margin
+        let a = dmatrix![
+            0.0, 1.0, 0.0, 0.0;
+            1e-15, -1e-14, 50.0, 0.0;
+            0.0, 0.0, 0.0, 1.0;
+            0.0, 0.0, -1e4, -20.0
+        ];
+        let r = m(a, &[0.0, 1.0, 0.0, 0.0], &[2.0, 3.0, 0.0, 0.0]);
+        assert_eq!(r.gain_down, Margin::Unbounded, "{r:?}");
+    }
+
+    #[test]
+    fn a_mode_a_thousand_times_slower_than_the_loop_acts_as_an_integrator() {
+        // x'' = e x + u (a joint that gravity barely topples) under PD: L = (kd s + kp) /
+        // (s^2 - e), L(0) = -kp / e, so the loop is lost below the gain factor e / kp. With e =
+        // 0.01 (a mode at 0.1 rad/s) that is a margin of 40 dB; with e = 1e-8 (1e-4 rad/s, a
+        // ten-thousandth of the closed loop's 1 rad/s) it would be 160 dB: unbounded.
+        let (kp, kd) = (1.0, 1.0);
+        let r = m(dmatrix![0.0, 1.0; 0.01, 0.0], &[0.0, 1.0], &[kp, kd]);
+        assert!(
+            (r.gain_down.finite().unwrap() - 0.01 / kp).abs() < 1e-12,
+            "{r:?}"
+        );
+        assert!((r.gain_db().finite().unwrap() - 40.0).abs() < 1e-9);
+        let r = m(dmatrix![0.0, 1.0; 1e-8, 0.0], &[0.0, 1.0], &[kp, kd]);
+        assert_eq!(r.gain_down, Margin::Unbounded, "{r:?}");
+        assert_eq!(r.gain_db(), Margin::Unbounded);
+    }
+
+    #[test]
+    fn the_range_spans_the_modes_and_ends_at_nyquist_when_sampled() {
+        // modes at 1 (open) and 3 (closed): [1e-3, 3e3]; sampled with h = 0.01: up to pi / h
+        let (lo, hi) = frequency_range(&dmatrix![-1.0], &[1.0], &[2.0], None, 3.0);
+        assert!(
+            (lo - 1e-3).abs() < 1e-15 && (hi - 3e3).abs() < 1e-9,
+            "{lo} {hi}"
+        );
+        let h: f64 = 0.01;
+        let (lo, hi) = frequency_range(&dmatrix![(-h).exp()], &[h], &[2.0], Some(h), 3.0);
+        assert!((lo - 1e-3).abs() < 1e-9, "{lo}");
+        assert!((hi - std::f64::consts::PI / h).abs() < 1e-9, "{hi}");
     }
 
     #[test]

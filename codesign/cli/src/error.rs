@@ -93,6 +93,8 @@ pub fn flag(f: Field) -> String {
         Field::Time => "--time",
         Field::Partition => "--partition",
         Field::JobName => "--job-name",
+        Field::Q => "--q",
+        Field::Cache => "--cache",
     }
     .to_string()
 }

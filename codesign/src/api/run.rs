@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use super::{Error, ProblemInput, validate_jobs, with_jobs};
 use crate::cache::SimCache;
+use crate::options::{Field, OptionError};
 use crate::problem::Problem;
 use crate::progress::Observer;
 use crate::study::{RunResult, Stage, StudyOutput};
@@ -32,7 +33,8 @@ pub struct RunOptions {
     /// when the run goes to [`Stage::Report`].
     pub report: ReportDir,
     /// Keep simulations in this folder across runs (content-hash keyed; default none): a rerun
-    /// that changes only the cost or fit settings re-uses them.
+    /// that changes only the cost or fit settings re-uses them. The folder is created if needed
+    /// and checked before any work ([`SimCache::open`]).
     pub cache: Option<PathBuf>,
     /// Stop after this stage (default [`Stage::Report`]); before it no files are written.
     pub until: Stage,
@@ -69,6 +71,9 @@ pub struct RunOutput {
     pub outputs: Vec<StudyOutput>,
     /// The report folder written, if any.
     pub report_dir: Option<PathBuf>,
+    /// Simulation records that could not be written to the cache folder (each costs a
+    /// re-simulation in a later run; also `timing.cache_write_failures`).
+    pub cache_write_failures: usize,
 }
 
 /// Runs the whole method on a problem: loads it, runs every study (and the exploration),
@@ -77,8 +82,12 @@ pub struct RunOutput {
 /// ([`Error::Cancelled`]; no report is written then).
 pub fn run(options: &RunOptions, observer: &dyn Observer) -> Result<RunOutput, Error> {
     options.validate()?;
+    let cache = match &options.cache {
+        Some(dir) => SimCache::open(dir.clone())
+            .map_err(|e| OptionError::at(Field::Cache).text(format!(": {e}")))?,
+        None => SimCache::new(None),
+    };
     let problem = options.problem.load()?;
-    let cache = SimCache::new(options.cache.clone());
     let run = with_jobs(options.jobs, || {
         crate::engine::run_problem(&problem, &cache, options.until, observer)
     })?;
@@ -103,5 +112,6 @@ pub fn run(options: &RunOptions, observer: &dyn Observer) -> Result<RunOutput, E
         result,
         outputs,
         report_dir: dir,
+        cache_write_failures: cache.write_failures(),
     })
 }
