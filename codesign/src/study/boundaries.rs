@@ -71,7 +71,9 @@ mod tests {
     fn scan_thins_past_64_states_as_the_cube() {
         assert_eq!(scan_points(4), SCAN_POINTS);
         assert_eq!(scan_points(SCAN_FULL_STATES), SCAN_POINTS);
-        assert_eq!(scan_points(2 * SCAN_FULL_STATES), SCAN_POINTS / 8);
+        // 400 (64/80)^3 = 204.8
+        assert_eq!(scan_points(80), 204);
+        assert_eq!(scan_points(2 * SCAN_FULL_STATES), MIN_SCAN_POINTS);
         assert_eq!(scan_points(200), MIN_SCAN_POINTS);
         assert_eq!(scan_points(512), MIN_SCAN_POINTS);
     }
