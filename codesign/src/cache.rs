@@ -28,7 +28,7 @@ pub const PROGRAM_VERSION: &str =
     concat!(env!("CARGO_PKG_VERSION"), "+", env!("CODESIGN_SOURCE_HASH"));
 
 /// Format of the records on disk (bumped when [`Record`] changes).
-const FORMAT: u32 = 2;
+const FORMAT: u32 = 3;
 const MAGIC: &[u8; 8] = b"CDSIM\0\0\0";
 
 /// A content hash: 64 hex digits.
@@ -212,6 +212,7 @@ mod tests {
                 nu: 1,
                 x: vec![1.0, 2.0, 3.0, 4.5],
                 u: vec![0.1, -0.2],
+                integral: None,
             },
             Trial {
                 status: TrialStatus::Failed {
@@ -226,6 +227,10 @@ mod tests {
                 nu: 1,
                 x: vec![0.0, f64::MAX],
                 u: vec![1e-300],
+                integral: Some(crate::sim::CostIntegral {
+                    state: 0.5,
+                    input: 1e-3,
+                }),
             },
         ]
     }

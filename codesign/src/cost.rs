@@ -1,5 +1,12 @@
 //! The cost J of eq (6): `J = int_0^T (e^T Gamma e + u^T gamma u) dt + eta * t_settle`,
-//! `e = x - x*`, integrated on the output grid by the trapezoid rule.
+//! `e = x - x*`.
+//!
+//! The quadratic integral is exact for linear loops ([`WindowModel`]: Van Loan's integral over
+//! every output interval, from the trial's samples), integrated with the state by the
+//! integrator for nonlinear loops ([`crate::sim::Trial::integral`]), and the trapezoid rule on
+//! the samples only where neither exists (a recorded trajectory). The settling time is located
+//! between samples ([`settle`]): on the exact solution for linear loops, on a cubic Hermite
+//! interpolant of the samples otherwise, so that it moves continuously with the parameters.
 //!
 //! With [`Horizon::Infinite`] the integral runs to infinity: the simulated window plus the
 //! *tail* `z(T)^T P z(T)` of the free response after it ([`Tail`]), `z = x - x_ss`, with `P`
@@ -9,8 +16,15 @@
 //! loops (no forcing after `T`, no sensor noise in the continuation) and an approximation from
 //! the linearisation for nonlinear plants, refused when the trial ends far from the equilibrium.
 
+mod settle;
+mod window;
+
+pub use window::{LinearLoop, Weights, WindowCost, WindowModel, generator};
+
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
+
+use crate::sim::{CostIntegral, Disturbance};
 
 /// Over what time J is integrated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -147,9 +161,11 @@ pub struct Cost {
 }
 
 /// A sampled trajectory: states `x` (`rows x n`, row-major) and inputs `u` (`rows x m`) on a
-/// grid of step `dt`.
+/// grid of step `dt`, with the cost its integrator integrated, if any.
 #[derive(Debug, Clone, Copy)]
 pub struct Trajectory<'a> {
+    /// The integrated cost (a nonlinear loop's trial).
+    pub integral: Option<CostIntegral>,
     /// States.
     pub x: &'a [f64],
     /// Inputs.
@@ -184,63 +200,50 @@ pub struct TrialCost {
     pub settled: bool,
 }
 
+/// A linear loop's exact window model with the disturbance a trial ran under.
+#[derive(Debug, Clone, Copy)]
+pub struct ExactWindow<'a> {
+    /// The candidate's model.
+    pub model: &'a WindowModel,
+    /// The trial's disturbance.
+    pub disturbance: &'a Disturbance,
+}
+
 impl Cost {
+    /// The cost's weights as a window model takes them.
+    pub fn weights(&self) -> Weights<'_> {
+        Weights {
+            gamma_x: &self.gamma_x,
+            gamma_u: &self.gamma_u,
+            reference: &self.reference,
+        }
+    }
+
+    /// The running cost a nonlinear loop integrates.
+    pub fn running(&self) -> crate::sim::RunningCost {
+        crate::sim::RunningCost {
+            gamma_x: self.gamma_x.clone(),
+            gamma_u: self.gamma_u.clone(),
+            reference: self.reference.clone(),
+        }
+    }
+
     /// Evaluates the cost of a trajectory, with `default_settle` the states used when no rule
-    /// was given and `tail` the loop's tail model. An infinite horizon without a usable tail is
-    /// an error (the trial's reason).
+    /// was given, `tail` the loop's tail model and `exact` its window model (linear loops). An
+    /// infinite horizon without a usable tail is an error (the trial's reason).
     pub fn evaluate(
         &self,
         tr: &Trajectory<'_>,
         default_settle: &[usize],
         tail: Result<&Tail, &TailRefusal>,
+        exact: Option<ExactWindow<'_>>,
     ) -> Result<TrialCost, TailRefusal> {
-        let Trajectory { x, u, n, m, dt } = *tr;
+        let Trajectory { x, u, n, m, .. } = *tr;
         let rows = x.len() / n;
-        let mut e = vec![0.0; n];
-        let gx = &self.gamma_x;
-        let gu = &self.gamma_u;
-        let diag_x = is_diagonal(gx);
-        let diag_u = is_diagonal(gu);
-        let mut js = 0.0;
-        let mut ju = 0.0;
-        let mut usq = 0.0;
-        for k in 0..rows {
-            let w = if k == 0 || k + 1 == rows { 0.5 } else { 1.0 };
-            let xr = &x[k * n..(k + 1) * n];
-            for i in 0..n {
-                e[i] = xr[i] - self.reference[i];
-            }
-            let ur = &u[k * m..(k + 1) * m];
-            js += w * quad(gx, &e, diag_x);
-            ju += w * quad(gu, ur, diag_u);
-            usq += ur.iter().map(|v| v * v).sum::<f64>();
-        }
-        js *= dt;
-        ju *= dt;
+        let (js, ju) = self.quadratic(tr, exact);
+        let usq: f64 = u[..rows * m].iter().map(|v| v * v).sum();
         let rms_u = (usq / rows.max(1) as f64).sqrt();
-        let (states, band, relative) = match &self.settle {
-            Some(r) => (r.states.as_slice(), r.band, r.relative),
-            None => (default_settle, 0.02, true),
-        };
-        let mut last_out = None::<usize>;
-        for &s in states {
-            let peak = (0..rows)
-                .map(|k| (x[k * n + s] - self.reference[s]).abs())
-                .fold(0.0, f64::max);
-            let lim = if relative { band * peak } else { band };
-            for k in (0..rows).rev() {
-                if (x[k * n + s] - self.reference[s]).abs() > lim {
-                    last_out = Some(last_out.map_or(k, |o: usize| o.max(k)));
-                    break;
-                }
-            }
-        }
-        let horizon = (rows.saturating_sub(1)) as f64 * dt;
-        let (t_settle, settled) = match last_out {
-            None => (0.0, true),
-            Some(k) if k + 1 < rows => ((k + 1) as f64 * dt, true),
-            Some(_) => (horizon, false),
-        };
+        let (t_settle, settled) = self.settling(tr, default_settle, exact);
         let j_window = js + ju + self.eta * t_settle;
         let tail_cost = tail.map(|t| {
             let peak = (0..rows)
@@ -270,6 +273,74 @@ impl Cost {
             t_settle,
             settled,
         })
+    }
+}
+
+impl Cost {
+    /// The quadratic parts `(int e'Gamma e, int u'gamma u)`: integrated, exact, or trapezoid.
+    fn quadratic(&self, tr: &Trajectory<'_>, exact: Option<ExactWindow<'_>>) -> (f64, f64) {
+        if let Some(c) = tr.integral {
+            return (c.state, c.input);
+        }
+        let Trajectory { x, u, n, m, dt, .. } = *tr;
+        let rows = x.len() / n;
+        if let Some(w) = exact
+            && let Ok(c) = w.model.cost(x, u, rows, w.disturbance)
+        {
+            return (c.state, c.input);
+        }
+        let mut e = vec![0.0; n];
+        let gx = &self.gamma_x;
+        let gu = &self.gamma_u;
+        let diag_x = is_diagonal(gx);
+        let diag_u = is_diagonal(gu);
+        let mut js = 0.0;
+        let mut ju = 0.0;
+        for k in 0..rows {
+            let w = if k == 0 || k + 1 == rows { 0.5 } else { 1.0 };
+            let xr = &x[k * n..(k + 1) * n];
+            for i in 0..n {
+                e[i] = xr[i] - self.reference[i];
+            }
+            let ur = &u[k * m..(k + 1) * m];
+            js += w * quad(gx, &e, diag_x);
+            ju += w * quad(gu, ur, diag_u);
+        }
+        (js * dt, ju * dt)
+    }
+
+    /// The settling time and whether the trial settled: the last time any listed state's error
+    /// leaves its band, located between samples ([`settle`]).
+    fn settling(
+        &self,
+        tr: &Trajectory<'_>,
+        default_settle: &[usize],
+        exact: Option<ExactWindow<'_>>,
+    ) -> (f64, bool) {
+        let Trajectory { x, n, dt, .. } = *tr;
+        let rows = x.len() / n;
+        let (states, band, relative) = match &self.settle {
+            Some(r) => (r.states.as_slice(), r.band, r.relative),
+            None => (default_settle, 0.02, true),
+        };
+        let horizon = (rows.saturating_sub(1)) as f64 * dt;
+        let mut t_settle = 0.0f64;
+        for &s in states {
+            let r = self.reference[s];
+            let peak = (0..rows)
+                .map(|k| (x[k * n + s] - r).abs())
+                .fold(0.0, f64::max);
+            let lim = if relative { band * peak } else { band };
+            let Some(k) = (0..rows).rev().find(|&k| (x[k * n + s] - r).abs() > lim) else {
+                continue;
+            };
+            if k + 1 >= rows {
+                return (horizon, false);
+            }
+            let t = settle::crossing(tr, s, r, lim, k, exact);
+            t_settle = t_settle.max(t);
+        }
+        (t_settle, true)
     }
 }
 
@@ -320,12 +391,16 @@ mod tests {
             n: 1,
             m: 1,
             dt,
+            integral: None,
         };
-        let r = c.evaluate(&tr, &[0], Err(&TailRefusal::NoLoop)).unwrap();
+        let r = c
+            .evaluate(&tr, &[0], Err(&TailRefusal::NoLoop), None)
+            .unwrap();
         let exact = (1.0 - (-8.0f64).exp()) / 2.0;
         assert!((r.j - exact).abs() < 1e-6, "{} vs {exact}", r.j);
-        // settles when e^{-t} < 0.02: t = ln 50
-        assert!((r.t_settle - 50f64.ln()).abs() < 2e-3, "{}", r.t_settle);
+        // settles when e^{-t} < 0.02: t = ln 50, located between samples by the cubic
+        // Hermite interpolant (error O(dt^4))
+        assert!((r.t_settle - 50f64.ln()).abs() < 1e-9, "{}", r.t_settle);
         assert!(r.settled);
     }
 }

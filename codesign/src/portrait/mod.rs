@@ -119,6 +119,7 @@ mod tests {
             nu: 1,
             u: vec![0.0; x.len() / 2],
             x,
+            integral: None,
         }
     }
 

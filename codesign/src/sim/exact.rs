@@ -1,4 +1,10 @@
 //! The exact path: zero-order-hold discretisation of a linear loop on the output grid.
+//!
+//! Pulses are piecewise-constant inputs: a step without a pulse edge inside takes the pulse's
+//! value over the whole step, and a step with an edge strictly inside is split there, so that
+//! the forced response `int_0^h e^{A (h - s)} B_w w(s) ds` is exact for any edge position (the
+//! sum over the constant pieces of `e^{A (h - b_j)} G(b_j - a_j) w_j`, `G` the zero-order-hold
+//! input matrix of the piece).
 
 use nalgebra::DMatrix;
 use solvers::ode::{DiscreteLti, zoh};
@@ -14,6 +20,10 @@ use crate::control::Controller;
 pub(crate) struct ExactLoop {
     /// `x_{k+1} = Ad x_k + Bd w_k` with `w = [u; 1; tau]` (sampled) or `w = [1; tau]` (continuous).
     lti: DiscreteLti,
+    /// The continuous-time generator (`A - B K` continuous, `A` sampled) and the forcing
+    /// columns `B_w` of `w`, for the steps split at a pulse edge.
+    a_c: DMatrix<f64>,
+    bw: DMatrix<f64>,
     controller: Controller,
     sampled: bool,
     x_eq: Vec<f64>,
@@ -91,6 +101,8 @@ impl ExactLoop {
             .map_err(|err| setting("simulation", err.to_string()))?;
         Ok(ExactLoop {
             lti,
+            a_c: acl,
+            bw,
             controller: spec.controller.clone(),
             sampled,
             x_eq: spec.x_eq.to_vec(),
@@ -155,12 +167,81 @@ impl ExactLoop {
             w[off] = 1.0;
             w[off + 1..off + 1 + nd].fill(0.0);
             let t0 = k as f64 * dt;
-            d.add_mean_forces(t0, t0 + dt, &mut w[off + 1..off + 1 + nd]);
             let next = &mut tail[..n];
-            // lengths are right by construction
-            let _ = self.lti.step(xk, &w[..wlen], next);
+            match self.split_forcing(d, t0, dt, off) {
+                None => {
+                    d.add_forces(t0 + 0.5 * dt, &mut w[off + 1..off + 1 + nd]);
+                    // lengths are right by construction
+                    let _ = self.lti.step(xk, &w[..wlen], next);
+                }
+                Some(forced) => {
+                    // the held input through its columns, the pulses and constant exactly
+                    w[off..off + 1 + nd].fill(0.0);
+                    let _ = self.lti.step(xk, &w[..wlen], next);
+                    for i in 0..n {
+                        next[i] += forced[i];
+                    }
+                }
+            }
         }
     }
+}
+
+impl ExactLoop {
+    /// The exact forced response over `[t0, t0 + h]` of the constant and pulse columns of
+    /// `B_w` (from column `off` on: `[1; tau]`) when a pulse edge falls strictly inside the
+    /// step, `None` otherwise (the pulses are then constant over the step).
+    pub(crate) fn split_forcing(
+        &self,
+        d: &Disturbance,
+        t0: f64,
+        h: f64,
+        off: usize,
+    ) -> Option<Vec<f64>> {
+        let cuts = interior_edges(d, t0, h);
+        if cuts.is_empty() {
+            return None;
+        }
+        let n = self.nx;
+        let nd = self.nd;
+        let cols = self.bw.columns(off, 1 + nd).into_owned();
+        let mut bounds = Vec::with_capacity(cuts.len() + 2);
+        bounds.push(0.0);
+        bounds.extend(cuts);
+        bounds.push(h);
+        let mut acc = nalgebra::DVector::zeros(n);
+        for piece in bounds.windows(2) {
+            let (a, b) = (piece[0], piece[1]);
+            let mut w = nalgebra::DVector::zeros(1 + nd);
+            w[0] = 1.0;
+            let mut tau = [0.0; MAX_CHANNELS];
+            d.add_forces(t0 + 0.5 * (a + b), &mut tau[..nd]);
+            for j in 0..nd {
+                w[1 + j] = tau[j];
+            }
+            // e^{A (h - b)} G(b - a) w, with the pieces' matrices exact (the expm of each)
+            let (_, g) = zoh(&self.a_c, &cols, b - a).ok()?;
+            let (phi_rest, _) = zoh(&self.a_c, &DMatrix::zeros(n, 0), h - b).ok()?;
+            acc += phi_rest * (g * w);
+        }
+        Some(acc.iter().copied().collect())
+    }
+}
+
+/// Pulse edges strictly inside `(t0, t0 + h)`, sorted (an edge within a hair of the step's
+/// ends belongs to the grid).
+pub(crate) fn interior_edges(d: &Disturbance, t0: f64, h: f64) -> Vec<f64> {
+    let tol = 1e-9 * h;
+    let mut v: Vec<f64> = d
+        .pulses
+        .iter()
+        .flat_map(|p| [p.start, p.start + p.duration])
+        .map(|t| t - t0)
+        .filter(|&s| s > tol && s < h - tol)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
 }
 
 /// `out = A x + c` for any `n`.
@@ -210,9 +291,13 @@ impl ExactLoop {
             if !pulse_steps.iter().any(|&(a, b)| k >= a && k <= b) {
                 return false;
             }
-            tau[..nd].fill(0.0);
             let t0 = k as f64 * dt;
-            d.add_mean_forces(t0, t0 + dt, &mut tau[..nd]);
+            if let Some(forced) = self.split_forcing(d, t0, dt, 0) {
+                ck[..n].copy_from_slice(&forced);
+                return true;
+            }
+            tau[..nd].fill(0.0);
+            d.add_forces(t0 + 0.5 * dt, &mut tau[..nd]);
             for i in 0..n {
                 let mut acc = c[i];
                 for j in 0..nd {

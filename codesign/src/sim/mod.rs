@@ -18,6 +18,7 @@
 mod disturbance;
 mod exact;
 pub use exact::effective_linear;
+pub(crate) use exact::interior_edges;
 mod noise;
 mod nonlinear;
 
@@ -251,6 +252,55 @@ impl TrialStatus {
     }
 }
 
+/// The running cost `e^T Gamma e + u^T gamma u`, `e = x - x*`, that a nonlinear loop integrates
+/// as extra states of its integrator (the exact path's cost is formed from the trial instead:
+/// [`crate::cost::WindowModel`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunningCost {
+    /// Gamma (`n x n`).
+    pub gamma_x: DMatrix<f64>,
+    /// gamma (`m x m`).
+    pub gamma_u: DMatrix<f64>,
+    /// x*.
+    pub reference: Vec<f64>,
+}
+
+impl RunningCost {
+    /// `(e^T Gamma e, u^T gamma u)` at `(x, u)`.
+    #[inline]
+    pub fn rates(&self, x: &[f64], u: &[f64]) -> (f64, f64) {
+        let r = &self.reference;
+        (
+            quad(&self.gamma_x, |i| x[i] - r[i]),
+            quad(&self.gamma_u, |i| u[i]),
+        )
+    }
+}
+
+/// `v^T W v` with `v_i = v(i)`.
+#[inline]
+fn quad(w: &DMatrix<f64>, v: impl Fn(usize) -> f64) -> f64 {
+    let n = w.nrows();
+    let mut s = 0.0;
+    for j in 0..n {
+        let mut r = 0.0;
+        for i in 0..n {
+            r += w[(i, j)] * v(i);
+        }
+        s += r * v(j);
+    }
+    s
+}
+
+/// The cost integrated with a nonlinear loop's state, from 0 to the trial's last row.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CostIntegral {
+    /// `int e^T Gamma e dt`.
+    pub state: f64,
+    /// `int u^T gamma u dt`.
+    pub input: f64,
+}
+
 /// One simulated trial on the output grid.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trial {
@@ -266,6 +316,9 @@ pub struct Trial {
     pub x: Vec<f64>,
     /// Applied inputs, row-major `rows x nu`.
     pub u: Vec<f64>,
+    /// The cost integrated by the integrator (nonlinear loops prepared with
+    /// [`Prepared::integrating_cost`]); `None` on the exact path.
+    pub integral: Option<CostIntegral>,
 }
 
 impl Trial {
@@ -374,6 +427,16 @@ impl Prepared {
         matches!(self.path, Path::Exact(_))
     }
 
+    /// Makes a nonlinear loop integrate `cost` with its state (the trial's
+    /// [`Trial::integral`]); the exact path is left as it is (its cost is formed exactly from
+    /// the trial).
+    pub fn integrating_cost(mut self, cost: &RunningCost) -> Self {
+        if let Path::Nonlinear(l) = &mut self.path {
+            l.set_cost(cost);
+        }
+        self
+    }
+
     /// The settings.
     pub fn settings(&self) -> &SimSettings {
         &self.settings
@@ -390,6 +453,7 @@ impl Prepared {
             nu: self.nu,
             x: vec![0.0; n * self.nx],
             u: vec![0.0; n * self.nu],
+            integral: None,
         };
         let mut sampler = noise.sampler(seed);
         let ctx = RunCtx {
@@ -499,6 +563,20 @@ fn control_ratio(c: &Controller, s: &SimSettings) -> Result<Option<usize>, SimEr
         ));
     }
     Ok(Some(ri as usize))
+}
+
+/// Whether the loop runs on the exact path (its trials then do not depend on the cost); `false`
+/// also where it cannot be prepared at all.
+pub fn runs_exact(spec: &LoopSpec<'_>, s: &SimSettings) -> bool {
+    let Ok(ratio) = control_ratio(spec.controller, s) else {
+        return false;
+    };
+    let linear = spec.plant.is_linear() && spec.forces.iter().all(|f| f.law.is_linear());
+    let linear_feedback = spec.controller.is_linear() || ratio.is_some();
+    match s.method {
+        Method::Auto | Method::Exact => linear && linear_feedback,
+        Method::Dopri5 | Method::Rk4 => false,
+    }
 }
 
 /// The integration path [`Method::Auto`] (or the user) picks for this loop.

@@ -15,8 +15,8 @@ use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents
 
 use super::noise::NoiseSampler;
 use super::{
-    Disturbance, FailReason, IntegratorStop, LoopSpec, MAX_CHANNELS, RunCtx, SimError, SimSettings,
-    StateLimit, Trial, TrialStatus,
+    CostIntegral, Disturbance, FailReason, IntegratorStop, LoopSpec, MAX_CHANNELS, RunCtx,
+    RunningCost, SimError, SimSettings, StateLimit, Trial, TrialStatus,
 };
 use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::Controller;
@@ -34,6 +34,8 @@ pub(crate) struct NonlinearLoop {
     /// Whether a force law can be undefined (an expression, a table without extrapolation):
     /// only then does the right-hand side watch for non-finite forces.
     check_forces: bool,
+    /// The running cost integrated as two extra states (`int e'Gamma e`, `int u'gamma u`).
+    cost: Option<RunningCost>,
     nx: usize,
     nu: usize,
     nd: usize,
@@ -83,17 +85,18 @@ impl<'a, const CHECK: bool> LoopRhs<'a, CHECK> {
 
 impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
     fn dim(&self) -> usize {
-        self.l.nx
+        self.l.dim()
     }
 
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let l = self.l;
+        let n = l.nx;
         let mut ubuf = [0.0; MAX_CHANNELS];
         let u: &[f64] = match self.held {
             Some(h) => h,
             None => {
-                l.controller.control(x, &mut ubuf[..l.nu]);
+                l.controller.control(&x[..n], &mut ubuf[..l.nu]);
                 &ubuf[..l.nu]
             }
         };
@@ -111,9 +114,8 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
             self.note_bad_force(x);
         }
         self.d.add_forces(t, tau);
-        l.plant.rhs(x, u, tau, dx);
+        l.plant.rhs(&x[..n], u, tau, &mut dx[..n]);
         if let Some(m) = &l.delta_rm {
-            let n = l.nx;
             for (i, row) in m.chunks_exact(n).enumerate() {
                 let mut s = 0.0;
                 for j in 0..n {
@@ -121,6 +123,11 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
                 }
                 dx[i] += s;
             }
+        }
+        if let Some(c) = &l.cost {
+            let (rs, ri) = c.rates(&x[..n], u);
+            dx[n] = rs;
+            dx[n + 1] = ri;
         }
     }
 }
@@ -139,6 +146,8 @@ fn may_be_undefined(law: &ForceLaw) -> bool {
 struct LimitEvents<'a> {
     limits: &'a [StateLimit],
     divergence: f64,
+    /// The plant's states (the integrated cost after them is not bounded).
+    n: usize,
 }
 
 impl StopEvents for LimitEvents<'_> {
@@ -151,7 +160,7 @@ impl StopEvents for LimitEvents<'_> {
             g[2 * i] = x[l.state] - l.lo;
             g[2 * i + 1] = l.hi - x[l.state];
         }
-        let m = x.iter().fold(0.0f64, |a, v| {
+        let m = x[..self.n].iter().fold(0.0f64, |a, v| {
             if v.is_finite() {
                 a.max(v.abs())
             } else {
@@ -186,10 +195,21 @@ impl NonlinearLoop {
             x_eq: spec.x_eq.to_vec(),
             rk4,
             check_forces: spec.forces.iter().any(|f| may_be_undefined(&f.law)),
+            cost: None,
             nx,
             nu: spec.plant.nu(),
             nd: spec.plant.dofs().len(),
         })
+    }
+
+    /// Integrates `cost` with the state from now on.
+    pub(crate) fn set_cost(&mut self, cost: &RunningCost) {
+        self.cost = Some(cost.clone());
+    }
+
+    /// The integrated state's size: the plant's states, then the cost's two.
+    fn dim(&self) -> usize {
+        self.nx + if self.cost.is_some() { 2 } else { 0 }
     }
 
     pub(crate) fn run(
@@ -230,10 +250,25 @@ impl NonlinearLoop {
         }
     }
 
+    /// The initial integrated state: `x_eq + offset`, then the cost's zeros.
     fn initial(&self, d: &Disturbance) -> Vec<f64> {
-        (0..self.nx)
-            .map(|i| self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0))
+        (0..self.dim())
+            .map(|i| {
+                if i < self.nx {
+                    self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0)
+                } else {
+                    0.0
+                }
+            })
             .collect()
+    }
+
+    /// The integral held in the integrated state `z` (after the plant's states).
+    fn integral(&self, z: &[f64]) -> Option<CostIntegral> {
+        self.cost.as_ref().map(|_| CostIntegral {
+            state: z[self.nx],
+            input: z[self.nx + 1],
+        })
     }
 
     fn run_rk4<const CHECK: bool>(
@@ -249,7 +284,7 @@ impl NonlinearLoop {
         let dt = s.dt;
         let h = dt / s.substeps as f64;
         let ratio = ctx.ratio.unwrap_or(1);
-        let Ok(mut rk) = Rk4::new(n) else {
+        let Ok(mut rk) = Rk4::new(self.dim()) else {
             trial.status = TrialStatus::Failed {
                 reason: FailReason::Integrator(IntegratorStop::EmptyState),
                 t: 0.0,
@@ -262,14 +297,15 @@ impl NonlinearLoop {
         let bad_force = BadForce::new(None);
         for k in 0..steps {
             let t0 = k as f64 * dt;
-            trial.x[k * n..(k + 1) * n].copy_from_slice(&x);
+            trial.x[k * n..(k + 1) * n].copy_from_slice(&x[..n]);
+            trial.integral = self.integral(&x);
             if k % ratio == 0 {
-                noise.measure(&x, &mut y);
+                noise.measure(&x[..n], &mut y);
                 self.controller.control(&y, &mut held[..m]);
             }
             trial.u[k * m..(k + 1) * m].copy_from_slice(&held[..m]);
             trial.rows = k + 1;
-            if let Some(reason) = ctx.check(&x) {
+            if let Some(reason) = ctx.check(&x[..n]) {
                 let reason = self.explain(reason, bad_force.get());
                 trial.status = TrialStatus::Failed { reason, t: t0 };
                 return;
@@ -298,13 +334,14 @@ impl NonlinearLoop {
         let fail = |trial: &mut Trial, reason: FailReason, t: f64| {
             trial.status = TrialStatus::Failed { reason, t };
         };
-        if let Some(reason) = ctx.check(&x0) {
-            trial.x[..n].copy_from_slice(&x0);
-            self.controller.control(&x0, &mut trial.u[..m]);
+        if let Some(reason) = ctx.check(&x0[..n]) {
+            trial.x[..n].copy_from_slice(&x0[..n]);
+            self.controller.control(&x0[..n], &mut trial.u[..m]);
+            trial.integral = self.integral(&x0);
             trial.rows = 1;
             return fail(trial, reason, 0.0);
         }
-        let mut ode = match Dopri5::new(n, settings) {
+        let mut ode = match Dopri5::new(self.dim(), settings) {
             Ok(o) => o,
             Err(e) => {
                 return fail(
@@ -319,9 +356,18 @@ impl NonlinearLoop {
         let events = LimitEvents {
             limits: ctx.limits,
             divergence: s.divergence,
+            n,
         };
         let bps = d.breakpoints(s.horizon);
-        let outcome = match ode.integrate(&sys, 0.0, &x0, &grid, &mut trial.x, &events, &bps) {
+        // with the cost integrated, the output rows carry it after the plant's states
+        let nz = self.dim();
+        let mut aug = if nz > n {
+            vec![0.0; grid.len() * nz]
+        } else {
+            Vec::new()
+        };
+        let out: &mut [f64] = if nz > n { &mut aug } else { &mut trial.x };
+        let outcome = match ode.integrate(&sys, 0.0, &x0, &grid, out, &events, &bps) {
             Ok(o) => o,
             Err(e) => {
                 return fail(
@@ -332,6 +378,13 @@ impl NonlinearLoop {
             }
         };
         trial.rows = outcome.n_out;
+        if nz > n {
+            for k in 0..trial.rows {
+                trial.x[k * n..(k + 1) * n].copy_from_slice(&aug[k * nz..k * nz + n]);
+            }
+            let last = trial.rows.max(1) - 1;
+            trial.integral = self.integral(&aug[last * nz..(last + 1) * nz]);
+        }
         for k in 0..trial.rows {
             let (xs, us) = (
                 &trial.x[k * n..(k + 1) * n],

@@ -121,10 +121,21 @@ impl<'a> Adapted<'a> {
 
     /// `(A, B, c0)`: the linearisation `x' = A x + B u + c0` (the constant from components).
     pub fn linear_affine(&self, p: &[f64]) -> Result<Affine, StudyError> {
+        let l = self.linear_parts(p)?;
+        Ok((l.a, l.b, l.c0))
+    }
+
+    /// The whole linearisation `x' = A x + B u + c0 + E tau` at `p`.
+    pub fn linear_parts(&self, p: &[f64]) -> Result<super::analysis::LinearParts, StudyError> {
         let a = self.at(p)?;
         let c = &self.problem.controller;
-        let (am, bm, _, c0) = crate::sim::effective_linear(&self.loop_spec(&a, c, false));
-        Ok((am, bm, c0))
+        let (am, bm, e, c0) = crate::sim::effective_linear(&self.loop_spec(&a, c, false));
+        Ok(super::analysis::LinearParts {
+            a: am,
+            b: bm,
+            e,
+            c0,
+        })
     }
 
     /// Whether the adapted loop is linear (plant and component laws): its tail is then exact.
@@ -138,10 +149,8 @@ impl<'a> Adapted<'a> {
     /// The linear analysis of the loop at `p` with controller `c`: stability, margins and the
     /// infinite-horizon tail ([`super::analysis`]).
     pub fn analysis(&self, p: &[f64], c: &Controller) -> super::analysis::Analysis {
-        match self.linear_affine(p) {
-            Ok((a, b, c0)) => {
-                super::analysis::analyse(self.problem, &a, &b, &c0, c, self.is_linear(p))
-            }
+        match self.linear_parts(p) {
+            Ok(lin) => super::analysis::analyse(self.problem, &lin, c, self.is_linear(p)),
             Err(_) => super::analysis::Analysis::unavailable(),
         }
     }
@@ -176,6 +185,15 @@ impl<'a> Adapted<'a> {
         .ok()
     }
 
+    /// Whether the loop at `p` under `c` integrates its cost with its state (a nonlinear loop:
+    /// its trials then depend on the cost's weights, which go into their cache key).
+    pub fn integrates_cost(&self, p: &[f64], c: &Controller, settings: &SimSettings) -> bool {
+        match self.at(p) {
+            Ok(a) => !crate::sim::runs_exact(&self.loop_spec(&a, c, true), settings),
+            Err(_) => true,
+        }
+    }
+
     /// The simulation settings, with the integration method overridden where asked.
     pub fn sim_settings(&self, method: Option<(Method, f64)>) -> SimSettings {
         let mut s = self.problem.sim.clone();
@@ -198,9 +216,11 @@ impl<'a> Adapted<'a> {
         settings: &SimSettings,
     ) -> Result<Prepared, StudyError> {
         let a = self.at(p)?;
-        Prepared::new(&self.loop_spec(&a, c, true), settings).map_err(|e| StudyError::Simulation {
-            study: self.index,
-            source: e,
-        })
+        Prepared::new(&self.loop_spec(&a, c, true), settings)
+            .map(|prep| prep.integrating_cost(&self.problem.cost.running()))
+            .map_err(|e| StudyError::Simulation {
+                study: self.index,
+                source: e,
+            })
     }
 }

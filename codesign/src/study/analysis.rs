@@ -8,7 +8,7 @@ use solvers::riccati::{lyapunov, stein};
 
 use crate::control::margins::margins;
 use crate::control::{Controller, Margins, SampledLoop, loop_stability};
-use crate::cost::{Tail, TailKind, TailRefusal};
+use crate::cost::{LinearLoop, Tail, TailKind, TailRefusal, WindowModel};
 use crate::problem::Problem;
 
 /// The analysis.
@@ -21,6 +21,9 @@ pub struct Analysis {
     /// The tail model, or why there is none (unstable, a steady state with a nonzero cost
     /// rate).
     pub tail: Result<Tail, TailRefusal>,
+    /// The exact window-cost model of a linear loop (`None` for a nonlinear loop, whose trials
+    /// carry their integrated cost).
+    pub window: Option<WindowModel>,
 }
 
 impl Analysis {
@@ -36,20 +39,28 @@ impl Analysis {
                 channels: Vec::new(),
             },
             tail: Err(TailRefusal::NoLoop),
+            window: None,
         }
     }
 }
 
+/// The adapted linearisation of a candidate: `x' = A x + B u + c0 + E tau`.
+#[derive(Debug, Clone)]
+pub struct LinearParts {
+    /// `A`.
+    pub a: DMatrix<f64>,
+    /// `B`.
+    pub b: DMatrix<f64>,
+    /// `E`.
+    pub e: DMatrix<f64>,
+    /// `c0`.
+    pub c0: Vec<f64>,
+}
+
 /// Analyses the loop `(a, b, c0)` under controller `c`; `linear` says whether the plant and
 /// components are linear (an exact tail) or not (a linearised one).
-pub fn analyse(
-    prob: &Problem,
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    c0: &[f64],
-    c: &Controller,
-    linear: bool,
-) -> Analysis {
+pub fn analyse(prob: &Problem, lin: &LinearParts, c: &Controller, linear: bool) -> Analysis {
+    let (a, b, c0) = (&lin.a, &lin.b, lin.c0.as_slice());
     let k = &c.k;
     let Ok(st) = loop_stability(a, b, k, c.sample_period) else {
         return Analysis::unavailable();
@@ -66,11 +77,29 @@ pub fn analyse(
             spectral_abscissa: sa,
         })
     };
+    let window = linear.then(|| window_model(prob, lin, c)).flatten();
     Analysis {
         spectral_abscissa: sa,
         margins: m,
         tail,
+        window,
     }
+}
+
+/// The exact window-cost model of the linear loop `lin` under `c` (`None` where its matrix
+/// exponentials fail).
+pub fn window_model(prob: &Problem, lin: &LinearParts, c: &Controller) -> Option<WindowModel> {
+    let lp = LinearLoop {
+        a: &lin.a,
+        b: &lin.b,
+        e: &lin.e,
+        c0: &lin.c0,
+        k: &c.k,
+        x_ref: &c.x_ref,
+        u_ref: &c.u_ref,
+        sampled: c.sample_period.is_some(),
+    };
+    WindowModel::new(&lp, &prob.cost.weights(), prob.sim.dt).ok()
 }
 
 /// `P` and the steady state of the closed loop; `None` where the steady state has a nonzero

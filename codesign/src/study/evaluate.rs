@@ -277,13 +277,14 @@ impl<'a> StudyRunner<'a> {
             .simulate_many(&[p.to_vec()], c)
             .pop()?
             .ok()?;
-        let tail = self.adapted().analysis(p, c).tail;
+        let an = self.adapted().analysis(p, c);
+        let set = TrialSet::in_sample(&self.adapted());
         let mut js = Vec::with_capacity(sims.len());
-        for tr in sims.iter() {
+        for (tr, &(d, _)) in sims.iter().zip(&set.jobs) {
             if !tr.status.is_ok() {
                 return None;
             }
-            js.push(self.cost_of(tr, tail.as_ref()).ok()?.j);
+            js.push(self.cost_of(tr, d, &an).ok()?.j);
         }
         Some(js.iter().sum::<f64>() / js.len().max(1) as f64)
     }

@@ -63,6 +63,8 @@ struct SimInputs<'a> {
     noise: &'a crate::sim::NoiseModel,
     seed: u64,
     x_eq: &'a [f64],
+    /// The running cost, for a loop that integrates it (nonlinear loops only).
+    cost: Option<crate::sim::RunningCost>,
 }
 
 /// Simulates a study's candidates.
@@ -78,7 +80,8 @@ pub type Simulated = Result<Arc<Vec<Trial>>, StudyError>;
 
 impl<'a> Simulator<'a> {
     /// The content hash of a candidate's simulations: everything they depend on, nothing
-    /// else (not the cost, not the fit settings).
+    /// else (not the fit settings; the cost's weights and reference only for a nonlinear loop,
+    /// which integrates its cost with its state).
     pub fn key(&self, p: &[f64], c: &Controller, set: &TrialSet) -> Result<CacheKey, StudyError> {
         let prob = self.adapted.problem;
         let adaptation = self.adapted.at(p)?;
@@ -98,6 +101,10 @@ impl<'a> Simulator<'a> {
             noise: &prob.noise,
             seed: prob.seed,
             x_eq: &prob.x_eq,
+            cost: self
+                .adapted
+                .integrates_cost(p, c, &prob.sim)
+                .then(|| prob.cost.running()),
         };
         CacheKey::of(&inputs).map_err(|e| StudyError::Cache {
             study: self.adapted.index,

@@ -3,9 +3,10 @@
 //! portrait ([`crate::portrait`]) and its class (steps 1-2), and feasibility.
 
 use super::Stage;
+use super::analysis::Analysis;
 use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mean_std};
 use super::outcome::{SetupFailure, TrialFailure};
-use crate::cost::{Tail, TailRefusal, TrialCost};
+use crate::cost::{ExactWindow, TailRefusal, TrialCost};
 use crate::fit::{Classification, Family, classify};
 use crate::portrait::{AveragedPortrait, PortraitSummary, average_simulated, fit_settings_for};
 use crate::sim::{Trial, TrialStatus};
@@ -56,11 +57,7 @@ impl StudyRunner<'_> {
     /// The cost of one trial (settling judged on the studied DoF's position by default), with
     /// the candidate's tail model; an error is the trial's failure reason (an infinite horizon
     /// without a usable tail).
-    pub fn cost_of(
-        &self,
-        tr: &Trial,
-        tail: Result<&Tail, &TailRefusal>,
-    ) -> Result<TrialCost, TailRefusal> {
+    pub fn cost_of(&self, tr: &Trial, d: usize, an: &Analysis) -> Result<TrialCost, TailRefusal> {
         let dof = &self.problem.plant.dofs()[self.study.dof];
         let traj = crate::cost::Trajectory {
             x: &tr.x,
@@ -68,15 +65,22 @@ impl StudyRunner<'_> {
             n: tr.nx,
             m: tr.nu,
             dt: self.problem.sim.dt,
+            integral: tr.integral,
         };
-        self.problem.cost.evaluate(&traj, &[dof.position], tail)
+        let exact = an.window.as_ref().map(|model| ExactWindow {
+            model,
+            disturbance: &self.problem.disturbances[d].0,
+        });
+        self.problem
+            .cost
+            .evaluate(&traj, &[dof.position], an.tail.as_ref(), exact)
     }
 
     fn record(
         &self,
         (d, t): (usize, usize),
         tr: Result<&Trial, &SetupFailure>,
-        tail: Result<&Tail, &TailRefusal>,
+        an: &Analysis,
     ) -> TrialRecord {
         let tr = match tr {
             Ok(tr) => tr,
@@ -100,7 +104,7 @@ impl StudyRunner<'_> {
             })
             .collect();
         let (cost, failure, failed_at) = match &tr.status {
-            TrialStatus::Completed => match self.cost_of(tr, tail) {
+            TrialStatus::Completed => match self.cost_of(tr, d, an) {
                 Ok(c) => (Some(c), None, None),
                 Err(why) => (
                     None,
@@ -184,7 +188,7 @@ impl StudyRunner<'_> {
             .jobs
             .iter()
             .enumerate()
-            .map(|(i, &job)| self.record(job, of.trial(i), an.tail.as_ref()))
+            .map(|(i, &job)| self.record(job, of.trial(i), &an))
             .collect();
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());

@@ -1,0 +1,311 @@
+//! The exact window cost of a linear loop: the quadratic integral over every output interval by
+//! Van Loan's identity ([`solvers::ode::interval_cost`]), any output step, continuous or sampled
+//! (zero-order hold) feedback, pulses as piecewise-constant inputs.
+//!
+//! Between two output samples the loop is autonomous in the augmented state
+//! `xi = [x; 1; tau]` (continuous feedback `u = u* - K (x - x*)`) or `xi = [x; u_held; 1; tau]`
+//! (sampled feedback, the input held over the interval), `xi' = M xi`, and the running cost is
+//! `xi^T W xi` with the weights, the reference `x*` and (continuous) the gain folded into `W`:
+//! `[e; u] = T xi`, `W = T^T diag(Gamma, gamma) T`. So the interval's cost is
+//! `xi_k^T Qd xi_k` exactly. An interval with a pulse edge strictly inside is split there (the
+//! state at the edge from `e^{M s} xi_k`), as the exact path's propagation is
+//! (`crate::sim`), so the cost is that of the exact solution for any edge position.
+//!
+//! The model is built once per candidate loop next to its tail ([`super::Tail`]) and applied to
+//! cached trials: the trials do not depend on the cost's weights.
+
+use nalgebra::{DMatrix, DVector};
+use solvers::ode::{OdeError, expm, interval_cost};
+
+use crate::sim::Disturbance;
+
+/// The loop matrices a window model is built from: `x' = A x + B u + c0 + E tau` with
+/// `u = u* - K (x - x*)` (continuous) or held (sampled).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearLoop<'a> {
+    /// `A` (components and matrix adaptation folded in).
+    pub a: &'a DMatrix<f64>,
+    /// `B`.
+    pub b: &'a DMatrix<f64>,
+    /// `E` (generalised forces at the DoFs).
+    pub e: &'a DMatrix<f64>,
+    /// `c0`.
+    pub c0: &'a [f64],
+    /// `K`.
+    pub k: &'a DMatrix<f64>,
+    /// `x*` of the controller.
+    pub x_ref: &'a [f64],
+    /// `u*` of the controller.
+    pub u_ref: &'a [f64],
+    /// Whether the input is held between samples.
+    pub sampled: bool,
+}
+
+/// The cost weights a window model folds in.
+#[derive(Debug, Clone, Copy)]
+pub struct Weights<'a> {
+    /// Gamma.
+    pub gamma_x: &'a DMatrix<f64>,
+    /// gamma.
+    pub gamma_u: &'a DMatrix<f64>,
+    /// The cost's reference `x*`.
+    pub reference: &'a [f64],
+}
+
+/// One interval's propagator and cost matrices (state part, input part).
+#[derive(Debug, Clone)]
+struct Interval {
+    phi: DMatrix<f64>,
+    qs: DMatrix<f64>,
+    qu: DMatrix<f64>,
+}
+
+/// The exact window cost of one linear loop (see the module docs).
+#[derive(Debug, Clone)]
+pub struct WindowModel {
+    /// The generator `M` of `xi`.
+    m: DMatrix<f64>,
+    /// State-part weight.
+    ws: DMatrix<f64>,
+    /// Input-part weight.
+    wu: DMatrix<f64>,
+    /// The output interval's matrices.
+    full: Interval,
+    n: usize,
+    nu: usize,
+    nd: usize,
+    sampled: bool,
+    dt: f64,
+}
+
+/// The window cost of one trial, exact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindowCost {
+    /// `int e^T Gamma e dt`.
+    pub state: f64,
+    /// `int u^T gamma u dt`.
+    pub input: f64,
+}
+
+impl WindowModel {
+    /// The model of `lp` with the weights `w` at output step `dt`.
+    pub fn new(lp: &LinearLoop<'_>, w: &Weights<'_>, dt: f64) -> Result<Self, OdeError> {
+        let (m, t) = generator(lp, w.reference);
+        let n = lp.a.nrows();
+        let nu = lp.b.ncols();
+        let mut gs = DMatrix::zeros(n + nu, n + nu);
+        gs.view_mut((0, 0), (n, n)).copy_from(w.gamma_x);
+        let mut gu = DMatrix::zeros(n + nu, n + nu);
+        gu.view_mut((n, n), (nu, nu)).copy_from(w.gamma_u);
+        let ws = t.transpose() * gs * &t;
+        let wu = t.transpose() * gu * &t;
+        let mut model = WindowModel {
+            full: Interval {
+                phi: DMatrix::zeros(0, 0),
+                qs: DMatrix::zeros(0, 0),
+                qu: DMatrix::zeros(0, 0),
+            },
+            m,
+            ws,
+            wu,
+            n,
+            nu,
+            nd: lp.e.ncols(),
+            sampled: lp.sampled,
+            dt,
+        };
+        model.full = model.interval(dt)?;
+        Ok(model)
+    }
+
+    /// The generator `M` of the augmented state.
+    pub fn generator(&self) -> &DMatrix<f64> {
+        &self.m
+    }
+
+    /// The state-part and input-part weights `(W_s, W_u)` of the augmented state.
+    pub fn weights(&self) -> (&DMatrix<f64>, &DMatrix<f64>) {
+        (&self.ws, &self.wu)
+    }
+
+    /// Size of the augmented state.
+    pub fn dim(&self) -> usize {
+        self.m.nrows()
+    }
+
+    /// Whether the input is held (sampled feedback).
+    pub fn sampled(&self) -> bool {
+        self.sampled
+    }
+
+    /// The output step.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    fn interval(&self, h: f64) -> Result<Interval, OdeError> {
+        let s = interval_cost(&self.m, &self.ws, h)?;
+        let u = interval_cost(&self.m, &self.wu, h)?;
+        Ok(Interval {
+            phi: s.phi,
+            qs: s.q,
+            qu: u.q,
+        })
+    }
+
+    /// The augmented state at row `k` of a trial (`x`, `u` row-major) with the pulses at `t`.
+    pub fn xi(&self, x: &[f64], u: &[f64], k: usize, d: &Disturbance, t: f64) -> DVector<f64> {
+        let (n, m) = (self.n, self.nu);
+        let mut xi = DVector::zeros(self.dim());
+        for i in 0..n {
+            xi[i] = x[k * n + i];
+        }
+        let mut off = n;
+        if self.sampled {
+            for j in 0..m {
+                xi[n + j] = u[k * m + j];
+            }
+            off += m;
+        }
+        xi[off] = 1.0;
+        self.set_forces(&mut xi, d, t);
+        xi
+    }
+
+    /// Writes the pulse forces at time `t` into `xi`'s `tau` block.
+    fn set_forces(&self, xi: &mut DVector<f64>, d: &Disturbance, t: f64) {
+        let off = self.dim() - self.nd;
+        let mut tau = vec![0.0; self.nd];
+        d.add_forces(t, &mut tau);
+        for j in 0..self.nd {
+            xi[off + j] = tau[j];
+        }
+    }
+
+    /// The pieces of output interval `k` (start, length), split at pulse edges inside it.
+    pub fn pieces(&self, d: &Disturbance, k: usize) -> Vec<(f64, f64)> {
+        let t0 = k as f64 * self.dt;
+        let cuts = crate::sim::interior_edges(d, t0, self.dt);
+        let mut b = Vec::with_capacity(cuts.len() + 2);
+        b.push(0.0);
+        b.extend(cuts);
+        b.push(self.dt);
+        b.windows(2).map(|w| (t0 + w[0], w[1] - w[0])).collect()
+    }
+
+    /// The exact window cost of a trial of `rows` rows under disturbance `d`.
+    pub fn cost(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        rows: usize,
+        d: &Disturbance,
+    ) -> Result<WindowCost, OdeError> {
+        let mut js = 0.0;
+        let mut ju = 0.0;
+        for k in 0..rows.saturating_sub(1) {
+            let pieces = self.pieces(d, k);
+            let (t0, h0) = pieces[0];
+            let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
+            if pieces.len() == 1 {
+                js += quad(&self.full.qs, &xi);
+                ju += quad(&self.full.qu, &xi);
+                continue;
+            }
+            for (i, &(t, h)) in pieces.iter().enumerate() {
+                self.set_forces(&mut xi, d, t + 0.5 * h);
+                let iv = self.interval(h)?;
+                js += quad(&iv.qs, &xi);
+                ju += quad(&iv.qu, &xi);
+                if i + 1 < pieces.len() {
+                    xi = &iv.phi * xi;
+                }
+            }
+        }
+        Ok(WindowCost {
+            state: js,
+            input: ju,
+        })
+    }
+
+    /// The exact state `x(t_k + s)` inside output interval `k` (`0 <= s <= dt`).
+    pub fn state_at(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        k: usize,
+        d: &Disturbance,
+        s: f64,
+    ) -> Result<DVector<f64>, OdeError> {
+        let pieces = self.pieces(d, k);
+        let t0 = k as f64 * self.dt;
+        let mut xi = self.xi(x, u, k, d, t0 + 0.5 * pieces[0].1);
+        for (i, &(t, h)) in pieces.iter().enumerate() {
+            self.set_forces(&mut xi, d, t + 0.5 * h);
+            let start = t - t0;
+            if s <= start + h || i + 1 == pieces.len() {
+                xi = expm(&(&self.m * (s - start).max(0.0)))? * xi;
+                break;
+            }
+            xi = expm(&(&self.m * h))? * xi;
+        }
+        Ok(xi.rows(0, self.n).into_owned())
+    }
+}
+
+/// `v^T Q v`.
+#[inline]
+fn quad(q: &DMatrix<f64>, v: &DVector<f64>) -> f64 {
+    let p = v.len();
+    let mut s = 0.0;
+    for j in 0..p {
+        let vj = v[j];
+        if vj == 0.0 {
+            continue;
+        }
+        let mut r = 0.0;
+        for i in 0..p {
+            r += q[(i, j)] * v[i];
+        }
+        s += r * vj;
+    }
+    s
+}
+
+/// The generator `M` of `xi` and the map `T` with `[e; u] = T xi` (see the module docs).
+pub fn generator(lp: &LinearLoop<'_>, reference: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = lp.a.nrows();
+    let nu = lp.b.ncols();
+    let nd = lp.e.ncols();
+    let xr = DVector::from_column_slice(lp.x_ref);
+    let ur = DVector::from_column_slice(lp.u_ref);
+    let hold = if lp.sampled { nu } else { 0 };
+    let p = n + hold + 1 + nd;
+    let one = n + hold;
+    let mut m = DMatrix::zeros(p, p);
+    let mut t = DMatrix::zeros(n + nu, p);
+    t.view_mut((0, 0), (n, n)).fill_with_identity();
+    for i in 0..n {
+        t[(i, one)] = -reference[i];
+        m[(i, one)] = lp.c0[i];
+    }
+    if lp.sampled {
+        m.view_mut((0, 0), (n, n)).copy_from(lp.a);
+        m.view_mut((0, n), (n, nu)).copy_from(lp.b);
+        t.view_mut((n, n), (nu, nu)).fill_with_identity();
+    } else {
+        // u = (u* + K x*) - K x
+        m.view_mut((0, 0), (n, n)).copy_from(&(lp.a - lp.b * lp.k));
+        let u_off = &ur + lp.k * &xr;
+        let bu = lp.b * &u_off;
+        for i in 0..n {
+            m[(i, one)] += bu[i];
+        }
+        t.view_mut((n, 0), (nu, n)).copy_from(&(-lp.k));
+        for j in 0..nu {
+            t[(n + j, one)] = u_off[j];
+        }
+    }
+    m.view_mut((0, one + 1), (n, nd)).copy_from(lp.e);
+    (m, t)
+}
