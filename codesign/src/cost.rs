@@ -18,8 +18,10 @@
 
 mod settle;
 mod window;
+mod window_gradient;
 
 pub use window::{LinearLoop, Weights, WindowCost, WindowModel, generator};
+pub use window_gradient::{HeldInput, WindowDirection, WindowGradient};
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};

@@ -168,12 +168,12 @@ impl WindowModel {
             off += m;
         }
         xi[off] = 1.0;
-        self.set_forces(&mut xi, d, t);
+        self.set_forces_at(&mut xi, d, t);
         xi
     }
 
     /// Writes the pulse forces at time `t` into `xi`'s `tau` block.
-    fn set_forces(&self, xi: &mut DVector<f64>, d: &Disturbance, t: f64) {
+    pub(super) fn set_forces_at(&self, xi: &mut DVector<f64>, d: &Disturbance, t: f64) {
         let off = self.dim() - self.nd;
         let mut tau = vec![0.0; self.nd];
         d.add_forces(t, &mut tau);
@@ -213,7 +213,7 @@ impl WindowModel {
                 continue;
             }
             for (i, &(t, h)) in pieces.iter().enumerate() {
-                self.set_forces(&mut xi, d, t + 0.5 * h);
+                self.set_forces_at(&mut xi, d, t + 0.5 * h);
                 let iv = self.interval(h)?;
                 js += quad(&iv.qs, &xi);
                 ju += quad(&iv.qu, &xi);
@@ -241,7 +241,7 @@ impl WindowModel {
         let t0 = k as f64 * self.dt;
         let mut xi = self.xi(x, u, k, d, t0 + 0.5 * pieces[0].1);
         for (i, &(t, h)) in pieces.iter().enumerate() {
-            self.set_forces(&mut xi, d, t + 0.5 * h);
+            self.set_forces_at(&mut xi, d, t + 0.5 * h);
             let start = t - t0;
             if s <= start + h || i + 1 == pieces.len() {
                 xi = expm(&(&self.m * (s - start).max(0.0)))? * xi;

@@ -320,6 +320,8 @@ pub(crate) mod tests {
             margins: sample_margins(0.5),
             j_window: j,
             j_infinite: None,
+            gradient: None,
+            gradient_note: None,
         }
     }
 
@@ -356,6 +358,8 @@ pub(crate) mod tests {
             ))),
             j_window: p.j_window,
             j_infinite: p.j_infinite,
+            gradient: None,
+            gradient_note: None,
         }
     }
 
@@ -422,6 +426,8 @@ pub(crate) mod tests {
                 j_codesign: None,
                 margins: sample_margins(0.4),
                 active_constraint: Some(min_decay()),
+                gradient: None,
+                gradient_note: None,
             }),
             fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),

@@ -3,7 +3,7 @@
 use super::STABILITY_TOL;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::outcome::IntervalLimit;
-use super::result::{Baseline, DisturbanceOptimum, Optimum, StudyResult, SweepRow};
+use super::result::{Baseline, DisturbanceOptimum, Optimum, StudyResult, SweepRow, named_gradient};
 use super::search::SearchMethod;
 use super::sweep::{Admissibility, Sweep};
 use super::verify::Verification;
@@ -38,8 +38,13 @@ pub struct Found {
     pub fixed_gain_optimum: Option<Optimum>,
 }
 
+/// The study's parameter names, in order.
+pub fn param_names(r: &StudyRunner<'_>) -> Vec<String> {
+    r.study.params.iter().map(|p| p.name.clone()).collect()
+}
+
 /// A sweep row (Table 5 style).
-pub fn row(p: &EvalPoint, adm: &Admissibility) -> SweepRow {
+pub fn row(p: &EvalPoint, adm: &Admissibility, names: &[String]) -> SweepRow {
     SweepRow {
         value: p.values[0],
         values: p.values.clone(),
@@ -57,6 +62,8 @@ pub fn row(p: &EvalPoint, adm: &Admissibility) -> SweepRow {
         violation: adm.violation(p),
         j_window: p.j_window,
         j_infinite: p.j_infinite,
+        gradient: named_gradient(names, &p.gradient),
+        gradient_note: p.gradient_note,
     }
 }
 
@@ -69,7 +76,13 @@ fn pct(base: f64, v: f64) -> f64 {
 }
 
 /// The optimum as reported, with the constraint active at it.
-pub fn optimum(sweep: &Sweep, o: &EvalPoint, found: &Found, tol: f64) -> Option<Optimum> {
+pub fn optimum(
+    sweep: &Sweep,
+    o: &EvalPoint,
+    found: &Found,
+    tol: f64,
+    names: &[String],
+) -> Option<Optimum> {
     let b = &sweep.baseline;
     let x = o.values[0];
     let active = found.admissible_interval.and_then(|[lo, hi]| {
@@ -93,6 +106,8 @@ pub fn optimum(sweep: &Sweep, o: &EvalPoint, found: &Found, tol: f64) -> Option<
         j_codesign: o.j_codesign,
         margins: o.margins.clone(),
         active_constraint: active,
+        gradient: named_gradient(names, &o.gradient),
+        gradient_note: o.gradient_note,
     })
 }
 
@@ -161,6 +176,7 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
 /// The study's result document.
 pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResult {
     let study = r.study;
+    let names = param_names(r);
     let adm = &sweep.admissibility;
     StudyResult {
         dof: study.dof_name.clone(),
@@ -173,7 +189,7 @@ pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResul
             .join(","),
         suggestions: found.suggestions.clone(),
         baseline: baseline(r, sweep),
-        sweep: sweep.points.iter().map(|p| row(p, adm)).collect(),
+        sweep: sweep.points.iter().map(|p| row(p, adm, &names)).collect(),
         stability_boundaries: found.boundaries.clone(),
         decay_boundaries: found.decay_boundaries.clone(),
         constraints: adm.constraints.clone(),
@@ -183,7 +199,7 @@ pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResul
         optimum: found
             .optimum
             .as_ref()
-            .and_then(|o| optimum(sweep, o, found, study.search.tol)),
+            .and_then(|o| optimum(sweep, o, found, study.search.tol, &names)),
         fixed_gain_optimum: found.fixed_gain_optimum.clone(),
         acceptable_range: found.acceptable_range,
         per_disturbance_optimum: per_disturbance_optimum(sweep),

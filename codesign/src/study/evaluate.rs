@@ -127,6 +127,12 @@ pub struct EvalPoint {
     pub j_window: Option<f64>,
     /// Mean J over the infinite horizon (window plus tail), where every tail exists.
     pub j_infinite: Option<f64>,
+    /// `d objective / dp` in the study's parameter order, without the settling term (`J` for
+    /// `objective = "fixed"`, `j_codesign` for `"codesign"`); `None` where it cannot be formed
+    /// (a failed trial, an unstable loop with an infinite horizon).
+    pub gradient: Option<Vec<f64>>,
+    /// What the gradient leaves out (the settling term) or why there is none.
+    pub gradient_note: Option<super::gradient::GradientNote>,
 }
 
 /// A study ready to evaluate candidates.

@@ -20,6 +20,7 @@ pub mod analysis;
 pub mod assemble;
 pub mod boundaries;
 pub mod evaluate;
+pub mod gradient;
 pub mod outcome;
 pub mod pipeline;
 pub mod result;
@@ -30,6 +31,7 @@ pub mod sweep;
 pub mod verify;
 
 pub use evaluate::{EvalPoint, StudyError, StudyRunner, TrialRecord};
+pub use gradient::GradientNote;
 pub use outcome::{IntervalLimit, SetupFailure, TrialFailure, Violation};
 pub use pipeline::{StudyOutput, run_study};
 pub use result::{RunResult, StudyResult};

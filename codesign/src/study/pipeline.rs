@@ -136,10 +136,15 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
             objective: Objective::Fixed,
         };
         let (fs, ff) = search_stages(&fixed);
-        found.fixed_gain_optimum = ff
-            .optimum
-            .as_ref()
-            .and_then(|o| optimum_of(&fs, o, &ff, r.study.search.tol));
+        found.fixed_gain_optimum = ff.optimum.as_ref().and_then(|o| {
+            optimum_of(
+                &fs,
+                o,
+                &ff,
+                r.study.search.tol,
+                &super::assemble::param_names(r),
+            )
+        });
     }
     let result = assemble(r, &sweep, &found);
     StudyOutput {

@@ -118,6 +118,13 @@ pub struct SweepRow {
     /// Mean J over the infinite horizon (window plus tail).
     #[serde(rename = "J_infinite")]
     pub j_infinite: Option<f64>,
+    /// `d objective / dp` by parameter name, without the settling term (`J` for
+    /// `objective = "fixed"`, `j_codesign` for `"codesign"`); `null` where it cannot be formed.
+    #[serde(default)]
+    pub gradient: Option<std::collections::BTreeMap<String, f64>>,
+    /// What the gradient leaves out (the settling term), or why there is none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gradient_note: Option<super::gradient::GradientNote>,
 }
 
 /// A candidate the search (or the acceptable-range bracketing) evaluated beyond the grid.
@@ -140,6 +147,13 @@ pub struct SearchPoint {
     pub violation: Option<Violation>,
     /// Margins.
     pub margins: Margins,
+    /// `d objective / dp` by parameter name, without the settling term (`J` for
+    /// `objective = "fixed"`, `j_codesign` for `"codesign"`); `null` where it cannot be formed.
+    #[serde(default)]
+    pub gradient: Option<std::collections::BTreeMap<String, f64>>,
+    /// What the gradient leaves out (the settling term), or why there is none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gradient_note: Option<super::gradient::GradientNote>,
 }
 
 /// The optimum.
@@ -170,6 +184,22 @@ pub struct Optimum {
     /// The constraint that stops the search at the optimum (`null`: an interior optimum, or a
     /// grid-only study): a constraint's key, `class changed`, a trial failure, or `bounds`.
     pub active_constraint: Option<IntervalLimit>,
+    /// `d objective / dp` by parameter name, without the settling term (`J` for
+    /// `objective = "fixed"`, `j_codesign` for `"codesign"`); `null` where it cannot be formed.
+    #[serde(default)]
+    pub gradient: Option<std::collections::BTreeMap<String, f64>>,
+    /// What the gradient leaves out (the settling term), or why there is none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gradient_note: Option<super::gradient::GradientNote>,
+}
+
+/// A gradient in the study's parameter order as `{ name: value }`.
+pub fn named_gradient(
+    names: &[String],
+    g: &Option<Vec<f64>>,
+) -> Option<std::collections::BTreeMap<String, f64>> {
+    g.as_ref()
+        .map(|g| names.iter().cloned().zip(g.iter().copied()).collect())
 }
 
 /// The best grid value per disturbance (Table 5's rows).

@@ -5,6 +5,7 @@
 use super::Stage;
 use super::analysis::Analysis;
 use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mean_std};
+use super::gradient::GradientNote;
 use super::outcome::{SetupFailure, TrialFailure};
 use crate::cost::{ExactWindow, TailRefusal, TrialCost};
 use crate::fit::{Classification, Family, classify};
@@ -223,6 +224,7 @@ impl StudyRunner<'_> {
                 .collect::<Vec<_>>(),
         );
         let sa = an.spectral_abscissa;
+        let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
         EvalPoint {
             values: p.to_vec(),
             j_mean,
@@ -241,7 +243,35 @@ impl StudyRunner<'_> {
             margins: an.margins,
             j_window,
             j_infinite,
+            gradient,
+            gradient_note,
         }
+    }
+
+    /// The objective's gradient at `p` from the summarised trials (every trial completed),
+    /// and its note: linear loops exactly from the trials ([`super::gradient`]).
+    fn gradient_of(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        an: &Analysis,
+        all_ok: bool,
+    ) -> (Option<Vec<f64>>, Option<GradientNote>) {
+        let settle_note =
+            (self.problem.cost.eta > 0.0).then_some(GradientNote::WithoutSettlingTerm);
+        let Ok(trials) = &of.trials else {
+            return (None, settle_note);
+        };
+        if !all_ok {
+            return (None, settle_note);
+        }
+        let pairs: Vec<(&Trial, (usize, usize))> =
+            trials.iter().zip(of.jobs.iter().copied()).collect();
+        if trials.iter().all(|t| t.integral.is_none()) && an.window.is_some() {
+            let g = self.linear_gradient(p, of.controller, &pairs, an).ok();
+            return (g, settle_note);
+        }
+        (None, settle_note.or(Some(GradientNote::NotRequested)))
     }
 }
 

@@ -78,6 +78,11 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             admissible: why.is_none(),
             violation: why.clone(),
             margins: p.margins.clone(),
+            gradient: super::result::named_gradient(
+                &super::assemble::param_names(self.runner),
+                &p.gradient,
+            ),
+            gradient_note: p.gradient_note,
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));

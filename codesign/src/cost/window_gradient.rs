@@ -1,0 +1,150 @@
+//! The exact derivative of a linear loop's window cost ([`super::WindowModel`]) along parameter
+//! directions: discrete-time forward sensitivity of the exact recursion.
+//!
+//! With `xi_{k+1} = Phi xi_k` and `J = sum_k xi_k^T Qd xi_k` over the output intervals (split at
+//! pulse edges), a direction `(dM, dW)` of the generator and weight gives
+//! `dxi_{k+1} = Phi dxi_k + dPhi xi_k` and `dJ = sum_k 2 xi_k^T Qd dxi_k + xi_k^T dQd xi_k`, with
+//! `dPhi`, `dQd` exact from [`solvers::ode::interval_cost_derivatives`]. The trial's samples
+//! give `xi_k`; `dxi_0 = 0` (the initial state does not depend on the parameters). A sampled
+//! loop's held input is reset at every sample: `du_k = -dK (y_k - x*) - K dx_k` on the channels
+//! not saturated, `y_k` the measured state.
+
+use nalgebra::{DMatrix, DVector};
+use solvers::ode::{OdeError, interval_cost_derivatives};
+
+use super::WindowModel;
+use crate::sim::Disturbance;
+
+/// One parameter direction of the augmented generator and the two weights.
+#[derive(Debug, Clone)]
+pub struct WindowDirection {
+    /// `dM`.
+    pub dm: DMatrix<f64>,
+    /// `dW_s` (state part).
+    pub dws: DMatrix<f64>,
+    /// `dW_u` (input part).
+    pub dwu: DMatrix<f64>,
+}
+
+/// A sampled loop's input update, for the held input's sensitivity.
+#[derive(Debug, Clone, Copy)]
+pub struct HeldInput<'a> {
+    /// Output steps per sample.
+    pub ratio: usize,
+    /// `K`.
+    pub k: &'a DMatrix<f64>,
+    /// `dK` per direction.
+    pub dk: &'a [DMatrix<f64>],
+    /// `x*` of the controller.
+    pub x_ref: &'a [f64],
+    /// `u*` of the controller.
+    pub u_ref: &'a [f64],
+    /// Input limits.
+    pub saturation: Option<&'a [f64]>,
+    /// The measured states at the output rows (row-major, like the trial's `x`).
+    pub y: &'a [f64],
+}
+
+/// Derivatives of one trial's window cost and end state.
+#[derive(Debug, Clone)]
+pub struct WindowGradient {
+    /// `dJ_window` (state plus input parts) per direction.
+    pub dj: Vec<f64>,
+    /// `dx(T)` per direction.
+    pub dx_end: Vec<DVector<f64>>,
+}
+
+/// The matrices of one piece length and their derivatives.
+struct PieceDerivative {
+    phi: DMatrix<f64>,
+    q: DMatrix<f64>,
+    dphi: Vec<DMatrix<f64>>,
+    dq: Vec<DMatrix<f64>>,
+}
+
+impl WindowModel {
+    fn piece_derivative(
+        &self,
+        dirs: &[WindowDirection],
+        h: f64,
+    ) -> Result<PieceDerivative, OdeError> {
+        let (ws, wu) = self.weights();
+        let s: Vec<_> = dirs.iter().map(|d| (d.dm.clone(), d.dws.clone())).collect();
+        let u: Vec<_> = dirs.iter().map(|d| (d.dm.clone(), d.dwu.clone())).collect();
+        let (bs, ds) = interval_cost_derivatives(self.generator(), ws, &s, h)?;
+        let (bu, du) = interval_cost_derivatives(self.generator(), wu, &u, h)?;
+        Ok(PieceDerivative {
+            phi: bs.phi,
+            q: bs.q + bu.q,
+            dphi: ds.iter().map(|d| d.dphi.clone()).collect(),
+            dq: ds.iter().zip(&du).map(|(a, b)| &a.dq + &b.dq).collect(),
+        })
+    }
+
+    /// The derivative of the window cost of a trial (`x`, `u` row-major, `rows` rows) under
+    /// disturbance `d` along `dirs`; `held` for a sampled loop.
+    pub fn cost_gradient(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        rows: usize,
+        d: &Disturbance,
+        dirs: &[WindowDirection],
+        held: Option<HeldInput<'_>>,
+    ) -> Result<WindowGradient, OdeError> {
+        let np = dirs.len();
+        let n = x.len() / rows.max(1);
+        let full = self.piece_derivative(dirs, self.dt())?;
+        let mut dxi: Vec<DVector<f64>> = vec![DVector::zeros(self.dim()); np];
+        let mut dj = vec![0.0; np];
+        for k in 0..rows.saturating_sub(1) {
+            if let Some(h) = &held
+                && k % h.ratio == 0
+            {
+                reset_held(h, k, n, &mut dxi);
+            }
+            let pieces = self.pieces(d, k);
+            let (t0, h0) = pieces[0];
+            let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
+            if pieces.len() == 1 {
+                step(&full, &xi, &mut dxi, &mut dj);
+                continue;
+            }
+            for &(t, h) in &pieces {
+                self.set_forces_at(&mut xi, d, t + 0.5 * h);
+                let pd = self.piece_derivative(dirs, h)?;
+                step(&pd, &xi, &mut dxi, &mut dj);
+                xi = &pd.phi * xi;
+            }
+        }
+        Ok(WindowGradient {
+            dj,
+            dx_end: dxi.iter().map(|v| v.rows(0, n).into_owned()).collect(),
+        })
+    }
+}
+
+/// One piece: accumulates `2 xi^T Q dxi + xi^T dQ xi` and advances `dxi`.
+fn step(pd: &PieceDerivative, xi: &DVector<f64>, dxi: &mut [DVector<f64>], dj: &mut [f64]) {
+    let qxi = &pd.q * xi;
+    for i in 0..dxi.len() {
+        dj[i] += 2.0 * qxi.dot(&dxi[i]) + xi.dot(&(&pd.dq[i] * xi));
+        dxi[i] = &pd.phi * &dxi[i] + &pd.dphi[i] * xi;
+    }
+}
+
+/// The held input's sensitivity at sample row `k`: `du = -dK (y - x*) - K dx`, zero on the
+/// saturated channels.
+fn reset_held(h: &HeldInput<'_>, k: usize, n: usize, dxi: &mut [DVector<f64>]) {
+    let m = h.k.nrows();
+    let y = &h.y[k * n..(k + 1) * n];
+    let e = DVector::from_iterator(n, (0..n).map(|j| y[j] - h.x_ref[j]));
+    let v = DVector::from_column_slice(h.u_ref) - h.k * &e;
+    for (i, dx) in dxi.iter_mut().enumerate() {
+        let du = -(&h.dk[i] * &e) - h.k * dx.rows(0, n);
+        for j in 0..m {
+            let saturated = h.saturation.is_some_and(|lim| v[j].abs() > lim[j]);
+            dx[n + j] = if saturated { 0.0 } else { du[j] };
+        }
+    }
+}
