@@ -20,13 +20,18 @@
 //!    is re-checked on fresh trials (stages `classify` for the grid, `verify`).
 //!
 //! The `report` stage ([`report`]) then writes the report folder.
+//!
+//! Each command of the `codesign` tool is one call of [`api`] with a typed options struct and
+//! a typed result ([`api::run()`], [`api::fit()`], [`api::lqr()`], ...); the tool (the crate
+//! `codesign-cli`) and the Python package are thin skins over these calls. Numbers are written
+//! as text by [`mod@format`]; long calls report to a [`progress::Observer`].
 #![warn(missing_docs)]
 
+pub mod api;
 mod as_text;
 pub mod atomic;
 pub mod batch;
 pub mod cache;
-pub mod cli;
 pub mod component_law;
 pub mod components;
 pub mod control;
@@ -35,10 +40,13 @@ pub mod data;
 pub mod engine;
 pub mod explore;
 pub mod fit;
+pub mod format;
 pub mod input;
+pub mod options;
 pub mod plant;
 pub mod portrait;
 pub mod problem;
+pub mod progress;
 pub mod recorded;
 pub mod report;
 pub mod sim;
