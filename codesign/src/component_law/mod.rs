@@ -147,6 +147,33 @@ impl ForceLaw {
         Some(format!("{what} is {f} at q = {q}, qd = {qd}"))
     }
 
+    /// The force and its partial derivatives `(F, dF/dq, dF/dqd)` at any `(q, qd)`: analytic for
+    /// the built-in laws, forward-mode derivatives for expressions, the interpolant's slopes for
+    /// tables.
+    pub fn gradient(&self, q: f64, qd: f64) -> (f64, f64, f64) {
+        let f = self.force(q, qd);
+        match *self {
+            ForceLaw::Expression(ref e) => e.force_and_gradient(q, qd),
+            ForceLaw::Table(ref t) => t.force_and_gradient(q, qd),
+            ForceLaw::Linear { k, c, .. } => (f, -k, -c),
+            ForceLaw::Duffing { k, k3, c } => (f, -k - 3.0 * k3 * q * q, -c),
+            ForceLaw::Magnet {
+                f_max,
+                d,
+                q0,
+                polarity,
+            } => {
+                let u = (q - q0) / d;
+                let den = 1.0 + u * u;
+                (
+                    f,
+                    -polarity * f_max * 2.0 * (1.0 - u * u) / (den * den) / d,
+                    0.0,
+                )
+            }
+        }
+    }
+
     /// Linearisation about `q = q_eq, qd = 0`: `(f0, k_eff, c_eff)` with
     /// `F ~ f0 - k_eff (q - q_eq) - c_eff qd`. Exact for every law: analytic for the built-in
     /// ones, forward-mode derivatives for expressions, the interpolant's slopes for tables.
@@ -246,6 +273,14 @@ mod tests {
                     "{law:?} q={q}: {k} vs {kfd}"
                 );
                 assert!((c - cfd).abs() < 1e-6, "{law:?}");
+                // the partial derivatives anywhere, moving too
+                let qd = 0.7;
+                let (f, dq, dqd) = law.gradient(q, qd);
+                let dq_fd = (law.force(q + h, qd) - law.force(q - h, qd)) / (2.0 * h);
+                let dqd_fd = (law.force(q, qd + h) - law.force(q, qd - h)) / (2.0 * h);
+                assert_eq!(f, law.force(q, qd));
+                assert!((dq - dq_fd).abs() < 1e-5 * dq_fd.abs().max(1.0), "{law:?}");
+                assert!((dqd - dqd_fd).abs() < 1e-6, "{law:?}");
             }
         }
     }

@@ -21,6 +21,8 @@ pub use exact::effective_linear;
 pub(crate) use exact::interior_edges;
 mod noise;
 mod nonlinear;
+mod sensitivity;
+pub use sensitivity::{ParamDirection, TrialSensitivity};
 
 pub use disturbance::{Disturbance, Pulse};
 pub use noise::{GOLDEN, NoiseModel, StateNoise, mix64, splitmix64, trial_seed};
@@ -440,6 +442,28 @@ impl Prepared {
     /// The settings.
     pub fn settings(&self) -> &SimSettings {
         &self.settings
+    }
+
+    /// Runs one trial of a nonlinear loop prepared with [`Prepared::integrating_cost`] with its
+    /// forward sensitivities along `dirs` ([`sensitivity`]); `None` on the exact path (whose
+    /// gradient comes from the trial itself) or when the trial fails.
+    pub fn run_sensitivity(
+        &self,
+        d: &Disturbance,
+        noise: &NoiseModel,
+        seed: u64,
+        dirs: &[ParamDirection],
+    ) -> Option<TrialSensitivity> {
+        let Path::Nonlinear(l) = &self.path else {
+            return None;
+        };
+        let mut sampler = noise.sampler(seed);
+        let ctx = RunCtx {
+            limits: &self.limits,
+            settings: &self.settings,
+            ratio: self.ratio,
+        };
+        l.run_sensitivity(&ctx, d, &mut sampler, dirs)
     }
 
     /// Runs one trial: disturbance `d` with noise drawn from `seed` (common random numbers: the

@@ -25,20 +25,20 @@ use crate::plant::Plant;
 /// A nonlinear loop, ready to integrate.
 #[derive(Debug, Clone)]
 pub(crate) struct NonlinearLoop {
-    plant: Plant,
-    controller: Controller,
-    delta_rm: Option<Vec<f64>>,
-    forces: Vec<AppliedForce>,
-    x_eq: Vec<f64>,
-    rk4: bool,
+    pub(super) plant: Plant,
+    pub(super) controller: Controller,
+    pub(super) delta_rm: Option<Vec<f64>>,
+    pub(super) forces: Vec<AppliedForce>,
+    pub(super) x_eq: Vec<f64>,
+    pub(super) rk4: bool,
     /// Whether a force law can be undefined (an expression, a table without extrapolation):
     /// only then does the right-hand side watch for non-finite forces.
-    check_forces: bool,
+    pub(super) check_forces: bool,
     /// The running cost integrated as two extra states (`int e'Gamma e`, `int u'gamma u`).
-    cost: Option<RunningCost>,
-    nx: usize,
-    nu: usize,
-    nd: usize,
+    pub(super) cost: Option<RunningCost>,
+    pub(super) nx: usize,
+    pub(super) nu: usize,
+    pub(super) nd: usize,
 }
 
 /// The right-hand side of the closed loop. With `held = Some(u)` the input is held (sampled
@@ -143,11 +143,11 @@ fn may_be_undefined(law: &ForceLaw) -> bool {
 }
 
 /// Limits as stop events: `x - lo > 0`, `hi - x > 0`, and `divergence - max |x| > 0`.
-struct LimitEvents<'a> {
-    limits: &'a [StateLimit],
-    divergence: f64,
+pub(super) struct LimitEvents<'a> {
+    pub(super) limits: &'a [StateLimit],
+    pub(super) divergence: f64,
     /// The plant's states (the integrated cost after them is not bounded).
-    n: usize,
+    pub(super) n: usize,
 }
 
 impl StopEvents for LimitEvents<'_> {

@@ -35,6 +35,9 @@ pub enum GradientNote {
     /// A nonlinear loop's gradient is formed only where it is asked for (a gradient-based
     /// search, the reported optimum).
     NotRequested,
+    /// A nonlinear loop's forward sensitivities were asked for but could not be formed (a
+    /// trial stopped, or the loop's linearisation or tail is missing).
+    SensitivityFailed,
 }
 
 impl std::fmt::Display for GradientNote {
@@ -44,6 +47,9 @@ impl std::fmt::Display for GradientNote {
                 "the gradient leaves out the settling term (settle_weight > 0): the objective is not smooth where a peak enters or leaves the band"
             }
             GradientNote::NotRequested => "not computed for this nonlinear loop's point",
+            GradientNote::SensitivityFailed => {
+                "the forward sensitivities of this nonlinear loop could not be formed"
+            }
         })
     }
 }
@@ -112,37 +118,48 @@ impl StudyRunner<'_> {
         Ok(dirs)
     }
 
-    /// A component's `(dA, dc0)` along parameter `i`: a central difference of the linearised
-    /// coefficients, one-sided (second order) at a bound.
-    fn coefficient_derivative(
-        &self,
-        p: &[f64],
-        i: usize,
-    ) -> Result<(DMatrix<f64>, DVector<f64>), GradientFailure> {
+    /// The difference stencil of parameter `i` at `p`: `(p with p_i moved, weight)` pairs whose
+    /// weighted sum of a function's values is its derivative in `p_i` (central, or one-sided of
+    /// second order at a bound; exact for functions affine in `p_i`).
+    pub fn stencil(&self, p: &[f64], i: usize) -> Vec<(Vec<f64>, f64)> {
         let (lo, hi) = self.study.params[i].bounds;
         let h = COEFF_STEP * p[i].abs().max((hi - lo).abs()).max(1e-3);
         let at = |v: f64| {
             let mut q = p.to_vec();
             q[i] = v;
-            self.adapted()
-                .linear_parts(&q)
-                .map(|l| (l.a, DVector::from_vec(l.c0)))
-                .map_err(|_| GradientFailure::NoLoop)
+            q
         };
         let x = p[i];
         if x - h >= lo && x + h <= hi {
-            let (ap, cp) = at(x + h)?;
-            let (am, cm) = at(x - h)?;
-            return Ok(((ap - am) / (2.0 * h), (cp - cm) / (2.0 * h)));
+            return vec![(at(x + h), 0.5 / h), (at(x - h), -0.5 / h)];
         }
         let s = if x + 2.0 * h <= hi { h } else { -h };
-        let (a0, c0) = at(x)?;
-        let (a1, c1) = at(x + s)?;
-        let (a2, c2) = at(x + 2.0 * s)?;
-        Ok((
-            (a1 * 4.0 - a0 * 3.0 - a2) / (2.0 * s),
-            (c1 * 4.0 - c0 * 3.0 - c2) / (2.0 * s),
-        ))
+        vec![
+            (at(x), -1.5 / s),
+            (at(x + s), 2.0 / s),
+            (at(x + 2.0 * s), -0.5 / s),
+        ]
+    }
+
+    /// A component's `(dA, dc0)` along parameter `i`: the [`StudyRunner::stencil`] of the
+    /// linearised coefficients.
+    fn coefficient_derivative(
+        &self,
+        p: &[f64],
+        i: usize,
+    ) -> Result<(DMatrix<f64>, DVector<f64>), GradientFailure> {
+        let n = self.problem.plant.nx();
+        let mut da = DMatrix::zeros(n, n);
+        let mut dc = DVector::zeros(n);
+        for (q, w) in self.stencil(p, i) {
+            let l = self
+                .adapted()
+                .linear_parts(&q)
+                .map_err(|_| GradientFailure::NoLoop)?;
+            da += l.a * w;
+            dc += DVector::from_vec(l.c0) * w;
+        }
+        Ok((da, dc))
     }
 
     /// The exact gradient of mean `J` (without the settling term) over the trials of a linear
@@ -331,7 +348,7 @@ fn window_directions(
 }
 
 /// `(dP, dx_ss)` of the tail along each direction.
-fn tail_directions(
+pub(super) fn tail_directions(
     prob: &crate::problem::Problem,
     lin: &LinearParts,
     c: &Controller,

@@ -21,6 +21,7 @@ pub mod assemble;
 pub mod boundaries;
 pub mod evaluate;
 pub mod gradient;
+mod gradient_nonlinear;
 pub mod outcome;
 pub mod pipeline;
 pub mod result;

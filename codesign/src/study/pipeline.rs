@@ -119,6 +119,10 @@ fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
 /// Runs one study end to end.
 pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
     let (sweep, mut found) = search_stages(r);
+    if let Some(o) = &mut found.optimum {
+        // the reported optimum's gradient (formed on request for a nonlinear loop)
+        r.complete_gradient(o);
+    }
     if r.until >= Stage::Verify
         && let Some(o) = &found.optimum
     {

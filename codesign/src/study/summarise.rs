@@ -271,7 +271,8 @@ impl StudyRunner<'_> {
             let g = self.linear_gradient(p, of.controller, &pairs, an).ok();
             return (g, settle_note);
         }
-        (None, settle_note.or(Some(GradientNote::NotRequested)))
+        // a nonlinear loop: formed on request ([`StudyRunner::complete_gradient`])
+        (None, Some(GradientNote::NotRequested))
     }
 }
 
