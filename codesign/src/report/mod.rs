@@ -259,6 +259,7 @@ pub(crate) mod tests {
             j_mean: j,
             j_std: j.map(|v| 0.1 * v),
             rms_u: j.map(|v| v.sqrt()),
+            t_settle: j.map(|_| 1.2),
             failures,
             trials: 2,
             class,

@@ -80,6 +80,10 @@ pub struct DisturbanceStats {
     pub j_std: Option<f64>,
     /// Mean RMS u.
     pub rms_u: Option<f64>,
+    /// Mean settling time (s) over its trials, the band crossing located between samples
+    /// (`None` if any failed).
+    #[serde(default)]
+    pub t_settle: Option<f64>,
     /// Failed trials.
     pub failures: usize,
     /// Trials.

@@ -313,11 +313,13 @@ fn disturbance_stats(
     reasons.sort_by(|a, b| a.0.cmp(&b.0));
     reasons.dedup_by(|a, b| a.0 == b.0);
     let reasons = reasons.into_iter().map(|(_, f)| f).collect();
+    let settle: Vec<f64> = costs.iter().map(|c| c.t_settle).collect();
     DisturbanceStats {
         name: name.to_string(),
         j_mean,
         j_std,
         rms_u,
+        t_settle: mean_if(failures == 0, &settle),
         failures,
         trials: idx.len(),
         class,
