@@ -336,12 +336,13 @@ fn a_401_point_table_of_the_unit_spring_reproduces_the_physical_study() {
     assert_same_study(&study(p.to_str().unwrap()), &builtin, 1e-5);
 }
 
-/// tests/reference/sine_spring_reference.py (scipy DOP853, rtol 1e-12): J at k with c = 0.05.
+/// tests/reference/sine_spring_reference.py (scipy DOP853, rtol 1e-12, the cost integrated with
+/// the state): J at k with c = 0.05.
 const SINE_SPRING_J: [(f64, f64); 4] = [
-    (0.0, 15.337115773859518),
-    (0.5, 11.849115464243294),
-    (1.0, 9.717742936693998),
-    (1.5, 8.395331680718273),
+    (0.0, 15.33629516684035),
+    (0.5, 11.848165942749551),
+    (1.0, 9.716664513391883),
+    (1.5, 8.394124338581243),
 ];
 
 #[test]
@@ -357,7 +358,7 @@ fn a_nonlinear_expression_matches_an_independent_integration() {
                 "grid = [0.0, 0.5, 1.0, 1.5, 2.0]",
                 "grid = [0.0, 0.5, 1.0, 1.5]",
             ),
-            // the reference's setting: J over the 4 s window at 2 ms, no settling term
+            // the reference's setting: J over the 4 s window, no settling term
             ("horizon = 20.0 ", "horizon = 4.0 "),
             ("dt = 0.01 ", "dt = 0.002 "),
             ("settle_weight = 1.0 ", "settle_weight = 0.0 "),

@@ -189,9 +189,13 @@ fn codesign_as_objective_reports_both_optima() {
     for r in st["sweep"].as_array().unwrap() {
         assert_eq!(r["J"], r["j_codesign"], "{r}");
     }
-    // checked with scipy (issue 10): 7.23299 at k = 9 with the LQR re-designed
+    // the exact window integral at k = 9 with the LQR re-designed, and its gradient
+    // (tests/reference/exact_cost.py, scipy: x0' (P - e^{Acl' T} P e^{Acl T}) x0)
     let r9 = &st["sweep"][3];
-    assert!((r9["J"].as_f64().unwrap() - 7.23299).abs() < 1e-4, "{r9}");
+    let (j9, dj9) = (7.23271184444453, -0.7349717010951551);
+    assert!((r9["J"].as_f64().unwrap() - j9).abs() < 1e-8 * j9, "{r9}");
+    let g9 = r9["gradient"]["k"].as_f64().unwrap();
+    assert!((g9 - dj9).abs() < 1e-5 * dj9.abs(), "{r9}");
     let fixed = &st["fixed_gain_optimum"];
     let opt = &st["optimum"];
     assert!(fixed["J"].is_f64() && opt["J"].is_f64());

@@ -11,6 +11,8 @@ the LQR designed with Q = I, R = 0.1, x0 = (0, 0, 0.2, 0).
   cost of diag(Q, R), Z = [I; -K].
 - "codesign_*": the same with the LQR re-designed on the adapted plant at every k ("_dare": the
   controller's `discrete = true`, the gain from the DARE of the ZOH plant).
+- "codesign_continuous_window_4s": the co-designed continuous loop's J over the 4 s window only
+  (problems/paper-simulation-window.toml), x0' (P - e^{Acl' T} P e^{Acl T}) x0.
 - "dJ_dk": central differences (step 1e-4) of these closed forms: an independent check of the
   tool's exact gradients.
 
@@ -81,6 +83,13 @@ def j_sampled(a, k_gain):
     return float(x0 @ p @ x0)
 
 
+def j_window(a, k_gain, t_end=4.0):
+    acl = a - B @ k_gain
+    p = sl.solve_continuous_lyapunov(acl.T, -(Q + k_gain.T @ R @ k_gain))
+    e = sl.expm(acl * t_end)
+    return float(x0 @ (p - e.T @ p @ e) @ x0)
+
+
 K_C = care_gain(A)
 K_D = dare_gain(A)
 CASES = {
@@ -89,6 +98,7 @@ CASES = {
     "codesign_continuous": lambda k: j_continuous(adapted(k), care_gain(adapted(k))),
     "codesign_sampled_50hz": lambda k: j_sampled(adapted(k), care_gain(adapted(k))),
     "codesign_sampled_50hz_dare": lambda k: j_sampled(adapted(k), dare_gain(adapted(k))),
+    "codesign_continuous_window_4s": lambda k: j_window(adapted(k), care_gain(adapted(k))),
 }
 out = {"gain_care": K_C.ravel().tolist(), "gain_dare_50hz": K_D.ravel().tolist()}
 for name, f in CASES.items():
