@@ -5,8 +5,9 @@
 //! every output interval, from the trial's samples), integrated with the state by the
 //! integrator for nonlinear loops ([`crate::sim::Trial::integral`]), and the trapezoid rule on
 //! the samples only where neither exists (a recorded trajectory). The settling time is located
-//! between samples ([`settle`]): on the exact solution for linear loops, on a cubic Hermite
-//! interpolant of the samples otherwise, so that it moves continuously with the parameters.
+//! between samples (the `settle` module): on the exact solution for linear loops, on a cubic
+//! Hermite interpolant of the samples otherwise, so that it moves continuously with the
+//! parameters.
 //!
 //! With [`Horizon::Infinite`] the integral runs to infinity: the simulated window plus the
 //! *tail* `z(T)^T P z(T)` of the free response after it ([`Tail`]), `z = x - x_ss`, with `P`

@@ -445,7 +445,7 @@ impl Prepared {
     }
 
     /// Runs one trial of a nonlinear loop prepared with [`Prepared::integrating_cost`] with its
-    /// forward sensitivities along `dirs` ([`sensitivity`]); `None` on the exact path (whose
+    /// forward sensitivities along `dirs` ([`TrialSensitivity`]); `None` on the exact path (whose
     /// gradient comes from the trial itself) or when the trial fails.
     pub fn run_sensitivity(
         &self,

@@ -265,8 +265,8 @@ impl NonlinearLoop {
         let b = n + 2;
         let dim = b * (1 + dirs.len());
         let mut z = vec![0.0; dim];
-        for i in 0..n {
-            z[i] = self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0);
+        for (i, zi) in z.iter_mut().enumerate().take(n) {
+            *zi = self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0);
         }
         let s = ctx.settings;
         if self.rk4 {

@@ -203,8 +203,8 @@ impl StudyRunner<'_> {
                 y,
             });
             let g = model.cost_gradient(&tr.x, &tr.u, tr.rows, dist, &wdirs, held)?;
-            for i in 0..p.len() {
-                sum[i] += g.dj[i];
+            for (si, gi) in sum.iter_mut().zip(&g.dj) {
+                *si += gi;
             }
             if let Some((tail, td)) = &tail {
                 let n = tr.nx;
@@ -347,6 +347,9 @@ fn window_directions(
         .collect()
 }
 
+/// One direction of the tail: `(dP, dx_ss)`.
+pub(super) type TailDirection = (DMatrix<f64>, DVector<f64>);
+
 /// `(dP, dx_ss)` of the tail along each direction.
 pub(super) fn tail_directions(
     prob: &crate::problem::Problem,
@@ -354,7 +357,7 @@ pub(super) fn tail_directions(
     c: &Controller,
     tail: &Tail,
     dirs: &[LoopDirection],
-) -> Result<Vec<(DMatrix<f64>, DVector<f64>)>, GradientFailure> {
+) -> Result<Vec<TailDirection>, GradientFailure> {
     let (a, b, k) = (&lin.a, &lin.b, &c.k);
     let (n, m) = (a.nrows(), b.ncols());
     let (gx, gu) = (&prob.cost.gamma_x, &prob.cost.gamma_u);

@@ -85,8 +85,8 @@ impl StudyRunner<'_> {
         let mut sum = vec![0.0; p.len()];
         for r in &runs {
             let r = r.as_ref().ok_or(GradientFailure::NoLoop)?;
-            for i in 0..p.len() {
-                sum[i] += r.dj[i];
+            for (si, gi) in sum.iter_mut().zip(&r.dj) {
+                *si += gi;
             }
             if let Some((t, td)) = &tail {
                 let n = r.x_end.len();
