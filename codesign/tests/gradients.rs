@@ -70,7 +70,9 @@ fn check_paper(prob: &Problem, objective: Objective, case: &str, j_tol: f64) {
     assert_eq!(rows.len(), 6);
     for (k, want) in rows {
         let k: f64 = k.parse().unwrap();
+        let t0 = std::time::Instant::now();
         let pt = r.evaluate(&[k], false);
+        let took = t0.elapsed();
         let j = pt.j_mean.unwrap_or_else(|| panic!("{case} k = {k}: no J"));
         let wj = want["J"].as_f64().unwrap();
         assert!(
@@ -84,7 +86,7 @@ fn check_paper(prob: &Problem, objective: Objective, case: &str, j_tol: f64) {
             .unwrap_or_else(|| panic!("{case} k = {k}: no gradient"))[0];
         let wg = want["dJ_dk"].as_f64().unwrap();
         eprintln!(
-            "{case} k = {k}: J {:.1e}, dJ/dk {:.1e}",
+            "{case} k = {k}: J {:.1e}, dJ/dk {:.1e} (evaluation with its gradient {took:?})",
             rel(j, wj),
             rel(g, wg)
         );
@@ -195,9 +197,16 @@ fn check_nonlinear(what: &str, prob: &Problem, objective: Objective, p: f64, h: 
             .unwrap_or_else(|| panic!("{what}: no J at {v}: {failures:?}"))
     };
     let fd = (j(p + h) - j(p - h)) / (2.0 * h);
+    let t0 = std::time::Instant::now();
     let mut pt = r.evaluate(&[p], false);
+    let t1 = std::time::Instant::now();
     assert!(pt.gradient.is_none(), "{what}: formed on request only");
     r.complete_gradient(&mut pt);
+    eprintln!(
+        "{what}: evaluation {:?}, gradient {:?}",
+        t1 - t0,
+        t1.elapsed()
+    );
     let g = pt.gradient.unwrap_or_else(|| panic!("{what}: no gradient"))[0];
     eprintln!(
         "{what}: dJ/dp = {g:.10e}, central {fd:.10e}, {:.1e}",
