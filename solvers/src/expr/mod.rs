@@ -8,7 +8,9 @@
 //!   program runs.
 //! - [`Program::eval`] evaluates it on `f64`; [`Program::eval_with`] on any [`Scalar`]:
 //!   [`Dual`] numbers give exact first derivatives by forward-mode differentiation
-//!   ([`Program::gradient`]), and complex numbers give complex-step derivatives for tests.
+//!   ([`Program::gradient`]), [`Taylor2`] numbers the first and second derivative along one
+//!   variable (a reference trajectory's velocity and acceleration from its formula in `t`),
+//!   and complex numbers give complex-step derivatives for tests.
 //! - [`Program::is_affine`] says, soundly, whether the bound program is affine in its variables
 //!   (decided on the folded tree: sums and constant multiples of variables; anything through a
 //!   function, a division by a variable or a branch on a variable counts as nonlinear).
@@ -41,11 +43,13 @@
 mod compile;
 mod eval;
 mod parse;
+mod taylor;
 #[cfg(test)]
 mod tests;
 
 pub use compile::Binding;
 pub use eval::{Dual, Program, Scalar};
+pub use taylor::Taylor2;
 
 /// A byte range `start..end` of the source text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

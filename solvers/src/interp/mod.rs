@@ -1,4 +1,4 @@
-//! Shape-preserving interpolation of tabulated data.
+//! Interpolation of tabulated data: shape-preserving (PCHIP) and smooth (cubic splines).
 //!
 //! - [`Pchip`]: piecewise cubic Hermite interpolation with Fritsch-Carlson slopes (the weighted
 //!   harmonic mean of Fritsch and Butland, with the non-centred three-point end formula): the
@@ -8,8 +8,11 @@
 //!   first along the second axis for the rows near the query, then along the first (as scipy's
 //!   `RegularGridInterpolator(method="pchip")`). Its derivatives are those of the interpolant,
 //!   carried through the second pass by dual numbers.
+//! - [`CubicSpline`]: the C2 cubic interpolating spline, with natural or periodic ends
+//!   ([`SplineEnds`]), evaluated with its first and second derivatives (reference trajectories
+//!   through waypoints or recorded samples).
 //!
-//! Outside the data, [`Extrapolation::Error`] gives `None` and [`Extrapolation::Linear`]
+//! Outside the data, PCHIP's [`Extrapolation::Error`] gives `None` and [`Extrapolation::Linear`]
 //! continues each end with its value and slope. Evaluation does not allocate.
 //!
 //! ```
@@ -20,11 +23,16 @@
 //! assert!(p.eval(3.5, Extrapolation::Error).is_none());
 //! ```
 
+mod grid;
 mod pchip;
+mod spline;
+#[cfg(test)]
+mod spline_tests;
 #[cfg(test)]
 mod tests;
 
 pub use pchip::{Pchip, Pchip2};
+pub use spline::{CubicSpline, SplineEnds};
 
 /// What to do outside the tabulated range.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -70,6 +78,16 @@ pub enum InterpError {
         index: usize,
         /// The value.
         value: f64,
+    },
+    /// A periodic spline's data do not close.
+    #[error(
+        "a periodic spline needs its last value to equal its first: first {first}, last {last}"
+    )]
+    NotPeriodic {
+        /// The first value.
+        first: f64,
+        /// The last value.
+        last: f64,
     },
     /// The value array does not match the grid.
     #[error("expected {expected} values for the grid, got {got}")]
