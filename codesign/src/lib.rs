@@ -43,4 +43,5 @@ pub mod report;
 pub mod sim;
 pub mod slug;
 pub mod study;
+pub mod task;
 pub mod urdf;

@@ -123,6 +123,8 @@ pub fn run<'py>(
             }
         };
         let (prob, _) = load_problem(py, problem)?;
+        prob.check_simulated()
+            .map_err(|e| crate::convert::problem_error(py, &e))?;
         let cancel = Arc::new(AtomicBool::new(false));
         let rx = spawn(prob, pool, Arc::clone(&cancel))?;
         let (prob, outcome) = wait(py, rx, &cancel)?;

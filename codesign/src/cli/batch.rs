@@ -68,6 +68,11 @@ pub fn run(args: &BatchArgs) -> CliResult {
     set_jobs(args.jobs)?;
     let files = batch::collect_files(&args.paths).map_err(cli_error)?;
     let jobs = batch::expand_files(&files).map_err(cli_error)?;
+    for j in &jobs {
+        j.problem
+            .check_simulated()
+            .map_err(|e| CliError::input(e.to_string()))?;
+    }
     let study_hash = batch::study_hash(jobs.iter().map(|j| j.hash.as_str()));
     let dir = &args.out;
     if dir.exists() && !dir.is_dir() {

@@ -325,6 +325,8 @@ pub fn write_outputs(
 pub fn run(args: &RunArgs) -> CliResult {
     set_jobs(args.jobs)?;
     let (prob, _file) = load_problem(args.problem.as_ref())?;
+    prob.check_simulated()
+        .map_err(|e| CliError::input(e.to_string()))?;
     let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
     let bar = if show {
         let b = indicatif::ProgressBar::new(prob.studies.len() as u64);

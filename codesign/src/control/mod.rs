@@ -1,12 +1,29 @@
 //! Controllers: state feedback `u = u* - K (x_meas - x*)`, designed once and then held fixed
 //! while a physical parameter of the plant changes (the paper's setting), with optional
 //! saturation and sample rate (zero-order hold).
+//!
+//! Along a task a controller applies its [`ControlLaw`] ([`law`]): LQR or given gains with a
+//! [`Feedforward`] ([`feedforward`]), PD/PID on the actuated joints ([`pd`]) or computed torque
+//! ([`computed_torque`]), the last two and the feed-forward through the nominal plant's inverse
+//! dynamics ([`dynamics`]). `K` is always the law's linear state feedback at the operating point
+//! (for PD its gains, for computed torque its linear equivalent), which margins and regulation
+//! runs use.
 
+pub mod computed_torque;
+pub mod dynamics;
+pub mod feedforward;
+pub mod law;
 mod lqr;
 pub mod margins;
+pub mod pd;
 
+pub use computed_torque::ComputedTorque;
+pub use dynamics::{LawScratch, NominalDynamics};
+pub use feedforward::Feedforward;
+pub use law::{ControlLaw, FeedforwardLaw};
 pub use lqr::{LqrDesign, LqrSpec, design_lqr};
 pub use margins::{MarginValue, Margins};
+pub use pd::PdGains;
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -29,6 +46,8 @@ pub struct Controller {
     pub sample_period: Option<f64>,
     /// How the gain came about (for reports).
     pub origin: ControllerOrigin,
+    /// What it computes along a task ([`Controller::track`]).
+    law: ControlLaw,
 }
 
 /// Where the gain came from.
@@ -140,6 +159,7 @@ impl Controller {
             saturation,
             sample_period,
             origin,
+            law: ControlLaw::StateFeedback { feedforward: None },
         })
     }
 

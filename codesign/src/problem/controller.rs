@@ -1,10 +1,15 @@
-//! `[controller]` -> [`Controller`]: an LQR designed on the plant's linearisation, or given
-//! gains; optional saturation and sample rate.
+//! `[controller]` -> [`Controller`]: an LQR designed on the plant's linearisation, given
+//! gains, PD/PID or computed torque ([`super::tracking`]); optional saturation, sample rate and
+//! feed-forward.
 //!
-//! The feed-forward is the plant's ([`Plant::default_feedforward`]: a URDF robot's gravity
-//! torque `u0 = g(q0)` at its operating point, zeros for the other kinds): the controller applies
-//! `u = u0 - K (x - x_eq)` and the LQR is designed on the linearisation at `(x_eq, u0)`. A URDF
+//! The regulation feed-forward is the plant's ([`Plant::default_feedforward`]: a URDF robot's
+//! gravity torque `u0 = g(q0)` at its operating point, zeros for the other kinds; zeros with
+//! `feedforward = "none"`): the controller applies `u = u0 - K (x - x_eq)` and the LQR is
+//! designed on the linearisation at `(x_eq, u0)`. Along a task the controller's
+//! [`ControlLaw`] applies (the feed-forward of the reference through the nominal plant). A URDF
 //! plant with `effort_limits = true` gives the saturation unless `controller.saturation` does.
+
+use std::sync::Arc;
 
 use nalgebra::DMatrix;
 use solvers::riccati::RiccatiError;
@@ -12,7 +17,10 @@ use solvers::riccati::RiccatiError;
 use super::error::{ProblemError, Source};
 use super::matrix::{Flat, matrix, number, vector};
 use super::spec::{ControllerKind, ControllerSpec};
-use crate::control::{Controller, ControllerError, ControllerOrigin, LqrSpec, design_lqr};
+use crate::control::{
+    ControlLaw, Controller, ControllerError, ControllerOrigin, Feedforward, FeedforwardLaw,
+    LqrSpec, NominalDynamics, design_lqr,
+};
 use crate::plant::Plant;
 
 /// Builds the controller for the plant (designing the LQR where asked).
@@ -37,13 +45,103 @@ pub fn build_controller(
         }
         None => plant_saturation(src, plant)?,
     };
-    let u_ref = plant.default_feedforward();
-    let (k, origin) = match *c.kind.get_ref() {
-        ControllerKind::Lqr => lqr_gain(src, c, plant, x_eq, &u_ref, sample_period)?,
-        ControllerKind::Gains => given_gain(src, c, plant)?,
+    let kind = *c.kind.get_ref();
+    reject_keys(src, c, kind)?;
+    let dynamics = Arc::new(NominalDynamics::from_plant(plant));
+    let ff = FeedforwardLaw {
+        kind: c
+            .feedforward
+            .as_ref()
+            .map_or(Feedforward::default(), |f| *f.get_ref()),
+        dynamics: Arc::clone(&dynamics),
+    };
+    let u_eq = plant.default_feedforward();
+    let u_ref = match kind {
+        ControllerKind::ComputedTorque => u_eq.clone(),
+        _ if ff.kind == Feedforward::None => vec![0.0; m],
+        _ => u_eq.clone(),
+    };
+    let (k, origin, law) = match kind {
+        ControllerKind::Lqr => {
+            let (k, o) = lqr_gain(src, c, plant, x_eq, &u_eq, sample_period)?;
+            let law = ControlLaw::StateFeedback {
+                feedforward: Some(ff),
+            };
+            (k, o, law)
+        }
+        ControllerKind::Gains => {
+            let (k, o) = given_gain(src, c, plant)?;
+            let law = ControlLaw::StateFeedback {
+                feedforward: Some(ff),
+            };
+            (k, o, law)
+        }
+        ControllerKind::Pd => {
+            let (k, law) = super::tracking::pd(src, c, plant, ff)?;
+            (k, ControllerOrigin::Given, law)
+        }
+        ControllerKind::ComputedTorque => {
+            let (k, law) = super::tracking::computed_torque(src, c, plant, x_eq, dynamics)?;
+            (k, ControllerOrigin::Given, law)
+        }
     };
     Controller::new(k, x_eq.to_vec(), u_ref, saturation, sample_period, origin)
+        .map(|ctl| ctl.with_law(law))
         .map_err(|e| src.at(c.kind.span(), "controller", e.to_string()))
+}
+
+/// Keys of another kind of controller are errors naming the key.
+fn reject_keys(
+    src: &Source<'_>,
+    c: &ControllerSpec,
+    kind: ControllerKind,
+) -> Result<(), ProblemError> {
+    let span = |v: Option<std::ops::Range<usize>>| v;
+    let present = [
+        ("q", span(c.q.as_ref().map(|v| v.span()))),
+        ("r", span(c.r.as_ref().map(|v| v.span()))),
+        ("k", span(c.k.as_ref().map(|v| v.span()))),
+        ("discrete", c.discrete.map(|_| 0..0)),
+        ("kp", span(c.kp.as_ref().map(|v| v.span()))),
+        ("kd", span(c.kd.as_ref().map(|v| v.span()))),
+        ("ki", span(c.ki.as_ref().map(|v| v.span()))),
+        (
+            "feedforward",
+            span(c.feedforward.as_ref().map(|v| v.span())),
+        ),
+    ];
+    let (name, keys, hint): (&str, &[&str], &str) = match kind {
+        ControllerKind::Lqr => ("an lqr", &["kp", "kd", "ki"], "(use kind = \"pd\")"),
+        ControllerKind::Gains => (
+            "a gains",
+            &["q", "r", "discrete", "kp", "kd", "ki"],
+            "(q and r design an LQR: kind = \"lqr\"; kp and kd: kind = \"pd\")",
+        ),
+        ControllerKind::Pd => (
+            "a pd",
+            &["q", "r", "k", "discrete"],
+            "(q and r design an LQR: kind = \"lqr\"; k: kind = \"gains\")",
+        ),
+        ControllerKind::ComputedTorque => (
+            "a computed_torque",
+            &["q", "r", "k", "discrete", "ki", "feedforward"],
+            "(its model term h(q, qd) is its feed-forward; an integral: kind = \"pd\")",
+        ),
+    };
+    for (key, sp) in present {
+        if let Some(sp) = sp
+            && keys.contains(&key)
+        {
+            let msg = format!("is not a key of {name} controller {hint}");
+            let k = format!("controller.{key}");
+            return Err(if sp.is_empty() {
+                src.key(k, msg)
+            } else {
+                src.at(sp, k, msg)
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The saturation a URDF plant's `effort_limits = true` gives (its actuated joints'
@@ -148,18 +246,6 @@ fn given_gain(
     c: &ControllerSpec,
     plant: &Plant,
 ) -> Result<(DMatrix<f64>, ControllerOrigin), ProblemError> {
-    for (name, present) in [
-        ("q", c.q.is_some()),
-        ("r", c.r.is_some()),
-        ("discrete", c.discrete.is_some()),
-    ] {
-        if present {
-            return Err(src.key(
-                format!("controller.{name}"),
-                "is not a key of a gains controller (use kind = \"lqr\")",
-            ));
-        }
-    }
     let k_spec = c.k.as_ref().ok_or_else(|| {
         src.key(
             "controller.k",

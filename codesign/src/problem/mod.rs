@@ -18,6 +18,8 @@ mod recorded;
 mod simulation;
 pub mod spec;
 mod study;
+mod task;
+mod tracking;
 
 pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
@@ -29,6 +31,7 @@ pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use plants::PlantSpec;
 pub use spec::Objective;
 pub use study::{DEFAULT_GRID, DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol, even_grid};
+pub use task::TaskSpec;
 
 use std::path::Path;
 

@@ -72,6 +72,8 @@ pub struct ProblemSpec {
     pub constraints: super::constraints::ConstraintsSpec,
     /// Try components at DoFs and rank the designs.
     pub explore: Option<ExploreSpec>,
+    /// The motion the robot is asked to make (references for joints or states).
+    pub task: Option<super::task::TaskSpec>,
 }
 
 /// Controller kinds.
@@ -82,13 +84,17 @@ pub enum ControllerKind {
     Lqr,
     /// Given state-feedback gains.
     Gains,
+    /// PD (PID with `ki`) on the actuated joints.
+    Pd,
+    /// Computed torque on the nominal model.
+    ComputedTorque,
 }
 
 /// `[controller]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
-    /// `lqr` or `gains`.
+    /// `lqr`, `gains`, `pd` or `computed_torque`.
     pub kind: Spanned<ControllerKind>,
     /// LQR state weight (a flat list means the diagonal).
     pub q: Option<Spanned<MatrixSpec>>,
@@ -103,6 +109,14 @@ pub struct ControllerSpec {
     /// With a sample rate: design by the discrete Riccati equation (`true`) or the continuous
     /// one (`false`, default).
     pub discrete: Option<bool>,
+    /// `pd`, `computed_torque`: proportional gain per input (a scalar for all).
+    pub kp: Option<Spanned<MatrixSpec>>,
+    /// `pd`, `computed_torque`: derivative gain per input.
+    pub kd: Option<Spanned<MatrixSpec>>,
+    /// `pd`: integral gain per input (a PID).
+    pub ki: Option<Spanned<MatrixSpec>>,
+    /// `lqr`, `gains`, `pd`: `none`, `gravity` (default) or `inverse_dynamics`.
+    pub feedforward: Option<Spanned<crate::control::Feedforward>>,
 }
 
 /// `[simulation]`.
