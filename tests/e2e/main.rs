@@ -15,4 +15,5 @@ mod recorded;
 mod reports;
 mod stages;
 mod study;
+mod task;
 mod urdf;

@@ -33,6 +33,15 @@ pub struct TaskSpec {
     pub reference: Option<Spanned<BTreeMap<String, Spanned<toml::Value>>>>,
 }
 
+/// What a joint's reference may be.
+const EXPECTED_REFERENCE: &str = "expected an expression in t (a string) or { waypoints = [[t, q], ...], profile = \"minimum_jerk\" | \"spline\" }";
+
+/// What the reference table holds.
+const EXPECTED_TABLE: &str = "names no joint: expected joint = expression, { waypoints, profile } or the recording form { file, columns }";
+
+/// Where the joints of the recording form go.
+const RECORD_JOINTS: &str = "with file = ..., the joints are listed in columns = { joint = \"column\" } (keys: file, time, columns, topic)";
+
 /// The keys of the recording form of `task.reference`.
 const RECORD_KEYS: [&str; 4] = ["file", "time", "columns", "topic"];
 
@@ -87,12 +96,7 @@ pub fn build_task(
         )
     })?;
     if table.get_ref().is_empty() {
-        return Err(src.at(
-            table.span(),
-            "task.reference",
-            "names no joint: expected joint = expression, { waypoints, profile } or the \
-             recording form { file, columns }",
-        ));
+        return Err(src.at(table.span(), "task.reference", EXPECTED_TABLE));
     }
     let references = if table.get_ref().contains_key("file") {
         recorded(src, table, cx, periodic, duration)?
@@ -228,12 +232,7 @@ fn profile(
                 )),
             }
         }
-        _ => Err(src.at(
-            value.span(),
-            key,
-            "expected an expression in t (a string) or { waypoints = [[t, q], ...], profile = \
-             \"minimum_jerk\" | \"spline\" }",
-        )),
+        _ => Err(src.at(value.span(), key, EXPECTED_REFERENCE)),
     }
 }
 
@@ -288,12 +287,7 @@ fn recorded(
 ) -> Result<Vec<(std::ops::Range<usize>, Reference)>, ProblemError> {
     let t = table.get_ref();
     if let Some((k, v)) = t.iter().find(|(k, _)| !RECORD_KEYS.contains(&k.as_str())) {
-        return Err(src.at(
-            v.span(),
-            format!("task.reference.{k}"),
-            "with file = ..., the joints are listed in columns = { joint = \"column\" } (keys: \
-             file, time, columns, topic)",
-        ));
+        return Err(src.at(v.span(), format!("task.reference.{k}"), RECORD_JOINTS));
     }
     let string = |k: &str| -> Result<Option<(String, std::ops::Range<usize>)>, ProblemError> {
         match t.get(k) {

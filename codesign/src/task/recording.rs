@@ -54,8 +54,8 @@ pub fn load(
             _ => None,
         },
     };
-    let first =
-        read(path, &options(what.columns.first().map(|c| &c.0))).map_err(data_err(Some(0)))?;
+    // an error of the first read is the file's (missing, unreadable, a bag's unknown topic)
+    let first = read(path, &options(what.columns.first().map(|c| &c.0))).map_err(data_err(None))?;
     let bag = matches!(first.format(), Format::Ros2 { .. });
     let mut out = Vec::with_capacity(what.columns.len());
     for (i, (col, angular)) in what.columns.iter().enumerate() {
