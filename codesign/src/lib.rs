@@ -22,6 +22,7 @@
 //! The `report` stage ([`report`]) then writes the report folder.
 #![warn(missing_docs)]
 
+mod as_text;
 pub mod atomic;
 pub mod batch;
 pub mod cache;

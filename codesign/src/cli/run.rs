@@ -128,7 +128,7 @@ pub fn summary(r: &RunResult) -> String {
                 .class
                 .map(|c| c.to_string())
                 .unwrap_or_else(|| "N/A".into()),
-            st.baseline.rule.clone().unwrap_or_else(|| "-".into()),
+            st.baseline.rule.map_or("-", |r| r.name()),
             st.baseline
                 .paper_argmin
                 .map(|c| c.to_string())
@@ -227,7 +227,9 @@ pub fn summary(r: &RunResult) -> String {
                 margin(m.gain_margin_db),
                 margin(m.phase_margin_deg),
                 margin(m.delay_margin_s),
-                o.active_constraint.as_deref().unwrap_or("none (interior)")
+                o.active_constraint
+                    .as_ref()
+                    .map_or_else(|| "none (interior)".into(), ToString::to_string)
             ));
         }
         if let Some(o) = &st.fixed_gain_optimum {

@@ -18,6 +18,32 @@ pub struct LqrSpec {
     pub discrete_period: Option<f64>,
 }
 
+/// Which algebraic Riccati equation an LQR design solved (JSON `"care"` or `"dare"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RiccatiEquation {
+    /// The continuous-time equation (continuous feedback).
+    Care,
+    /// The discrete-time equation of the zero-order-hold discretisation (sampled feedback).
+    Dare,
+}
+
+impl RiccatiEquation {
+    /// The lower-case name (`care`, `dare`), as in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            RiccatiEquation::Care => "care",
+            RiccatiEquation::Dare => "dare",
+        }
+    }
+}
+
+impl std::fmt::Display for RiccatiEquation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The result of an LQR design, kept for reports.
 #[derive(Debug, Clone)]
 pub struct LqrDesign {
@@ -31,8 +57,8 @@ pub struct LqrDesign {
     pub residual_rel: f64,
     /// Whether the solver flagged the problem as ill-conditioned.
     pub ill_conditioned: bool,
-    /// `"care"` or `"dare"`.
-    pub equation: &'static str,
+    /// The Riccati equation solved.
+    pub equation: RiccatiEquation,
     /// The weights and sampling the design used (for co-design re-designs).
     pub spec: LqrSpec,
 }
@@ -49,34 +75,29 @@ pub fn design_lqr(
         what: "controller".into(),
         source,
     };
-    match spec.discrete_period {
-        None => {
-            let s = care(a, b, &spec.q, &spec.r, &settings).map_err(wrap)?;
-            Ok(LqrDesign {
-                ill_conditioned: s.info.ill_conditioned,
-                k: s.k,
-                x: s.x,
-                closed_loop_eigenvalues: s.closed_loop_eigenvalues,
-                residual_rel: s.residual_rel,
-                equation: "care",
-                spec: spec.clone(),
-            })
-        }
+    let (s, equation) = match spec.discrete_period {
+        None => (
+            care(a, b, &spec.q, &spec.r, &settings).map_err(wrap)?,
+            RiccatiEquation::Care,
+        ),
         Some(h) => {
             let (ad, bd) = solvers::ode::zoh(a, b, h).map_err(|e| ControllerError::Value {
                 what: "controller.sample_rate".into(),
                 message: e.to_string(),
             })?;
-            let s = dare(&ad, &bd, &spec.q, &spec.r, &settings).map_err(wrap)?;
-            Ok(LqrDesign {
-                ill_conditioned: s.info.ill_conditioned,
-                k: s.k,
-                x: s.x,
-                closed_loop_eigenvalues: s.closed_loop_eigenvalues,
-                residual_rel: s.residual_rel,
-                equation: "dare",
-                spec: spec.clone(),
-            })
+            (
+                dare(&ad, &bd, &spec.q, &spec.r, &settings).map_err(wrap)?,
+                RiccatiEquation::Dare,
+            )
         }
-    }
+    };
+    Ok(LqrDesign {
+        ill_conditioned: s.info.ill_conditioned,
+        k: s.k,
+        x: s.x,
+        closed_loop_eigenvalues: s.closed_loop_eigenvalues,
+        residual_rel: s.residual_rel,
+        equation,
+        spec: spec.clone(),
+    })
 }

@@ -16,14 +16,16 @@ pub mod law;
 mod lqr;
 pub mod margins;
 pub mod pd;
+mod stability;
 
 pub use computed_torque::ComputedTorque;
 pub use dynamics::{LawScratch, NominalDynamics};
 pub use feedforward::Feedforward;
 pub use law::{ControlLaw, FeedforwardLaw};
-pub use lqr::{LqrDesign, LqrSpec, design_lqr};
+pub use lqr::{LqrDesign, LqrSpec, RiccatiEquation, design_lqr};
 pub use margins::{MarginValue, Margins};
 pub use pd::PdGains;
+pub use stability::{LoopStability, SampledLoop, loop_stability};
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
