@@ -71,15 +71,14 @@ fn inverse_dynamics_inverts_each_plants_forward_dynamics() {
             d.inverse_dynamics(&q, &qd, &qdd, &mut ws, &mut tau);
             let mut dx = vec![0.0; nx];
             p.plant.rhs(&x, &vec![0.0; p.plant.nu()], &tau, &mut dx);
-            for i in 0..n {
+            for (i, &want) in qdd.iter().enumerate() {
                 let (pi, vi) = d.dof_states(i);
                 assert!((dx[pi] - x[vi]).abs() < 1e-15);
                 assert!(
-                    (dx[vi] - qdd[i]).abs() < 1e-12 * qdd[i].abs().max(1.0),
-                    "{}: DoF {i}: {} vs {}",
+                    (dx[vi] - want).abs() < 1e-12 * want.abs().max(1.0),
+                    "{}: DoF {i}: {} vs {want}",
                     p.plant.kind(),
-                    dx[vi],
-                    qdd[i]
+                    dx[vi]
                 );
             }
         }

@@ -65,7 +65,10 @@ impl MinimumJerk {
         };
         let (x, y) = (&self.times, &self.values);
         let n = x.len();
-        if !(t > x[0]) {
+        if t.is_nan() {
+            return [f64::NAN; 3];
+        }
+        if t <= x[0] {
             return [y[0], 0.0, 0.0];
         }
         if t >= x[n - 1] {

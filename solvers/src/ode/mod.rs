@@ -11,7 +11,7 @@
 //! - [`discretise`]: exact zero-order-hold discretisation `(Ad, Bd)` of `x' = A x + B u`, a fast
 //!   row-major stepper [`DiscreteLti`] for small dense systems, and Van Loan's exact per-step
 //!   quadratic cost.
-//! - [`interval_cost`]: Van Loan's exact quadratic cost of an autonomous linear system over
+//! - [`interval_cost`](mod@interval_cost): Van Loan's exact quadratic cost of an autonomous linear system over
 //!   one interval, and its exact derivative along a parameter direction.
 //!
 //! All integrators allocate their buffers when they are built; the step loops do not allocate.
