@@ -20,6 +20,11 @@
 //!    is re-checked on fresh trials (stages `classify` for the grid, `verify`).
 //!
 //! The `report` stage ([`report`]) then writes the report folder.
+//!
+//! A problem may also give the robot a job: a [`task`] (reference trajectories for its joints
+//! or states) tracked by its controller's [`control::ControlLaw`] (LQR or gains with a
+//! feed-forward, PD/PID, computed torque, on the nominal plant's inverse dynamics). Part 1 of
+//! issue 24: both are validated and evaluated here; trials along tasks come next.
 #![warn(missing_docs)]
 
 mod as_text;
