@@ -25,13 +25,18 @@
 //! or states) tracked by its controller's [`control::ControlLaw`] (LQR or gains with a
 //! feed-forward, PD/PID, computed torque, on the nominal plant's inverse dynamics). Part 1 of
 //! issue 24: both are validated and evaluated here; trials along tasks come next.
+//!
+//! Each command of the `codesign` tool is one call of [`api`] with a typed options struct and
+//! a typed result ([`api::run()`], [`api::fit()`], [`api::lqr()`], ...); the tool (the crate
+//! `codesign-cli`) and the Python package are thin skins over these calls. Numbers are written
+//! as text by [`mod@format`]; long calls report to a [`progress::Observer`].
 #![warn(missing_docs)]
 
+pub mod api;
 mod as_text;
 pub mod atomic;
 pub mod batch;
 pub mod cache;
-pub mod cli;
 pub mod component_law;
 pub mod components;
 pub mod control;
@@ -40,10 +45,13 @@ pub mod data;
 pub mod engine;
 pub mod explore;
 pub mod fit;
+pub mod format;
 pub mod input;
+pub mod options;
 pub mod plant;
 pub mod portrait;
 pub mod problem;
+pub mod progress;
 pub mod recorded;
 pub mod report;
 pub mod sim;
