@@ -278,3 +278,53 @@ fn pid_integral_is_clamped_while_saturated_and_winding() {
     assert_eq!(u[0], 5.0);
     assert!((dz[0] + 0.05).abs() < 1e-15);
 }
+
+#[test]
+fn a_run_refuses_what_it_cannot_simulate_yet_with_a_typed_error() {
+    use codesign::api::{self, Error, ProblemInput, RunOptions, Silent};
+    use codesign::problem::Unsimulated;
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/urdf");
+    let cases = [
+        (
+            "[controller]\nkind = \"pd\"\nkp = 30.0\nkd = 4.0\n[task]\nreference = { pivot = \"0.1*sin(t)\" }\n",
+            Unsimulated::Task,
+            "task",
+        ),
+        (
+            "[controller]\nkind = \"pd\"\nkp = 30.0\nkd = 4.0\nki = 2.0\n",
+            Unsimulated::Integral,
+            "controller.ki",
+        ),
+        (
+            "[controller]\nkind = \"computed_torque\"\nkp = 30.0\nkd = 4.0\n",
+            Unsimulated::ComputedTorque,
+            "controller.kind",
+        ),
+    ];
+    for (extra, what, key) in cases {
+        let text = format!("{PENDULUM}{extra}");
+        // `check` accepts the file...
+        load(&text);
+        // ...`run` refuses it before any trial, as input the user can change (exit 2)
+        let options = RunOptions {
+            problem: ProblemInput::Text {
+                name: "laws.toml".into(),
+                text,
+                stem: "laws".into(),
+                dir: Some(dir.clone()),
+            },
+            report: api::ReportDir::None,
+            ..RunOptions::default()
+        };
+        let Err(e) = api::run(&options, &Silent) else {
+            panic!("{what:?}: the run went ahead");
+        };
+        assert!(e.is_user_input(), "{e}");
+        let Error::NotSimulated(n) = e else {
+            panic!("{what:?}: expected a NotSimulated refusal, got {e}");
+        };
+        assert_eq!(n.what, what);
+        assert_eq!(n.error.key.as_deref(), Some(key));
+        assert!(n.error.message.contains("not simulated yet"), "{}", n.error);
+    }
+}

@@ -200,14 +200,22 @@ pub fn load_problem(py: Python<'_>, problem: &Bound<'_, PyAny>) -> PyResult<Prob
 /// has no line and column (its TOML text is generated) where it names a key.
 pub fn problem_call_error(py: Python<'_>, input: &ProblemInput, e: Error) -> PyErr {
     match e {
-        Error::Problem(mut p) if matches!(input, ProblemInput::Text { .. }) => {
-            if p.key.is_some() {
-                p.location = None;
-            }
-            problem_error(py, &p)
+        Error::Problem(p) if matches!(input, ProblemInput::Text { .. }) => {
+            problem_error(py, &without_location(p))
+        }
+        Error::NotSimulated(n) if matches!(input, ProblemInput::Text { .. }) => {
+            problem_error(py, &without_location(n.error))
         }
         other => library_error(py, other),
     }
+}
+
+/// A problem error of a dict: the key names the place, a line of the generated TOML would not.
+fn without_location(mut p: LibProblemError) -> LibProblemError {
+    if p.key.is_some() {
+        p.location = None;
+    }
+    p
 }
 
 /// A library error as the Python exception for it: `ProblemError` (with its attributes),
@@ -216,6 +224,7 @@ pub fn problem_call_error(py: Python<'_>, input: &ProblemInput, e: Error) -> PyE
 pub fn library_error(py: Python<'_>, e: Error) -> PyErr {
     match e {
         Error::Problem(e) => problem_error(py, &e),
+        Error::NotSimulated(e) => problem_error(py, &e.error),
         Error::Library(e) => ProblemError::new_err(e.to_string()),
         Error::Option(e) => PyValueError::new_err(e.render(&keyword)),
         Error::Recorded(_) | Error::Series(_) => DataError::new_err(e.render(&keyword)),

@@ -88,6 +88,10 @@ pub enum Error {
     /// A problem file (or text) that cannot be loaded: file, line, column, key.
     #[error(transparent)]
     Problem(#[from] ProblemError),
+    /// A valid problem asking for what a run cannot simulate yet (a `[task]`, a PID's
+    /// integral, computed torque): `check` accepts it, `run` and `batch` refuse it.
+    #[error(transparent)]
+    NotSimulated(#[from] problem::NotSimulated),
     /// An option with a value that cannot be used.
     #[error(transparent)]
     Option(#[from] OptionError),
@@ -132,6 +136,7 @@ impl Error {
     pub fn is_user_input(&self) -> bool {
         match self {
             Error::Problem(_)
+            | Error::NotSimulated(_)
             | Error::Option(_)
             | Error::Recorded(_)
             | Error::Series(_)

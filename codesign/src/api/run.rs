@@ -79,7 +79,7 @@ pub fn run(options: &RunOptions, observer: &dyn Observer) -> Result<RunOutput, E
     options.validate()?;
     let problem = options.problem.load()?;
     // what `check` accepts but trials cannot follow yet (a task, a PID's integral, computed
-    // torque) is an input error, not a silently different run
+    // torque) is refused (`Error::NotSimulated`), not silently run as something else
     problem.check_simulated()?;
     let cache = SimCache::new(options.cache.clone());
     let run = with_jobs(options.jobs, || {

@@ -21,6 +21,7 @@ pub mod spec;
 mod study;
 mod task;
 mod tracking;
+mod unsimulated;
 
 pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
@@ -34,6 +35,7 @@ pub use plants::PlantSpec;
 pub use spec::Objective;
 pub use study::{DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol};
 pub use task::TaskSpec;
+pub use unsimulated::{NotSimulated, Unsimulated};
 
 use std::path::Path;
 

@@ -19,6 +19,7 @@ use super::plants::PlantSpec;
 use super::simulation::{build_limits, build_sim};
 use super::spec::ProblemSpec;
 use super::study::build_study;
+use super::unsimulated::NotSimulated;
 use crate::components::{Component, Library};
 use crate::control::Controller;
 use crate::cost::Cost;
@@ -140,7 +141,7 @@ pub struct Problem {
     pub task: Option<crate::task::Task>,
     /// What `codesign check` accepts but a run cannot simulate yet (a task, a PID's integral,
     /// computed torque): [`Problem::check_simulated`] returns it.
-    pub not_simulated: Option<ProblemError>,
+    pub not_simulated: Option<NotSimulated>,
 }
 
 impl Problem {
@@ -240,7 +241,7 @@ impl Problem {
             }
             None => None,
         };
-        let not_simulated = not_simulated(src, &spec, &controller);
+        let not_simulated = super::unsimulated::not_simulated(src, &spec, &controller);
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| stem.to_string()),
             description: spec.description.clone(),
@@ -266,48 +267,15 @@ impl Problem {
         })
     }
 
-    /// `Ok` when a run can simulate everything the file asks for; otherwise the located error
-    /// (exit 2) of the first table it cannot simulate yet: a `[task]`, a PID's integral or a
-    /// computed-torque controller (`codesign check` validates them all).
-    pub fn check_simulated(&self) -> Result<(), ProblemError> {
+    /// `Ok` when a run can simulate everything the file asks for; otherwise the refusal (exit
+    /// 2, located) of the first table it cannot simulate yet: a `[task]`, a PID's integral or
+    /// a computed-torque controller (`codesign check` validates them all).
+    pub fn check_simulated(&self) -> Result<(), NotSimulated> {
         match &self.not_simulated {
             Some(e) => Err(e.clone()),
             None => Ok(()),
         }
     }
-}
-
-/// The first thing a run cannot simulate yet (see [`Problem::check_simulated`]).
-fn not_simulated(
-    src: &Source<'_>,
-    spec: &ProblemSpec,
-    controller: &Controller,
-) -> Option<ProblemError> {
-    const LATER: &str = "`codesign check` validates it; `run` simulates it in a coming version";
-    if spec.task.is_some() {
-        return Some(src.key(
-            "task",
-            format!(
-                "tasks are not simulated yet: {LATER} (remove [task] to run the study as \
-                 regulation about the operating point)"
-            ),
-        ));
-    }
-    if controller.law().integrators() > 0 {
-        let e = format!("a PID's integral is not simulated yet: {LATER} (remove ki for a PD)");
-        return Some(match &spec.controller.ki {
-            Some(k) => src.at(k.span(), "controller.ki", e),
-            None => src.key("controller.ki", e),
-        });
-    }
-    if let crate::control::ControlLaw::ComputedTorque(_) = controller.law() {
-        return Some(src.at(
-            spec.controller.kind.span(),
-            "controller.kind",
-            format!("computed torque is not simulated yet: {LATER}"),
-        ));
-    }
-    None
 }
 
 /// An infinite horizon continues each trial by its free response after the window: no pulse
