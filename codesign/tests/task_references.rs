@@ -96,6 +96,12 @@ fn a_recorded_swing_is_followed_to_spline_accuracy_and_repeats_when_periodic() {
     write_swing(&dir);
     let task = "[task]\nreference = { file = \"swing.csv\", time = \"time\", columns = { pivot = \"angle\" } }";
     let p = load(&pendulum(3.0, task), &dir);
+    // the recording is one of the files the problem read (batch hashes and cache keys cover it)
+    assert!(
+        p.inputs.iter().any(|f| f.path.ends_with("swing.csv")),
+        "{:?}",
+        p.inputs
+    );
     let t_ref = p.task.as_ref().unwrap();
     let mut r = ReferencePoint::at_rest(&p.x_eq);
     let a = 10f64.to_radians();

@@ -92,6 +92,16 @@ pub fn run(args: &RunArgs) -> CliResult {
     let progress = Progress::new(!args.quiet && !args.json);
     let out = api::run(&args.options(), &progress)?;
     drop(progress);
+    if out.cache_write_failures > 0
+        && let Some(dir) = &args.cache
+    {
+        eprintln!(
+            "warning: --cache: {} simulation records could not be written to {} (a later run \
+             simulates them again)",
+            out.cache_write_failures,
+            dir.display()
+        );
+    }
     if let Some(dir) = &out.report_dir
         && !args.json
         && !args.quiet

@@ -137,6 +137,10 @@ pub struct Problem {
     pub batch: Option<super::spec::BatchSpec>,
     /// The `[explore]` table, if any.
     pub explore: Option<super::explore::ExploreDef>,
+    /// Every file read while validating (recordings, URDF, component libraries and their
+    /// tables, a task's recorded reference), with its content hash: batch job hashes and
+    /// cache keys cover them.
+    pub inputs: Vec<crate::input::InputFile>,
     /// The `[task]` table, if any: references along which the controller tracks.
     pub task: Option<crate::task::Task>,
     /// What `codesign check` accepts but a run cannot simulate yet (a task, a PID's integral,
@@ -156,8 +160,20 @@ impl Problem {
         Self::from_spec(src, spec, &plant, stem, dir)
     }
 
-    /// Builds the model from parsed structs: the one validation phase.
+    /// Builds the model from parsed structs: the one validation phase. The files it reads
+    /// are listed in [`Problem::inputs`].
     pub fn from_spec(
+        src: &Source<'_>,
+        spec: ProblemSpec,
+        plant: &PlantSpec,
+        stem: &str,
+        dir: Option<&Path>,
+    ) -> Result<Problem, ProblemError> {
+        let (built, inputs) = crate::input::recording(|| Self::build(src, spec, plant, stem, dir));
+        built.map(|p| Problem { inputs, ..p })
+    }
+
+    fn build(
         src: &Source<'_>,
         spec: ProblemSpec,
         plant: &PlantSpec,
@@ -262,6 +278,7 @@ impl Problem {
             components,
             batch: spec.batch.clone(),
             explore,
+            inputs: Vec::new(),
             task,
             not_simulated,
         })
