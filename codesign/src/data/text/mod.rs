@@ -4,7 +4,7 @@
 //!    not UTF-8 is read as Latin-1 (Windows exports with `°`); `\r\n` and lone `\r` line ends.
 //! 2. Blank lines and comment lines (starting with `#`, `%` or `//`) are skipped anywhere.
 //! 3. For each separator (tab, `;`, `,`, whitespace) the first run of four rows with the same
-//!    field count and a number in each is found ([`sniff`]): a run of numbers only, or else
+//!    field count and a number in each is found (`sniff`): a run of numbers only, or else
 //!    a run where some columns hold text (`False`, `idle:sp:-0.5:Q:0.0`: a logger's flags and
 //!    states) and at least two hold numbers, no column holding both. The separator whose run
 //!    has the most numeric columns wins, then a run of numbers only, then the most fields
