@@ -66,6 +66,10 @@ pub enum Field {
     Partition,
     /// A SLURM job name.
     JobName,
+    /// The position channel of a recording.
+    Q,
+    /// The folder that keeps simulations across runs.
+    Cache,
 }
 
 impl Field {
@@ -92,6 +96,8 @@ impl Field {
             Field::Time => "time",
             Field::Partition => "partition",
             Field::JobName => "job_name",
+            Field::Q => "q",
+            Field::Cache => "cache",
         }
     }
 }

@@ -65,6 +65,9 @@ struct SimInputs<'a> {
     x_eq: &'a [f64],
     /// The running cost, for a loop that integrates it (nonlinear loops only).
     cost: Option<crate::sim::RunningCost>,
+    /// The content hashes of the files the problem read (not their paths: a run from another
+    /// folder re-uses the entries).
+    inputs: Vec<&'a str>,
 }
 
 /// Simulates a study's candidates.
@@ -105,6 +108,7 @@ impl<'a> Simulator<'a> {
                 .adapted
                 .integrates_cost(p, c, &prob.sim)
                 .then(|| prob.cost.running()),
+            inputs: prob.inputs.iter().map(|f| f.sha256.as_str()).collect(),
         };
         CacheKey::of(&inputs).map_err(|e| StudyError::Cache {
             study: self.adapted.index,
