@@ -21,6 +21,11 @@
 //!
 //! The `report` stage ([`report`]) then writes the report folder.
 //!
+//! A problem may also give the robot a job: a [`task`] (reference trajectories for its joints
+//! or states) tracked by its controller's [`control::ControlLaw`] (LQR or gains with a
+//! feed-forward, PD/PID, computed torque, on the nominal plant's inverse dynamics). Part 1 of
+//! issue 24: both are validated and evaluated here; trials along tasks come next.
+//!
 //! Each command of the `codesign` tool is one call of [`api`] with a typed options struct and
 //! a typed result ([`api::run()`], [`api::fit()`], [`api::lqr()`], ...); the tool (the crate
 //! `codesign-cli`) and the Python package are thin skins over these calls. Numbers are written
@@ -52,4 +57,5 @@ pub mod report;
 pub mod sim;
 pub mod slug;
 pub mod study;
+pub mod task;
 pub mod urdf;

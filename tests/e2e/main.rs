@@ -17,4 +17,5 @@ mod reports;
 mod size;
 mod stages;
 mod study;
+mod task;
 mod urdf;

@@ -94,6 +94,9 @@ pub fn batch(options: &BatchOptions, observer: &dyn Observer) -> Result<BatchRep
     options.validate()?;
     let files = b::collect_files(&options.paths)?;
     let jobs = b::expand_files(&files)?;
+    for j in &jobs {
+        j.problem.check_simulated()?;
+    }
     let study_hash = b::study_hash(jobs.iter().map(|j| j.hash.as_str()));
     let dir = &options.out;
     if dir.exists() && !dir.is_dir() {

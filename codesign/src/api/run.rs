@@ -88,6 +88,9 @@ pub fn run(options: &RunOptions, observer: &dyn Observer) -> Result<RunOutput, E
         None => SimCache::new(None),
     };
     let problem = options.problem.load()?;
+    // what `check` accepts but trials cannot follow yet (a task, a PID's integral, computed
+    // torque) is refused (`Error::NotSimulated`), not silently run as something else
+    problem.check_simulated()?;
     let run = with_jobs(options.jobs, || {
         crate::engine::run_problem(&problem, &cache, options.until, observer)
     })?;

@@ -19,6 +19,7 @@ use super::plants::PlantSpec;
 use super::simulation::{build_limits, build_sim};
 use super::spec::ProblemSpec;
 use super::study::build_study;
+use super::unsimulated::NotSimulated;
 use crate::components::{Component, Library};
 use crate::control::Controller;
 use crate::cost::Cost;
@@ -137,8 +138,14 @@ pub struct Problem {
     /// The `[explore]` table, if any.
     pub explore: Option<super::explore::ExploreDef>,
     /// Every file read while validating (recordings, URDF, component libraries and their
-    /// tables), with its content hash: batch job hashes and cache keys cover them.
+    /// tables, a task's recorded reference), with its content hash: batch job hashes and
+    /// cache keys cover them.
     pub inputs: Vec<crate::input::InputFile>,
+    /// The `[task]` table, if any: references along which the controller tracks.
+    pub task: Option<crate::task::Task>,
+    /// What `codesign check` accepts but a run cannot simulate yet (a task, a PID's integral,
+    /// computed torque): [`Problem::check_simulated`] returns it.
+    pub not_simulated: Option<NotSimulated>,
 }
 
 impl Problem {
@@ -236,6 +243,21 @@ impl Problem {
             None => None,
         };
         super::budget::check(src, &sim, &disturbances, &plant, &studies)?;
+        let task = match &spec.task {
+            Some(t) => {
+                let cx = super::task::TaskContext {
+                    plant: &plant,
+                    x_eq: &x_eq,
+                    sim: &sim,
+                    limits: &limits,
+                    file_limits: spec.limits.keys().cloned().collect(),
+                    dir,
+                };
+                Some(super::task::build_task(src, t, &cx)?)
+            }
+            None => None,
+        };
+        let not_simulated = super::unsimulated::not_simulated(src, &spec, &controller);
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| stem.to_string()),
             description: spec.description.clone(),
@@ -257,7 +279,19 @@ impl Problem {
             batch: spec.batch.clone(),
             explore,
             inputs: Vec::new(),
+            task,
+            not_simulated,
         })
+    }
+
+    /// `Ok` when a run can simulate everything the file asks for; otherwise the refusal (exit
+    /// 2, located) of the first table it cannot simulate yet: a `[task]`, a PID's integral or
+    /// a computed-torque controller (`codesign check` validates them all).
+    pub fn check_simulated(&self) -> Result<(), NotSimulated> {
+        match &self.not_simulated {
+            Some(e) => Err(e.clone()),
+            None => Ok(()),
+        }
     }
 }
 
