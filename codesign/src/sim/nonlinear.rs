@@ -15,8 +15,8 @@ use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents
 
 use super::noise::NoiseSampler;
 use super::{
-    CostIntegral, Disturbance, FailReason, IntegratorStop, LoopSpec, RunCtx,
-    RunningCost, SimError, SimSettings, StateLimit, Trial, TrialStatus,
+    CostIntegral, Disturbance, FailReason, IntegratorStop, LoopSpec, RunCtx, RunningCost, SimError,
+    SimSettings, StateLimit, Trial, TrialStatus,
 };
 use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::Controller;
@@ -47,6 +47,8 @@ struct LoopRhs<'a, const CHECK: bool> {
     l: &'a NonlinearLoop,
     d: &'a Disturbance,
     held: Option<&'a [f64]>,
+    /// The last evaluation with a non-finite component force: `(force index, q, qd)`.
+    bad_force: &'a BadForce,
     scratch: &'a RhsScratch,
 }
 
@@ -59,8 +61,6 @@ impl RhsScratch {
     fn new(l: &NonlinearLoop) -> Self {
         RhsScratch(RefCell::new((vec![0.0; l.nu], vec![0.0; l.nd])))
     }
-    /// The last evaluation with a non-finite component force: `(force index, q, qd)`.
-    bad_force: &'a BadForce,
 }
 
 /// Where a component force was last not finite: `(force index, q, qd)`.
@@ -83,16 +83,16 @@ impl<'a, const CHECK: bool> LoopRhs<'a, CHECK> {
     fn new(
         l: &'a NonlinearLoop,
         d: &'a Disturbance,
-        scratch: &'a RhsScratch,
         held: Option<&'a [f64]>,
         bad_force: &'a BadForce,
+        scratch: &'a RhsScratch,
     ) -> Self {
         LoopRhs {
             l,
             d,
-            scratch,
             held,
             bad_force,
+            scratch,
         }
     }
 }
