@@ -43,7 +43,7 @@ pub fn chain_problem(n: usize, horizon: f64) -> String {
     };
     format!(
         "name = \"chain{n}\"\nseed = 5\n\n[plant]\nkind = \"mechanical\"\ndofs = [{dofs}]\n\
-         mass = {mass}\nstiffness = {k}\ndamping = {c}\ninput = [{input}]\n\n\
+         mass = [{mass}]\nstiffness = {k}\ndamping = {c}\ninput = [{input}]\n\n\
          [controller]\nkind = \"lqr\"\nq = {q}\nr = [[0.1]]\n\n\
          [simulation]\nhorizon = {horizon:?}\ndt = 0.01\n\n\
          [[disturbance]]\nname = \"m{n} offset\"\ninitial = {{ m{n} = 0.05 }}\n\n\
@@ -52,7 +52,7 @@ pub fn chain_problem(n: usize, horizon: f64) -> String {
          parameter = {{ name = \"c\", grid = [0.0, 1.0, 2.0], bounds = [0.0, 4.0] }}\n\
          search = {{ max_evals = 4 }}\n",
         dofs = dofs.join(", "),
-        mass = format!("[{}]", vec!["1.0"; n].join(", ")),
+        mass = vec!["1.0"; n].join(", "),
         k = tri(40.0, 40.0, 40.0),
         c = tri(0.2, 0.2, 0.0),
         input = input.join(", "),
