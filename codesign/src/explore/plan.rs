@@ -11,7 +11,7 @@ use crate::components::{Component, Domain, Suggestion};
 use crate::fit::Family;
 use crate::problem::{
     AdaptationDef, BaselineProblem, ComponentChoice, ExploreDef, MAX_GRID, MAX_PARAMS, Objective,
-    ParamDef, Problem, SearchDef, StudyDef, default_tol, grid_points,
+    ParamDef, Problem, SearchDef, StudyDef, grid_points,
 };
 use crate::study::{Stage, StudyRunner};
 
@@ -158,6 +158,8 @@ fn probe(problem: &Problem, ex: &ExploreDef, dof: usize) -> StudyDef {
             continuous: false,
             tol: 1.0,
             max_evals: 1,
+            global: false,
+            samples: 1,
         },
         codesign: false,
         objective: Objective::Fixed,
@@ -262,11 +264,7 @@ fn pair_study(
             component: Box::new(component.clone()),
             fixed,
         },
-        search: SearchDef {
-            continuous: ex.continuous,
-            tol: ex.tol.unwrap_or_else(|| default_tol(params[0].bounds)),
-            max_evals: ex.max_evals,
-        },
+        search: ex.search.resolve(&params),
         params,
         codesign: ex.objective == Objective::Codesign,
         objective: ex.objective,

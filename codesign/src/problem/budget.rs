@@ -29,7 +29,7 @@ pub fn candidate_values(
 }
 
 /// Candidates the studies may simulate at most: per study its baseline, its grid points and,
-/// with the continuous search, its evaluation budget (the pairs of an `[explore]` table are not
+/// with the continuous search, its evaluation budget (and with the global phase its sample) (the pairs of an `[explore]` table are not
 /// counted: each pair's candidates are bounded by `explore.grid` and `explore.max_evals`).
 pub fn candidates(studies: &[StudyDef]) -> usize {
     studies.iter().fold(0usize, |n, st| {
@@ -37,10 +37,10 @@ pub fn candidates(studies: &[StudyDef]) -> usize {
             .params
             .iter()
             .fold(1usize, |g, p| g.saturating_mul(p.grid.len()));
-        let search = if st.search.continuous {
-            st.search.max_evals
-        } else {
-            0
+        let search = match (st.search.continuous, st.search.global) {
+            (false, _) => 0,
+            (true, false) => st.search.max_evals,
+            (true, true) => st.search.max_evals.saturating_add(st.search.samples),
         };
         n.saturating_add(1)
             .saturating_add(grid)
@@ -81,7 +81,7 @@ pub fn check(
             format!(
                 "{size} per candidate, for up to {n} candidates (baselines, grid points, search \
                  evaluations) = {total}: at most {MAX_RUN_VALUES} (8 GiB) are supported; use \
-                 coarser grids, a smaller study.search.max_evals or fewer or shorter trials"
+                 coarser grids, a smaller study.search.max_evals or samples, or fewer or shorter trials"
             ),
         ));
     }

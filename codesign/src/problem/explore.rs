@@ -15,7 +15,7 @@ use super::params::{
     DEFAULT_GRID, Role, bounds_pair, component_param, fixed_value, inside, outside_message,
 };
 use super::spec::{ExploreSpec, Objective, Overrides};
-use super::study::{objective, search_settings};
+use super::study::{SearchKeys, objective, search_settings};
 use crate::components::{Component, Library};
 use crate::control::Controller;
 use crate::plant::Plant;
@@ -50,12 +50,9 @@ pub struct ExploreDef {
     pub components: ComponentChoice,
     /// Grid points per tuned parameter.
     pub grid: usize,
-    /// Run the continuous search after the grid.
-    pub continuous: bool,
-    /// Tolerance on the parameter (`None`: 1e-3 of the first parameter's bounds' width).
-    pub tol: Option<f64>,
-    /// Evaluation budget of the continuous search.
-    pub max_evals: usize,
+    /// The search keys of every pair (`tol` and `samples` resolved per pair: see
+    /// [`SearchKeys::resolve`]).
+    pub search: SearchKeys,
     /// What each pair's search minimises.
     pub objective: Objective,
     /// Constraints of every pair.
@@ -169,7 +166,7 @@ pub fn build_explore(
         Some(g) => count(src, g, "explore.grid", 2, MAX_EXPLORE_GRID as i64)?,
         None => DEFAULT_GRID,
     };
-    let (continuous, tol, max_evals) = search_settings(src, "explore", &ex.search)?;
+    let search = search_settings(src, "explore", &ex.search)?;
     let objective = objective(src, "explore", ex.objective.as_ref(), controller)?;
     let mut constraints = constraints.clone();
     if let Some(c) = &ex.constraints {
@@ -183,9 +180,7 @@ pub fn build_explore(
         dofs,
         components: components.clone(),
         grid,
-        continuous,
-        tol,
-        max_evals,
+        search,
         objective,
         constraints,
         bounds: bounds(src, library, listed, &ex.bounds)?,

@@ -30,7 +30,9 @@ pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use params::{DEFAULT_GRID, even_grid, grid_points};
 pub use plants::PlantSpec;
 pub use spec::Objective;
-pub use study::{DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, default_tol};
+pub use study::{
+    DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, MAX_SAMPLES, SearchKeys, default_samples, default_tol,
+};
 
 use std::path::Path;
 

@@ -70,6 +70,10 @@ pub struct SearchDef {
     pub tol: f64,
     /// Evaluation budget.
     pub max_evals: usize,
+    /// The global phase over the bounds' box before the local search.
+    pub global: bool,
+    /// Points of the global phase's Sobol sample.
+    pub samples: usize,
 }
 
 /// One study: one adapted DoF.

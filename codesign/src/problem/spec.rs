@@ -311,6 +311,12 @@ pub struct SearchSpec {
     pub tol: Option<Spanned<f64>>,
     /// Evaluation budget of the continuous search (default 40).
     pub max_evals: Option<Spanned<i64>>,
+    /// The global phase over the whole box of the bounds (default `true`; `false`: the
+    /// search brackets around the best grid point only).
+    pub global: Option<Spanned<bool>>,
+    /// Points of the global phase's space-filling sample (default 16 per parameter, rounded up
+    /// to a power of two).
+    pub samples: Option<Spanned<i64>>,
 }
 
 /// `[report]`.

@@ -48,7 +48,7 @@ pub fn build_study(
             "a matrix adaptation has exactly one parameter",
         ));
     }
-    let search = search(src, &base, &st.search, params[0].bounds)?;
+    let search = search_settings(src, &base, &st.search)?.resolve(&params);
     let mut constraints = constraints.clone();
     if let Some(c) = &st.constraints {
         super::constraints::apply(
@@ -356,13 +356,52 @@ pub(super) fn objective(
     }
 }
 
-/// The search settings of `base.search`: the continuous search or not, the tolerance if given,
-/// the evaluation budget.
+/// The search keys of `base.search`, validated (the defaults that depend on the tuned
+/// parameters are resolved by [`SearchKeys::resolve`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchKeys {
+    /// The continuous search after the grid (`method = "continuous"`).
+    pub continuous: bool,
+    /// The tolerance, if given.
+    pub tol: Option<f64>,
+    /// The evaluation budget.
+    pub max_evals: usize,
+    /// The global phase over the bounds.
+    pub global: bool,
+    /// The global sample's size, if given.
+    pub samples: Option<usize>,
+}
+
+impl SearchKeys {
+    /// The search of a study whose tuned parameters are `params` (at least one).
+    pub fn resolve(&self, params: &[ParamDef]) -> SearchDef {
+        SearchDef {
+            continuous: self.continuous,
+            tol: self.tol.unwrap_or_else(|| default_tol(params[0].bounds)),
+            max_evals: self.max_evals,
+            global: self.global,
+            samples: self
+                .samples
+                .unwrap_or_else(|| default_samples(params.len())),
+        }
+    }
+}
+
+/// Most points of a global sample.
+pub const MAX_SAMPLES: usize = 4096;
+
+/// The default size of the global sample for `n` tuned parameters: 16 per parameter, rounded
+/// up to a power of two (a Sobol prefix of `2^m` points is a net: evenly spread).
+pub fn default_samples(n: usize) -> usize {
+    (16 * n.max(1)).next_power_of_two().min(MAX_SAMPLES)
+}
+
+/// The search settings of `base.search`.
 pub(super) fn search_settings(
     src: &Source<'_>,
     base: &str,
     spec: &SearchSpec,
-) -> Result<(bool, Option<f64>, usize), ProblemError> {
+) -> Result<SearchKeys, ProblemError> {
     let continuous = match &spec.method {
         None => true,
         Some(m) if m.get_ref() == "continuous" => true,
@@ -389,7 +428,23 @@ pub(super) fn search_settings(
         Some(m) => count(src, m, &format!("{base}.search.max_evals"), 1, 100_000)?,
         None => DEFAULT_MAX_EVALS,
     };
-    Ok((continuous, tol, max_evals))
+    let samples = match &spec.samples {
+        Some(m) => Some(count(
+            src,
+            m,
+            &format!("{base}.search.samples"),
+            1,
+            MAX_SAMPLES as i64,
+        )?),
+        None => None,
+    };
+    Ok(SearchKeys {
+        continuous,
+        tol,
+        max_evals,
+        global: spec.global.as_ref().is_none_or(|g| *g.get_ref()),
+        samples,
+    })
 }
 
 /// Default evaluation budget of the continuous search.
@@ -398,18 +453,4 @@ pub const DEFAULT_MAX_EVALS: usize = 40;
 /// The default tolerance on the parameter: 1e-3 of the first parameter's bounds' width.
 pub fn default_tol(first_bounds: (f64, f64)) -> f64 {
     1e-3 * (first_bounds.1 - first_bounds.0)
-}
-
-fn search(
-    src: &Source<'_>,
-    base: &str,
-    spec: &SearchSpec,
-    first_bounds: (f64, f64),
-) -> Result<SearchDef, ProblemError> {
-    let (continuous, tol, max_evals) = search_settings(src, base, spec)?;
-    Ok(SearchDef {
-        continuous,
-        tol: tol.unwrap_or_else(|| default_tol(first_bounds)),
-        max_evals,
-    })
 }

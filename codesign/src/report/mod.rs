@@ -320,6 +320,8 @@ pub(crate) mod tests {
             margins: sample_margins(0.5),
             j_window: j,
             j_infinite: None,
+            gradient: None,
+            gradient_note: None,
         }
     }
 
@@ -440,6 +442,8 @@ pub(crate) mod tests {
             verified: true,
             verification: None,
             evaluations: 4,
+            classifications: 4,
+            regions: vec![],
             search_points: vec![],
             recorded_baseline: None,
         };

@@ -28,6 +28,10 @@ pub struct Found {
     pub acceptable_range: Option<[f64; 2]>,
     /// Candidates evaluated (sweep and search).
     pub evaluations: usize,
+    /// Candidates classified (sweep and search).
+    pub classifications: usize,
+    /// The global phase's regions.
+    pub regions: Vec<super::result::Region>,
     /// The candidates evaluated after the sweep.
     pub search_points: Vec<super::result::SearchPoint>,
     /// Step 3's ranking for the baseline class.
@@ -190,6 +194,8 @@ pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResul
         verified: found.verification.as_ref().is_some_and(|v| v.verified),
         verification: found.verification.clone(),
         evaluations: found.evaluations,
+        classifications: found.classifications,
+        regions: found.regions.clone(),
         search_points: found.search_points.clone(),
         recorded_baseline: study.recorded.as_ref().map(|rec| {
             let model: Vec<_> = sweep

@@ -127,6 +127,12 @@ pub struct EvalPoint {
     pub j_window: Option<f64>,
     /// Mean J over the infinite horizon (window plus tail), where every tail exists.
     pub j_infinite: Option<f64>,
+    /// The gradient of the study's objective without the settling term, in the study's
+    /// parameter order (`None` where it is not available).
+    pub gradient: Option<Vec<f64>>,
+    /// Why the gradient is not the whole objective's, or is missing (the settling term makes
+    /// the objective non-smooth).
+    pub gradient_note: Option<String>,
 }
 
 /// A study ready to evaluate candidates.

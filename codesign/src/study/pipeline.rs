@@ -12,7 +12,7 @@ use super::boundaries::boundaries;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::result::StudyResult;
 use super::search::{
-    Bracketed, MagnitudeSearch, SearchCtx, SearchMethod, SearchOutcome, TrustRegion,
+    Bracketed, Global, MagnitudeSearch, SearchCtx, SearchMethod, SearchOutcome, TrustRegion,
     acceptable_range,
 };
 use super::sweep::Sweep;
@@ -57,6 +57,14 @@ fn search_for(r: &StudyRunner<'_>) -> Option<Box<dyn MagnitudeSearch>> {
     if !s.continuous {
         return None;
     }
+    if s.global {
+        return Some(Box::new(Global {
+            tol: s.tol,
+            max_evals: s.max_evals,
+            samples: s.samples,
+            seed: r.problem.seed,
+        }));
+    }
     Some(if r.study.params.len() == 1 {
         Box::new(Bracketed {
             tol: s.tol,
@@ -82,17 +90,21 @@ fn optimise(r: &StudyRunner<'_>, ctx: &SearchCtx<'_, '_>, found: &mut Found) {
         method,
         admissible_interval,
         interval_limits,
+        regions,
+        judge,
     } = search.search(ctx, start);
     found.method = method;
     found.admissible_interval = admissible_interval;
     found.interval_limits = interval_limits;
+    found.regions = regions;
     if let Some(p) = improved {
         found.optimum = Some(p);
     }
     if let (Some(opt), Some(j0), Some(interval)) =
         (&found.optimum, ctx.sweep.j0(), admissible_interval)
     {
-        found.acceptable_range = acceptable_range(ctx, opt, j0, interval, r.study.search.tol);
+        found.acceptable_range =
+            acceptable_range(ctx, opt, j0, interval, r.study.search.tol, judge);
     }
 }
 
@@ -111,6 +123,7 @@ fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
     let ctx = SearchCtx::new(r, &sweep, &decay);
     optimise(r, &ctx, &mut found);
     found.evaluations = ctx.evaluations();
+    found.classifications = ctx.classifications();
     found.search_points = ctx.points();
     drop(ctx);
     (sweep, found)

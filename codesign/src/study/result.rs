@@ -140,6 +140,35 @@ pub struct SearchPoint {
     pub violation: Option<Violation>,
     /// Margins.
     pub margins: Margins,
+    /// How far it was judged: `linear` (the linear analysis refused it, or bracketed a
+    /// boundary: no simulation), `simulated` (its trials and costs; its class not fitted), or
+    /// `classified`.
+    pub depth: super::search::Depth,
+}
+
+/// An admissible region the global phase found (`regions[]`), with its local search's best.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Region {
+    /// One parameter: the interval's lower end; several: the lower corner of the box around
+    /// the cluster's points.
+    pub lo: Vec<f64>,
+    /// The upper end, or the upper corner.
+    pub hi: Vec<f64>,
+    /// What bounds it. One parameter: `[at lo, at hi]`, each `bounds` or the violation just
+    /// beyond that end (refined by bisection on it); several: every distinct rule that refused
+    /// a sampled candidate next to the cluster.
+    pub limits: Vec<IntervalLimit>,
+    /// Candidates evaluated inside it (sample, grid and local search).
+    pub points: usize,
+    /// The best point of its local search (`null`: no candidate in it kept the class).
+    pub best: Option<Vec<f64>>,
+    /// Its mean J.
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// How its local search ended.
+    pub method: Option<SearchMethod>,
+    /// Whether the best point was fully judged admissible (its class kept).
+    pub admissible: bool,
 }
 
 /// The optimum.
@@ -225,8 +254,13 @@ pub struct StudyResult {
     pub verified: bool,
     /// The verification stage's checks (`null` before that stage or without an optimum).
     pub verification: Option<super::verify::Verification>,
-    /// Number of candidate evaluations.
+    /// Number of candidate evaluations (candidates simulated, the sweep's included).
     pub evaluations: usize,
+    /// Candidates whose portraits were fitted and classified (the sweep's included): the
+    /// expensive part of an evaluation.
+    pub classifications: usize,
+    /// The global phase's admissible regions, by their lower end (empty without it).
+    pub regions: Vec<Region>,
     /// The candidates evaluated after the sweep, in order (search and acceptable range).
     pub search_points: Vec<SearchPoint>,
     /// Steps 1-2 from recordings (`baseline = { files = [...] }`): the files, their classes

@@ -237,6 +237,8 @@ impl StudyRunner<'_> {
             margins: an.margins,
             j_window,
             j_infinite,
+            gradient: None,
+            gradient_note: None,
         }
     }
 }

@@ -113,6 +113,13 @@ impl Admissibility {
 
     /// The first rule `p` breaks, or `None` (admissible).
     pub fn violation(&self, p: &EvalPoint) -> Option<Violation> {
+        self.violation_but_class(p)
+            .or_else(|| self.class_violation(p))
+    }
+
+    /// The first rule `p` breaks apart from class invariance (what a candidate's trials and
+    /// linear analysis decide before its portraits are fitted), or `None`.
+    pub fn violation_but_class(&self, p: &EvalPoint) -> Option<Violation> {
         if let Some(r) = p.trials.iter().find_map(|t| t.failure.as_ref()) {
             return Some(Violation::TrialFailed(Some(r.clone())));
         }
@@ -125,7 +132,30 @@ impl Admissibility {
             });
         }
         self.constraint_violation(p)
-            .or_else(|| self.class_violation(p))
+    }
+
+    /// What the linear analysis alone refuses, margins included: [`Self::linear_violation`],
+    /// then a gain or phase margin below its minimum (or undefined).
+    pub fn linear_margin_violation(&self, m: &crate::control::Margins) -> Option<Violation> {
+        let c = &self.constraints;
+        if let Some(v) = self.linear_violation(-m.decay_rate) {
+            return Some(v);
+        }
+        let gain = m.gain_margin_db.value();
+        if gain.is_none_or(|g| g < c.min_gain_margin_db) {
+            return Some(Violation::MinGainMarginDb {
+                value: gain,
+                limit: c.min_gain_margin_db,
+            });
+        }
+        let phase = m.phase_margin_deg.value();
+        if phase.is_none_or(|g| g < c.min_phase_margin_deg) {
+            return Some(Violation::MinPhaseMarginDeg {
+                value: phase,
+                limit: c.min_phase_margin_deg,
+            });
+        }
+        None
     }
 
     /// The first disturbance whose class differs from the baseline's, or is undecided.
@@ -144,23 +174,11 @@ impl Admissibility {
 
     fn constraint_violation(&self, p: &EvalPoint) -> Option<Violation> {
         let c = &self.constraints;
-        let m = &p.margins;
         if let Some(v) = self.linear_violation(p.spectral_abscissa) {
             return Some(v);
         }
-        let gain = m.gain_margin_db.value();
-        if gain.is_none_or(|g| g < c.min_gain_margin_db) {
-            return Some(Violation::MinGainMarginDb {
-                value: gain,
-                limit: c.min_gain_margin_db,
-            });
-        }
-        let phase = m.phase_margin_deg.value();
-        if phase.is_none_or(|g| g < c.min_phase_margin_deg) {
-            return Some(Violation::MinPhaseMarginDeg {
-                value: phase,
-                limit: c.min_phase_margin_deg,
-            });
+        if let Some(v) = self.linear_margin_violation(&p.margins) {
+            return Some(v);
         }
         let costs = p.trials.iter().filter_map(|t| t.cost.as_ref());
         if c.settle_within_horizon && costs.clone().any(|c| !c.settled) {

@@ -5,7 +5,19 @@
 use solvers::optim::bisect_predicate;
 
 use super::SearchCtx;
+use super::screen::Depth;
 use crate::study::evaluate::EvalPoint;
+
+/// How the range's candidates are judged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Judge {
+    /// Every candidate fully (its class fitted): the grid-bracketed search.
+    #[default]
+    Full,
+    /// Without the class: inside a region of the global phase, whose class its fully judged
+    /// points vouch for, only the other rules (trials, costs, margins) are checked.
+    Region,
+}
 
 /// The range around `optimum` inside `[a_lo, a_hi]` where J stays below the baseline's `j0`
 /// (`None` when the optimum itself does not beat it).
@@ -15,6 +27,7 @@ pub fn acceptable_range(
     j0: f64,
     [a_lo, a_hi]: [f64; 2],
     tol: f64,
+    judge: Judge,
 ) -> Option<[f64; 2]> {
     if !optimum.j_mean.is_some_and(|j| j < j0) {
         return None;
@@ -22,17 +35,32 @@ pub fn acceptable_range(
     let xo = optimum.values[0];
     let base_x = ctx.sweep.baseline.values[0];
     let below = |x: f64| -> bool {
-        if !ctx.stable(x) {
-            return false;
+        match judge {
+            Judge::Full => {
+                if !ctx.stable(x) {
+                    return false;
+                }
+                let p = ctx.eval(&[x]);
+                ctx.admissible(&p) && p.j_mean.is_some_and(|j| j < j0)
+            }
+            Judge::Region => ctx.cheap_objective(&[x]).is_some_and(|j| j < j0),
         }
-        let p = ctx.eval(&[x]);
-        ctx.admissible(&p) && p.j_mean.is_some_and(|j| j < j0)
+    };
+    let known = || -> Vec<(f64, Option<f64>, bool)> {
+        match judge {
+            Judge::Full => ctx.logged(),
+            Judge::Region => ctx
+                .known()
+                .into_iter()
+                .filter(|k| k.depth > Depth::Linear)
+                .map(|k| (k.values[0], k.j(), k.ok()))
+                .collect(),
+        }
     };
     // the range ends at the baseline itself when J(p) < J(0) holds right up to it
     let side = |end: f64| -> f64 {
         let toward = |x: f64| (x - xo) * (end - xo).signum();
-        let mut pts: Vec<(f64, bool)> = ctx
-            .logged()
+        let mut pts: Vec<(f64, bool)> = known()
             .into_iter()
             .filter(|(x, _, _)| toward(*x) > 0.0 && toward(*x) <= toward(end))
             .map(|(x, j, ok)| (x, ok && j.is_some_and(|j| j < j0)))

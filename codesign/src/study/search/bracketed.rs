@@ -156,6 +156,7 @@ impl MagnitudeSearch for Bracketed {
             method,
             admissible_interval: Some(interval),
             interval_limits: limits,
+            ..Default::default()
         }
     }
 }

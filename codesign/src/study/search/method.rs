@@ -25,7 +25,8 @@ pub enum SearchMethod {
     /// `at the edge of the admissible interval (J falls towards it; constraint active)`.
     Edge,
     /// The several-parameter trust region with clarabel QP subproblems:
-    /// `trust-region QP (clarabel): 7 steps, 8 QPs, 40 evaluations[, converged]`.
+    /// `trust-region QP (clarabel): 7 steps, 8 QPs, 40 evaluations[, converged]`, or with the
+    /// objective's own gradients `trust-region QP (clarabel, exact gradients): ...`.
     TrustRegion {
         /// Accepted steps.
         steps: usize,
@@ -35,11 +36,27 @@ pub enum SearchMethod {
         evals: usize,
         /// Whether it converged (rather than ran out of budget).
         converged: bool,
+        /// Whether it used the objective's gradients (else central differences).
+        exact_gradients: bool,
+    },
+    /// The derivative-free compass search (several parameters, a non-smooth objective):
+    /// `compass search (derivative-free): 5 moves, 9 polls, 30 evaluations[, converged]`.
+    Compass {
+        /// Successful polls.
+        moves: usize,
+        /// Polls.
+        polls: usize,
+        /// Evaluations of the objective.
+        evals: usize,
+        /// Whether it converged (rather than ran out of budget).
+        converged: bool,
     },
 }
 
 const EDGE: &str = "at the edge of the admissible interval (J falls towards it; constraint active)";
 const TRUST: &str = "trust-region QP (clarabel): ";
+const TRUST_EXACT: &str = "trust-region QP (clarabel, exact gradients): ";
+const COMPASS: &str = "compass search (derivative-free): ";
 
 fn status_name(s: ScalarStatus) -> &'static str {
     match s {
@@ -62,9 +79,21 @@ impl fmt::Display for SearchMethod {
                 qps,
                 evals,
                 converged,
+                exact_gradients,
             } => write!(
                 f,
-                "{TRUST}{steps} steps, {qps} QPs, {evals} evaluations{}",
+                "{}{steps} steps, {qps} QPs, {evals} evaluations{}",
+                if exact_gradients { TRUST_EXACT } else { TRUST },
+                if converged { ", converged" } else { "" }
+            ),
+            SearchMethod::Compass {
+                moves,
+                polls,
+                evals,
+                converged,
+            } => write!(
+                f,
+                "{COMPASS}{moves} moves, {polls} polls, {evals} evaluations{}",
                 if converged { ", converged" } else { "" }
             ),
         }
@@ -105,23 +134,41 @@ impl FromStr for SearchMethod {
             let evals = counted(Some(evals), "evaluations").ok_or_else(bad)?;
             return Ok(SearchMethod::Brent { status, evals });
         }
-        let rest = s.strip_prefix(TRUST).ok_or_else(bad)?;
+        let (prefix, rest) = [TRUST, TRUST_EXACT, COMPASS]
+            .into_iter()
+            .find_map(|p| s.strip_prefix(p).map(|r| (p, r)))
+            .ok_or_else(bad)?;
         let (rest, converged) = match rest.strip_suffix(", converged") {
             Some(r) => (r, true),
             None => (rest, false),
         };
         let mut parts = rest.split(", ");
-        let steps = counted(parts.next(), "steps").ok_or_else(bad)?;
-        let qps = counted(parts.next(), "QPs").ok_or_else(bad)?;
+        let units = if prefix == COMPASS {
+            ["moves", "polls"]
+        } else {
+            ["steps", "QPs"]
+        };
+        let first = counted(parts.next(), units[0]).ok_or_else(bad)?;
+        let second = counted(parts.next(), units[1]).ok_or_else(bad)?;
         let evals = counted(parts.next(), "evaluations").ok_or_else(bad)?;
         if parts.next().is_some() {
             return Err(bad());
         }
-        Ok(SearchMethod::TrustRegion {
-            steps,
-            qps,
-            evals,
-            converged,
+        Ok(if prefix == COMPASS {
+            SearchMethod::Compass {
+                moves: first,
+                polls: second,
+                evals,
+                converged,
+            }
+        } else {
+            SearchMethod::TrustRegion {
+                steps: first,
+                qps: second,
+                evals,
+                converged,
+                exact_gradients: prefix == TRUST_EXACT,
+            }
         })
     }
 }
@@ -157,6 +204,7 @@ mod tests {
                     qps: 8,
                     evals: 40,
                     converged: false,
+                    exact_gradients: false,
                 },
                 "trust-region QP (clarabel): 7 steps, 8 QPs, 40 evaluations",
             ),
@@ -166,8 +214,28 @@ mod tests {
                     qps: 4,
                     evals: 4,
                     converged: true,
+                    exact_gradients: false,
                 },
                 "trust-region QP (clarabel): 0 steps, 4 QPs, 4 evaluations, converged",
+            ),
+            (
+                SearchMethod::TrustRegion {
+                    steps: 3,
+                    qps: 5,
+                    evals: 6,
+                    converged: true,
+                    exact_gradients: true,
+                },
+                "trust-region QP (clarabel, exact gradients): 3 steps, 5 QPs, 6 evaluations, converged",
+            ),
+            (
+                SearchMethod::Compass {
+                    moves: 5,
+                    polls: 9,
+                    evals: 30,
+                    converged: false,
+                },
+                "compass search (derivative-free): 5 moves, 9 polls, 30 evaluations",
             ),
         ];
         for (m, text) in cases {
@@ -180,6 +248,7 @@ mod tests {
             "brent",
             "brent (fast, 3 evaluations)",
             "trust-region QP (clarabel): 7 steps",
+            "compass search (derivative-free): 5 moves, 9 QPs, 30 evaluations",
             "newton",
         ] {
             assert!(bad.parse::<SearchMethod>().is_err(), "{bad}");

@@ -3,24 +3,36 @@
 //!
 //! A search is a [`MagnitudeSearch`]: it receives a [`SearchCtx`] (the runner, the sweep, the
 //! stability boundaries, an evaluation log shared by every stage that evaluates) and returns a
-//! [`SearchOutcome`]. One parameter: [`Bracketed`] (bracket the admissible interval, then Brent
-//! or the active-constraint edge; the acceptable range). Several: [`TrustRegion`] (clarabel QP
+//! [`SearchOutcome`]. With `search.global` (the default): [`Global`], a space-filling sample of
+//! the whole box judged as far as needed ([`screen`]: the linear analysis, then the trials,
+//! the class only where it decides), its admissible regions (intervals for one parameter, ends
+//! refined on the constraint that ends them; clusters for several) and a local search in each
+//! ([`local`]: Brent or the edge rule; the gradient trust region or the compass search).
+//! Without it: one parameter, [`Bracketed`] (bracket the admissible interval around the best
+//! grid point, then Brent or the active-constraint edge); several, [`TrustRegion`] (clarabel QP
 //! subproblems with the linearised stability margin as a smooth constraint).
 
 mod acceptable;
 mod bracketed;
+mod clusters;
+mod global;
+mod intervals;
+mod local;
 mod method;
+mod screen;
 mod trust_region;
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 pub use bracketed::Bracketed;
+pub use global::Global;
 pub use method::{SearchMethod, UnknownMethod};
+pub use screen::{Depth, Known};
 pub use trust_region::TrustRegion;
 
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::outcome::{IntervalLimit, Violation};
-use super::result::SearchPoint;
+use super::result::{Region, SearchPoint};
 use super::sweep::Sweep;
 
 /// What a search works with.
@@ -39,6 +51,12 @@ pub struct SearchCtx<'r, 'a> {
     points: RefCell<Vec<SearchPoint>>,
     /// The candidates evaluated here, in order ([`SearchCtx::best_since`]).
     evaluated: RefCell<Vec<EvalPoint>>,
+    /// Every candidate judged through [`screen`] (the sweep's first), each once.
+    known: RefCell<Vec<Known>>,
+    /// Candidates fully evaluated (classified), the sweep's included.
+    classified: Cell<usize>,
+    /// Candidates simulated through [`screen`] (beyond the log's).
+    simulated: Cell<usize>,
 }
 
 impl<'r, 'a> SearchCtx<'r, 'a> {
@@ -52,6 +70,18 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             .all()
             .filter_map(|p| Some((p.values[0], sweep.admissibility.violation(p)?)))
             .collect();
+        let mut known: Vec<Known> = Vec::new();
+        for p in sweep.all() {
+            if !known.iter().any(|k| k.values == p.values) {
+                known.push(Known {
+                    values: p.values.clone(),
+                    depth: Depth::Classified,
+                    point: Some(std::rc::Rc::new(p.clone())),
+                    violation: sweep.admissibility.violation(p),
+                    margins: p.margins.clone(),
+                });
+            }
+        }
         SearchCtx {
             runner,
             sweep,
@@ -60,12 +90,16 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             reasons: RefCell::new(reasons),
             points: RefCell::new(Vec::new()),
             evaluated: RefCell::new(Vec::new()),
+            known: RefCell::new(known),
+            classified: Cell::new(sweep.all().count()),
+            simulated: Cell::new(0),
         }
     }
 
     /// Evaluates one candidate (through the cache) and logs it.
     pub fn eval(&self, x: &[f64]) -> EvalPoint {
         let p = self.runner.evaluate(x, false);
+        self.classified.set(self.classified.get() + 1);
         let why = self.sweep.admissibility.violation(&p);
         self.log
             .borrow_mut()
@@ -78,6 +112,7 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             admissible: why.is_none(),
             violation: why.clone(),
             margins: p.margins.clone(),
+            depth: Depth::Classified,
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));
@@ -144,9 +179,10 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
         self.log.borrow().clone()
     }
 
-    /// Candidates evaluated so far (sweep included).
+    /// Candidates simulated so far (sweep included): every evaluation of the log, and each
+    /// candidate the global search simulated once.
     pub fn evaluations(&self) -> usize {
-        self.log.borrow().len()
+        self.log.borrow().len() + self.simulated.get()
     }
 
     /// The best admissible point of `points` if it beats `than`.
@@ -174,6 +210,10 @@ pub struct SearchOutcome {
     pub admissible_interval: Option<[f64; 2]>,
     /// What ends the interval on each side: the bounds or the violation just beyond it.
     pub interval_limits: [Option<IntervalLimit>; 2],
+    /// The global phase's admissible regions (empty without it).
+    pub regions: Vec<Region>,
+    /// How the acceptable range judges its candidates.
+    pub judge: Judge,
 }
 
 /// A magnitude search.
@@ -182,4 +222,4 @@ pub trait MagnitudeSearch {
     fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome;
 }
 
-pub use acceptable::acceptable_range;
+pub use acceptable::{Judge, acceptable_range};

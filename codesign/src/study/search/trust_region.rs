@@ -47,12 +47,14 @@ impl MagnitudeSearch for TrustRegion {
             qps: res.qps,
             evals: res.evals,
             converged: res.converged,
+            exact_gradients: false,
         };
         SearchOutcome {
             improved: ctx.best_since(mark, start),
             method,
             admissible_interval: None,
             interval_limits: [None, None],
+            ..Default::default()
         }
     }
 }

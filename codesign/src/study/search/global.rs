@@ -1,0 +1,96 @@
+//! The global phase over the whole box of the tuned parameters (issue 22): the problem's seed
+//! scrambles a Sobol sample of the box (`search.samples` points; one parameter: its bounds
+//! too), every sample point is judged as far as it needs ([`super::screen`]: the linear
+//! analysis, the trials where that admits it), the admissible regions are found among them with
+//! the grid's points ([`super::intervals`] for one parameter, [`super::clusters`] for several),
+//! each region gets a local search from its best point, and the best fully admissible point of
+//! any region wins.
+
+use solvers::optim::sobol_box;
+
+use super::screen::Known;
+use super::{Judge, MagnitudeSearch, SearchCtx, SearchOutcome};
+use crate::study::evaluate::EvalPoint;
+use crate::study::result::Region;
+
+/// The global search.
+#[derive(Debug, Clone, Copy)]
+pub struct Global {
+    /// Tolerance on the first parameter (region ends; a tenth of it for the 1-D local search).
+    pub tol: f64,
+    /// Evaluation budget of each region's local search.
+    pub max_evals: usize,
+    /// Points of the Sobol sample.
+    pub samples: usize,
+    /// The seed that scrambles it (the problem's).
+    pub seed: u64,
+}
+
+/// A region with its local search's outcome, before reporting.
+#[derive(Debug, Clone)]
+pub struct Solved {
+    /// The region as reported.
+    pub region: Region,
+    /// Its best point, fully judged (`None`: no point in it kept the class).
+    pub best: Option<Known>,
+}
+
+impl Global {
+    /// The sample: `samples` Sobol points of the box (one parameter: and both bounds).
+    pub fn sample(&self, ctx: &SearchCtx<'_, '_>) -> Vec<Vec<f64>> {
+        let params = &ctx.runner.study.params;
+        let lo: Vec<f64> = params.iter().map(|p| p.bounds.0).collect();
+        let hi: Vec<f64> = params.iter().map(|p| p.bounds.1).collect();
+        // the loader validated the sample's size and the bounds
+        let mut xs = sobol_box(self.samples, &lo, &hi, self.seed).unwrap_or_default();
+        if params.len() == 1 {
+            xs.push(lo);
+            xs.push(hi);
+        }
+        xs
+    }
+}
+
+impl MagnitudeSearch for Global {
+    fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome {
+        ctx.simulate(&self.sample(ctx));
+        let solved = if ctx.runner.study.params.len() == 1 {
+            super::intervals::regions(self, ctx)
+        } else {
+            super::clusters::regions(self, ctx, start)
+        };
+        outcome(&solved, start)
+    }
+}
+
+/// The best fully admissible point of the regions wins (if it beats the grid's `start`); the
+/// one-parameter interval around it is the admissible interval.
+fn outcome(solved: &[Solved], start: &EvalPoint) -> SearchOutcome {
+    let winner = solved
+        .iter()
+        .filter_map(|s| Some((s, s.best.as_ref().filter(|k| k.admissible())?.j()?)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    let regions = solved.iter().map(|s| s.region.clone()).collect();
+    let Some((w, j)) = winner else {
+        return SearchOutcome {
+            regions,
+            judge: Judge::Region,
+            ..Default::default()
+        };
+    };
+    let one = w.region.lo.len() == 1;
+    let limit = |i: usize| one.then(|| w.region.limits.get(i).cloned()).flatten();
+    SearchOutcome {
+        improved: w
+            .best
+            .as_ref()
+            .and_then(|k| k.point.as_deref())
+            .filter(|_| start.j_mean.is_none_or(|j0| j < j0))
+            .cloned(),
+        method: w.region.method.unwrap_or_default(),
+        admissible_interval: one.then(|| [w.region.lo[0], w.region.hi[0]]),
+        interval_limits: [limit(0), limit(1)],
+        regions,
+        judge: Judge::Region,
+    }
+}
