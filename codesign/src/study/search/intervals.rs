@@ -8,10 +8,10 @@
 
 use solvers::optim::bisect_predicate;
 
-use super::SearchCtx;
 use super::global::{Global, Solved};
 use super::local::minimise_1d;
 use super::screen::{Depth, Known};
+use super::{SearchCtx, SearchMethod};
 use crate::study::outcome::{IntervalLimit, Violation};
 use crate::study::result::Region;
 
@@ -163,11 +163,46 @@ pub fn regions(g: &Global, ctx: &SearchCtx<'_, '_>) -> Vec<Solved> {
     current
 }
 
+/// The end `e` of an interval refined to a tenth of the tolerance on the rule that ends it,
+/// towards the nearest refused candidate beyond it (the bounds stay as they are); `None` when
+/// no refused candidate lies beyond it (the line changed).
+fn sharpen(g: &Global, ctx: &SearchCtx<'_, '_>, e: End, toward: f64) -> Option<End> {
+    let IntervalLimit::Violation(v) = &e.1 else {
+        return Some(e);
+    };
+    let d = depth_of(v);
+    let x = e.0;
+    let bad = line(ctx)
+        .into_iter()
+        .filter(|k| !k.ok() && (k.values[0] - x) * toward > 0.0)
+        .min_by(|p, q| (p.values[0] - x).abs().total_cmp(&(q.values[0] - x).abs()))?;
+    let bx = bad.values[0];
+    let (e2, b2) = bisect_predicate(|t| passes(ctx, t, d), x, bx, 0.1 * g.tol, 40);
+    let why = ctx
+        .known_at(&[b2])
+        .and_then(|k| k.violation)
+        .map_or(e.1.clone(), IntervalLimit::Violation);
+    Some((e2, why))
+}
+
 /// The local search in `[lo, hi]` and its best point classified; `None` when the interval
 /// changed (a refused candidate inside, or the best point lost the class).
-fn solve(g: &Global, ctx: &SearchCtx<'_, '_>, lo: End, hi: End) -> Option<Solved> {
+fn solve(g: &Global, ctx: &SearchCtx<'_, '_>, mut lo: End, mut hi: End) -> Option<Solved> {
+    let (x, method) = minimise_1d(g, ctx, [lo.0, hi.0])?;
+    // an optimum on a constraint's edge is as good as that end is close: refine it to the
+    // local search's tolerance (a tenth of the ends')
+    let x = match method {
+        SearchMethod::Edge if x == hi.0 => {
+            hi = sharpen(g, ctx, hi, 1.0)?;
+            hi.0
+        }
+        SearchMethod::Edge if x == lo.0 => {
+            lo = sharpen(g, ctx, lo, -1.0)?;
+            lo.0
+        }
+        _ => x,
+    };
     let (a, b) = (lo.0, hi.0);
-    let (x, method) = minimise_1d(g, ctx, [a, b])?;
     let inside = |k: &Known| k.values[0] >= a && k.values[0] <= b;
     if ctx.known().iter().any(|k| inside(k) && !k.ok()) {
         return None;
