@@ -7,6 +7,7 @@ mod components;
 mod docs;
 mod explore;
 mod fit;
+mod global;
 mod hardening;
 mod lqr;
 mod margins;

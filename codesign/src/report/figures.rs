@@ -232,6 +232,26 @@ fn horizons(study: &StudyResult, j: &mut Plot, style: Style) {
     }
 }
 
+/// The search's points with a J (one parameter; the global phase's sample among them), as
+/// markers: where the search looked between and beyond the grid values.
+fn searched(study: &StudyResult, j: &mut Plot, multi: bool) {
+    let mut pts: Vec<(f64, f64)> = study
+        .search_points
+        .iter()
+        .filter_map(|p| Some((p.values[0], p.j?)))
+        .collect();
+    if multi || pts.is_empty() {
+        return;
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    j.series.push(Series::new(
+        "J at the search's points",
+        pts,
+        palette(5),
+        Style::Markers,
+    ));
+}
+
 /// Shades the parameter ranges the decay-rate constraint excludes (one-parameter studies):
 /// the decay boundaries split the axis, and the baseline's segment is admissible.
 fn decay_bands(study: &StudyResult, j: &mut Plot) {
@@ -327,6 +347,7 @@ pub fn cost_vs_p(study: &StudyResult) -> Option<String> {
     };
     let mut j = panel("J against the parameter", "J", &|r| r.j);
     horizons(study, &mut j, style);
+    searched(study, &mut j, multi);
     decay_bands(study, &mut j);
     if study.sweep.iter().any(|r| r.j_codesign.is_some()) {
         j.series.push(Series::new(

@@ -644,7 +644,54 @@ fn outcome_section(out: &mut String, s: &StudyResult, params: &[String]) {
     if let Some(v) = &s.verification {
         verification_lines(out, v);
     }
-    let _ = writeln!(out, "- Evaluations: {}\n", s.evaluations);
+    let _ = writeln!(
+        out,
+        "- Evaluations: {} (classified: {})\n",
+        s.evaluations, s.classifications
+    );
+    regions_table(out, s);
+}
+
+/// The global phase's admissible regions, one row each (nothing without them).
+fn regions_table(out: &mut String, s: &StudyResult) {
+    if s.regions.is_empty() {
+        return;
+    }
+    let point = |v: &[f64]| match v {
+        [x] => num(*x),
+        _ => format!(
+            "({})",
+            v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+        ),
+    };
+    let rows: Vec<Vec<String>> = s
+        .regions
+        .iter()
+        .map(|r| {
+            let limits: Vec<String> = r.limits.iter().map(ToString::to_string).collect();
+            vec![
+                format!("{} to {}", point(&r.lo), point(&r.hi)),
+                limits.join(" / "),
+                r.points.to_string(),
+                r.best.as_deref().map_or_else(|| "none".into(), point),
+                num_or_na(r.j),
+                r.method.map_or_else(|| "-".into(), |m| m.to_string()),
+            ]
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "Admissible regions of the global search over the bounds (the best point of any wins):\n"
+    );
+    let header = [
+        "region",
+        "bounded by",
+        "points",
+        "best",
+        "J",
+        "local search",
+    ];
+    table(out, &header.map(String::from), &rows);
 }
 
 fn verification_lines(out: &mut String, v: &crate::study::verify::Verification) {

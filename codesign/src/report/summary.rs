@@ -266,6 +266,28 @@ fn outcome(s: &mut String, st: &StudyResult) {
     if let Some([a, b]) = st.acceptable_range {
         line(s, format_args!("  acceptable range: [{a:.4}, {b:.4}]"));
     }
+    for r in &st.regions {
+        let at = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let limits: Vec<String> = r.limits.iter().map(ToString::to_string).collect();
+        line(
+            s,
+            format_args!(
+                "  region [{}] to [{}] ({}): best {}, J = {}",
+                at(&r.lo),
+                at(&r.hi),
+                limits.join(" / "),
+                r.best
+                    .as_deref()
+                    .map_or_else(|| "none".into(), |b| format!("[{}]", at(b))),
+                r.j.map_or_else(|| "N/A".into(), |j| format!("{j:.4}"))
+            ),
+        );
+    }
     line(s, format_args!("  verified: {}", st.verified));
 }
 
