@@ -9,6 +9,7 @@ mod explore;
 mod fit;
 mod global;
 mod hardening;
+mod inputs;
 mod lqr;
 mod margins;
 mod problems;
