@@ -1,8 +1,9 @@
 //! End-to-end figures: the paper's simulation study (LQR, sweep of 7 values, fits, continuous
-//! search, verification) and a scenario-sized sweep (6 values of p x 4 disturbances x 20 trials x
-//! 6 s of the nonlinear cart-pole, with classification of the averaged portraits), on 1 and 2
-//! threads. Targets: the paper study >= 1000x faster than a 14 s scipy pipeline; the sweep
-//! <= 0.5 s on 2 cores and >= 1.8x faster than on 1.
+//! search, verification), its co-design case (the global search over [0, 30]) and a
+//! scenario-sized sweep (6 values of p x 4 disturbances x 20 trials x 6 s of the nonlinear
+//! cart-pole, with classification of the averaged portraits), on 1 and 2 threads. Targets: the
+//! paper study >= 1000x faster than a 14 s scipy pipeline; the sweep <= 0.5 s on 2 cores and
+//! >= 1.8x faster than on 1.
 
 use std::path::Path;
 
@@ -27,6 +28,9 @@ fn bench(c: &mut Criterion) {
     let paper = Problem::from_source(&src, "paper-simulation", None).unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let scenario = problem::load(&root.join("problems/paper-scenario1.toml")).unwrap();
+    // the co-design case of issue 22: the global phase over [0, 30] (two admissible intervals)
+    let codesign_case =
+        problem::load(&root.join("problems/paper-simulation-codesign.toml")).unwrap();
     let mut g = c.benchmark_group("study");
     g.sample_size(10);
     for threads in [1, 2] {
@@ -43,6 +47,21 @@ fn bench(c: &mut Criterion) {
                 })
             })
         });
+        g.bench_function(
+            format!("paper_codesign_global_end_to_end_{threads}t"),
+            |b| {
+                b.iter(|| {
+                    p.install(|| {
+                        run_problem(
+                            &codesign_case,
+                            &SimCache::new(None),
+                            codesign::study::Stage::Report,
+                            &codesign::progress::Silent,
+                        )
+                    })
+                })
+            },
+        );
         let grid: Vec<Vec<f64>> = scenario.studies[0].params[0]
             .grid
             .iter()

@@ -3,13 +3,14 @@
 //! two passing candidates are linked when they lie within a critical distance of each other
 //! and no refused candidate lies nearer the middle of the link than half its length (multi-level
 //! single linkage after Rinnooy Kan and Timmer, Math. Prog. 39, 1987). The best clusters (by
-//! their best J, at most [`MAX_CLUSTERS`]) each get a local search from their best point whose
-//! class is kept ([`super::local::minimise_nd`]).
+//! their best J, at most [`MAX_CLUSTERS`], and the one holding the best fully admissible point)
+//! each get a local search from their best point whose class is kept
+//! ([`super::local::minimise_nd`]).
 
 use super::SearchCtx;
 use super::global::{Global, Solved};
 use super::local::minimise_nd;
-use super::screen::Known;
+use super::screen::{Depth, Known};
 use crate::study::evaluate::EvalPoint;
 use crate::study::outcome::IntervalLimit;
 use crate::study::result::Region;
@@ -103,10 +104,18 @@ pub fn regions(g: &Global, ctx: &SearchCtx<'_, '_>, _start: &EvalPoint) -> Vec<S
         .collect();
     let radius = critical_distance(g.samples, ctx.runner.study.params.len());
     let blockers: Vec<Vec<f64>> = refused.iter().map(|(u, _)| u.clone()).collect();
-    clusters(&pts, &blockers, radius)
+    let groups = clusters(&pts, &blockers, radius);
+    // the best clusters, and the one holding the best fully admissible point (the grid's best
+    // at least) when it is not among them
+    let holds_best = (0..passing.len())
+        .filter(|&i| passing[i].admissible())
+        .min_by(|&a, &b| pts[a].1.total_cmp(&pts[b].1))
+        .and_then(|i| groups.iter().position(|grp| grp.contains(&i)));
+    groups
         .iter()
-        .take(MAX_CLUSTERS)
-        .map(|grp| {
+        .enumerate()
+        .filter(|(c, _)| *c < MAX_CLUSTERS || Some(*c) == holds_best)
+        .map(|(_, grp)| {
             let members: Vec<Vec<f64>> = grp.iter().map(|&i| passing[i].values.clone()).collect();
             let limits = limits(grp, &pts, &refused, radius);
             solve(g, ctx, &members, limits)
@@ -133,6 +142,30 @@ fn limits(
     out.into_iter().map(|(_, l)| l).collect()
 }
 
+/// The best member (by J) that is fully admissible: members already classified count as they
+/// are, the others are classified, at most [`MAX_STARTS`] of them.
+fn first_admissible(ctx: &SearchCtx<'_, '_>, members: &[Vec<f64>]) -> Option<Known> {
+    let mut tried = 0;
+    for m in members {
+        match ctx.known_at(m) {
+            Some(k) if k.depth == Depth::Classified => {
+                if k.ok() {
+                    return Some(k);
+                }
+            }
+            _ if tried < MAX_STARTS => {
+                tried += 1;
+                let k = ctx.classify(m);
+                if k.ok() {
+                    return Some(k);
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
 /// One cluster: the local search from its best member that keeps the class.
 fn solve(
     g: &Global,
@@ -149,11 +182,7 @@ fn solve(
             hi[i] = hi[i].max(m[i]);
         }
     }
-    let start = members
-        .iter()
-        .take(MAX_STARTS)
-        .map(|m| ctx.classify(m))
-        .find(Known::ok);
+    let start = first_admissible(ctx, members);
     let (best, method) = match &start {
         Some(s) => {
             let (x, method) = minimise_nd(g, ctx, s);

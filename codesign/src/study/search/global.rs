@@ -4,12 +4,13 @@
 //! analysis, the trials where that admits it), the admissible regions are found among them with
 //! the grid's points ([`super::intervals`] for one parameter, [`super::clusters`] for several),
 //! each region gets a local search from its best point, and the best fully admissible point of
-//! any region wins.
+//! any region wins. With several parameters, the bracketed search's trust region from the
+//! grid's best point runs too and competes with the regions' optima.
 
 use solvers::optim::sobol_box;
 
 use super::screen::Known;
-use super::{Judge, MagnitudeSearch, SearchCtx, SearchOutcome};
+use super::{Judge, MagnitudeSearch, SearchCtx, SearchOutcome, TrustRegion};
 use crate::study::evaluate::EvalPoint;
 use crate::study::result::Region;
 
@@ -54,12 +55,27 @@ impl Global {
 impl MagnitudeSearch for Global {
     fn search(&self, ctx: &SearchCtx<'_, '_>, start: &EvalPoint) -> SearchOutcome {
         ctx.simulate(&self.sample(ctx));
-        let solved = if ctx.runner.study.params.len() == 1 {
-            super::intervals::regions(self, ctx)
-        } else {
-            super::clusters::regions(self, ctx, start)
+        if ctx.runner.study.params.len() == 1 {
+            return outcome(&super::intervals::regions(self, ctx), start);
+        }
+        let solved = super::clusters::regions(self, ctx, start);
+        let mut out = outcome(&solved, start);
+        // the bracketed search's trust region from the grid's best point too (every candidate
+        // fully judged): the global phase never ends worse than it
+        let tr = TrustRegion {
+            max_evals: self.max_evals,
         };
-        outcome(&solved, start)
+        let (res, method) = tr.run(ctx, start, |x| ctx.classify(x).objective());
+        let found = ctx.known_at(&res.x).filter(Known::admissible);
+        let best_j = out.improved.as_ref().or(Some(start)).and_then(|p| p.j_mean);
+        if let Some(p) = found
+            .and_then(|k| k.point.as_deref().cloned())
+            .filter(|p| p.j_mean.zip(best_j).is_some_and(|(a, b)| a < b))
+        {
+            out.improved = Some(p);
+            out.method = method;
+        }
+        out
     }
 }
 
