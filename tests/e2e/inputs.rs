@@ -156,6 +156,23 @@ fn fresh(path: &Path) -> serde_json::Value {
     v
 }
 
+/// A fresh run of `path` with the seed its batch job `id` runs with (the global search's Sobol
+/// sample is scrambled with the problem's seed, so a job equals a run of its file at its seed).
+fn fresh_as_job(path: &Path, id: usize) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("seed = "))
+        .expect("a seed line");
+    let seed: u64 = line["seed = ".len()..].trim().parse().unwrap();
+    let job_seed = codesign::batch::expand::mix_seed(seed, id);
+    let copy = path.with_file_name("job_copy.toml");
+    std::fs::write(&copy, text.replace(line, &format!("seed = {job_seed}"))).unwrap();
+    let v = fresh(&copy);
+    std::fs::remove_file(&copy).unwrap();
+    v
+}
+
 fn recorded_w(result: &serde_json::Value) -> f64 {
     let r = &result["studies"][0]["recorded_baseline"];
     assert_eq!(r["class"], "spiral", "{r}");
@@ -182,13 +199,16 @@ fn editing_a_file_a_problem_reads_reruns_exactly_the_jobs_that_read_it() {
     cut(&d.join("data/a.csv"), 0.6);
     assert_eq!(batch(&d), (1, 3));
     let after = job_result(&d, "rig-a");
-    assert_eq!(after, fresh(&d.join("rig_a.toml")));
+    assert_eq!(after, fresh_as_job(&d.join("rig_a.toml"), 0));
     let (w0, w1) = (recorded_w(&before), recorded_w(&after));
     assert!(
         (w0 - w1).abs() > 1e-3,
         "the recorded fit did not change: {w0} vs {w1}"
     );
-    assert_eq!(job_result(&d, "rig-b"), fresh(&d.join("rig_b.toml")));
+    assert_eq!(
+        job_result(&d, "rig-b"),
+        fresh_as_job(&d.join("rig_b.toml"), 1)
+    );
     // the component table: only rig-table runs again
     let t = d.join("laws/unit_spring_401.csv");
     let text = std::fs::read_to_string(&t).unwrap();
@@ -201,14 +221,17 @@ fn editing_a_file_a_problem_reads_reruns_exactly_the_jobs_that_read_it() {
     assert_eq!(batch(&d), (1, 3));
     assert_eq!(
         job_result(&d, "rig-table"),
-        fresh(&d.join("rig_table.toml"))
+        fresh_as_job(&d.join("rig_table.toml"), 2)
     );
     // the URDF: only urdf-pendulum
     let u = d.join("pendulum.urdf");
     let text = std::fs::read_to_string(&u).unwrap();
     std::fs::write(&u, text.replace("damping=\"0.1\"", "damping=\"0.2\"")).unwrap();
     assert_eq!(batch(&d), (1, 3));
-    assert_eq!(job_result(&d, "urdf-pendulum"), fresh(&d.join("urdf.toml")));
+    assert_eq!(
+        job_result(&d, "urdf-pendulum"),
+        fresh_as_job(&d.join("urdf.toml"), 3)
+    );
     assert_eq!(batch(&d), (0, 4));
 }
 

@@ -14,8 +14,8 @@ pub enum Judge {
     /// Every candidate fully (its class fitted): the grid-bracketed search.
     #[default]
     Full,
-    /// Without the class: inside a region of the global phase, whose class its fully judged
-    /// points vouch for, only the other rules (trials, costs, margins) are checked.
+    /// Through the global phase's judging ([`SearchCtx::classify`]: the linear analysis, the
+    /// trials, then the class): only fully judged candidates count as inside the range.
     Region,
 }
 
@@ -43,7 +43,7 @@ pub fn acceptable_range(
                 let p = ctx.eval(&[x]);
                 ctx.admissible(&p) && p.j_mean.is_some_and(|j| j < j0)
             }
-            Judge::Region => ctx.cheap_objective(&[x]).is_some_and(|j| j < j0),
+            Judge::Region => ctx.classify(&[x]).objective().is_some_and(|j| j < j0),
         }
     };
     let known = || -> Vec<(f64, Option<f64>, bool)> {
@@ -52,7 +52,7 @@ pub fn acceptable_range(
             Judge::Region => ctx
                 .known()
                 .into_iter()
-                .filter(|k| k.depth > Depth::Linear)
+                .filter(|k| k.depth == Depth::Classified || !k.ok())
                 .map(|k| (k.values[0], k.j(), k.ok()))
                 .collect(),
         }
