@@ -101,7 +101,7 @@ impl PatternSearch {
                     break;
                 }
                 let dir = (first + k) % (2 * n);
-                let (i, sign) = (dir / 2, if dir % 2 == 0 { 1.0 } else { -1.0 });
+                let (i, sign) = (dir / 2, if dir.is_multiple_of(2) { 1.0 } else { -1.0 });
                 let mut y = out.x.clone();
                 y[i] = (y[i] + sign * step * width[i]).clamp(lo[i], hi[i]);
                 if y[i] == out.x[i] {

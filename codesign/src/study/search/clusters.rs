@@ -148,11 +148,8 @@ fn first_admissible(ctx: &SearchCtx<'_, '_>, members: &[Vec<f64>]) -> Option<Kno
     let mut tried = 0;
     for m in members {
         match ctx.known_at(m) {
-            Some(k) if k.depth == Depth::Classified => {
-                if k.ok() {
-                    return Some(k);
-                }
-            }
+            Some(k) if k.depth == Depth::Classified && k.ok() => return Some(k),
+            Some(k) if k.depth == Depth::Classified => {}
             _ if tried < MAX_STARTS => {
                 tried += 1;
                 let k = ctx.classify(m);

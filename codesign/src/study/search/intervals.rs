@@ -71,9 +71,7 @@ fn runs(line: &[Known]) -> Vec<(usize, usize)> {
 /// The end of a run at its passing `good` candidate towards the refused `bad`, or `None` when
 /// `good` itself turned out refused (its class, checked first where `bad` lost the class).
 fn refine(g: &Global, ctx: &SearchCtx<'_, '_>, good: &Known, bad: &Known) -> Option<End> {
-    let Some(v) = bad.violation.clone() else {
-        return None;
-    };
+    let v = bad.violation.clone()?;
     let d = depth_of(&v);
     let (gx, bx) = (good.values[0], bad.values[0]);
     if d == Depth::Classified && !passes(ctx, gx, d) {

@@ -4,10 +4,10 @@
 //! A search is a [`MagnitudeSearch`]: it receives a [`SearchCtx`] (the runner, the sweep, the
 //! stability boundaries, an evaluation log shared by every stage that evaluates) and returns a
 //! [`SearchOutcome`]. With `search.global` (the default): [`Global`], a space-filling sample of
-//! the whole box judged as far as needed ([`screen`]: the linear analysis, then the trials,
+//! the whole box judged as far as needed (`screen`: the linear analysis, then the trials,
 //! the class only where it decides), its admissible regions (intervals for one parameter, ends
 //! refined on the constraint that ends them; clusters for several) and a local search in each
-//! ([`local`]: Brent or the edge rule; the gradient trust region or the compass search).
+//! (`local`: Brent or the edge rule; the gradient trust region or the compass search).
 //! Without it: one parameter, [`Bracketed`] (bracket the admissible interval around the best
 //! grid point, then Brent or the active-constraint edge); several, [`TrustRegion`] (clarabel QP
 //! subproblems with the linearised stability margin as a smooth constraint).
