@@ -36,10 +36,8 @@ fn f(v: &Value) -> f64 {
 
 const GRID: &str = "grid = [0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0], bounds = [0.0, 30.0] }";
 
-/// Tolerance on J against the exact x0'P x0 of the reference: the window integral is still the
-/// trapezoid rule on the 10 ms output grid (relative error up to ~1e-3, issue 22's "exact J");
-/// k is held to the issue's 0.01.
-const J_REL: f64 = 1e-3;
+/// Tolerance on J against the exact x0'P x0 of the reference (issue 22's "Done when").
+const J_REL: f64 = 1e-4;
 
 #[test]
 fn the_codesign_case_finds_the_second_interval_and_the_reference_optimum() {
@@ -110,8 +108,8 @@ fn the_default_optimum_is_no_worse_than_a_dense_scan_within_twice_the_budget() {
     let st = study("problems/paper-simulation.toml");
     let opt = &st["optimum"];
     let j = f(&opt["J"]);
-    // the bracketed search evaluated 17 candidates on this problem
-    assert!(f(&st["evaluations"]) <= 34.0, "{}", st["evaluations"]);
+    // the bracketed search evaluates 15 candidates on this problem (global = false below)
+    assert!(f(&st["evaluations"]) <= 30.0, "{}", st["evaluations"]);
     let [a, b] = [
         f(&st["admissible_interval"][0]),
         f(&st["admissible_interval"][1]),
@@ -169,7 +167,8 @@ fn global_results_are_identical_for_any_thread_count() {
 
 #[test]
 fn global_false_keeps_the_bracketed_search() {
-    // the shipped default before the global phase: Brent inside [0, 9.0126] from the grid's 6
+    // the shipped default before the global phase (reports/paper-simulation before it): Brent
+    // inside [0, 9.0126] from the grid's 6
     let p = variant(
         "global_false_default",
         "paper-simulation.toml",
@@ -178,15 +177,15 @@ fn global_false_keeps_the_bracketed_search() {
     let st = study(p.to_str().unwrap());
     let opt = &st["optimum"];
     assert!(
-        (f(&opt["value"]) - 5.933738903393479).abs() <= 1e-9,
+        (f(&opt["value"]) - 6.082021539229284).abs() <= 1e-9,
         "{opt}"
     );
     assert!(
-        (f(&opt["J"]) - 17.151858960576536).abs() <= 1e-9 * 17.15,
+        (f(&opt["J"]) - 17.12410706775821).abs() <= 1e-9 * 17.12,
         "{opt}"
     );
-    assert_eq!(opt["method"], "brent (converged, 8 evaluations)");
-    assert_eq!(st["evaluations"], 17);
+    assert_eq!(opt["method"], "brent (converged, 6 evaluations)");
+    assert_eq!(st["evaluations"], 15);
     assert_eq!(st["regions"], serde_json::json!([]));
 }
 

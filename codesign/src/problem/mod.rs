@@ -19,6 +19,9 @@ mod recorded;
 mod simulation;
 pub mod spec;
 mod study;
+mod task;
+mod tracking;
+mod unsimulated;
 
 pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
@@ -33,6 +36,8 @@ pub use spec::Objective;
 pub use study::{
     DEFAULT_MAX_EVALS, MAX_GRID, MAX_PARAMS, MAX_SAMPLES, SearchKeys, default_samples, default_tol,
 };
+pub use task::TaskSpec;
+pub use unsimulated::{NotSimulated, Unsimulated};
 
 use std::path::Path;
 

@@ -273,6 +273,7 @@ pub(crate) mod tests {
             j_mean: j,
             j_std: j.map(|v| 0.1 * v),
             rms_u: j.map(|v| v.sqrt()),
+            t_settle: j.map(|_| 1.2),
             failures,
             trials: 2,
             class,
@@ -391,6 +392,8 @@ pub(crate) mod tests {
             ))),
             j_window: p.j_window,
             j_infinite: p.j_infinite,
+            gradient: None,
+            gradient_note: None,
         }
     }
 
@@ -457,6 +460,8 @@ pub(crate) mod tests {
                 j_codesign: None,
                 margins: sample_margins(0.4),
                 active_constraint: Some(min_decay()),
+                gradient: None,
+                gradient_note: None,
             }),
             fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),

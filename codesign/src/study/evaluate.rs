@@ -80,6 +80,10 @@ pub struct DisturbanceStats {
     pub j_std: Option<f64>,
     /// Mean RMS u.
     pub rms_u: Option<f64>,
+    /// Mean settling time (s) over its trials, the band crossing located between samples
+    /// (`None` if any failed).
+    #[serde(default)]
+    pub t_settle: Option<f64>,
     /// Failed trials.
     pub failures: usize,
     /// Trials.
@@ -127,12 +131,12 @@ pub struct EvalPoint {
     pub j_window: Option<f64>,
     /// Mean J over the infinite horizon (window plus tail), where every tail exists.
     pub j_infinite: Option<f64>,
-    /// The gradient of the study's objective without the settling term, in the study's
-    /// parameter order (`None` where it is not available).
+    /// `d objective / dp` in the study's parameter order, without the settling term (`J` for
+    /// `objective = "fixed"`, `j_codesign` for `"codesign"`); `None` where it cannot be formed
+    /// (a failed trial, an unstable loop with an infinite horizon).
     pub gradient: Option<Vec<f64>>,
-    /// Why the gradient is not the whole objective's, or is missing (the settling term makes
-    /// the objective non-smooth).
-    pub gradient_note: Option<String>,
+    /// What the gradient leaves out (the settling term) or why there is none.
+    pub gradient_note: Option<super::gradient::GradientNote>,
 }
 
 /// A study ready to evaluate candidates.
@@ -283,13 +287,14 @@ impl<'a> StudyRunner<'a> {
             .simulate_many(&[p.to_vec()], c)
             .pop()?
             .ok()?;
-        let tail = self.adapted().analysis(p, c).tail;
+        let an = self.adapted().analysis(p, c);
+        let set = TrialSet::in_sample(&self.adapted());
         let mut js = Vec::with_capacity(sims.len());
-        for tr in sims.iter() {
+        for (tr, &(d, _)) in sims.iter().zip(&set.jobs) {
             if !tr.status.is_ok() {
                 return None;
             }
-            js.push(self.cost_of(tr, tail.as_ref()).ok()?.j);
+            js.push(self.cost_of(tr, d, &an).ok()?.j);
         }
         Some(js.iter().sum::<f64>() / js.len().max(1) as f64)
     }

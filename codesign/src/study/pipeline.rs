@@ -132,6 +132,10 @@ fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
 /// Runs one study end to end.
 pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
     let (sweep, mut found) = search_stages(r);
+    if let Some(o) = &mut found.optimum {
+        // the reported optimum's gradient (formed on request for a nonlinear loop)
+        r.complete_gradient(o);
+    }
     if r.until >= Stage::Verify
         && let Some(o) = &found.optimum
     {
@@ -149,10 +153,15 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
             objective: Objective::Fixed,
         };
         let (fs, ff) = search_stages(&fixed);
-        found.fixed_gain_optimum = ff
-            .optimum
-            .as_ref()
-            .and_then(|o| optimum_of(&fs, o, &ff, r.study.search.tol));
+        found.fixed_gain_optimum = ff.optimum.as_ref().and_then(|o| {
+            optimum_of(
+                &fs,
+                o,
+                &ff,
+                r.study.search.tol,
+                &super::assemble::param_names(r),
+            )
+        });
     }
     let result = assemble(r, &sweep, &found);
     StudyOutput {

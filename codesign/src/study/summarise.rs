@@ -3,9 +3,11 @@
 //! portrait ([`crate::portrait`]) and its class (steps 1-2), and feasibility.
 
 use super::Stage;
+use super::analysis::Analysis;
 use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mean_std};
+use super::gradient::GradientNote;
 use super::outcome::{SetupFailure, TrialFailure};
-use crate::cost::{Tail, TailRefusal, TrialCost};
+use crate::cost::{ExactWindow, TailRefusal, TrialCost};
 use crate::fit::{Classification, Family, classify};
 use crate::portrait::{AveragedPortrait, PortraitSummary, average_simulated, fit_settings_for};
 use crate::sim::{Trial, TrialStatus};
@@ -56,11 +58,7 @@ impl StudyRunner<'_> {
     /// The cost of one trial (settling judged on the studied DoF's position by default), with
     /// the candidate's tail model; an error is the trial's failure reason (an infinite horizon
     /// without a usable tail).
-    pub fn cost_of(
-        &self,
-        tr: &Trial,
-        tail: Result<&Tail, &TailRefusal>,
-    ) -> Result<TrialCost, TailRefusal> {
+    pub fn cost_of(&self, tr: &Trial, d: usize, an: &Analysis) -> Result<TrialCost, TailRefusal> {
         let dof = &self.problem.plant.dofs()[self.study.dof];
         let traj = crate::cost::Trajectory {
             x: &tr.x,
@@ -68,15 +66,22 @@ impl StudyRunner<'_> {
             n: tr.nx,
             m: tr.nu,
             dt: self.problem.sim.dt,
+            integral: tr.integral,
         };
-        self.problem.cost.evaluate(&traj, &[dof.position], tail)
+        let exact = an.window.as_ref().map(|model| ExactWindow {
+            model,
+            disturbance: &self.problem.disturbances[d].0,
+        });
+        self.problem
+            .cost
+            .evaluate(&traj, &[dof.position], an.tail.as_ref(), exact)
     }
 
     fn record(
         &self,
         (d, t): (usize, usize),
         tr: Result<&Trial, &SetupFailure>,
-        tail: Result<&Tail, &TailRefusal>,
+        an: &Analysis,
     ) -> TrialRecord {
         let tr = match tr {
             Ok(tr) => tr,
@@ -100,7 +105,7 @@ impl StudyRunner<'_> {
             })
             .collect();
         let (cost, failure, failed_at) = match &tr.status {
-            TrialStatus::Completed => match self.cost_of(tr, tail) {
+            TrialStatus::Completed => match self.cost_of(tr, d, an) {
                 Ok(c) => (Some(c), None, None),
                 Err(why) => (
                     None,
@@ -184,7 +189,7 @@ impl StudyRunner<'_> {
             .jobs
             .iter()
             .enumerate()
-            .map(|(i, &job)| self.record(job, of.trial(i), an.tail.as_ref()))
+            .map(|(i, &job)| self.record(job, of.trial(i), &an))
             .collect();
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
@@ -219,6 +224,7 @@ impl StudyRunner<'_> {
                 .collect::<Vec<_>>(),
         );
         let sa = an.spectral_abscissa;
+        let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
         EvalPoint {
             values: p.to_vec(),
             j_mean,
@@ -237,9 +243,36 @@ impl StudyRunner<'_> {
             margins: an.margins,
             j_window,
             j_infinite,
-            gradient: None,
-            gradient_note: None,
+            gradient,
+            gradient_note,
         }
+    }
+
+    /// The objective's gradient at `p` from the summarised trials (every trial completed),
+    /// and its note: linear loops exactly from the trials ([`super::gradient`]).
+    fn gradient_of(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        an: &Analysis,
+        all_ok: bool,
+    ) -> (Option<Vec<f64>>, Option<GradientNote>) {
+        let settle_note =
+            (self.problem.cost.eta > 0.0).then_some(GradientNote::WithoutSettlingTerm);
+        let Ok(trials) = &of.trials else {
+            return (None, settle_note);
+        };
+        if !all_ok {
+            return (None, settle_note);
+        }
+        let pairs: Vec<(&Trial, (usize, usize))> =
+            trials.iter().zip(of.jobs.iter().copied()).collect();
+        if trials.iter().all(|t| t.integral.is_none()) && an.window.is_some() {
+            let g = self.linear_gradient(p, of.controller, &pairs, an).ok();
+            return (g, settle_note);
+        }
+        // a nonlinear loop: formed on request ([`StudyRunner::complete_gradient`])
+        (None, Some(GradientNote::NotRequested))
     }
 }
 
@@ -280,11 +313,13 @@ fn disturbance_stats(
     reasons.sort_by(|a, b| a.0.cmp(&b.0));
     reasons.dedup_by(|a, b| a.0 == b.0);
     let reasons = reasons.into_iter().map(|(_, f)| f).collect();
+    let settle: Vec<f64> = costs.iter().map(|c| c.t_settle).collect();
     DisturbanceStats {
         name: name.to_string(),
         j_mean,
         j_std,
         rms_u,
+        t_settle: mean_if(failures == 0, &settle),
         failures,
         trials: idx.len(),
         class,

@@ -113,6 +113,11 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
             violation: why.clone(),
             margins: p.margins.clone(),
             depth: Depth::Classified,
+            gradient: super::result::named_gradient(
+                &super::assemble::param_names(self.runner),
+                &p.gradient,
+            ),
+            gradient_note: p.gradient_note.clone(),
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));

@@ -63,10 +63,12 @@ impl Known {
         self.depth == Depth::Classified && self.ok()
     }
 
-    /// As a row of `search_points`.
-    fn as_search_point(&self) -> SearchPoint {
+    /// As a row of `search_points` (`names`: the study's parameters, for the gradient).
+    fn as_search_point(&self, names: &[String]) -> SearchPoint {
         let p = self.point.as_deref();
         SearchPoint {
+            gradient: p.and_then(|p| crate::study::result::named_gradient(names, &p.gradient)),
+            gradient_note: p.and_then(|p| p.gradient_note.clone()),
             values: self.values.clone(),
             j: p.and_then(|p| p.j_mean),
             j_window: p.and_then(|p| p.j_window),
@@ -105,7 +107,7 @@ impl SearchCtx<'_, '_> {
 
     /// Records `k` (replacing what was known about its values) and its `search_points` row.
     fn remember(&self, k: Known) {
-        let row = k.as_search_point();
+        let row = k.as_search_point(&crate::study::assemble::param_names(self.runner));
         let mut known = self.known.borrow_mut();
         match known.iter().position(|o| o.values == k.values) {
             Some(i) => known[i] = k,
