@@ -117,7 +117,7 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
                 &super::assemble::param_names(self.runner),
                 &p.gradient,
             ),
-            gradient_note: p.gradient_note.clone(),
+            gradient_note: p.gradient_note,
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));

@@ -68,7 +68,7 @@ impl Known {
         let p = self.point.as_deref();
         SearchPoint {
             gradient: p.and_then(|p| crate::study::result::named_gradient(names, &p.gradient)),
-            gradient_note: p.and_then(|p| p.gradient_note.clone()),
+            gradient_note: p.and_then(|p| p.gradient_note),
             values: self.values.clone(),
             j: p.and_then(|p| p.j_mean),
             j_window: p.and_then(|p| p.j_window),
