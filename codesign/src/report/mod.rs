@@ -480,6 +480,8 @@ pub(crate) mod tests {
             verified: true,
             verification: None,
             evaluations: 4,
+            classifications: 4,
+            regions: vec![],
             search_points: vec![],
             recorded_baseline: None,
         };
