@@ -68,16 +68,18 @@ impl WindowModel {
         dirs: &[WindowDirection],
         h: f64,
     ) -> Result<PieceDerivative, OdeError> {
+        // the interval cost is linear in the weight: one Van Loan block for W_s + W_u
         let (ws, wu) = self.weights();
-        let s: Vec<_> = dirs.iter().map(|d| (d.dm.clone(), d.dws.clone())).collect();
-        let u: Vec<_> = dirs.iter().map(|d| (d.dm.clone(), d.dwu.clone())).collect();
-        let (bs, ds) = interval_cost_derivatives(self.generator(), ws, &s, h)?;
-        let (bu, du) = interval_cost_derivatives(self.generator(), wu, &u, h)?;
+        let dw: Vec<_> = dirs
+            .iter()
+            .map(|d| (d.dm.clone(), &d.dws + &d.dwu))
+            .collect();
+        let (b, db) = interval_cost_derivatives(self.generator(), &(ws + wu), &dw, h)?;
         Ok(PieceDerivative {
-            phi: bs.phi,
-            q: bs.q + bu.q,
-            dphi: ds.iter().map(|d| d.dphi.clone()).collect(),
-            dq: ds.iter().zip(&du).map(|(a, b)| &a.dq + &b.dq).collect(),
+            phi: b.phi,
+            q: b.q,
+            dphi: db.iter().map(|d| d.dphi.clone()).collect(),
+            dq: db.into_iter().map(|d| d.dq).collect(),
         })
     }
 
