@@ -415,6 +415,18 @@ fn sigkill_then_rerun_matches_an_uninterrupted_run() {
 }
 
 #[test]
+fn check_counts_and_validates_the_batch_variants() {
+    let o = ok(cmd(&["check", "problems/batch-paper-variants.toml"])
+        .output()
+        .unwrap());
+    assert!(
+        stdout(&o).contains("; batch of 8 variants)"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+#[test]
 fn bad_batch_tables_exit_2_naming_the_file_and_key() {
     let d = temp_dir("batch_bad");
     let cases: &[(&str, &[&str])] = &[
@@ -448,6 +460,10 @@ fn bad_batch_tables_exit_2_naming_the_file_and_key() {
         let o = batch(&[s(&fixture(file))], &d.join("out"), &[]);
         assert_input_error(&o, needles);
         assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+        // `codesign check` expands the variants too, with the same message.
+        let c = cmd(&["check", s(&fixture(file))]).output().unwrap();
+        assert_input_error(&c, needles);
+        assert_eq!(stderr(&c), stderr(&o), "check and batch agree on {file}");
     }
     assert!(
         !d.join("out").exists(),

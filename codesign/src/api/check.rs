@@ -1,10 +1,12 @@
 //! [`check`]: validate problem files without simulating (`codesign check`), including what
 //! would make a run fail before it starts (R not positive definite, an unstabilisable pair, a
-//! DoF out of range, an unknown component or parameter, a bad `[fit]` table).
+//! DoF out of range, an unknown component or parameter, a bad `[fit]` table), and with a
+//! `[batch]` table every variant it expands to (as `codesign batch` does before any work).
 
 use std::path::PathBuf;
 
 use super::Error;
+use crate::batch::BatchError;
 use crate::problem::{self, Problem, ProblemError};
 
 /// Options of [`check`].
@@ -43,6 +45,9 @@ pub struct CheckSummary {
     /// With `[explore]`: the number of DoFs it explores.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub explore_dofs: Option<usize>,
+    /// With `[batch]` (checked from a file): the number of variants, each one validated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub batch_variants: Option<usize>,
 }
 
 impl CheckSummary {
@@ -61,6 +66,7 @@ impl CheckSummary {
             trials: p.disturbances.iter().map(|d| d.1).sum(),
             studies: p.studies.len(),
             explore_dofs: p.explore.as_ref().map(|e| e.dofs.len()),
+            batch_variants: None,
         }
     }
 
@@ -70,8 +76,12 @@ impl CheckSummary {
             .explore_dofs
             .map(|n| format!("; explore at {n} DoF{}", if n == 1 { "" } else { "s" }))
             .unwrap_or_default();
+        let batch = self
+            .batch_variants
+            .map(|n| format!("; batch of {n} variant{}", if n == 1 { "" } else { "s" }))
+            .unwrap_or_default();
         format!(
-            "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies{explore})",
+            "{name}: ok ({} plant, {} states, {} DoFs; {} controller; {} disturbances, {} trials; {} studies{explore}{batch})",
             self.plant,
             self.states,
             self.dofs,
@@ -99,7 +109,25 @@ pub struct CheckedFile {
     /// The file.
     pub file: PathBuf,
     /// Valid, or why not.
-    pub outcome: Result<Checked, ProblemError>,
+    pub outcome: Result<Checked, CheckFailure>,
+}
+
+/// Why a file is not valid.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CheckFailure {
+    /// The problem itself.
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+    /// One of the `[batch]` variants (a `vary` key the file does not have, a value of the
+    /// wrong kind, a variant that does not load): [`BatchError`]'s message.
+    #[error("{0}")]
+    Batch(String),
+}
+
+impl From<BatchError> for CheckFailure {
+    fn from(e: BatchError) -> Self {
+        CheckFailure::Batch(e.to_string())
+    }
 }
 
 /// What [`check`] returns: every file, in the order given.
@@ -132,8 +160,19 @@ pub fn check(options: &CheckOptions) -> Result<CheckReport, Error> {
         .iter()
         .map(|f| CheckedFile {
             file: f.clone(),
-            outcome: problem::load(f).map(|p| check_problem(&p)),
+            outcome: check_file(f),
         })
         .collect();
     Ok(CheckReport { files })
+}
+
+/// Loads one file and, with a `[batch]` table, expands and validates every variant.
+fn check_file(file: &std::path::Path) -> Result<Checked, CheckFailure> {
+    let p = problem::load(file)?;
+    let mut checked = check_problem(&p);
+    if p.batch.is_some() && p.explore.is_none() {
+        let jobs = crate::batch::expand_files(&[file.to_path_buf()])?;
+        checked.summary.batch_variants = Some(jobs.len());
+    }
+    Ok(checked)
 }

@@ -65,7 +65,8 @@ pub use batch::{
     MissingReport, batch, merge, missing,
 };
 pub use check::{
-    CheckOptions, CheckReport, CheckSummary, Checked, CheckedFile, check, check_problem,
+    CheckFailure, CheckOptions, CheckReport, CheckSummary, Checked, CheckedFile, check,
+    check_problem,
 };
 pub use components::{
     ComponentsOptions, ComponentsReport, Ranking, components, load_library, parse_class,
