@@ -442,3 +442,76 @@ fn shipped_three_mass_chain_exploration_best_design_is_a_plain_study() {
     let (a, b) = (f(&ds[0]["J"]), f(&w["studies"][0]["sweep"][0]["J"]));
     assert!((a - b).abs() <= 1e-6 * a, "{a} vs {b}");
 }
+
+/// The UR5 of `problems/ur5-shoulder-spring.toml` without its study, its library and URDF
+/// named by absolute paths (the file is written elsewhere), then `tail`.
+fn ur5(tail: &str) -> String {
+    let text = std::fs::read_to_string(root().join("problems/ur5-shoulder-spring.toml")).unwrap();
+    let head = &text[..text.find("[[study]]").expect("the study")];
+    let problems = root().join("problems");
+    let dir = problems.to_str().unwrap();
+    head.replace("\"libraries/", &format!("\"{dir}/libraries/"))
+        .replace("\"robots/", &format!("\"{dir}/robots/"))
+        + tail
+}
+
+#[test]
+fn operating_point_holds_a_fixed_parameter_at_each_joints_pose() {
+    // A preloaded spring at the shoulder (held at -1 rad) and the elbow (+1 rad), q_pose held at
+    // each joint's own operating point: each pair equals the study with q_pose fixed to it.
+    let search = "search = { max_evals = 6 }";
+    let p = write(
+        "ur5_operating_point",
+        &ur5(&format!(
+            "[explore]\ndofs = [\"shoulder_lift_joint\", \"elbow_joint\"]\n\
+             components = [\"preloaded_torsion_spring\"]\ngrid = 2\n{search}\n\
+             fixed = {{ preloaded_torsion_spring = {{ q_pose = \"operating_point\" }} }}\n"
+        )),
+    );
+    let ex = run_json(&p, &[]);
+    let ds = designs(&ex);
+    assert_eq!(ds.len(), 2);
+    for (dof, pose) in [("shoulder_lift_joint", -1.0), ("elbow_joint", 1.0)] {
+        let d = ds.iter().find(|d| d["dof"] == dof).expect("a design at the DoF");
+        let study = format!(
+            "[[study]]\ndof = \"{dof}\"\ncomponent = \"preloaded_torsion_spring\"\n\
+             fixed = {{ q_pose = {pose:?} }}\nparameters = [\
+             {{ name = \"t0\", grid = [0.0, 80.0], bounds = [0.0, 80.0] }}, \
+             {{ name = \"k\", grid = [0.0, 100.0], bounds = [0.0, 100.0] }}]\n{search}\n"
+        );
+        let s = run_json(&write(&format!("ur5_study_{dof}"), &ur5(&study)), &[]);
+        let opt = &s["studies"][0]["optimum"];
+        assert_eq!(d["values"], opt["values"], "{dof}");
+        assert_eq!(f(&d["J"]), f(&opt["J"]), "{dof}");
+    }
+    // Not a number nor the word; the word where a joint's pose lies outside the bounds (t0 in
+    // [0, 80] at the shoulder's -1 rad).
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "q_pose = \"home\"",
+            &[
+                "explore.fixed.preloaded_torsion_spring.q_pose",
+                "\"home\"",
+                "operating_point",
+            ],
+        ),
+        (
+            "t0 = \"operating_point\"",
+            &[
+                "explore.fixed.preloaded_torsion_spring.t0",
+                "shoulder_lift_joint",
+                "outside",
+            ],
+        ),
+    ];
+    for (i, (body, needles)) in cases.iter().enumerate() {
+        let p = write(
+            &format!("ur5_bad_fixed_{i}"),
+            &ur5(&format!(
+                "[explore]\ncomponents = [\"preloaded_torsion_spring\"]\n\
+                 fixed = {{ preloaded_torsion_spring = {{ {body} }} }}\n"
+            )),
+        );
+        assert_input_error(&run(&["check", p.to_str().unwrap()]), needles);
+    }
+}

@@ -228,10 +228,11 @@ fn pair_study(
             dof: b.name.clone(),
         });
     }
-    if let Some(why) = ex.baseline_problem(component) {
+    let q_eq = problem.x_eq[problem.plant.dofs()[b.dof].position];
+    if let Some(why) = ex.baseline_problem(component, q_eq) {
         return Err(SkipReason::Baseline(why));
     }
-    let fixed = ex.fixed_of(component.name());
+    let fixed = ex.fixed_of(component.name(), q_eq);
     let params: Vec<ParamDef> = component
         .params()
         .iter()

@@ -14,7 +14,7 @@ use super::matrix::count;
 use super::params::{
     DEFAULT_GRID, Role, bounds_pair, component_param, fixed_value, inside, outside_message,
 };
-use super::spec::{ExploreSpec, Objective, Overrides};
+use super::spec::{ExploreSpec, FixedSpec, Objective, Overrides};
 use super::study::{SearchKeys, objective, search_settings};
 use crate::components::{Component, Library};
 use crate::control::Controller;
@@ -60,7 +60,27 @@ pub struct ExploreDef {
     /// Per component: `(parameter, (lo, hi))` overrides of the library's bounds.
     pub bounds: BoundsOverrides,
     /// Per component: `(parameter, value)` held fixed.
-    pub fixed: BTreeMap<String, Vec<(String, f64)>>,
+    pub fixed: BTreeMap<String, Vec<(String, Fixed)>>,
+}
+
+/// A value `explore.fixed` holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fixed {
+    /// This number at every DoF.
+    Value(f64),
+    /// `"operating_point"`: at each DoF, its operating-point position (a spring preloaded at
+    /// the pose each joint holds).
+    OperatingPoint,
+}
+
+impl Fixed {
+    /// The value at a DoF whose operating-point position is `q_eq`.
+    pub fn at(self, q_eq: f64) -> f64 {
+        match self {
+            Fixed::Value(v) => v,
+            Fixed::OperatingPoint => q_eq,
+        }
+    }
 }
 
 impl ExploreDef {
@@ -73,15 +93,20 @@ impl ExploreDef {
         over.or_else(|| component.param(name).map(|p| p.bounds))
     }
 
-    /// The fixed values of `component` (none unless `explore.fixed` names it).
-    pub fn fixed_of(&self, component: &str) -> Vec<(String, f64)> {
-        self.fixed.get(component).cloned().unwrap_or_default()
+    /// The fixed values of `component` at a DoF whose operating-point position is `q_eq`
+    /// (none unless `explore.fixed` names it).
+    pub fn fixed_of(&self, component: &str, q_eq: f64) -> Vec<(String, f64)> {
+        self.fixed
+            .get(component)
+            .map(|v| v.iter().map(|(n, f)| (n.clone(), f.at(q_eq))).collect())
+            .unwrap_or_default()
     }
 
-    /// The component's baseline parameter values: the fixed ones, and every tuned one at 0
-    /// clamped into its search bounds (a study's baseline rule).
-    pub fn baseline_values(&self, component: &Component) -> Vec<(String, f64)> {
-        let mut v = self.fixed_of(component.name());
+    /// The component's baseline parameter values at a DoF whose operating-point position is
+    /// `q_eq`: the fixed ones, and every tuned one at 0 clamped into its search bounds (a
+    /// study's baseline rule).
+    pub fn baseline_values(&self, component: &Component, q_eq: f64) -> Vec<(String, f64)> {
+        let mut v = self.fixed_of(component.name(), q_eq);
         for p in component.params() {
             if v.iter().any(|(n, _)| *n == p.name) {
                 continue;
@@ -92,10 +117,11 @@ impl ExploreDef {
         v
     }
 
-    /// Why `component` at its baseline values is not "no component" (`None`: its law there is
-    /// identically zero, so every design is compared with the unadapted loop).
-    pub fn baseline_problem(&self, component: &Component) -> Option<BaselineProblem> {
-        let values = self.baseline_values(component);
+    /// Why `component` at its baseline values at a DoF whose operating-point position is
+    /// `q_eq` is not "no component" (`None`: its law there is identically zero, so every
+    /// design is compared with the unadapted loop).
+    pub fn baseline_problem(&self, component: &Component, q_eq: f64) -> Option<BaselineProblem> {
+        let values = self.baseline_values(component, q_eq);
         match component.force_law(&values) {
             Err(e) => Some(BaselineProblem::Refused {
                 values,
@@ -150,6 +176,7 @@ pub fn build_explore(
     constraints: &Constraints,
     controller: &Controller,
     cost: &crate::cost::Cost,
+    x_eq: &[f64],
     ex: &ExploreSpec,
 ) -> Result<ExploreDef, ProblemError> {
     let dofs = dofs(src, plant, ex.dofs.as_ref())?;
@@ -186,7 +213,8 @@ pub fn build_explore(
         bounds: bounds(src, library, listed, &ex.bounds)?,
         fixed: fixed(src, library, listed, &ex.fixed)?,
     };
-    check_overrides(src, library, ex, &mut def)?;
+    let poses = explored_poses(plant, x_eq, &def.dofs);
+    check_overrides(src, library, ex, &mut def, &poses)?;
     Ok(def)
 }
 
@@ -372,12 +400,15 @@ fn bounds(
     Ok(out)
 }
 
+/// The word of `explore.fixed` for each DoF's operating-point position.
+const OPERATING_POINT: &str = "operating_point";
+
 fn fixed(
     src: &Source<'_>,
     library: &Library,
     listed: Option<&[String]>,
-    spec: &Overrides<f64>,
-) -> Result<BTreeMap<String, Vec<(String, f64)>>, ProblemError> {
+    spec: &Overrides<FixedSpec>,
+) -> Result<BTreeMap<String, Vec<(String, Fixed)>>, ProblemError> {
     let mut out = BTreeMap::new();
     for (cname, table) in spec {
         let ckey = format!("explore.fixed.{cname}");
@@ -386,11 +417,75 @@ fn fixed(
         for (pname, x) in table.get_ref() {
             let key = format!("{ckey}.{pname}");
             let p = component_param(src, x.span(), &key, c, pname, Role::Tuned)?;
-            v.push((pname.clone(), fixed_value(src, x, key, p)?));
+            let f = match x.get_ref() {
+                FixedSpec::Value(value) => {
+                    let located = Spanned::new(x.span(), *value);
+                    Fixed::Value(fixed_value(src, &located, key, p)?)
+                }
+                FixedSpec::Word(w) if w == OPERATING_POINT => Fixed::OperatingPoint,
+                FixedSpec::Word(w) => {
+                    return Err(src.at(
+                        x.span(),
+                        key,
+                        format!(
+                            "is {w:?}: expected a number or {OPERATING_POINT:?} (each DoF's \
+                             operating-point position)"
+                        ),
+                    ));
+                }
+            };
+            v.push((pname.clone(), f));
         }
         out.insert(cname.clone(), v);
     }
     Ok(out)
+}
+
+/// `(DoF name, angular, operating-point position)` of each explored DoF.
+fn explored_poses(plant: &Plant, x_eq: &[f64], dofs: &[usize]) -> Vec<(String, bool, f64)> {
+    dofs.iter()
+        .map(|&i| {
+            let d = &plant.dofs()[i];
+            (d.name.clone(), d.angular, x_eq[d.position])
+        })
+        .collect()
+}
+
+/// Every `"operating_point"` value lies inside its parameter's bounds at each explored DoF in
+/// the component's domain (where the component can be tried).
+fn check_operating_points(
+    src: &Source<'_>,
+    library: &Library,
+    ex: &ExploreSpec,
+    def: &ExploreDef,
+    poses: &[(String, bool, f64)],
+) -> Result<(), ProblemError> {
+    for (cname, params) in &def.fixed {
+        let Some(c) = library.get(cname) else {
+            continue;
+        };
+        for (pname, f) in params {
+            if *f != Fixed::OperatingPoint {
+                continue;
+            }
+            let Some(p) = c.param(pname) else { continue };
+            let outside = poses.iter().find(|(_, angular, q)| {
+                crate::components::Domain::of_dof(*angular) == c.domain() && !p.admits(*q)
+            });
+            if let Some((dof, _, q)) = outside {
+                return Err(src.at(
+                    ex.fixed[cname.as_str()].get_ref()[pname].span(),
+                    format!("explore.fixed.{cname}.{pname}"),
+                    format!(
+                        "is {OPERATING_POINT:?}: at {dof} that is {q}, outside the component's \
+                         bounds [{}, {}] {}",
+                        p.bounds.0, p.bounds.1, p.unit
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A parameter both bounded and fixed is an error; so is an override that keeps the component
@@ -400,7 +495,9 @@ fn check_overrides(
     library: &Library,
     ex: &ExploreSpec,
     def: &mut ExploreDef,
+    poses: &[(String, bool, f64)],
 ) -> Result<(), ProblemError> {
+    check_operating_points(src, library, ex, def, poses)?;
     for (cname, params) in &def.fixed {
         for (pname, _) in params {
             if def
@@ -422,7 +519,11 @@ fn check_overrides(
         let Some(c) = library.get(cname) else {
             continue;
         };
-        if let Some(why) = def.baseline_problem(c) {
+        let at = |(_, angular, _): &&(String, bool, f64)| {
+            crate::components::Domain::of_dof(*angular) == c.domain()
+        };
+        let q_eq = poses.iter().find(at).map_or(0.0, |p| p.2);
+        if let Some(why) = def.baseline_problem(c, q_eq) {
             let (table, span) = match ex.bounds.get(cname.as_str()) {
                 Some(t) => ("bounds", t.span()),
                 None => ("fixed", ex.fixed[cname.as_str()].span()),

@@ -27,7 +27,9 @@ pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
 pub use error::{ProblemError, Source};
-pub use explore::{BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
+pub use explore::{
+    BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, Fixed, MAX_EXPLORE_GRID,
+};
 pub use matrix::MAX_DIM;
 pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
 pub use params::{DEFAULT_GRID, even_grid, grid_points};

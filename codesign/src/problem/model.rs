@@ -242,6 +242,7 @@ impl Problem {
                 &constraints,
                 &controller,
                 &cost,
+                &x_eq,
                 ex,
             )?),
             None => None,

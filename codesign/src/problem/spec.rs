@@ -378,9 +378,46 @@ pub struct ExploreSpec {
     /// Per component, per parameter: search bounds `[lo, hi]` inside the library's.
     #[serde(default)]
     pub bounds: Overrides<Vec<f64>>,
-    /// Per component, per parameter: a value held fixed instead of tuned.
+    /// Per component, per parameter: a value held fixed instead of tuned (a number, or
+    /// `"operating_point"`: at each DoF, that DoF's operating-point position).
     #[serde(default)]
-    pub fixed: Overrides<f64>,
+    pub fixed: Overrides<FixedSpec>,
+}
+
+/// A value `[explore] fixed` holds: a number, or a word (only `"operating_point"` is one:
+/// each explored DoF's own operating-point position, e.g. a spring preloaded at the pose
+/// every joint holds).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FixedSpec {
+    /// A number.
+    Value(f64),
+    /// A string, checked when `[explore]` is built.
+    Word(String),
+}
+
+impl<'de> Deserialize<'de> for FixedSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = FixedSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or \"operating_point\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<FixedSpec, E> {
+                Ok(FixedSpec::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<FixedSpec, E> {
+                Ok(FixedSpec::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<FixedSpec, E> {
+                Ok(FixedSpec::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<FixedSpec, E> {
+                Ok(FixedSpec::Word(v.to_owned()))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// Per component name, per parameter name: a located value.
