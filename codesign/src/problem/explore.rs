@@ -168,17 +168,36 @@ fn shown(values: &[(String, f64)]) -> String {
         .join(", ")
 }
 
-/// Builds `[explore]`; `constraints` are the problem's.
-pub fn build_explore(
+/// What `[explore]` is checked against: the rest of the validated problem.
+pub(super) struct ExploreContext<'a> {
+    /// The plant.
+    pub plant: &'a Plant,
+    /// Its operating point.
+    pub x_eq: &'a [f64],
+    /// The component library.
+    pub library: &'a Library,
+    /// The problem's constraints.
+    pub constraints: &'a Constraints,
+    /// The controller.
+    pub controller: &'a Controller,
+    /// The cost.
+    pub cost: &'a crate::cost::Cost,
+}
+
+/// Builds `[explore]`.
+pub(super) fn build_explore(
     src: &Source<'_>,
-    plant: &Plant,
-    library: &Library,
-    constraints: &Constraints,
-    controller: &Controller,
-    cost: &crate::cost::Cost,
-    x_eq: &[f64],
+    cx: &ExploreContext<'_>,
     ex: &ExploreSpec,
 ) -> Result<ExploreDef, ProblemError> {
+    let ExploreContext {
+        plant,
+        x_eq,
+        library,
+        constraints,
+        controller,
+        cost,
+    } = *cx;
     let dofs = dofs(src, plant, ex.dofs.as_ref())?;
     if dofs.len() > 1 && cost.eta > 0.0 && cost.settle.as_ref().is_none_or(|s| s.states.is_empty())
     {

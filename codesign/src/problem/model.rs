@@ -235,16 +235,17 @@ impl Problem {
                      an exploration as one job per (DoF, component) pair",
                 ));
             }
-            Some(ex) => Some(super::explore::build_explore(
-                src,
-                &plant,
-                &library,
-                &constraints,
-                &controller,
-                &cost,
-                &x_eq,
-                ex,
-            )?),
+            Some(ex) => {
+                let cx = super::explore::ExploreContext {
+                    plant: &plant,
+                    x_eq: &x_eq,
+                    library: &library,
+                    constraints: &constraints,
+                    controller: &controller,
+                    cost: &cost,
+                };
+                Some(super::explore::build_explore(src, &cx, ex)?)
+            }
             None => None,
         };
         super::budget::check(src, &sim, &disturbances, &plant, &studies)?;
