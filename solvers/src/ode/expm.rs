@@ -6,6 +6,7 @@
 //! `A` is scaled by `2^-s` so that `||A / 2^s||_1 <= theta_13`, `r_13` is evaluated and squared
 //! `s` times. The `theta_m` bound the backward error by the unit round-off in double precision.
 
+use faer::linalg::solvers::Solve;
 use nalgebra::DMatrix;
 
 use super::OdeError;
@@ -147,11 +148,22 @@ fn pade13(a: &DMatrix<f64>, ident: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>
 fn solve_pade(u: &DMatrix<f64>, v: &DMatrix<f64>) -> Result<DMatrix<f64>, OdeError> {
     let p = v + u;
     let q = v - u;
-    q.lu()
-        .solve(&p)
-        .filter(|r| r.iter().all(|x| x.is_finite()))
+    let r = if q.nrows() >= FAER_MIN_DIM {
+        // blocked LU: nalgebra's unblocked factors and solves dominate from a few hundred on
+        let f = faer::MatRef::from_column_major_slice(q.as_slice(), q.nrows(), q.ncols());
+        let rhs = faer::MatRef::from_column_major_slice(p.as_slice(), p.nrows(), p.ncols());
+        let s = f.partial_piv_lu().solve(rhs);
+        Some(DMatrix::from_fn(s.nrows(), s.ncols(), |i, j| s[(i, j)]))
+    } else {
+        q.lu().solve(&p)
+    };
+    r.filter(|r| r.iter().all(|x| x.is_finite()))
         .ok_or(OdeError::SingularPade)
 }
+
+/// Dimension from which the Pade denominator is factored by faer's blocked LU (above every
+/// shipped problem's, whose results stay those of nalgebra's LU bit for bit).
+const FAER_MIN_DIM: usize = 256;
 
 #[cfg(test)]
 mod tests {

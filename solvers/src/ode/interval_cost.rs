@@ -18,7 +18,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{OdeError, expm};
+use super::{OdeError, expm, expm_frechet};
 
 /// The propagator and cost matrix of one interval: `xi(h) = phi xi(0)`,
 /// `int_0^h xi^T W xi = xi(0)^T q xi(0)`.
@@ -90,16 +90,21 @@ fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
 /// ```
 pub fn interval_cost(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<IntervalCost, OdeError> {
     let p = check(m, w, h)?;
-    let f = expm(&van_loan_block(m, w, h))?;
-    let f12 = f.view((0, p), (p, p));
+    Ok(from_exponential(&expm(&van_loan_block(m, w, h))?, p).0)
+}
+
+/// The interval cost from `expm` of the Van Loan block, and that block's `F12`.
+fn from_exponential(f: &DMatrix<f64>, p: usize) -> (IntervalCost, DMatrix<f64>) {
+    let f12 = f.view((0, p), (p, p)).into_owned();
     let f22 = f.view((p, p), (p, p)).into_owned();
-    let q = symmetric(f22.transpose() * f12);
-    Ok(IntervalCost { phi: f22, q })
+    let q = symmetric(f22.transpose() * &f12);
+    (IntervalCost { phi: f22, q }, f12)
 }
 
 /// The interval cost and its derivatives along each direction `(dM_i, dW_i)`.
 ///
-/// One matrix exponential of size `4 p` per direction (`p` the size of `M`).
+/// The derivatives are the Frechet derivatives of the exponential of Van Loan's `2 p` block
+/// ([`expm_frechet`]: its powers and factors shared by the directions; `p` the size of `M`).
 pub fn interval_cost_derivatives(
     m: &DMatrix<f64>,
     w: &DMatrix<f64>,
@@ -108,8 +113,8 @@ pub fn interval_cost_derivatives(
 ) -> Result<(IntervalCost, Vec<IntervalCostDerivative>), OdeError> {
     let p = check(m, w, h)?;
     let hb = van_loan_block(m, w, h);
-    let base = interval_cost(m, w, h)?;
-    let mut out = Vec::with_capacity(directions.len());
+    let (base, f12) = from_exponential(&expm(&hb)?, p);
+    let mut dhs = Vec::with_capacity(directions.len());
     for (dm, dw) in directions {
         check(dm, dw, h)?;
         if dm.nrows() != p {
@@ -119,20 +124,19 @@ pub fn interval_cost_derivatives(
                 got: dm.nrows(),
             });
         }
-        let dh = van_loan_block(dm, dw, h);
-        let q2 = 2 * p;
-        let mut big = DMatrix::zeros(2 * q2, 2 * q2);
-        big.view_mut((0, 0), (q2, q2)).copy_from(&hb);
-        big.view_mut((0, q2), (q2, q2)).copy_from(&dh);
-        big.view_mut((q2, q2), (q2, q2)).copy_from(&hb);
-        let e = expm(&big)?;
-        let f12 = e.view((0, p), (p, p));
-        let f22 = e.view((p, p), (p, p));
-        let df12 = e.view((0, q2 + p), (p, p));
-        let df22 = e.view((p, q2 + p), (p, p)).into_owned();
-        let dq = symmetric(df22.transpose() * f12 + f22.transpose() * df12);
-        out.push(IntervalCostDerivative { dphi: df22, dq });
+        dhs.push(van_loan_block(dm, dw, h));
     }
+    // the Frechet derivatives of expm at the Van Loan block, sharing its powers and factors
+    let (_, ls) = expm_frechet(&hb, &dhs)?;
+    let out = ls
+        .into_iter()
+        .map(|l| {
+            let df12 = l.view((0, p), (p, p));
+            let df22 = l.view((p, p), (p, p)).into_owned();
+            let dq = symmetric(df22.transpose() * &f12 + base.phi.transpose() * df12);
+            IntervalCostDerivative { dphi: df22, dq }
+        })
+        .collect();
     Ok((base, out))
 }
 

@@ -11,6 +11,7 @@
 //! - [`discretise`]: exact zero-order-hold discretisation `(Ad, Bd)` of `x' = A x + B u`, a fast
 //!   row-major stepper [`DiscreteLti`] for small dense systems, and Van Loan's exact per-step
 //!   quadratic cost.
+//! - [`mod@expm_frechet`]: its Frechet derivative along several directions (Al-Mohy & Higham)
 //! - [`mod@interval_cost`]: Van Loan's exact quadratic cost of an autonomous linear system over
 //!   one interval, and its exact derivative along a parameter direction.
 //!
@@ -34,6 +35,7 @@ pub mod discretise;
 pub mod dopri5;
 mod error;
 pub mod expm;
+pub mod expm_frechet;
 pub mod interval_cost;
 mod outcome;
 pub mod rk4;
@@ -43,6 +45,7 @@ pub use discretise::{DiscreteLti, van_loan_cost, zoh};
 pub use dopri5::{Dopri5, Dopri5Settings};
 pub use error::OdeError;
 pub use expm::expm;
+pub use expm_frechet::expm_frechet;
 pub use interval_cost::{
     IntervalCost, IntervalCostDerivative, expm_derivative, interval_cost, interval_cost_derivatives,
 };
