@@ -182,6 +182,29 @@ impl StudyRunner<'_> {
         keep_portraits: bool,
         depth: Stage,
     ) -> EvalPoint {
+        self.summarise_with(p, of, keep_portraits, depth, true)
+    }
+
+    /// [`StudyRunner::summarise_to`] without the gradient (`gradient` and `gradient_note`
+    /// `None`): for evaluations nobody reports a gradient of (the verification's re-runs).
+    pub fn summarise_without_gradient(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        keep_portraits: bool,
+        depth: Stage,
+    ) -> EvalPoint {
+        self.summarise_with(p, of, keep_portraits, depth, false)
+    }
+
+    fn summarise_with(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        keep_portraits: bool,
+        depth: Stage,
+        gradient: bool,
+    ) -> EvalPoint {
         let depth = depth.min(self.until);
         let prob = self.problem;
         let an = self.adapted().analysis(p, of.controller);
@@ -224,7 +247,11 @@ impl StudyRunner<'_> {
                 .collect::<Vec<_>>(),
         );
         let sa = an.spectral_abscissa;
-        let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
+        let (gradient, gradient_note) = if gradient {
+            self.gradient_of(p, of, &an, all_ok)
+        } else {
+            (None, None)
+        };
         EvalPoint {
             values: p.to_vec(),
             j_mean,

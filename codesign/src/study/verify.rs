@@ -297,9 +297,10 @@ fn judge(
         Err(e) => Err(super::outcome::SetupFailure::Study(e.clone())),
     };
     let of = TrialsOf::new(&c, &set.jobs, trials);
+    // the verification reads J, the classes and the margins: never a gradient
     match depth {
-        Depth::Full => r.summarise(p, &of, false),
-        Depth::Costs => r.summarise_to(p, &of, false, Stage::Simulate),
+        Depth::Full => r.summarise_without_gradient(p, &of, false, r.until),
+        Depth::Costs => r.summarise_without_gradient(p, &of, false, Stage::Simulate),
         Depth::SameTrials(known) => {
             let cached = r.simulator().simulate_many(&[p.to_vec()], &c).pop();
             let same = match (&sims, cached) {
@@ -307,9 +308,9 @@ fn judge(
                 _ => false,
             };
             if !same {
-                return r.summarise(p, &of, false);
+                return r.summarise_without_gradient(p, &of, false, r.until);
             }
-            let mut pt = r.summarise_to(p, &of, false, Stage::Portrait);
+            let mut pt = r.summarise_without_gradient(p, &of, false, Stage::Portrait);
             for (d, k) in pt.per_disturbance.iter_mut().zip(&known.per_disturbance) {
                 d.class = k.class;
             }

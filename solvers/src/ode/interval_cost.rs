@@ -14,7 +14,8 @@
 //! Frechet derivative of `expm` at `H` along `dH` is the upper-right block of
 //! `expm([[H, dH], [0, H]])` (Najfeld & Havel 1995; Higham, *Functions of Matrices*, Thm 3.6),
 //! so `dPhi = dF22` and `dQd = dF22^T F12 + F22^T dF12` are exact to rounding, not finite
-//! differences.
+//! differences. It is formed without that block of twice the size, by the differentiated
+//! Pade approximant of [`super::expm_frechet`] (its work shared by the directions).
 
 use nalgebra::DMatrix;
 
@@ -113,7 +114,6 @@ pub fn interval_cost_derivatives(
 ) -> Result<(IntervalCost, Vec<IntervalCostDerivative>), OdeError> {
     let p = check(m, w, h)?;
     let hb = van_loan_block(m, w, h);
-    let (base, f12) = from_exponential(&expm(&hb)?, p);
     let mut dhs = Vec::with_capacity(directions.len());
     for (dm, dw) in directions {
         check(dm, dw, h)?;
@@ -127,7 +127,8 @@ pub fn interval_cost_derivatives(
         dhs.push(van_loan_block(dm, dw, h));
     }
     // the Frechet derivatives of expm at the Van Loan block, sharing its powers and factors
-    let (_, ls) = expm_frechet(&hb, &dhs)?;
+    let (f, ls) = expm_frechet(&hb, &dhs)?;
+    let (base, f12) = from_exponential(&f, p);
     let out = ls
         .into_iter()
         .map(|l| {
@@ -223,7 +224,9 @@ mod tests {
             ds[0].dq
         );
         assert!((&ds[0].dphi - &fd_phi).amax() < 1e-8 * fd_phi.amax());
-        assert!((base.q - interval_cost(&m, &w, h).unwrap().q).amax() == 0.0);
+        let plain = interval_cost(&m, &w, h).unwrap();
+        assert!((&base.q - &plain.q).amax() < 1e-14 * plain.q.amax());
+        assert!((&base.phi - &plain.phi).amax() < 1e-14 * plain.phi.amax());
         let (phi, dphi) = expm_derivative(&m, &ds_dm(), h).unwrap();
         assert!((phi - expm(&(&m * h)).unwrap()).amax() < 1e-14);
         assert!((dphi - fd_phi).amax() < 1e-8);
