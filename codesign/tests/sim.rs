@@ -37,6 +37,9 @@ fn gain(k: &[f64], period: Option<f64>) -> Controller {
 
 const K: [f64; 4] = [-3.16228, -6.59902, 66.48990, 14.80103];
 
+/// Indices of the DoFs of the small plants here.
+const EVERY_DOF: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
+
 fn spec<'a>(
     plant: &'a Plant,
     c: &'a Controller,
@@ -50,6 +53,8 @@ fn spec<'a>(
         forces: &[],
         limits,
         x_eq,
+        // every DoF (the pulse tests push them)
+        pushed: &EVERY_DOF[..plant.dofs().len()],
     }
 }
 

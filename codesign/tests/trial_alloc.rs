@@ -281,6 +281,7 @@ fn cases() -> Vec<Case> {
 
 fn prepare(c: &Case, horizon: f64) -> Prepared {
     let x_eq = c.plant.default_equilibrium();
+    let pushed: Vec<usize> = (0..c.plant.dofs().len()).collect();
     let spec = LoopSpec {
         plant: &c.plant,
         controller: &c.controller,
@@ -288,6 +289,7 @@ fn prepare(c: &Case, horizon: f64) -> Prepared {
         forces: &c.forces,
         limits: &c.limits,
         x_eq: &x_eq,
+        pushed: &pushed,
     };
     let settings = SimSettings {
         horizon,

@@ -27,8 +27,10 @@ pub struct LinearLoop<'a> {
     pub a: &'a DMatrix<f64>,
     /// `B`.
     pub b: &'a DMatrix<f64>,
-    /// `E` (generalised forces at the DoFs).
+    /// `E`: the generalised-force columns of the DoFs `pushed` lists.
     pub e: &'a DMatrix<f64>,
+    /// The DoFs of `E`'s columns, sorted ([`crate::sim::LoopSpec::pushed`]).
+    pub pushed: &'a [usize],
     /// `c0`.
     pub c0: &'a [f64],
     /// `K`.
@@ -71,6 +73,8 @@ pub struct WindowModel {
     wu: DMatrix<f64>,
     /// The output interval's matrices.
     full: Interval,
+    /// The DoFs of the `tau` block.
+    pushed: Vec<usize>,
     n: usize,
     nu: usize,
     nd: usize,
@@ -111,6 +115,7 @@ impl WindowModel {
             n,
             nu,
             nd: lp.e.ncols(),
+            pushed: lp.pushed.to_vec(),
             sampled: lp.sampled,
             dt,
         };
@@ -176,7 +181,7 @@ impl WindowModel {
     pub(super) fn set_forces_at(&self, xi: &mut DVector<f64>, d: &Disturbance, t: f64) {
         let off = self.dim() - self.nd;
         let mut tau = vec![0.0; self.nd];
-        d.add_forces(t, &mut tau);
+        d.add_forces_on(t, &self.pushed, &mut tau);
         for j in 0..self.nd {
             xi[off + j] = tau[j];
         }

@@ -121,6 +121,9 @@ pub struct Problem {
     pub limits: Vec<StateLimit>,
     /// Disturbances with their trial counts.
     pub disturbances: Vec<(Disturbance, usize)>,
+    /// The DoFs some disturbance's pulse pushes, sorted ([`Disturbance::pushed_dofs`]): the
+    /// forcing columns of the exact path's loops ([`crate::sim::LoopSpec::pushed`]).
+    pub pushed: Vec<usize>,
     /// Sensor noise.
     pub noise: NoiseModel,
     /// Cost.
@@ -271,6 +274,7 @@ impl Problem {
             controller,
             sim,
             limits,
+            pushed: Disturbance::pushed_dofs(disturbances.iter().map(|(d, _)| d)),
             disturbances,
             noise,
             cost,

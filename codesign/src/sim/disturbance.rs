@@ -70,6 +70,37 @@ impl Disturbance {
         }
     }
 
+    /// Adds the pulse forces at time `t` into `tau`, one entry per DoF of `dofs` (sorted): the
+    /// forcing columns of a loop prepared for those DoFs only ([`crate::sim::LoopSpec::pushed`]).
+    /// A pulse at a DoF outside `dofs` is not added ([`Disturbance::unpushed`] finds it).
+    #[inline]
+    pub fn add_forces_on(&self, t: f64, dofs: &[usize], tau: &mut [f64]) {
+        for p in &self.pulses {
+            if let Ok(j) = dofs.binary_search(&p.dof) {
+                tau[j] += p.value(t);
+            }
+        }
+    }
+
+    /// The first DoF a pulse pushes that is not in `dofs` (sorted), if any.
+    pub fn unpushed(&self, dofs: &[usize]) -> Option<usize> {
+        self.pulses
+            .iter()
+            .map(|p| p.dof)
+            .find(|d| dofs.binary_search(d).is_err())
+    }
+
+    /// The DoFs some pulse of `disturbances` pushes, sorted and distinct.
+    pub fn pushed_dofs<'d>(disturbances: impl IntoIterator<Item = &'d Disturbance>) -> Vec<usize> {
+        let mut v: Vec<usize> = disturbances
+            .into_iter()
+            .flat_map(|d| d.pulses.iter().map(|p| p.dof))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
     /// Adds the mean pulse forces over `[t0, t1]` into `tau`.
     #[inline]
     pub fn add_mean_forces(&self, t0: f64, t1: f64, tau: &mut [f64]) {

@@ -25,13 +25,16 @@ pub(crate) struct ExactLoop {
     controller: Controller,
     sampled: bool,
     x_eq: Vec<f64>,
+    /// The DoFs of the forcing columns ([`LoopSpec::pushed`]).
+    pushed: Vec<usize>,
     nx: usize,
     nu: usize,
     nd: usize,
 }
 
 /// The loop's continuous-time matrices `(A_eff, B, E, c0)`: `x' = A_eff x + B u + c0 + E tau`
-/// with every linear component and the matrix adaptation folded into `A_eff`. The plant is
+/// with every linear component and the matrix adaptation folded into `A_eff`, `E` the columns
+/// of the DoFs [`LoopSpec::pushed`] lists (`tau` their forces, in that order). The plant is
 /// linearised at the equilibrium with the loop's feed-forward ([`LoopSpec::feedforward`]) and
 /// the components' static forces acting (for a URDF robot the accelerations they cause enter
 /// `A`; the linear kinds do not depend on them).
@@ -59,7 +62,9 @@ pub fn effective_linear(
             c0[i] += e * (f0 + k * q_eq);
         }
     }
-    (a, lin.b, lin.e, c0)
+    // the forcing columns of the DoFs a pulse may push
+    let e = DMatrix::from_fn(n, spec.pushed.len(), |i, j| lin.e[(i, spec.pushed[j])]);
+    (a, lin.b, e, c0)
 }
 
 impl ExactLoop {
@@ -104,6 +109,7 @@ impl ExactLoop {
             controller: spec.controller.clone(),
             sampled,
             x_eq: spec.x_eq.to_vec(),
+            pushed: spec.pushed.to_vec(),
             nx: n,
             nu: m,
             nd,
@@ -117,6 +123,17 @@ impl ExactLoop {
         noise: &mut NoiseSampler<'_>,
         trial: &mut Trial,
     ) {
+        if let Some(dof) = d.unpushed(&self.pushed) {
+            for i in 0..self.nx {
+                trial.x[i] = self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0);
+            }
+            trial.rows = 1;
+            trial.status = TrialStatus::Failed {
+                reason: super::FailReason::UnpreparedPulse { dof },
+                t: 0.0,
+            };
+            return;
+        }
         if !self.sampled {
             return self.run_continuous(ctx, d, trial);
         }
@@ -169,7 +186,7 @@ impl ExactLoop {
             let next = &mut tail[..n];
             match self.split_forcing(d, t0, dt, off) {
                 None => {
-                    d.add_forces(t0 + 0.5 * dt, &mut w[off + 1..off + 1 + nd]);
+                    d.add_forces_on(t0 + 0.5 * dt, &self.pushed, &mut w[off + 1..off + 1 + nd]);
                     // lengths are right by construction
                     let _ = self.lti.step(xk, &w[..wlen], next);
                 }
@@ -214,7 +231,7 @@ impl ExactLoop {
             let mut w = nalgebra::DVector::zeros(1 + nd);
             w[0] = 1.0;
             let mut tau = vec![0.0; nd];
-            d.add_forces(t0 + 0.5 * (a + b), &mut tau);
+            d.add_forces_on(t0 + 0.5 * (a + b), &self.pushed, &mut tau);
             for j in 0..nd {
                 w[1 + j] = tau[j];
             }
@@ -296,7 +313,7 @@ impl ExactLoop {
                 return true;
             }
             tau[..nd].fill(0.0);
-            d.add_forces(t0 + 0.5 * dt, &mut tau[..nd]);
+            d.add_forces_on(t0 + 0.5 * dt, &self.pushed, &mut tau[..nd]);
             for i in 0..n {
                 let mut acc = c[i];
                 for j in 0..nd {

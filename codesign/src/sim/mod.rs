@@ -179,6 +179,12 @@ pub enum FailReason {
     Diverged,
     /// The integrator stopped before the horizon.
     Integrator(IntegratorStop),
+    /// A pulse pushes a DoF the exact path's discretisation was not prepared for
+    /// ([`LoopSpec::pushed`]): a loop prepared for other disturbances than it runs.
+    UnpreparedPulse {
+        /// The DoF's index.
+        dof: usize,
+    },
     /// A component's force was not a finite number (an expression outside its domain, a table
     /// queried outside its range without `extrapolate`): the law's own diagnosis.
     Force {
@@ -199,6 +205,10 @@ impl std::fmt::Display for FailReason {
             },
             FailReason::Diverged => write!(f, "diverged"),
             FailReason::Integrator(m) => write!(f, "integrator: {m}"),
+            FailReason::UnpreparedPulse { dof } => write!(
+                f,
+                "a pulse pushes DoF {dof}, which the exact path was not prepared for"
+            ),
             FailReason::Force { dof, message } => write!(f, "undefined force at {dof}: {message}"),
         }
     }
@@ -342,6 +352,12 @@ pub struct LoopSpec<'a> {
     pub limits: &'a [StateLimit],
     /// Equilibrium (linearisation point of the plant).
     pub x_eq: &'a [f64],
+    /// The DoFs a pulse may push, sorted and distinct ([`Disturbance::pushed_dofs`] of the
+    /// disturbances the loop will run): the exact path discretises the forcing columns of
+    /// these only (a 150-mass chain released from an offset has none, so its discretisation
+    /// and window model are `n + 1` wide instead of `n + 1 + 150`). A trial whose pulse pushes
+    /// another DoF fails on that path ([`FailReason::UnpreparedPulse`]).
+    pub pushed: &'a [usize],
 }
 
 impl LoopSpec<'_> {

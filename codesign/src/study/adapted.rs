@@ -110,6 +110,7 @@ impl<'a> Adapted<'a> {
                 &[]
             },
             x_eq: &self.problem.x_eq,
+            pushed: &self.problem.pushed,
         }
     }
 

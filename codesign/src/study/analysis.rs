@@ -93,6 +93,7 @@ pub fn window_model(prob: &Problem, lin: &LinearParts, c: &Controller) -> Option
         a: &lin.a,
         b: &lin.b,
         e: &lin.e,
+        pushed: &prob.pushed,
         c0: &lin.c0,
         k: &c.k,
         x_ref: &c.x_ref,

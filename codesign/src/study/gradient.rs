@@ -303,6 +303,7 @@ fn window_directions(
         a: &lin.a,
         b: &lin.b,
         e: &lin.e,
+        pushed: &prob.pushed,
         c0: &lin.c0,
         k: &c.k,
         x_ref: &c.x_ref,
