@@ -15,11 +15,12 @@
 //! `expm([[H, dH], [0, H]])` (Najfeld & Havel 1995; Higham, *Functions of Matrices*, Thm 3.6),
 //! so `dPhi = dF22` and `dQd = dF22^T F12 + F22^T dF12` are exact to rounding, not finite
 //! differences. It is formed without that block of twice the size, by the differentiated
-//! Pade approximant of [`super::expm_frechet`] (its work shared by the directions).
+//! Pade approximant of [`super::expm_frechet_upper`] (its work shared by the directions, and
+//! every product taken block by block: the Van Loan block is block upper-triangular).
 
 use nalgebra::DMatrix;
 
-use super::{OdeError, expm, expm_frechet};
+use super::{OdeError, UpperBlock, expm, expm_frechet_upper, expm_upper};
 
 /// The propagator and cost matrix of one interval: `xi(h) = phi xi(0)`,
 /// `int_0^h xi^T W xi = xi(0)^T q xi(0)`.
@@ -66,14 +67,14 @@ fn check(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<usize, OdeError> 
     Ok(p)
 }
 
-/// Van Loan's block matrix `[[-M^T, W], [0, M]] h`.
-fn van_loan_block(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> DMatrix<f64> {
-    let p = m.nrows();
-    let mut c = DMatrix::zeros(2 * p, 2 * p);
-    c.view_mut((0, 0), (p, p)).copy_from(&(-m.transpose() * h));
-    c.view_mut((0, p), (p, p)).copy_from(&(w * h));
-    c.view_mut((p, p), (p, p)).copy_from(&(m * h));
-    c
+/// Van Loan's block matrix `[[-M^T, W], [0, M]] h`, block upper-triangular ([`UpperBlock`]:
+/// its exponential and Frechet derivatives at half the work of the dense `2p` form).
+fn van_loan_block(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> UpperBlock {
+    UpperBlock {
+        a11: -m.transpose() * h,
+        a12: w * h,
+        a22: m * h,
+    }
 }
 
 fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
@@ -90,22 +91,21 @@ fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
 /// assert!((c.phi[(0, 0)] - (-1.0f64).exp()).abs() < 1e-15);
 /// ```
 pub fn interval_cost(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<IntervalCost, OdeError> {
-    let p = check(m, w, h)?;
-    Ok(from_exponential(&expm(&van_loan_block(m, w, h))?, p).0)
+    check(m, w, h)?;
+    Ok(from_exponential(expm_upper(&van_loan_block(m, w, h))?).0)
 }
 
 /// The interval cost from `expm` of the Van Loan block, and that block's `F12`.
-fn from_exponential(f: &DMatrix<f64>, p: usize) -> (IntervalCost, DMatrix<f64>) {
-    let f12 = f.view((0, p), (p, p)).into_owned();
-    let f22 = f.view((p, p), (p, p)).into_owned();
-    let q = symmetric(f22.transpose() * &f12);
-    (IntervalCost { phi: f22, q }, f12)
+fn from_exponential(f: UpperBlock) -> (IntervalCost, DMatrix<f64>) {
+    let q = symmetric(f.a22.transpose() * &f.a12);
+    (IntervalCost { phi: f.a22, q }, f.a12)
 }
 
 /// The interval cost and its derivatives along each direction `(dM_i, dW_i)`.
 ///
 /// The derivatives are the Frechet derivatives of the exponential of Van Loan's `2 p` block
-/// ([`expm_frechet`]: its powers and factors shared by the directions; `p` the size of `M`).
+/// ([`expm_frechet_upper`]: its powers and factors shared by the directions; `p` the size of
+/// `M`).
 pub fn interval_cost_derivatives(
     m: &DMatrix<f64>,
     w: &DMatrix<f64>,
@@ -127,15 +127,13 @@ pub fn interval_cost_derivatives(
         dhs.push(van_loan_block(dm, dw, h));
     }
     // the Frechet derivatives of expm at the Van Loan block, sharing its powers and factors
-    let (f, ls) = expm_frechet(&hb, &dhs)?;
-    let (base, f12) = from_exponential(&f, p);
+    let (f, ls) = expm_frechet_upper(&hb, &dhs)?;
+    let (base, f12) = from_exponential(f);
     let out = ls
         .into_iter()
         .map(|l| {
-            let df12 = l.view((0, p), (p, p));
-            let df22 = l.view((p, p), (p, p)).into_owned();
-            let dq = symmetric(df22.transpose() * &f12 + base.phi.transpose() * df12);
-            IntervalCostDerivative { dphi: df22, dq }
+            let dq = symmetric(l.a22.transpose() * &f12 + base.phi.transpose() * &l.a12);
+            IntervalCostDerivative { dphi: l.a22, dq }
         })
         .collect();
     Ok((base, out))

@@ -11,7 +11,8 @@
 //! - [`discretise`]: exact zero-order-hold discretisation `(Ad, Bd)` of `x' = A x + B u`, a fast
 //!   row-major stepper [`DiscreteLti`] for small dense systems, and Van Loan's exact per-step
 //!   quadratic cost.
-//! - [`mod@expm_frechet`]: its Frechet derivative along several directions (Al-Mohy & Higham)
+//! - [`mod@expm_frechet`]: its Frechet derivative along several directions (Al-Mohy & Higham),
+//!   also for block upper-triangular matrices ([`UpperBlock`], half the work of the dense form)
 //! - [`mod@interval_cost`]: Van Loan's exact quadratic cost of an autonomous linear system over
 //!   one interval, and its exact derivative along a parameter direction.
 //!
@@ -40,15 +41,17 @@ pub mod interval_cost;
 mod outcome;
 pub mod rk4;
 pub mod system;
+mod upper;
 
 pub use discretise::{DiscreteLti, van_loan_cost, zoh};
 pub use dopri5::{Dopri5, Dopri5Settings};
 pub use error::OdeError;
 pub use expm::expm;
-pub use expm_frechet::expm_frechet;
+pub use expm_frechet::{expm_frechet, expm_frechet_upper, expm_upper};
 pub use interval_cost::{
     IntervalCost, IntervalCostDerivative, expm_derivative, interval_cost, interval_cost_derivatives,
 };
 pub use outcome::{OdeOutcome, OdeStats, OdeStatus};
 pub use rk4::Rk4;
 pub use system::{FnEvents, FnSystem, NoEvents, OdeSystem, StopEvents};
+pub use upper::UpperBlock;
