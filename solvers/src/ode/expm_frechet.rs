@@ -374,8 +374,15 @@ mod tests {
     #[test]
     fn the_block_upper_triangular_algebra_matches_the_dense_matrix() {
         // every degree and scaling, and blocks past the blocked-LU size
-        for (p, target) in [(3, 0.005), (3, 0.1), (4, 0.5), (4, 1.5), (5, 4.0), (5, 30.0), (70, 3.0)]
-        {
+        for (p, target) in [
+            (3, 0.005),
+            (3, 0.1),
+            (4, 0.5),
+            (4, 1.5),
+            (5, 4.0),
+            (5, 30.0),
+            (70, 3.0),
+        ] {
             let a0 = upper(p, 21, 1.0);
             let a = a0.scaled(target / a0.norm1());
             assert_eq!(a.norm1(), a.dense().norm1());
@@ -383,7 +390,10 @@ mod tests {
             let (r, ls) = expm_frechet_upper(&a, &es).unwrap();
             let dense: Vec<DMatrix<f64>> = es.iter().map(UpperBlock::dense).collect();
             let (rd, lds) = expm_frechet(&a.dense(), &dense).unwrap();
-            assert!((r.dense() - &rd).amax() <= 1e-13 * rd.amax(), "p {p} norm {target}");
+            assert!(
+                (r.dense() - &rd).amax() <= 1e-13 * rd.amax(),
+                "p {p} norm {target}"
+            );
             assert!((expm_upper(&a).unwrap().dense() - &rd).amax() <= 1e-13 * rd.amax());
             for (l, ld) in ls.iter().zip(&lds) {
                 let d = (l.dense() - ld).amax();
