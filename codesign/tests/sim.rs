@@ -6,8 +6,8 @@
 use codesign::control::{Controller, ControllerOrigin};
 use codesign::plant::{CartPole, CartPoleParams, Plant, StateSpace};
 use codesign::sim::{
-    Disturbance, LimitKind, LoopSpec, Method, NoiseModel, Prepared, Pulse, SimSettings, StateLimit,
-    StateNoise,
+    Disturbance, FailReason, LimitKind, LoopSpec, Method, NoiseModel, Prepared, Pulse, SimSettings,
+    StateLimit, StateNoise, TrialStatus,
 };
 use nalgebra::DMatrix;
 
@@ -282,4 +282,60 @@ fn pulses_on_the_exact_path_match_dopri5_with_breakpoints() {
         .map(|k| (a.x[k * 4 + 2] - b.x[k * 4 + 2]).abs())
         .fold(0.0, f64::max);
     assert!(on_grid < 1e-8, "{on_grid}");
+}
+
+#[test]
+fn a_pulse_at_a_dof_the_exact_path_was_not_prepared_for_fails_the_trial() {
+    // the loop prepared for no pulsed DoF (its forcing columns left out), then run with a pulse
+    let (a, b) = paper_ab();
+    let dof = codesign::plant::state_space::StateSpaceDof {
+        name: "pendulum".into(),
+        position: 2,
+        velocity: 3,
+        force_input: Some(vec![0.0, 1.0352, 0.0, 10.352]),
+        angular: true,
+    };
+    let p = Plant::StateSpace(StateSpace::new(a, b, None, vec![dof]).unwrap());
+    let c = gain(&K, None);
+    let x_eq = [0.0; 4];
+    let unprepared = LoopSpec {
+        pushed: &[],
+        ..spec(&p, &c, &[], &x_eq)
+    };
+    let prep = Prepared::new(&unprepared, &SimSettings::default()).unwrap();
+    assert!(prep.is_exact());
+    let push = Disturbance {
+        name: "torque".into(),
+        offset: vec![0.0; 4],
+        pulses: vec![Pulse {
+            dof: 0,
+            magnitude: 0.3,
+            start: 0.5,
+            duration: 0.2,
+        }],
+    };
+    let tr = prep.run(&push, &NoiseModel::default(), 1);
+    assert_eq!(
+        tr.status,
+        TrialStatus::Failed {
+            reason: FailReason::UnpreparedPulse { dof: 0 },
+            t: 0.0
+        }
+    );
+    // a release without pulses runs on the same loop, and equals the one prepared for the pulse
+    let release = Disturbance {
+        name: "release".into(),
+        offset: vec![0.0, 0.0, 0.05, 0.0],
+        pulses: vec![],
+    };
+    let full = Prepared::new(&spec(&p, &c, &[], &x_eq), &SimSettings::default()).unwrap();
+    let a = prep.run(&release, &NoiseModel::default(), 1);
+    let b = full.run(&release, &NoiseModel::default(), 1);
+    assert!(a.status.is_ok());
+    let d =
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+    assert!(d < 1e-12, "{d}");
 }
