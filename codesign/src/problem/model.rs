@@ -245,6 +245,7 @@ impl Problem {
                 &constraints,
                 &controller,
                 &cost,
+                &x_eq,
                 ex,
             )?),
             None => None,
