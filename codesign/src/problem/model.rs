@@ -150,6 +150,9 @@ pub struct Problem {
     /// What `codesign check` accepts but a run cannot simulate yet (a task, a PID's integral,
     /// computed torque): [`Problem::check_simulated`] returns it.
     pub not_simulated: Option<NotSimulated>,
+    /// `[[environment]]`: the problem with each environment's keys set, running this
+    /// problem's controller (empty: the problem is its only environment).
+    pub environments: Vec<super::environment::Environment>,
 }
 
 impl Problem {
@@ -168,12 +171,17 @@ impl Problem {
     /// are listed in [`Problem::inputs`].
     pub fn from_spec(
         src: &Source<'_>,
-        spec: ProblemSpec,
+        mut spec: ProblemSpec,
         plant: &PlantSpec,
         stem: &str,
         dir: Option<&Path>,
     ) -> Result<Problem, ProblemError> {
-        let (built, inputs) = crate::input::recording(|| Self::build(src, spec, plant, stem, dir));
+        let envs = std::mem::take(&mut spec.environments);
+        let (built, inputs) = crate::input::recording(|| {
+            let p = Self::build(src, spec, plant, stem, dir)?;
+            let environments = super::environment::build_environments(src, &envs, &p, stem, dir)?;
+            Ok(Problem { environments, ..p })
+        });
         built.map(|p| Problem { inputs, ..p })
     }
 
@@ -285,6 +293,7 @@ impl Problem {
             inputs: Vec::new(),
             task,
             not_simulated,
+            environments: Vec::new(),
         })
     }
 

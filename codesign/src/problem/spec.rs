@@ -74,6 +74,9 @@ pub struct ProblemSpec {
     pub explore: Option<ExploreSpec>,
     /// The motion the robot is asked to make (references for joints or states).
     pub task: Option<super::task::TaskSpec>,
+    /// Environments every trial runs in (`[[environment]]`).
+    #[serde(default, rename = "environment")]
+    pub environments: Vec<super::environment::EnvironmentSpec>,
 }
 
 /// Controller kinds.

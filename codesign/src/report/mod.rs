@@ -330,6 +330,7 @@ pub(crate) mod tests {
                     failure: (failed && t == 1)
                         .then(|| TrialFailure::Recorded("diverged, \"badly\"".to_string())),
                     failed_at: (failed && t == 1).then_some(0.7),
+                    environment: None,
                 })
             })
             .collect();
@@ -356,6 +357,8 @@ pub(crate) mod tests {
             j_infinite: None,
             gradient: None,
             gradient_note: None,
+            environments: vec![],
+            environment: None,
         }
     }
 
@@ -394,6 +397,7 @@ pub(crate) mod tests {
             j_infinite: p.j_infinite,
             gradient: None,
             gradient_note: None,
+            environments: vec![],
         }
     }
 
@@ -433,6 +437,7 @@ pub(crate) mod tests {
                 margins: sample_margins(0.5),
                 j_window: baseline.j_mean,
                 j_infinite: None,
+                environments: vec![],
             },
             sweep: sweep.iter().map(row).collect(),
             stability_boundaries: vec![1.4],
@@ -462,6 +467,7 @@ pub(crate) mod tests {
                 active_constraint: Some(min_decay()),
                 gradient: None,
                 gradient_note: None,
+                environments: vec![],
             }),
             fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),

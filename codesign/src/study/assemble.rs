@@ -68,6 +68,7 @@ pub fn row(p: &EvalPoint, adm: &Admissibility, names: &[String]) -> SweepRow {
         j_infinite: p.j_infinite,
         gradient: named_gradient(names, &p.gradient),
         gradient_note: p.gradient_note,
+        environments: super::environments::environment_rows(p, Some(adm)),
     }
 }
 
@@ -112,6 +113,7 @@ pub fn optimum(
         active_constraint: active,
         gradient: named_gradient(names, &o.gradient),
         gradient_note: o.gradient_note,
+        environments: super::environments::environment_rows(o, Some(&sweep.admissibility)),
     })
 }
 
@@ -174,6 +176,7 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
         margins: b.margins.clone(),
         j_window: b.j_window,
         j_infinite: b.j_infinite,
+        environments: super::environments::environment_rows(b, Some(&sweep.admissibility)),
     }
 }
 

@@ -67,6 +67,9 @@ pub struct TrialRecord {
     pub failure: Option<TrialFailure>,
     /// Failure time (s).
     pub failed_at: Option<f64>,
+    /// The environment it ran in (`[[environment]]` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<String>,
 }
 
 /// Statistics of one disturbance at one candidate.
@@ -137,6 +140,11 @@ pub struct EvalPoint {
     pub gradient: Option<Vec<f64>>,
     /// What the gradient leaves out (the settling term) or why there is none.
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// With `[[environment]]`: the candidate in each environment, in the file's order (this
+    /// point then combines them: [`super::environments`]); empty otherwise.
+    pub environments: Vec<EvalPoint>,
+    /// The environment this point is in (a point of [`EvalPoint::environments`]).
+    pub environment: Option<String>,
 }
 
 /// A study ready to evaluate candidates.
@@ -155,6 +163,9 @@ pub struct StudyRunner<'a> {
     pub until: Stage,
     /// What the search minimises (the study's, unless overridden for the side-by-side run).
     pub objective: Objective,
+    /// The problem the controller is designed on: `problem` itself, or for an environment's
+    /// runner the nominal problem (the robot does not know its environment).
+    pub nominal: &'a Problem,
 }
 
 impl<'a> StudyRunner<'a> {
@@ -168,6 +179,7 @@ impl<'a> StudyRunner<'a> {
             cache,
             until: Stage::Report,
             objective: problem.studies[index].objective,
+            nominal: problem,
         }
     }
 
@@ -176,12 +188,25 @@ impl<'a> StudyRunner<'a> {
     pub fn controller_for(&self, p: &[f64]) -> Option<Cow<'a, Controller>> {
         match self.objective {
             Objective::Fixed => Some(Cow::Borrowed(&self.problem.controller)),
-            Objective::Codesign => self.adapted().redesigned(p).map(Cow::Owned),
+            Objective::Codesign => self.redesign(p).map(Cow::Owned),
         }
+    }
+
+    /// The LQR re-designed at `p` on the nominal problem's adapted plant (`None` for given
+    /// gains, or where the design fails).
+    pub fn redesign(&self, p: &[f64]) -> Option<Controller> {
+        Adapted::new(self.nominal, self.index).redesigned(p)
     }
 
     /// Spectral abscissa of the loop at `p` under [`StudyRunner::controller_for`].
     pub fn abscissa_at(&self, p: &[f64]) -> f64 {
+        if self.has_environments() {
+            return self
+                .environment_runners()
+                .iter()
+                .map(|r| r.abscissa_at(p))
+                .fold(f64::NEG_INFINITY, f64::max);
+        }
         match self.controller_for(p) {
             Some(c) => self.spectral_abscissa(p, &c),
             None => f64::INFINITY,
@@ -209,6 +234,9 @@ impl<'a> StudyRunner<'a> {
     /// Evaluates several candidates, parallel over (candidate, disturbance, trial); the result
     /// does not depend on the thread count. A candidate given twice is summarised once.
     pub fn evaluate_many(&self, candidates: &[Vec<f64>], keep_portraits: bool) -> Vec<EvalPoint> {
+        if self.has_environments() {
+            return self.evaluate_environments(candidates, keep_portraits);
+        }
         if self.objective == Objective::Codesign {
             return candidates
                 .par_iter()
@@ -239,7 +267,7 @@ impl<'a> StudyRunner<'a> {
                 let of = TrialsOf::new(&self.problem.controller, &set.jobs, trials);
                 let mut pt = self.summarise(p, &of, keep_portraits);
                 if self.study.codesign
-                    && let Some(c) = self.adapted().redesigned(p)
+                    && let Some(c) = self.redesign(p)
                 {
                     pt.j_codesign = self.codesign_j(p, &c);
                 }

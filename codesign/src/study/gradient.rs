@@ -94,26 +94,47 @@ impl StudyRunner<'_> {
         lin: &LinearParts,
         c: &Controller,
     ) -> Result<Vec<LoopDirection>, GradientFailure> {
-        let n = lin.a.nrows();
+        let mut dirs = self.plant_directions(p, lin.a.nrows(), c.k.nrows())?;
+        if self.objective == Objective::Codesign
+            && let ControllerOrigin::Lqr(design) = &c.origin
+        {
+            let dk = if std::ptr::eq(self.nominal, self.problem) {
+                gain_derivatives(lin, design, &dirs)?
+            } else {
+                // an environment's runner: the gain is designed on the nominal plant
+                let nominal = StudyRunner::new(self.nominal, self.index, self.cache);
+                let nlin = nominal
+                    .adapted()
+                    .linear_parts(p)
+                    .map_err(|_| GradientFailure::NoLoop)?;
+                let ndirs = nominal.plant_directions(p, nlin.a.nrows(), c.k.nrows())?;
+                gain_derivatives(&nlin, design, &ndirs)?
+            };
+            for (d, k) in dirs.iter_mut().zip(dk) {
+                d.dk = k;
+            }
+        }
+        Ok(dirs)
+    }
+
+    /// The adapted plant's `(dA, dc0)` along each parameter, with `dK = 0`.
+    fn plant_directions(
+        &self,
+        p: &[f64],
+        n: usize,
+        m: usize,
+    ) -> Result<Vec<LoopDirection>, GradientFailure> {
         let mut dirs = Vec::with_capacity(p.len());
         for i in 0..p.len() {
             let (da, dc0) = match &self.study.adaptation {
-                AdaptationDef::Matrix(m) => (m.clone(), DVector::zeros(n)),
+                AdaptationDef::Matrix(mat) => (mat.clone(), DVector::zeros(n)),
                 AdaptationDef::Component { .. } => self.coefficient_derivative(p, i)?,
             };
             dirs.push(LoopDirection {
                 da,
                 dc0,
-                dk: DMatrix::zeros(c.k.nrows(), n),
+                dk: DMatrix::zeros(m, n),
             });
-        }
-        if self.objective == Objective::Codesign
-            && let ControllerOrigin::Lqr(design) = &c.origin
-        {
-            let dk = gain_derivatives(lin, design, &dirs)?;
-            for (d, k) in dirs.iter_mut().zip(dk) {
-                d.dk = k;
-            }
         }
         Ok(dirs)
     }

@@ -30,6 +30,16 @@ impl StudyRunner<'_> {
         {
             return;
         }
+        if self.has_environments() {
+            for (r, e) in self.environment_runners().iter().zip(&mut pt.environments) {
+                r.complete_gradient(e);
+            }
+            let combined = super::environments::combine(std::mem::take(&mut pt.environments));
+            pt.gradient = combined.gradient;
+            pt.gradient_note = combined.gradient_note;
+            pt.environments = combined.environments;
+            return;
+        }
         let Some(c) = self.controller_for(&pt.values) else {
             return;
         };

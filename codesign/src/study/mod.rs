@@ -19,6 +19,7 @@ pub mod adapted;
 pub mod analysis;
 pub mod assemble;
 pub mod boundaries;
+pub mod environments;
 pub mod evaluate;
 pub mod gradient;
 mod gradient_nonlinear;

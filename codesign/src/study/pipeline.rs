@@ -151,6 +151,7 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
             cache: r.cache,
             until: r.until,
             objective: Objective::Fixed,
+            nominal: r.nominal,
         };
         let (fs, ff) = search_stages(&fixed);
         found.fixed_gain_optimum = ff.optimum.as_ref().and_then(|o| {

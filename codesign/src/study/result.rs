@@ -28,6 +28,28 @@ impl std::fmt::Display for ControllerKind {
     }
 }
 
+/// A candidate in one environment (`[[environment]]`): its own J and what its trials did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvironmentJ {
+    /// The environment's name.
+    pub name: String,
+    /// Mean J over its disturbances and trials (`null`: a trial failed).
+    #[serde(rename = "J")]
+    pub j: Option<f64>,
+    /// Mean RMS u.
+    pub rms_u: Option<f64>,
+    /// Class of the first disturbance's averaged portrait there.
+    pub class: Option<Family>,
+    /// Its trials completed and its linearised loop is stable.
+    pub feasible: bool,
+    /// Admissible there (against the environment's baseline), where judged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub admissible: Option<bool>,
+    /// The rule it breaks there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub violation: Option<Violation>,
+}
+
 /// The controller as reported.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
@@ -76,6 +98,9 @@ pub struct Baseline {
     /// Mean J over the infinite horizon.
     #[serde(rename = "J_infinite")]
     pub j_infinite: Option<f64>,
+    /// With `[[environment]]`: the candidate in each environment.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub environments: Vec<EnvironmentJ>,
 }
 
 /// One row of the sweep (Table 5 style).
@@ -125,6 +150,9 @@ pub struct SweepRow {
     /// What the gradient leaves out (the settling term), or why there is none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// With `[[environment]]`: the candidate in each environment.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub environments: Vec<EnvironmentJ>,
 }
 
 /// A candidate the search (or the acceptable-range bracketing) evaluated beyond the grid.
@@ -158,6 +186,9 @@ pub struct SearchPoint {
     /// boundary: no simulation), `simulated` (its trials and costs; its class not fitted), or
     /// `classified`.
     pub depth: super::search::Depth,
+    /// With `[[environment]]`: the candidate in each environment.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub environments: Vec<EnvironmentJ>,
 }
 
 /// An admissible region the global phase found (`regions[]`), with its local search's best.
@@ -220,6 +251,9 @@ pub struct Optimum {
     /// What the gradient leaves out (the settling term), or why there is none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// With `[[environment]]`: the candidate in each environment.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub environments: Vec<EnvironmentJ>,
 }
 
 /// A gradient in the study's parameter order as `{ name: value }`.

@@ -93,6 +93,7 @@ impl StudyRunner<'_> {
                     peak_error: vec![],
                     failure: Some(TrialFailure::Setup(setup.clone())),
                     failed_at: Some(0.0),
+                    environment: None,
                 };
             }
         };
@@ -126,6 +127,7 @@ impl StudyRunner<'_> {
             peak_error,
             failure,
             failed_at,
+            environment: None,
         }
     }
 
@@ -245,6 +247,8 @@ impl StudyRunner<'_> {
             j_infinite,
             gradient,
             gradient_note,
+            environments: Vec::new(),
+            environment: None,
         }
     }
 

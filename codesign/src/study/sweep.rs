@@ -61,16 +61,41 @@ pub struct Admissibility {
     pub constraints: Resolved,
     /// State indices of `max_peak`, in its order.
     peak_states: Vec<(usize, String, f64)>,
+    /// With `[[environment]]`: the rule of each environment, from its baseline (a candidate
+    /// is admissible when it is in every environment).
+    pub environments: Vec<Admissibility>,
 }
 
 impl Admissibility {
     /// The rule of a study from its baseline.
     pub fn new(c: &Constraints, baseline: &EvalPoint) -> Self {
+        let classes = |b: &EvalPoint| b.per_disturbance.iter().map(|d| d.class).collect();
+        // relative constraints are resolved once, against the baseline's worst figures over
+        // the environments ([`super::environments`]), and then hold in each environment
+        let constraints = Resolved::new(c, baseline);
         Admissibility {
-            classes: baseline.per_disturbance.iter().map(|d| d.class).collect(),
-            constraints: Resolved::new(c, baseline),
+            classes: classes(baseline),
+            environments: baseline
+                .environments
+                .iter()
+                .map(|b| Admissibility {
+                    classes: classes(b),
+                    constraints: constraints.clone(),
+                    peak_states: c.max_peak.clone(),
+                    environments: Vec::new(),
+                })
+                .collect(),
+            constraints,
             peak_states: c.max_peak.clone(),
         }
+    }
+
+    /// The environments' rules paired with `p`'s points in them (empty without environments).
+    fn per_environment<'s, 'p>(
+        &'s self,
+        p: &'p EvalPoint,
+    ) -> impl Iterator<Item = (&'s Admissibility, &'p EvalPoint)> {
+        self.environments.iter().zip(&p.environments)
     }
 
     /// Whether `p` is admissible.
@@ -80,6 +105,9 @@ impl Admissibility {
 
     /// Whether every disturbance's class equals the baseline's.
     pub fn class_kept(&self, p: &EvalPoint) -> bool {
+        if !self.environments.is_empty() {
+            return self.per_environment(p).all(|(a, q)| a.class_kept(q));
+        }
         p.per_disturbance
             .iter()
             .zip(&self.classes)
@@ -113,6 +141,9 @@ impl Admissibility {
 
     /// The first rule `p` breaks, or `None` (admissible).
     pub fn violation(&self, p: &EvalPoint) -> Option<Violation> {
+        if !self.environments.is_empty() {
+            return self.per_environment(p).find_map(|(a, q)| a.violation(q));
+        }
         self.violation_but_class(p)
             .or_else(|| self.class_violation(p))
     }
@@ -120,6 +151,11 @@ impl Admissibility {
     /// The first rule `p` breaks apart from class invariance (what a candidate's trials and
     /// linear analysis decide before its portraits are fitted), or `None`.
     pub fn violation_but_class(&self, p: &EvalPoint) -> Option<Violation> {
+        if !self.environments.is_empty() {
+            return self
+                .per_environment(p)
+                .find_map(|(a, q)| a.violation_but_class(q));
+        }
         if let Some(r) = p.trials.iter().find_map(|t| t.failure.as_ref()) {
             return Some(Violation::TrialFailed(Some(r.clone())));
         }
@@ -234,6 +270,9 @@ impl Sweep {
             // steps 1-2 from the experiment: every disturbance keeps the recorded class
             let class = Some(rec.class());
             admissibility.classes.iter_mut().for_each(|c| *c = class);
+            for a in &mut admissibility.environments {
+                a.classes.iter_mut().for_each(|c| *c = class);
+            }
         }
         Sweep {
             baseline,

@@ -288,6 +288,24 @@ fn judge(
     route: Option<(Method, f64)>,
     depth: Depth<'_>,
 ) -> EvalPoint {
+    if r.has_environments() {
+        let pts = r
+            .environment_runners()
+            .iter()
+            .enumerate()
+            .map(|(i, er)| {
+                let d = match depth {
+                    Depth::SameTrials(known) => known
+                        .environments
+                        .get(i)
+                        .map_or(Depth::Full, Depth::SameTrials),
+                    other => other,
+                };
+                judge(er, p, set, route, d)
+            })
+            .collect();
+        return r.combine(pts);
+    }
     let Some(c) = r.controller_for(p) else {
         return r.evaluate(p, false);
     };

@@ -112,7 +112,7 @@ impl LocalProblem for RegionProblem<'_, '_, '_> {
         // finite-difference probes of cheap functions: not candidates, not reported
         let r = self.ctx.runner;
         let m = match r.controller_for(x) {
-            Some(c) => r.adapted().analysis(x, &c).margins,
+            Some(c) => r.margins_at(x, &c),
             None => crate::study::analysis::Analysis::unavailable().margins,
         };
         linear_constraints(self.ctx, &m, out);

@@ -118,6 +118,10 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
                 &p.gradient,
             ),
             gradient_note: p.gradient_note,
+            environments: super::environments::environment_rows(
+                &p,
+                Some(&self.sweep.admissibility),
+            ),
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));

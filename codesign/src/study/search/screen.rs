@@ -77,6 +77,9 @@ impl Known {
             violation: self.violation.clone(),
             margins: self.margins.clone(),
             depth: self.depth,
+            environments: p.map_or_else(Vec::new, |p| {
+                crate::study::environments::environment_rows(p, None)
+            }),
         }
     }
 }
@@ -91,6 +94,7 @@ fn costs_only<'r>(r: &StudyRunner<'r>) -> StudyRunner<'r> {
         cache: r.cache,
         until: r.until.min(Stage::Simulate),
         objective: r.objective,
+        nominal: r.nominal,
     }
 }
 
@@ -131,20 +135,17 @@ impl SearchCtx<'_, '_> {
             };
         }
         let r = self.runner;
-        let an = match r.controller_for(x) {
-            Some(c) => r.adapted().analysis(x, &c),
-            None => crate::study::analysis::Analysis::unavailable(),
+        let margins = match r.controller_for(x) {
+            Some(c) => r.margins_at(x, &c),
+            None => crate::study::analysis::Analysis::unavailable().margins,
         };
-        let violation = self
-            .sweep
-            .admissibility
-            .linear_margin_violation(&an.margins);
+        let violation = self.sweep.admissibility.linear_margin_violation(&margins);
         self.remember(Known {
             values: x.to_vec(),
             depth: Depth::Linear,
             point: None,
             violation: violation.clone(),
-            margins: an.margins,
+            margins,
         });
         violation
     }
