@@ -75,6 +75,9 @@ pub struct UrdfPlantSettings {
     /// component's static torque at the operating point comes off `u0` at its joint when that
     /// joint is actuated ([`UrdfPlant::holding_input`]). Default `true`.
     pub feedforward_includes_components: bool,
+    /// A point mass carried by a link (`plant.payload`). Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub payload: Option<crate::urdf::Payload>,
 }
 
 impl Default for UrdfPlantSettings {
@@ -89,6 +92,7 @@ impl Default for UrdfPlantSettings {
             coulomb_smoothing: solvers::rbd::DEFAULT_COULOMB_SMOOTHING,
             coulomb_in_linearisation: false,
             feedforward_includes_components: true,
+            payload: None,
         }
     }
 }
@@ -120,6 +124,9 @@ impl UrdfPlantSettings {
                     return Err(bad(format!("{key}.{j}"), format!("{v} is not finite")));
                 }
             }
+        }
+        if let Some(p) = &self.payload {
+            p.validate(file)?;
         }
         if let Some(list) = &self.actuated {
             if list.is_empty() {
@@ -230,6 +237,7 @@ impl UrdfPlant {
             locked: settings.locked.clone(),
             gravity: settings.gravity,
             coulomb_smoothing: settings.coulomb_smoothing,
+            payload: settings.payload.clone(),
         };
         let robot = build_robot(doc, &opts)?;
         let n = robot.joints.len();

@@ -26,6 +26,49 @@ pub struct BuildOptions {
     pub gravity: [f64; 3],
     /// Velocity scale of the smooth Coulomb friction `tanh(qdot / eps)` (rad/s or m/s).
     pub coulomb_smoothing: f64,
+    /// A point mass carried by a link (`plant.payload`).
+    pub payload: Option<Payload>,
+}
+
+/// A payload: a point mass at `com` in the frame of `link` (a URDF link, e.g. the tool flange),
+/// added to the body that carries the link by the parallel-axis theorem (no inertia of its own
+/// about its centre of mass).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Payload {
+    /// The link that carries it.
+    pub link: String,
+    /// Mass (kg), `>= 0`.
+    pub mass: f64,
+    /// Its position in the link frame (m). Default the link origin.
+    #[serde(default)]
+    pub com: [f64; 3],
+}
+
+impl Payload {
+    /// Checks the numbers (the link is checked against the robot when building).
+    pub fn validate(&self, file: &std::path::Path) -> Result<(), UrdfError> {
+        let bad = |key: &str, message: String| UrdfError::Setting {
+            file: file.to_path_buf(),
+            key: format!("payload.{key}"),
+            message,
+        };
+        if !(self.mass.is_finite() && self.mass >= 0.0) {
+            return Err(bad(
+                "mass",
+                format!("{} must be a finite mass >= 0 (kg)", self.mass),
+            ));
+        }
+        if !self.com.iter().all(|c| c.is_finite()) {
+            return Err(bad("com", "must be three finite numbers (m)".into()));
+        }
+        Ok(())
+    }
+
+    /// The payload as a rigid inertia in its link's frame.
+    fn inertia(&self) -> RigidInertia<f64> {
+        RigidInertia::from_com(self.mass, Vector3::from(self.com), Matrix3::zeros())
+    }
 }
 
 impl Default for BuildOptions {
@@ -34,6 +77,7 @@ impl Default for BuildOptions {
             locked: BTreeMap::new(),
             gravity: [0.0, 0.0, -9.81],
             coulomb_smoothing: solvers::rbd::DEFAULT_COULOMB_SMOOTHING,
+            payload: None,
         }
     }
 }
@@ -133,9 +177,19 @@ pub fn build_robot(doc: &UrdfDoc, opts: &BuildOptions) -> Result<UrdfRobot, Urdf
         file: file(),
         source,
     };
+    if let Some(p) = &opts.payload
+        && !doc.links.iter().any(|l| l.name == p.link)
+    {
+        let links: Vec<&str> = doc.links.iter().map(|l| l.name.as_str()).collect();
+        return Err(UrdfError::Setting {
+            file: file(),
+            key: "payload.link".into(),
+            message: format!("no link named {:?} (links: {})", p.link, links.join(", ")),
+        });
+    }
     let mut builder = ModelBuilder::new().with_gravity(Vector3::from(opts.gravity));
     let mut joints = Vec::new();
-    add_link_inertia(&mut builder, &Frame::base(), doc, tree.root).map_err(model_err)?;
+    add_link_inertia(&mut builder, &Frame::base(), doc, tree.root, opts).map_err(model_err)?;
     // Depth-first pre-order: pop a joint, attach it, push its child's joints (reversed, so the
     // smallest name comes out first).
     let mut stack: Vec<(usize, Frame)> = tree.children[tree.root]
@@ -173,7 +227,7 @@ pub fn build_robot(doc: &UrdfDoc, opts: &BuildOptions) -> Result<UrdfRobot, Urdf
             }
         };
         let child = tree.link_index[spec.child.as_str()];
-        add_link_inertia(&mut builder, &frame, doc, child).map_err(model_err)?;
+        add_link_inertia(&mut builder, &frame, doc, child, opts).map_err(model_err)?;
         stack.extend(tree.children[child].iter().rev().map(|&j| (j, frame)));
     }
     // Every link has at most one parent and there is one root, so joints not reached from the
@@ -360,13 +414,21 @@ fn urdf_joint(spec: &JointSpec) -> UrdfJoint {
 }
 
 /// Adds a link's `<inertial>` (if any) at `frame`: mass at the `<origin>`, inertia tensor
-/// rotated into the link frame (`R I R^T`), as Pinocchio reads it.
+/// rotated into the link frame (`R I R^T`), as Pinocchio reads it; and the payload, when this
+/// link carries it.
 fn add_link_inertia(
     builder: &mut ModelBuilder,
     frame: &Frame,
     doc: &UrdfDoc,
     link: usize,
+    opts: &BuildOptions,
 ) -> Result<(), solvers::rbd::RbdError> {
+    if let Some(p) = &opts.payload
+        && p.link == doc.links[link].name
+        && p.mass > 0.0
+    {
+        builder.add_inertia(frame, &p.inertia())?;
+    }
     let Some(InertialSpec {
         origin,
         mass,

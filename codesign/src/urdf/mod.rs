@@ -19,7 +19,7 @@ pub mod parse;
 
 use std::path::{Path, PathBuf};
 
-pub use build::{BuildOptions, UrdfJoint, UrdfRobot, build_robot};
+pub use build::{BuildOptions, Payload, UrdfJoint, UrdfRobot, build_robot};
 pub use parse::{JointSpec, JointType, LinkSpec, UrdfDoc};
 
 /// Errors reading a URDF file or resolving names against it.

@@ -14,6 +14,7 @@
 //! coulomb_smoothing = 0.01                    # tanh(qdot / eps) of <dynamics friction>
 //! coulomb_in_linearisation = false
 //! feedforward_includes_components = true
+//! payload = { link = "tool0", mass = 1.0, com = [0.0, 0.0, 0.05] }   # kg at a point, link frame
 //! ```
 //!
 //! States are `<joint>` then `<joint>_dot` in Pinocchio's joint order; every movable joint is a
@@ -62,6 +63,8 @@ pub struct UrdfSpec {
     pub coulomb_in_linearisation: Option<Spanned<bool>>,
     /// The feed-forward holds the robot with the study's components fitted (default true).
     pub feedforward_includes_components: Option<Spanned<bool>>,
+    /// A point mass `{ link, mass, com }` carried by a link.
+    pub payload: Option<Spanned<crate::urdf::Payload>>,
 }
 
 impl UrdfSpec {
@@ -128,6 +131,7 @@ impl UrdfSpec {
                 &self.feedforward_includes_components,
                 d.feedforward_includes_components,
             ),
+            payload: self.payload.as_ref().map(|p| p.get_ref().clone()),
         })
     }
 
@@ -142,6 +146,7 @@ impl UrdfSpec {
             "effort_limits" => self.effort_limits.as_ref().map(Spanned::span),
             "position_limits" => self.position_limits.as_ref().map(Spanned::span),
             "coulomb_smoothing" => self.coulomb_smoothing.as_ref().map(Spanned::span),
+            "payload" => self.payload.as_ref().map(Spanned::span),
             _ => None,
         };
         s.unwrap_or_else(|| self.kind.span())
