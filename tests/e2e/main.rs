@@ -5,6 +5,7 @@ mod batch;
 mod common;
 mod components;
 mod docs;
+mod environments;
 mod explore;
 mod fit;
 mod global;
