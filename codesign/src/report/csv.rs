@@ -121,6 +121,11 @@ fn trials_of(out: &mut CsvText, study: usize, dof: &str, point: &str, e: &EvalPo
             .per_disturbance
             .get(t.disturbance)
             .map_or_else(|| t.disturbance.to_string(), |d| d.name.clone());
+        // with [[environment]]: the trial's environment before its disturbance
+        let dist = match &t.environment {
+            Some(env) => format!("{env} / {dist}"),
+            None => dist,
+        };
         let c = t.cost.as_ref();
         out.row([
             study.to_string(),

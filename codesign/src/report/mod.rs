@@ -16,6 +16,7 @@
 
 pub mod bars;
 pub mod csv;
+pub mod environments;
 pub mod explore;
 pub mod figures;
 pub mod markdown;

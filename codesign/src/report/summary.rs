@@ -84,6 +84,7 @@ fn study(s: &mut String, st: &StudyResult) {
     sweep(s, st);
     constraints(s, st);
     outcome(s, st);
+    super::environments::environments_lines(s, st);
 }
 
 /// The baseline's class, the recorded baseline, the fit costs and the suggested components.
