@@ -1,5 +1,7 @@
 //! `sweep.csv` (one line per sweep row and disturbance) and `trials.csv` (one line per trial
-//! of the baseline, every sweep value and the optimum).
+//! of the baseline, every sweep value and the optimum). With `[[environment]]`, `sweep.csv`
+//! ends in a `J <environment>` column per environment and `trials.csv` in an `environment`
+//! column; without, the headers are [`SWEEP_HEADER`] and [`TRIALS_HEADER`].
 //!
 //! Written with the `csv` crate (RFC 4180 quoting where needed); numbers in Rust's shortest
 //! round-trip form; an empty cell for a missing value (a failed trial's J, an N/A mean); several
@@ -68,9 +70,16 @@ fn values(v: &[f64]) -> String {
 /// one line with the disturbance columns empty.
 pub fn sweep_csv(result: &RunResult) -> String {
     let mut out = CsvText::new();
-    out.row(SWEEP_HEADER.split(','));
+    let envs = environment_names(result);
+    let mut header: Vec<String> = SWEEP_HEADER.split(',').map(String::from).collect();
+    header.extend(envs.iter().map(|e| format!("J {e}")));
+    out.row(&header);
     for (i, s) in result.studies.iter().enumerate() {
         for r in &s.sweep {
+            // with [[environment]]: the row's J in each environment, after the disturbance's
+            let env_j: Vec<String> = (0..envs.len())
+                .map(|k| opt(r.environments.get(k).and_then(|e| e.j)))
+                .collect();
             let row = [
                 i.to_string(),
                 s.dof.clone(),
@@ -90,6 +99,7 @@ pub fn sweep_csv(result: &RunResult) -> String {
             if r.per_disturbance.is_empty() {
                 let mut cells = row.to_vec();
                 cells.extend(std::iter::repeat_n(String::new(), 8));
+                cells.extend(env_j.iter().cloned());
                 out.row(&cells);
             }
             for d in &r.per_disturbance {
@@ -108,6 +118,7 @@ pub fn sweep_csv(result: &RunResult) -> String {
                         .collect::<Vec<_>>()
                         .join("; "),
                 ]);
+                cells.extend(env_j.iter().cloned());
                 out.row(&cells);
             }
         }
@@ -115,19 +126,30 @@ pub fn sweep_csv(result: &RunResult) -> String {
     out.finish()
 }
 
-fn trials_of(out: &mut CsvText, study: usize, dof: &str, point: &str, e: &EvalPoint) {
+/// The environments' names (`[[environment]]`, the same in every study), empty without.
+fn environment_names(result: &RunResult) -> Vec<String> {
+    result
+        .studies
+        .first()
+        .map(|s| s.baseline.environments.iter().map(|e| e.name.clone()).collect())
+        .unwrap_or_default()
+}
+
+fn trials_of(
+    out: &mut CsvText,
+    study: usize,
+    dof: &str,
+    point: &str,
+    e: &EvalPoint,
+    with_env: bool,
+) {
     for t in &e.trials {
         let dist = e
             .per_disturbance
             .get(t.disturbance)
             .map_or_else(|| t.disturbance.to_string(), |d| d.name.clone());
-        // with [[environment]]: the trial's environment before its disturbance
-        let dist = match &t.environment {
-            Some(env) => format!("{env} / {dist}"),
-            None => dist,
-        };
         let c = t.cost.as_ref();
-        out.row([
+        let mut cells = vec![
             study.to_string(),
             dof.to_string(),
             point.to_string(),
@@ -146,7 +168,11 @@ fn trials_of(out: &mut CsvText, study: usize, dof: &str, point: &str, e: &EvalPo
                 .map(ToString::to_string)
                 .unwrap_or_default(),
             opt(t.failed_at),
-        ]);
+        ];
+        if with_env {
+            cells.push(t.environment.clone().unwrap_or_default());
+        }
+        out.row(&cells);
     }
 }
 
@@ -155,14 +181,19 @@ fn trials_of(out: &mut CsvText, study: usize, dof: &str, point: &str, e: &EvalPo
 /// `result.studies[i]`.
 pub fn trials_csv(result: &RunResult, outputs: &[StudyOutput]) -> String {
     let mut out = CsvText::new();
-    out.row(TRIALS_HEADER.split(','));
+    let with_env = !environment_names(result).is_empty();
+    let mut header: Vec<&str> = TRIALS_HEADER.split(',').collect();
+    if with_env {
+        header.push("environment");
+    }
+    out.row(&header);
     for (i, (s, o)) in result.studies.iter().zip(outputs).enumerate() {
-        trials_of(&mut out, i, &s.dof, "baseline", &o.baseline);
+        trials_of(&mut out, i, &s.dof, "baseline", &o.baseline, with_env);
         for e in &o.sweep {
-            trials_of(&mut out, i, &s.dof, "sweep", e);
+            trials_of(&mut out, i, &s.dof, "sweep", e, with_env);
         }
         if let Some(e) = &o.optimum {
-            trials_of(&mut out, i, &s.dof, "optimum", e);
+            trials_of(&mut out, i, &s.dof, "optimum", e, with_env);
         }
     }
     out.finish()

@@ -504,6 +504,13 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
         .map(String::from),
     );
     header.extend(names.iter().map(|n| format!("J {n}")));
+    let envs: Vec<&str> = s
+        .baseline
+        .environments
+        .iter()
+        .map(|e| e.name.as_str())
+        .collect();
+    header.extend(envs.iter().map(|n| format!("J {n}")));
     if codesign {
         header.push("J co-design".into());
     }
@@ -532,6 +539,9 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
             v.extend(
                 (0..names.len())
                     .map(|k| num_or_na(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
+            );
+            v.extend(
+                (0..envs.len()).map(|k| num_or_na(r.environments.get(k).and_then(|e| e.j))),
             );
             if codesign {
                 v.push(num_or_na(r.j_codesign));
