@@ -198,6 +198,98 @@ fn a_problem_without_environments_reports_no_environment_key() {
     assert!(!text.contains("\"environment\""), "{text}");
 }
 
+/// Runs `text` writing its report folder; returns (report.md, sweep.csv, trials.csv, stdout,
+/// result.json).
+fn run_report(name: &str, text: &str) -> (String, String, String, String, Value) {
+    let dir = temp_dir(name);
+    let f = dir.join("p.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = dir.join("out");
+    let o = run(&["run", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", super::common::stderr(&o));
+    let read = |n: &str| std::fs::read_to_string(out.join(n)).unwrap();
+    let json = serde_json::from_str(&read("result.json")).unwrap();
+    (
+        read("report.md"),
+        read("sweep.csv"),
+        read("trials.csv"),
+        stdout(&o),
+        json,
+    )
+}
+
+/// The cells of a CSV line without quoted commas.
+fn cells(line: &str) -> Vec<&str> {
+    line.split(',').collect()
+}
+
+#[test]
+fn the_report_and_csvs_give_each_environments_j_and_without_environments_nothing_changes() {
+    let text = paper(
+        &format!("{NOMINAL}\n{STIFF}"),
+        "search = { method = \"grid\" }",
+    );
+    let (md, sweep, trials, out, v) = run_report("env_report", &text);
+    let s = &v["studies"][0];
+    let (base, opt) = (&s["baseline"]["environments"], &s["optimum"]["environments"]);
+    // report.md: the Environments table, J of the baseline and the optimum per environment
+    let sec = md
+        .split("### Environments")
+        .nth(1)
+        .expect("an Environments section");
+    for (i, name) in ["nominal", "stiff"].iter().enumerate() {
+        let (b, o) = (j(&base[i]), j(&opt[i]));
+        let line = sec
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no row for {name}: {sec}"));
+        let c: Vec<&str> = line.split('|').map(str::trim).collect();
+        let num = |x: &str| x.parse::<f64>().unwrap();
+        assert!(close(num(c[2]), b, 1e-3) && close(num(c[3]), o, 1e-3), "{line}");
+        let change = format!("{:+.1} %", 100.0 * (o - b) / b);
+        assert_eq!(c[4], change, "{line}");
+        assert_eq!(c[5], "yes", "{line}");
+        // the terminal summary's line
+        assert!(out.contains(&format!("    {name}: ")), "{out}");
+    }
+    // the sweep table ends in a J column per environment
+    assert!(md.contains("| J theta0 | J push | J nominal | J stiff |"), "{md}");
+    // sweep.csv: J <environment> columns after the disturbance's, each row's environments' J
+    let mut lines = sweep.lines();
+    let header = cells(lines.next().unwrap());
+    assert_eq!(&header[header.len() - 2..], ["J nominal", "J stiff"]);
+    let rows = s["sweep"].as_array().unwrap();
+    let body: Vec<Vec<&str>> = lines.map(cells).collect();
+    assert_eq!(body.len(), 2 * rows.len(), "a line per row and disturbance");
+    for (r, pair) in rows.iter().zip(body.chunks(2)) {
+        for line in pair {
+            let n = line.len();
+            for (k, e) in r["environments"].as_array().unwrap().iter().enumerate() {
+                let cell: f64 = line[n - 2 + k].parse().unwrap();
+                assert_eq!(cell, j(e), "{line:?}");
+            }
+        }
+    }
+    // trials.csv: an environment column; every trial of each point runs in both
+    let mut lines = trials.lines();
+    assert!(lines.next().unwrap().ends_with(",failed_at,environment"));
+    let envs: Vec<&str> = lines.filter_map(|l| l.rsplit(',').next()).collect();
+    let count = |e: &str| envs.iter().filter(|x| **x == e).count();
+    assert!(count("nominal") > 0 && count("nominal") == count("stiff"), "{trials}");
+    // without environments: no section, no extra columns
+    let (md, sweep, trials, out, _) =
+        run_report("env_report_none", &paper("", "search = { method = \"grid\" }"));
+    assert!(!md.contains("### Environments") && !out.contains("environments ("));
+    assert_eq!(
+        sweep.lines().next().unwrap(),
+        codesign::report::csv::SWEEP_HEADER
+    );
+    assert_eq!(
+        trials.lines().next().unwrap(),
+        codesign::report::csv::TRIALS_HEADER
+    );
+}
+
 fn check_error(name: &str, envs: &str, needles: &[&str]) {
     let dir = temp_dir(name);
     let f = dir.join("p.toml");
