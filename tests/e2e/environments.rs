@@ -231,7 +231,10 @@ fn the_report_and_csvs_give_each_environments_j_and_without_environments_nothing
     );
     let (md, sweep, trials, out, v) = run_report("env_report", &text);
     let s = &v["studies"][0];
-    let (base, opt) = (&s["baseline"]["environments"], &s["optimum"]["environments"]);
+    let (base, opt) = (
+        &s["baseline"]["environments"],
+        &s["optimum"]["environments"],
+    );
     // report.md: the Environments table, J of the baseline and the optimum per environment
     let sec = md
         .split("### Environments")
@@ -245,7 +248,10 @@ fn the_report_and_csvs_give_each_environments_j_and_without_environments_nothing
             .unwrap_or_else(|| panic!("no row for {name}: {sec}"));
         let c: Vec<&str> = line.split('|').map(str::trim).collect();
         let num = |x: &str| x.parse::<f64>().unwrap();
-        assert!(close(num(c[2]), b, 1e-3) && close(num(c[3]), o, 1e-3), "{line}");
+        assert!(
+            close(num(c[2]), b, 1e-3) && close(num(c[3]), o, 1e-3),
+            "{line}"
+        );
         let change = format!("{:+.1} %", 100.0 * (o - b) / b);
         assert_eq!(c[4], change, "{line}");
         assert_eq!(c[5], "yes", "{line}");
@@ -253,7 +259,10 @@ fn the_report_and_csvs_give_each_environments_j_and_without_environments_nothing
         assert!(out.contains(&format!("    {name}: ")), "{out}");
     }
     // the sweep table ends in a J column per environment
-    assert!(md.contains("| J theta0 | J push | J nominal | J stiff |"), "{md}");
+    assert!(
+        md.contains("| J theta0 | J push | J nominal | J stiff |"),
+        "{md}"
+    );
     // sweep.csv: J <environment> columns after the disturbance's, each row's environments' J
     let mut lines = sweep.lines();
     let header = cells(lines.next().unwrap());
@@ -275,10 +284,15 @@ fn the_report_and_csvs_give_each_environments_j_and_without_environments_nothing
     assert!(lines.next().unwrap().ends_with(",failed_at,environment"));
     let envs: Vec<&str> = lines.filter_map(|l| l.rsplit(',').next()).collect();
     let count = |e: &str| envs.iter().filter(|x| **x == e).count();
-    assert!(count("nominal") > 0 && count("nominal") == count("stiff"), "{trials}");
+    assert!(
+        count("nominal") > 0 && count("nominal") == count("stiff"),
+        "{trials}"
+    );
     // without environments: no section, no extra columns
-    let (md, sweep, trials, out, _) =
-        run_report("env_report_none", &paper("", "search = { method = \"grid\" }"));
+    let (md, sweep, trials, out, _) = run_report(
+        "env_report_none",
+        &paper("", "search = { method = \"grid\" }"),
+    );
     assert!(!md.contains("### Environments") && !out.contains("environments ("));
     assert_eq!(
         sweep.lines().next().unwrap(),

@@ -131,7 +131,13 @@ fn environment_names(result: &RunResult) -> Vec<String> {
     result
         .studies
         .first()
-        .map(|s| s.baseline.environments.iter().map(|e| e.name.clone()).collect())
+        .map(|s| {
+            s.baseline
+                .environments
+                .iter()
+                .map(|e| e.name.clone())
+                .collect()
+        })
         .unwrap_or_default()
 }
 

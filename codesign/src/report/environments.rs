@@ -7,8 +7,11 @@ use std::fmt::Write;
 use super::num_or_na;
 use crate::study::result::{EnvironmentJ, StudyResult};
 
-/// One row per environment: `(name, J baseline, J optimum, admissible at the optimum)`.
-fn rows(s: &StudyResult) -> Vec<(String, Option<f64>, Option<f64>, Option<bool>)> {
+/// One environment's line: `(name, J baseline, J optimum, admissible at the optimum)`.
+type Row = (String, Option<f64>, Option<f64>, Option<bool>);
+
+/// One row per environment.
+fn rows(s: &StudyResult) -> Vec<Row> {
     let opt: &[EnvironmentJ] = s.optimum.as_ref().map_or(&[], |o| &o.environments);
     s.baseline
         .environments
@@ -16,7 +19,12 @@ fn rows(s: &StudyResult) -> Vec<(String, Option<f64>, Option<f64>, Option<bool>)
         .enumerate()
         .map(|(i, b)| {
             let o = opt.get(i);
-            (b.name.clone(), b.j, o.and_then(|o| o.j), o.and_then(|o| o.admissible))
+            (
+                b.name.clone(),
+                b.j,
+                o.and_then(|o| o.j),
+                o.and_then(|o| o.admissible),
+            )
         })
         .collect()
 }

@@ -540,9 +540,7 @@ fn sweep_table(out: &mut String, s: &StudyResult, params: &[String], names: &[St
                 (0..names.len())
                     .map(|k| num_or_na(r.per_disturbance.get(k).and_then(|d| d.j_mean))),
             );
-            v.extend(
-                (0..envs.len()).map(|k| num_or_na(r.environments.get(k).and_then(|e| e.j))),
-            );
+            v.extend((0..envs.len()).map(|k| num_or_na(r.environments.get(k).and_then(|e| e.j))));
             if codesign {
                 v.push(num_or_na(r.j_codesign));
             }
