@@ -5,7 +5,10 @@ use num_complex::Complex64;
 
 use super::basis::Grid;
 use super::family::{Family, Hints, Scales, Template, Variant};
-use super::spiral::{frequency_candidates, oscillation_columns, oscillation_derivatives};
+use super::spiral::{
+    frequency_candidates, oscillation_columns, oscillation_derivatives,
+    oscillation_position_columns, oscillation_position_derivatives,
+};
 
 /// The centre template.
 #[derive(Debug, Clone, Copy)]
@@ -38,6 +41,12 @@ impl Template for Centre {
     }
     fn derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
         oscillation_derivatives(false, grid, phi, dphi);
+    }
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]) {
+        oscillation_position_columns(0.0, theta[0], grid, phi);
+    }
+    fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
+        oscillation_position_derivatives(false, grid, phi, dphi);
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("w", theta[0]), ("a", c[0]), ("b", c[1])]

@@ -137,6 +137,12 @@ pub trait Template: Send + Sync {
     fn columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]);
     /// Fills the `theta` derivatives of the columns, given the columns `phi` at `theta`.
     fn derivatives(&self, theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]);
+    /// The position rows only, `n` per column: the same numbers as the first `n` rows of each
+    /// column of [`Self::columns`] (position-only fits skip the velocity rows).
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]);
+    /// The position rows of [`Self::derivatives`] (`n` per column), given `phi` from
+    /// [`Self::position_columns`] at the same `theta`.
+    fn position_derivatives(&self, theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]);
     /// Named parameters in the paper's form (nonlinear first, then amplitudes `a`, `b`).
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)>;
     /// The two eigenvalues the template encodes.
@@ -209,5 +215,65 @@ impl std::str::FromStr for Family {
             .ok_or_else(|| UnknownFamily {
                 given: s.to_string(),
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Position-only fits use `position_columns` and `position_derivatives`: they must give the
+    /// very numbers of the first `n` rows of the full columns (the fits do not change).
+    #[test]
+    fn position_rows_are_the_full_columns_first_rows_bit_for_bit() {
+        let uniform: Vec<f64> = (0..301).map(|i| 0.01 * i as f64).collect();
+        let uneven: Vec<f64> = (0..150)
+            .map(|i| 0.02 * i as f64 + 1e-4 * (i % 7) as f64)
+            .collect();
+        let thetas: [(Family, &[f64]); 9] = [
+            (Family::Spiral, &[-0.7, 6.3]),
+            (Family::Spiral, &[0.2, 2.0]),
+            (Family::Centre, &[4.1]),
+            (Family::Star, &[-3.0]),
+            (Family::Improper, &[-1.5]),
+            (Family::Improper, &[0.4]),
+            (Family::Node, &[-0.5, 2.0]),
+            (Family::Node, &[0.3, 1.0]),
+            (Family::Saddle, &[-2.0, 0.8]),
+        ];
+        for t in [&uniform, &uneven] {
+            let grid = Grid::new(t);
+            let n = grid.len();
+            for (f, theta) in thetas {
+                let tpl = template(f);
+                let (k, p) = (tpl.n_linear(), tpl.n_nonlinear());
+                let mut full = vec![f64::NAN; 2 * n * k];
+                let mut dfull = vec![f64::NAN; 2 * n * k * p];
+                tpl.columns(theta, &grid, &mut full);
+                tpl.derivatives(theta, &grid, &full, &mut dfull);
+                let mut q = vec![f64::NAN; n * k];
+                let mut dq = vec![f64::NAN; n * k * p];
+                tpl.position_columns(theta, &grid, &mut q);
+                tpl.position_derivatives(theta, &grid, &q, &mut dq);
+                for (c, col) in q.chunks_exact(n).enumerate() {
+                    let want = &full[2 * n * c..2 * n * c + n];
+                    assert!(
+                        col.iter()
+                            .zip(want)
+                            .all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{f} column {c}"
+                    );
+                }
+                for (c, col) in dq.chunks_exact(n).enumerate() {
+                    let want = &dfull[2 * n * c..2 * n * c + n];
+                    assert!(
+                        col.iter()
+                            .zip(want)
+                            .all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{f} derivative {c}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -101,15 +101,11 @@ impl RowWeights {
 }
 
 /// A template on a grid, as a separable model. With `position_only` the model has the `n`
-/// position rows only: the template's full columns are built in scratch buffers and their
-/// position rows copied.
+/// position rows only ([`Template::position_columns`]: the velocity rows are not computed).
 struct Columns<'a> {
     template: &'a dyn Template,
     grid: &'a Grid,
     position_only: bool,
-    full: Vec<f64>,
-    full_theta: Vec<f64>,
-    dfull: Vec<f64>,
 }
 
 impl<'a> Columns<'a> {
@@ -118,25 +114,7 @@ impl<'a> Columns<'a> {
             template,
             grid: &stage.grid,
             position_only: stage.weights.position_only(),
-            full: Vec::new(),
-            full_theta: Vec::new(),
-            dfull: Vec::new(),
         }
-    }
-
-    /// Copies the first `n` of every `2 n` rows of `src` into `dst`.
-    fn copy_position_rows(src: &[f64], dst: &mut [f64], n: usize) {
-        for (d, s) in dst.chunks_exact_mut(n).zip(src.chunks_exact(2 * n)) {
-            d.copy_from_slice(&s[..n]);
-        }
-    }
-
-    fn fill_full(&mut self, theta: &[f64]) {
-        let m = 2 * self.grid.len();
-        self.full.resize(m * self.template.n_linear(), 0.0);
-        self.template.columns(theta, self.grid, &mut self.full);
-        self.full_theta.clear();
-        self.full_theta.extend_from_slice(theta);
     }
 }
 
@@ -159,8 +137,7 @@ impl SeparableModel for Columns<'_> {
             return false;
         }
         if self.position_only {
-            self.fill_full(theta);
-            Self::copy_position_rows(&self.full, phi, self.grid.len());
+            self.template.position_columns(theta, self.grid, phi);
         } else {
             self.template.columns(theta, self.grid, phi);
         }
@@ -168,15 +145,8 @@ impl SeparableModel for Columns<'_> {
     }
     fn derivatives(&mut self, theta: &[f64], phi: &[f64], dphi: &mut [f64]) {
         if self.position_only {
-            if self.full_theta != theta {
-                self.fill_full(theta);
-            }
-            let m = 2 * self.grid.len();
-            let cols = self.template.n_nonlinear() * self.template.n_linear();
-            self.dfull.resize(m * cols, 0.0);
             self.template
-                .derivatives(theta, self.grid, &self.full, &mut self.dfull);
-            Self::copy_position_rows(&self.dfull, dphi, self.grid.len());
+                .position_derivatives(theta, self.grid, phi, dphi);
         } else {
             self.template.derivatives(theta, self.grid, phi, dphi);
         }

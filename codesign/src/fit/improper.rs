@@ -57,6 +57,23 @@ impl Template for Improper {
             d2[n + i] = (2.0 * t + l * t * t) * e;
         }
     }
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]) {
+        let n = grid.len();
+        let (p1, p2) = phi.split_at_mut(n);
+        exp_series(theta[0], grid, p1);
+        for ((b, &e), &t) in p2[..n].iter_mut().zip(&*p1).zip(&grid.t) {
+            *b = t * e;
+        }
+    }
+    fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
+        let n = grid.len();
+        let (d1, d2) = dphi.split_at_mut(n);
+        for (i, &t) in grid.t.iter().enumerate() {
+            let e = phi[i];
+            d1[i] = t * e;
+            d2[i] = t * t * e;
+        }
+    }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("l", theta[0]), ("a", c[0]), ("b", c[1])]
     }

@@ -7,9 +7,9 @@
 
 use num_complex::Complex64;
 
-use super::basis::Grid;
+use super::basis::{Grid, exp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_box, rate_candidates, signed};
-use super::star::{exp_column, exp_derivative};
+use super::star::{exp_column, exp_derivative, exp_position_derivative};
 
 /// The node template.
 #[derive(Debug, Clone, Copy)]
@@ -112,6 +112,34 @@ impl Template for Node {
             Variant::Unstable => {
                 d10[..m].copy_from_slice(&d00[..m]);
                 d11[..m].fill(0.0);
+            }
+        }
+    }
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]) {
+        let (l1, l2) = rates(theta, variant_of(theta));
+        let n = grid.len();
+        let (p1, p2) = phi.split_at_mut(n);
+        exp_series(l1, grid, p1);
+        exp_series(l2, grid, &mut p2[..n]);
+    }
+    fn position_derivatives(&self, theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
+        let n = grid.len();
+        let (p1, p2) = phi.split_at(n);
+        let (d00, rest) = dphi.split_at_mut(n);
+        let (d01, rest) = rest.split_at_mut(n);
+        let (d10, d11) = rest.split_at_mut(n);
+        exp_position_derivative(grid, p1, d00);
+        exp_position_derivative(grid, &p2[..n], d01);
+        match variant_of(theta) {
+            Variant::Stable => {
+                d10.fill(0.0);
+                for (a, b) in d11[..n].iter_mut().zip(&d01[..n]) {
+                    *a = -b;
+                }
+            }
+            Variant::Unstable => {
+                d10.copy_from_slice(d00);
+                d11[..n].fill(0.0);
             }
         }
     }

@@ -4,9 +4,9 @@
 
 use num_complex::Complex64;
 
-use super::basis::Grid;
+use super::basis::{Grid, exp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_candidates};
-use super::star::{exp_column, exp_derivative};
+use super::star::{exp_column, exp_derivative, exp_position_derivative};
 
 /// The saddle template.
 #[derive(Debug, Clone, Copy)]
@@ -64,6 +64,23 @@ impl Template for Saddle {
         exp_derivative(theta[1], grid, p2, d11);
         d01[..m].fill(0.0);
         d10[..m].fill(0.0);
+    }
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]) {
+        let n = grid.len();
+        let (p1, p2) = phi.split_at_mut(n);
+        exp_series(theta[0], grid, p1);
+        exp_series(theta[1], grid, &mut p2[..n]);
+    }
+    fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
+        let n = grid.len();
+        let (p1, p2) = phi.split_at(n);
+        let (d00, rest) = dphi.split_at_mut(n);
+        let (d01, rest) = rest.split_at_mut(n);
+        let (d10, d11) = rest.split_at_mut(n);
+        exp_position_derivative(grid, p1, d00);
+        exp_position_derivative(grid, &p2[..n], &mut d11[..n]);
+        d01.fill(0.0);
+        d10.fill(0.0);
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("l1", theta[0]), ("l2", theta[1]), ("a", c[0]), ("b", c[1])]

@@ -61,6 +61,41 @@ pub(crate) fn oscillation_derivatives(with_chi: bool, grid: &Grid, phi: &[f64], 
     }
 }
 
+/// The position rows of [`oscillation_columns`]: `e^{chi t} cos wt`, `e^{chi t} sin wt`.
+pub(crate) fn oscillation_position_columns(chi: f64, w: f64, grid: &Grid, phi: &mut [f64]) {
+    let n = grid.len();
+    let (p1, p2) = phi.split_at_mut(n);
+    cexp_series(chi, w, grid, p1, &mut p2[..n]);
+}
+
+/// The position rows of [`oscillation_derivatives`], given the position columns `phi`.
+pub(crate) fn oscillation_position_derivatives(
+    with_chi: bool,
+    grid: &Grid,
+    phi: &[f64],
+    dphi: &mut [f64],
+) {
+    let n = grid.len();
+    let (p1, p2) = phi.split_at(n);
+    let (dchi, dw) = if with_chi {
+        dphi.split_at_mut(2 * n)
+    } else {
+        dphi.split_at_mut(0)
+    };
+    let (dw1, dw2) = dw.split_at_mut(n);
+    for (i, &t) in grid.t.iter().enumerate() {
+        dw1[i] = -t * p2[i];
+        dw2[i] = t * p1[i];
+    }
+    if with_chi {
+        let (dc1, dc2) = dchi.split_at_mut(n);
+        for (i, &t) in grid.t.iter().enumerate() {
+            dc1[i] = t * p1[i];
+            dc2[i] = t * p2[i];
+        }
+    }
+}
+
 /// Candidate frequencies: a log grid over `[w_min, w_hi]` plus the hints.
 pub(crate) fn frequency_candidates(s: &Scales, h: &Hints, n: usize) -> Vec<f64> {
     let guess = h.w_crossings.unwrap_or(4.0 * s.w_min);
@@ -119,6 +154,12 @@ impl Template for Spiral {
     }
     fn derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
         oscillation_derivatives(true, grid, phi, dphi);
+    }
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]) {
+        oscillation_position_columns(theta[0], theta[1], grid, phi);
+    }
+    fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
+        oscillation_position_derivatives(true, grid, phi, dphi);
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("chi", theta[0]), ("w", theta[1]), ("a", c[0]), ("b", c[1])]

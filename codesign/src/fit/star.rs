@@ -29,6 +29,13 @@ pub(crate) fn exp_derivative(l: f64, grid: &Grid, col: &[f64], dcol: &mut [f64])
     }
 }
 
+/// The position rows of [`exp_derivative`]: `t e^{l t}`.
+pub(crate) fn exp_position_derivative(grid: &Grid, col: &[f64], dcol: &mut [f64]) {
+    for ((d, &e), &t) in dcol.iter_mut().zip(col).zip(&grid.t) {
+        *d = t * e;
+    }
+}
+
 /// Starts for a one-rate family: the rate candidates with the variant's sign.
 pub(crate) fn rate_starts(s: &Scales, h: &Hints, v: Variant) -> Vec<Vec<f64>> {
     let (lo, hi) = rate_box(s, v);
@@ -63,6 +70,12 @@ impl Template for Star {
     }
     fn derivatives(&self, theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
         exp_derivative(theta[0], grid, phi, dphi);
+    }
+    fn position_columns(&self, theta: &[f64], grid: &Grid, phi: &mut [f64]) {
+        exp_series(theta[0], grid, &mut phi[..grid.len()]);
+    }
+    fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
+        exp_position_derivative(grid, phi, dphi);
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("l", theta[0]), ("a", c[0])]
