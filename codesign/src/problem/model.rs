@@ -250,6 +250,7 @@ impl Problem {
                 &constraints,
                 &controller,
                 &cost,
+                &x_eq,
                 ex,
             )?),
             None => None,
