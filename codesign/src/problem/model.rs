@@ -39,15 +39,57 @@ pub enum AdaptationDef {
         /// Fixed parameter values (checked against the component's bounds).
         fixed: Vec<(String, f64)>,
     },
+    /// Several components at several DoFs, designed together (`components = [...]`).
+    Components {
+        /// The parts, in the file's order.
+        parts: Vec<PartDef>,
+        /// The reported name: the components' names joined by `+`.
+        label: String,
+    },
 }
 
 impl AdaptationDef {
-    /// The name reported for the adaptation: the component's, or `matrix`.
+    /// The name reported for the adaptation: the component's (joined by `+` for several), or
+    /// `matrix`.
     pub fn name(&self) -> &str {
         match self {
             AdaptationDef::Matrix(_) => "matrix",
             AdaptationDef::Component { component, .. } => component.name(),
+            AdaptationDef::Components { label, .. } => label,
         }
+    }
+
+    /// The parts of a multi-component adaptation (empty for the others).
+    pub fn parts(&self) -> &[PartDef] {
+        match self {
+            AdaptationDef::Components { parts, .. } => parts,
+            _ => &[],
+        }
+    }
+}
+
+/// One component of a multi-component study: where it acts and which of the study's tuned
+/// parameters are its own.
+#[derive(Debug, Clone)]
+pub struct PartDef {
+    /// DoF index.
+    pub dof: usize,
+    /// DoF name.
+    pub dof_name: String,
+    /// The component.
+    pub component: Box<Component>,
+    /// Fixed parameter values (checked against the component's bounds).
+    pub fixed: Vec<(String, f64)>,
+    /// The component's names of its tuned parameters (the study names them `dof.name`).
+    pub names: Vec<String>,
+    /// Index of its first tuned parameter in the study's parameter list.
+    pub offset: usize,
+}
+
+impl PartDef {
+    /// Its tuned parameters' indices in the study's parameter list.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.offset..self.offset + self.names.len()
     }
 }
 
@@ -98,6 +140,16 @@ pub struct StudyDef {
     pub constraints: super::constraints::Constraints,
     /// Steps 1-2 from recordings (`baseline = { files = [...] }`): the reference class.
     pub recorded: Option<std::sync::Arc<crate::recorded::RecordedBaseline>>,
+}
+
+impl StudyDef {
+    /// The adapted DoFs (indices), in the study's order: its one DoF, or every part's.
+    pub fn adapted_dofs(&self) -> Vec<usize> {
+        match self.adaptation.parts() {
+            [] => vec![self.dof],
+            parts => parts.iter().map(|p| p.dof).collect(),
+        }
+    }
 }
 
 /// A validated problem.

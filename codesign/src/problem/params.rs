@@ -139,7 +139,7 @@ impl ParamDef {
 pub fn grid_points(params: &[ParamDef]) -> usize {
     params
         .iter()
-        .fold(1usize, |n, p| n.saturating_mul(p.grid.len()))
+        .fold(1usize, |n, p| n.saturating_mul(p.grid.len().max(1)))
 }
 
 #[cfg(test)]

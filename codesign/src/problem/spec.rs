@@ -219,12 +219,14 @@ pub struct SettleSpec {
     pub relative: Option<bool>,
 }
 
-/// `[[study]]`: adapt one DoF.
+/// `[[study]]`: adapt one DoF, or several together (`components = [...]`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StudySpec {
-    /// DoF name.
-    pub dof: Spanned<String>,
+    /// DoF name (one-component studies).
+    pub dof: Option<Spanned<String>>,
+    /// Several components at several DoFs, designed together (instead of `dof` + `component`).
+    pub components: Option<Spanned<Vec<ComponentEntrySpec>>>,
     /// Component from the library (e.g. `torsional_spring`).
     pub component: Option<Spanned<String>>,
     /// Matrix adaptation `A + p M` (state-space plants): `{ kind = "matrix", m = [[...]] }`.
@@ -249,6 +251,23 @@ pub struct StudySpec {
     /// Steps 1-2 from recordings: the baseline class (step 3's ranking, step 5's reference)
     /// read from these files instead of the model's simulated baseline.
     pub baseline: Option<Spanned<RecordedBaselineSpec>>,
+}
+
+/// One entry of `[[study]] components = [...]`: the keys of a one-component study.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentEntrySpec {
+    /// DoF name.
+    pub dof: Spanned<String>,
+    /// Component from the library.
+    pub component: Spanned<String>,
+    /// The tuned parameter.
+    pub parameter: Option<ParameterSpec>,
+    /// Several tuned parameters.
+    pub parameters: Option<Vec<ParameterSpec>>,
+    /// Component parameters held fixed.
+    #[serde(default)]
+    pub fixed: BTreeMap<String, Spanned<f64>>,
 }
 
 /// `[[study]] baseline = { files = [...], ... }`: recordings of the DoF under the existing

@@ -2,6 +2,8 @@
 //! resolved here), the tuned parameters checked against the component's bounds, and the search
 //! settings.
 
+use std::collections::BTreeMap;
+
 use toml::Spanned;
 
 use super::constraints::Constraints;
@@ -22,9 +24,9 @@ use crate::plant::Plant;
 /// product of its parameters' grids).
 pub const MAX_GRID: usize = 10_000;
 /// Most tuned parameters of one study.
-pub const MAX_PARAMS: usize = 4;
+pub const MAX_PARAMS: usize = 16;
 
-/// Builds one study, resolving its component in `library`; `constraints` are the problem's.
+/// Builds one study, resolving its component(s) in `library`; `constraints` are the problem's.
 pub fn build_study(
     src: &Source<'_>,
     plant: &Plant,
@@ -35,20 +37,16 @@ pub fn build_study(
     st: &StudySpec,
 ) -> Result<StudyDef, ProblemError> {
     let base = format!("study[{si}]");
-    let dof = dof_index(src, plant, &base, &st.dof)?;
-    let adaptation = adaptation(src, plant, library, &base, dof, st)?;
-    let params = params(src, &base, st)?;
+    let (dof, dof_name, adaptation, params) = match &st.components {
+        Some(entries) => super::study_parts::components(src, plant, library, &base, st, entries)?,
+        None => one_component(src, plant, library, &base, st)?,
+    };
     check_grid_points(src, &base, &params)?;
-    if let AdaptationDef::Component { component, fixed } = &adaptation {
-        check_component_params(src, &base, st, component, fixed, &params)?;
+    let mut search = search_settings(src, &base, &st.search)?.resolve(&params);
+    if !adaptation.parts().is_empty() && st.search.max_evals.is_none() {
+        // several components: a budget that grows with the box
+        search.max_evals = DEFAULT_MAX_EVALS.max(MULTI_EVALS_PER_PARAM * params.len());
     }
-    if matches!(adaptation, AdaptationDef::Matrix(_)) && params.len() != 1 {
-        return Err(src.key(
-            format!("{base}.parameters"),
-            "a matrix adaptation has exactly one parameter",
-        ));
-    }
-    let search = search_settings(src, &base, &st.search)?.resolve(&params);
     let mut constraints = constraints.clone();
     if let Some(c) = &st.constraints {
         super::constraints::apply(
@@ -62,7 +60,7 @@ pub fn build_study(
     let objective = objective(src, &base, st.objective.as_ref(), controller)?;
     Ok(StudyDef {
         dof,
-        dof_name: st.dof.get_ref().clone(),
+        dof_name,
         adaptation,
         params,
         search,
@@ -73,10 +71,45 @@ pub fn build_study(
     })
 }
 
-fn dof_index(
+/// What a study adapts: the DoF (the first, for several), its name, the adaptation and the
+/// tuned parameters.
+pub(super) type Adapts = (usize, String, AdaptationDef, Vec<ParamDef>);
+
+/// `dof` + `component` (or `adaptation`) + `parameter(s)`.
+fn one_component(
     src: &Source<'_>,
     plant: &Plant,
+    library: &Library,
     base: &str,
+    st: &StudySpec,
+) -> Result<Adapts, ProblemError> {
+    let dof_spec = st.dof.as_ref().ok_or_else(|| {
+        src.key(
+            format!("{base}.dof"),
+            "missing: the adapted DoF (or components = [...] for several)",
+        )
+    })?;
+    let dof = dof_index(src, plant, &format!("{base}.dof"), dof_spec)?;
+    let adaptation = adaptation(src, plant, library, base, dof, st)?;
+    let params = params(src, base, &st.parameter, &st.parameters)?;
+    if let AdaptationDef::Component { component, fixed } = &adaptation {
+        let specs = param_specs(base, &st.parameter, &st.parameters);
+        check_component_params(src, base, &specs, component, fixed, &params)?;
+    }
+    if matches!(adaptation, AdaptationDef::Matrix(_)) && params.len() != 1 {
+        return Err(src.key(
+            format!("{base}.parameters"),
+            "a matrix adaptation has exactly one parameter",
+        ));
+    }
+    Ok((dof, dof_spec.get_ref().clone(), adaptation, params))
+}
+
+/// The index of DoF `dof` (an error at `key` listing the plant's DoFs).
+pub(super) fn dof_index(
+    src: &Source<'_>,
+    plant: &Plant,
+    key: &str,
     dof: &Spanned<String>,
 ) -> Result<usize, ProblemError> {
     let name = dof.get_ref();
@@ -84,7 +117,7 @@ fn dof_index(
         let names: Vec<&str> = plant.dofs().iter().map(|d| d.name.as_str()).collect();
         src.at(
             dof.span(),
-            format!("{base}.dof"),
+            key,
             if names.is_empty() {
                 format!("unknown DoF {name:?}: the plant declares no DoFs (plant.dofs)")
             } else {
@@ -112,7 +145,11 @@ fn adaptation(
             "missing: give a component name or a matrix adaptation",
         )),
         (None, Some(a)) => matrix_adaptation(src, plant, base, st, a),
-        (Some(c), None) => component_adaptation(src, plant, library, base, dof, st, c),
+        (Some(c), None) => {
+            let (component, fixed) =
+                resolve_component(src, plant, library, base, dof, c, &st.fixed)?;
+            Ok(AdaptationDef::Component { component, fixed })
+        }
     }
 }
 
@@ -143,25 +180,26 @@ fn matrix_adaptation(
     )?))
 }
 
-fn component_adaptation(
+/// The component `c` of the library acting at DoF `dof`, with the values `fixed` holds
+/// (keys under `base`: `component`, `fixed.<name>`).
+pub(super) fn resolve_component(
     src: &Source<'_>,
     plant: &Plant,
     library: &Library,
     base: &str,
     dof: usize,
-    st: &StudySpec,
     c: &Spanned<String>,
-) -> Result<AdaptationDef, ProblemError> {
+    fixed_spec: &BTreeMap<String, Spanned<f64>>,
+) -> Result<(Box<Component>, Vec<(String, f64)>), ProblemError> {
     let key = format!("{base}.component");
     let name = c.get_ref();
+    let dof_name = &plant.dofs()[dof].name;
     if !plant.dofs()[dof].accepts_force {
         return Err(src.at(
             c.span(),
             &key,
             format!(
-                "a component cannot act at DoF {:?} of a state_space plant without plant.force_input.{}",
-                st.dof.get_ref(),
-                st.dof.get_ref()
+                "a component cannot act at DoF {dof_name:?} of a state_space plant without plant.force_input.{dof_name}"
             ),
         ));
     }
@@ -176,29 +214,21 @@ fn component_adaptation(
         )
     })?;
     let mut fixed = Vec::new();
-    for (k, v) in &st.fixed {
+    for (k, v) in fixed_spec {
         let fkey = format!("{base}.fixed.{k}");
         let p = component_param(src, v.span(), &fkey, component, k, Role::Fixed)?;
         fixed.push((k.clone(), fixed_value(src, v, fkey, p)?));
     }
-    Ok(AdaptationDef::Component {
-        component: Box::new(component.clone()),
-        fixed,
-    })
+    Ok((Box::new(component.clone()), fixed))
 }
 
-/// Each tuned parameter must be one of the component's, not also fixed, with its grid and
-/// bounds inside the component's bounds (a value outside them has no physical meaning: the
-/// component's law would refuse it).
-fn check_component_params(
-    src: &Source<'_>,
+/// The parameter specs of `parameter` / `parameters` with their keys under `base`.
+pub(super) fn param_specs<'s>(
     base: &str,
-    st: &StudySpec,
-    component: &Component,
-    fixed: &[(String, f64)],
-    params: &[ParamDef],
-) -> Result<(), ProblemError> {
-    let specs: Vec<(&ParameterSpec, String)> = match (&st.parameter, &st.parameters) {
+    parameter: &'s Option<ParameterSpec>,
+    parameters: &'s Option<Vec<ParameterSpec>>,
+) -> Vec<(&'s ParameterSpec, String)> {
+    match (parameter, parameters) {
         (Some(p), _) => vec![(p, format!("{base}.parameter"))],
         (None, Some(ps)) => ps
             .iter()
@@ -206,7 +236,20 @@ fn check_component_params(
             .map(|(i, p)| (p, format!("{base}.parameters[{i}]")))
             .collect(),
         (None, None) => Vec::new(),
-    };
+    }
+}
+
+/// Each tuned parameter must be one of the component's, not also fixed, with its grid and
+/// bounds inside the component's bounds (a value outside them has no physical meaning: the
+/// component's law would refuse it).
+pub(super) fn check_component_params(
+    src: &Source<'_>,
+    base: &str,
+    specs: &[(&ParameterSpec, String)],
+    component: &Component,
+    fixed: &[(String, f64)],
+    params: &[ParamDef],
+) -> Result<(), ProblemError> {
     for ((spec, key), def) in specs.iter().zip(params) {
         let cp = component_param(
             src,
@@ -239,8 +282,14 @@ fn check_component_params(
     Ok(())
 }
 
-fn params(src: &Source<'_>, base: &str, st: &StudySpec) -> Result<Vec<ParamDef>, ProblemError> {
-    match (&st.parameter, &st.parameters) {
+/// The tuned parameters of `parameter` / `parameters` (keys under `base`).
+pub(super) fn params(
+    src: &Source<'_>,
+    base: &str,
+    parameter: &Option<ParameterSpec>,
+    parameters: &Option<Vec<ParameterSpec>>,
+) -> Result<Vec<ParamDef>, ProblemError> {
+    match (parameter, parameters) {
         (Some(_), Some(_)) => Err(src.key(
             format!("{base}.parameters"),
             "give parameter or parameters, not both",
@@ -449,6 +498,10 @@ pub(super) fn search_settings(
 
 /// Default evaluation budget of the continuous search.
 pub const DEFAULT_MAX_EVALS: usize = 40;
+
+/// A multi-component study's default budget per tuned parameter (at least
+/// [`DEFAULT_MAX_EVALS`] in all).
+pub const MULTI_EVALS_PER_PARAM: usize = 20;
 
 /// The default tolerance on the parameter: 1e-3 of the first parameter's bounds' width.
 pub fn default_tol(first_bounds: (f64, f64)) -> f64 {

@@ -67,6 +67,13 @@ pub fn design_figures(
 }
 
 fn figures_tagged(tag: &str, study: &StudyResult, output: Option<&StudyOutput>) -> Vec<Figure> {
+    if !study.components.is_empty() {
+        // several DoFs: each one's portrait before and after (a sweep over a 6-D sample has no
+        // parameter axis to draw against)
+        return output
+            .map(|o| dof_portraits(tag, study, o))
+            .unwrap_or_default();
+    }
     let mut v = Vec::new();
     if let Some(svg) = output.and_then(|o| portrait_fit(study, o)) {
         v.push(Figure {
@@ -98,6 +105,48 @@ fn figures_tagged(tag: &str, study: &StudyResult, output: Option<&StudyOutput>) 
             file: format!("portraits_by_p_{tag}.svg"),
             caption: "Trial-averaged portraits for each sweep value (cf. Fig. 4b)".into(),
             svg,
+        });
+    }
+    v
+}
+
+/// A multi-component study: at every adapted DoF, the baseline's and the optimum's averaged
+/// portraits of the first disturbance.
+fn dof_portraits(tag: &str, study: &StudyResult, output: &StudyOutput) -> Vec<Figure> {
+    let first = |e: &crate::study::EvalPoint, j: usize| -> Option<AveragedPortrait> {
+        e.dof_portraits.get(j)?.first()?.clone()
+    };
+    let mut v = Vec::new();
+    for (j, part) in study.components.iter().enumerate() {
+        let Some(b) = first(&output.baseline, j) else {
+            continue;
+        };
+        let mut plot = Plot::new(
+            format!("{}: averaged portrait before and after", part.dof),
+            format!("q ({})", part.dof),
+            "q\u{307}".to_string(),
+        );
+        plot.series.push(
+            Series::new("baseline", portrait_points(&b), "#000000", Style::Dashed).width(2.0),
+        );
+        if let Some(o) = output.optimum.as_ref().and_then(|o| first(o, j)) {
+            plot.series.push(
+                Series::new(
+                    "combined optimum",
+                    portrait_points(&o),
+                    "#D55E00",
+                    Style::Line,
+                )
+                .width(1.6),
+            );
+        }
+        v.push(Figure {
+            file: format!("portrait_{tag}_{}.svg", crate::slug::slug(&part.dof)),
+            caption: format!(
+                "`{}`: trial-averaged portrait of the first disturbance, baseline (dashed) and combined optimum",
+                part.dof
+            ),
+            svg: plot.render(),
         });
     }
     v

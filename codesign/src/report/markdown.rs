@@ -229,6 +229,7 @@ pub(super) fn study(
     suggestions_section(out, s);
     sweep_section(out, s, &params, &names);
     outcome_section(out, s, &params);
+    super::parts::markdown(out, s);
     if !links.is_empty() {
         let _ = writeln!(out, "### Figures\n");
         for (file, caption) in links {

@@ -19,6 +19,7 @@ pub mod csv;
 pub mod explore;
 pub mod figures;
 pub mod markdown;
+mod parts;
 pub mod summary;
 pub mod svg;
 
@@ -282,6 +283,7 @@ pub(crate) mod tests {
             } else {
                 vec![]
             },
+            dof_classes: vec![],
         }
     }
 
@@ -356,6 +358,7 @@ pub(crate) mod tests {
             j_infinite: None,
             gradient: None,
             gradient_note: None,
+            dof_portraits: vec![],
         }
     }
 
@@ -484,6 +487,8 @@ pub(crate) mod tests {
             regions: vec![],
             search_points: vec![],
             recorded_baseline: None,
+            parameters: vec![],
+            components: vec![],
         };
         let result = RunResult {
             problem: "toy".into(),

@@ -84,6 +84,7 @@ fn study(s: &mut String, st: &StudyResult) {
     sweep(s, st);
     constraints(s, st);
     outcome(s, st);
+    super::parts::summary(s, st);
 }
 
 /// The baseline's class, the recorded baseline, the fit costs and the suggested components.
@@ -223,9 +224,14 @@ fn outcome(s: &mut String, st: &StudyResult) {
             line(
                 s,
                 format_args!(
-                    "  optimum {} = {:.4}: J = {:.4} ({:.1}% lower), RMS u {:.4} ({:.1}% lower), class {} [{}]",
+                    "  optimum {} = {}: J = {:.4} ({:.1}% lower), RMS u {:.4} ({:.1}% lower), class {} [{}]",
                     st.parameter,
-                    o.value,
+                    if st.parameters.is_empty() {
+                        format!("{:.4}", o.value)
+                    } else {
+                        let v: Vec<String> = o.values.iter().map(|x| format!("{x:.4}")).collect();
+                        format!("[{}]", v.join(", "))
+                    },
                     o.j,
                     o.reduction_pct,
                     o.rms_u,

@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 use super::StudyError;
 use crate::component_law::{AppliedForce, ForceLaw};
 use crate::control::{Controller, ControllerOrigin, design_lqr, loop_stability};
-use crate::problem::{AdaptationDef, Problem, StudyDef};
+use crate::problem::{AdaptationDef, PartDef, Problem, StudyDef};
 use crate::sim::{LoopSpec, Method, Prepared, SimSettings};
 
 /// The adapted system of one study.
@@ -43,7 +43,8 @@ impl<'a> Adapted<'a> {
         }
     }
 
-    /// The component's force law at parameter values `p` (`None` for a matrix adaptation).
+    /// The component's force law at parameter values `p` (`None` for a matrix adaptation and
+    /// for several components: [`Adapted::at`] gives each part's force).
     /// The loader checked every grid value and bound against the component's bounds, so this
     /// fails only for a value outside them (an error, never "no force").
     pub fn law(&self, p: &[f64]) -> Result<Option<ForceLaw>, StudyError> {
@@ -88,7 +89,41 @@ impl<'a> Adapted<'a> {
                         .collect(),
                 })
             }
+            AdaptationDef::Components { parts, .. } => Ok(Adaptation {
+                delta: None,
+                forces: self.part_forces(parts, p)?,
+            }),
         }
+    }
+
+    /// Every part's force at `p` (each from its own slice of the parameters), identically zero
+    /// laws left out as in [`Adapted::at`].
+    fn part_forces(&self, parts: &[PartDef], p: &[f64]) -> Result<Vec<AppliedForce>, StudyError> {
+        let mut forces = Vec::with_capacity(parts.len());
+        for part in parts {
+            let mut values = part.fixed.clone();
+            for (name, v) in part.names.iter().zip(&p[part.range()]) {
+                values.push((name.clone(), *v));
+            }
+            let law = part
+                .component
+                .force_law(&values)
+                .map_err(|e| StudyError::Law {
+                    study: self.index,
+                    source: Box::new(e),
+                })?;
+            if law.is_null() {
+                continue;
+            }
+            let dof = &self.problem.plant.dofs()[part.dof];
+            forces.push(AppliedForce {
+                dof: part.dof,
+                position: dof.position,
+                velocity: dof.velocity,
+                law,
+            });
+        }
+        Ok(forces)
     }
 
     /// The loop of the adapted plant with controller `c` (`with_limits`: the problem's

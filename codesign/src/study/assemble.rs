@@ -40,6 +40,8 @@ pub struct Found {
     pub verification: Option<Verification>,
     /// With `objective = "codesign"`: the fixed-gain study's optimum.
     pub fixed_gain_optimum: Option<Optimum>,
+    /// A multi-component study's parts, with the optimum taken apart.
+    pub parts: Vec<super::parts::PartResult>,
 }
 
 /// The study's parameter names, in order.
@@ -213,6 +215,12 @@ pub fn assemble(r: &StudyRunner<'_>, sweep: &Sweep, found: &Found) -> StudyResul
         classifications: found.classifications,
         regions: found.regions.clone(),
         search_points: found.search_points.clone(),
+        parameters: if study.adaptation.parts().is_empty() {
+            Vec::new()
+        } else {
+            names.clone()
+        },
+        components: found.parts.clone(),
         recorded_baseline: study.recorded.as_ref().map(|rec| {
             let model: Vec<_> = sweep
                 .baseline

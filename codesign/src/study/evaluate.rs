@@ -92,6 +92,19 @@ pub struct DisturbanceStats {
     pub class: Option<Family>,
     /// Distinct failure reasons (in the order of their text).
     pub reasons: Vec<TrialFailure>,
+    /// A multi-component study: the class of the averaged portrait at every adapted DoF, in the
+    /// study's order (the first is `class`); empty for one DoF.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dof_classes: Vec<DofClass>,
+}
+
+/// The class of one adapted DoF's averaged portrait.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DofClass {
+    /// The DoF.
+    pub dof: String,
+    /// Its class (`None`: not classified, or undecided).
+    pub class: Option<Family>,
 }
 
 /// Everything known about one candidate.
@@ -137,6 +150,9 @@ pub struct EvalPoint {
     pub gradient: Option<Vec<f64>>,
     /// What the gradient leaves out (the settling term) or why there is none.
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// A multi-component study: each part's averaged portraits per disturbance (kept for
+    /// figures; empty otherwise).
+    pub dof_portraits: Vec<Vec<Option<AveragedPortrait>>>,
 }
 
 /// A study ready to evaluate candidates.

@@ -99,7 +99,9 @@ impl StudyRunner<'_> {
         for i in 0..p.len() {
             let (da, dc0) = match &self.study.adaptation {
                 AdaptationDef::Matrix(m) => (m.clone(), DVector::zeros(n)),
-                AdaptationDef::Component { .. } => self.coefficient_derivative(p, i)?,
+                AdaptationDef::Component { .. } | AdaptationDef::Components { .. } => {
+                    self.coefficient_derivative(p, i)?
+                }
             };
             dirs.push(LoopDirection {
                 da,

@@ -13,7 +13,6 @@ use rayon::prelude::*;
 use super::evaluate::{EvalPoint, StudyRunner};
 use super::gradient::{GradientFailure, GradientNote, LoopDirection};
 use super::simulate::TrialSet;
-use crate::component_law::AppliedForce;
 use crate::control::Controller;
 use crate::cost::Horizon;
 use crate::problem::AdaptationDef;
@@ -114,28 +113,19 @@ impl StudyRunner<'_> {
         let adapted = self.adapted();
         let n = self.problem.plant.nx();
         let m = self.problem.plant.nu();
-        let dof = &self.problem.plant.dofs()[self.study.dof];
         let mut out = Vec::with_capacity(p.len());
         for (i, ld) in ldirs.iter().enumerate() {
             let mut d_forces = Vec::new();
             let mut du_ref = vec![0.0; m];
             let d_delta = match &self.study.adaptation {
                 AdaptationDef::Matrix(mm) => Some((0..n * n).map(|k| mm[(k / n, k % n)]).collect()),
-                AdaptationDef::Component { .. } => None,
+                AdaptationDef::Component { .. } | AdaptationDef::Components { .. } => None,
             };
             for (q, w) in self.stencil(p, i) {
-                if let Some(law) = adapted.law(&q).map_err(|_| GradientFailure::NoLoop)? {
-                    d_forces.push((
-                        AppliedForce {
-                            dof: self.study.dof,
-                            position: dof.position,
-                            velocity: dof.velocity,
-                            law,
-                        },
-                        w,
-                    ));
-                }
+                // every part's force on the stencil (the parts that do not hold parameter i
+                // give the same force at every stencil point: their weights sum to zero)
                 let a = adapted.at(&q).map_err(|_| GradientFailure::NoLoop)?;
+                d_forces.extend(a.forces.iter().map(|f| (f.clone(), w)));
                 let ff = adapted.loop_spec(&a, c, false).feedforward();
                 for j in 0..m {
                     du_ref[j] += w * ff[j];

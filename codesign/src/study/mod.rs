@@ -23,6 +23,7 @@ pub mod evaluate;
 pub mod gradient;
 mod gradient_nonlinear;
 pub mod outcome;
+pub mod parts;
 pub mod pipeline;
 pub mod result;
 pub mod search;

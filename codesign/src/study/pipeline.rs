@@ -132,6 +132,13 @@ fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
 /// Runs one study end to end.
 pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
     let (sweep, mut found) = search_stages(r);
+    if !r.study.adaptation.parts().is_empty()
+        && let Some(o) = &found.optimum
+        && o.dof_portraits.is_empty()
+    {
+        // every adapted DoF's portrait at the optimum, for the figures (its trials are cached)
+        found.optimum = Some(r.evaluate(&o.values, true));
+    }
     if let Some(o) = &mut found.optimum {
         // the reported optimum's gradient (formed on request for a nonlinear loop)
         r.complete_gradient(o);
@@ -140,6 +147,9 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
         && let Some(o) = &found.optimum
     {
         found.verification = Some(verify(r, &sweep, o));
+    }
+    if r.until >= Stage::Optimise {
+        found.parts = super::parts::parts(r, &sweep, found.optimum.as_ref());
     }
     if r.objective == Objective::Codesign && r.until >= Stage::Optimise {
         // the fixed-gain study beside it

@@ -297,6 +297,14 @@ pub struct StudyResult {
     /// and the class the study goes by; absent when the baseline is the model's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recorded_baseline: Option<crate::recorded::RecordedSummary>,
+    /// A multi-component study (`components = [...]`): the tuned parameters' names (`dof.name`)
+    /// in the order of every `values` list; absent for one component.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parameters: Vec<String>,
+    /// A multi-component study: each part (DoF, component, parameters, values at the optimum)
+    /// and the optimum with that part alone; absent for one component.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub components: Vec<super::parts::PartResult>,
 }
 
 /// The whole result document.

@@ -4,7 +4,7 @@
 
 use super::Stage;
 use super::analysis::Analysis;
-use super::evaluate::{DisturbanceStats, EvalPoint, StudyRunner, TrialRecord, mean_std};
+use super::evaluate::{DisturbanceStats, DofClass, EvalPoint, StudyRunner, TrialRecord, mean_std};
 use super::gradient::GradientNote;
 use super::outcome::{SetupFailure, TrialFailure};
 use crate::cost::{ExactWindow, TailRefusal, TrialCost};
@@ -59,7 +59,14 @@ impl StudyRunner<'_> {
     /// the candidate's tail model; an error is the trial's failure reason (an infinite horizon
     /// without a usable tail).
     pub fn cost_of(&self, tr: &Trial, d: usize, an: &Analysis) -> Result<TrialCost, TailRefusal> {
-        let dof = &self.problem.plant.dofs()[self.study.dof];
+        let dofs = self.problem.plant.dofs();
+        // settling judged at every adapted DoF's position
+        let positions: Vec<usize> = self
+            .study
+            .adapted_dofs()
+            .iter()
+            .map(|&i| dofs[i].position)
+            .collect();
         let traj = crate::cost::Trajectory {
             x: &tr.x,
             u: &tr.u,
@@ -74,7 +81,7 @@ impl StudyRunner<'_> {
         });
         self.problem
             .cost
-            .evaluate(&traj, &[dof.position], an.tail.as_ref(), exact)
+            .evaluate(&traj, &positions, an.tail.as_ref(), exact)
     }
 
     fn record(
@@ -129,9 +136,10 @@ impl StudyRunner<'_> {
         }
     }
 
-    /// Steps 1-2 for one disturbance: the averaged portrait of its completed trials, then (from
-    /// the fit stage on) the template fits, and (from the classify stage on) the class.
-    fn portrait_of(&self, d: usize, ok: &[&Trial], depth: Stage) -> PortraitOutcome {
+    /// Steps 1-2 for one disturbance at DoF `dof`: the averaged portrait of its completed
+    /// trials, then (from the fit stage on) the template fits, and (from the classify stage on)
+    /// the class.
+    fn portrait_of(&self, d: usize, dof: usize, ok: &[&Trial], depth: Stage) -> PortraitOutcome {
         let none = PortraitOutcome {
             portrait: None,
             summary: None,
@@ -142,7 +150,7 @@ impl StudyRunner<'_> {
             return none;
         }
         let prob = self.problem;
-        let dof = &prob.plant.dofs()[self.study.dof];
+        let dof = &prob.plant.dofs()[dof];
         let grid = prob.sim.grid();
         let Some(mut portrait) = average_simulated(ok, dof.position, dof.velocity, &grid) else {
             return none;
@@ -195,6 +203,8 @@ impl StudyRunner<'_> {
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
         let mut summaries = Vec::new();
         let mut classifications = Vec::with_capacity(prob.disturbances.len());
+        let parts = self.study.adaptation.parts();
+        let mut dof_portraits: Vec<Vec<Option<AveragedPortrait>>> = vec![Vec::new(); parts.len()];
         for d in 0..prob.disturbances.len() {
             let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
             let ok: Vec<&Trial> = idx
@@ -202,13 +212,11 @@ impl StudyRunner<'_> {
                 .filter_map(|&i| of.trial(i).ok())
                 .filter(|tr| tr.status.is_ok())
                 .collect();
-            let out = self.portrait_of(d, &ok, depth);
-            per_disturbance.push(disturbance_stats(
-                &prob.disturbances[d].0.name,
-                &idx,
-                &records,
-                out.class,
-            ));
+            let out = self.portrait_of(d, self.study.dof, &ok, depth);
+            let mut stats =
+                disturbance_stats(&prob.disturbances[d].0.name, &idx, &records, out.class);
+            stats.dof_classes = self.other_dofs(d, &ok, depth, &out, &mut dof_portraits);
+            per_disturbance.push(stats);
             classifications.push(out.classification);
             summaries.extend(out.summary);
             portraits.push(if keep_portraits { out.portrait } else { None });
@@ -245,7 +253,40 @@ impl StudyRunner<'_> {
             j_infinite,
             gradient,
             gradient_note,
+            dof_portraits: if keep_portraits {
+                dof_portraits
+            } else {
+                Vec::new()
+            },
         }
+    }
+
+    /// A multi-component study: the class at every adapted DoF for disturbance `d` (the first
+    /// DoF's is `first`), each DoF's portrait pushed onto `portraits` (one list per part).
+    fn other_dofs(
+        &self,
+        d: usize,
+        ok: &[&Trial],
+        depth: Stage,
+        first: &PortraitOutcome,
+        portraits: &mut [Vec<Option<AveragedPortrait>>],
+    ) -> Vec<DofClass> {
+        let parts = self.study.adaptation.parts();
+        let mut out = Vec::with_capacity(parts.len());
+        for (j, part) in parts.iter().enumerate() {
+            let (class, portrait) = if j == 0 {
+                (first.class, first.portrait.clone())
+            } else {
+                let o = self.portrait_of(d, part.dof, ok, depth);
+                (o.class, o.portrait)
+            };
+            portraits[j].push(portrait);
+            out.push(DofClass {
+                dof: part.dof_name.clone(),
+                class,
+            });
+        }
+        out
     }
 
     /// The objective's gradient at `p` from the summarised trials (every trial completed),
@@ -315,6 +356,7 @@ fn disturbance_stats(
     let reasons = reasons.into_iter().map(|(_, f)| f).collect();
     let settle: Vec<f64> = costs.iter().map(|c| c.t_settle).collect();
     DisturbanceStats {
+        dof_classes: Vec::new(),
         name: name.to_string(),
         j_mean,
         j_std,

@@ -57,6 +57,9 @@ impl Resolved {
 pub struct Admissibility {
     /// The baseline's class per disturbance.
     pub classes: Vec<Option<Family>>,
+    /// A multi-component study: the baseline's class at every adapted DoF, per disturbance
+    /// (empty lists for one DoF).
+    pub dof_classes: Vec<Vec<Option<Family>>>,
     /// The constraints.
     pub constraints: Resolved,
     /// State indices of `max_peak`, in its order.
@@ -68,6 +71,11 @@ impl Admissibility {
     pub fn new(c: &Constraints, baseline: &EvalPoint) -> Self {
         Admissibility {
             classes: baseline.per_disturbance.iter().map(|d| d.class).collect(),
+            dof_classes: baseline
+                .per_disturbance
+                .iter()
+                .map(|d| d.dof_classes.iter().map(|c| c.class).collect())
+                .collect(),
             constraints: Resolved::new(c, baseline),
             peak_states: c.max_peak.clone(),
         }
@@ -78,12 +86,19 @@ impl Admissibility {
         self.violation(p).is_none()
     }
 
-    /// Whether every disturbance's class equals the baseline's.
+    /// Whether every disturbance's class equals the baseline's (at every adapted DoF).
     pub fn class_kept(&self, p: &EvalPoint) -> bool {
         p.per_disturbance
             .iter()
             .zip(&self.classes)
             .all(|(d, c)| d.class == *c)
+            && p.per_disturbance
+                .iter()
+                .zip(&self.dof_classes)
+                .all(|(d, cs)| {
+                    d.dof_classes.len() == cs.len()
+                        && d.dof_classes.iter().zip(cs).all(|(a, b)| a.class == *b)
+                })
     }
 
     /// Whether the linear analysis alone admits a decay rate: the necessary condition checked
@@ -158,9 +173,10 @@ impl Admissibility {
         None
     }
 
-    /// The first disturbance whose class differs from the baseline's, or is undecided.
+    /// The first disturbance whose class differs from the baseline's, or is undecided (then,
+    /// for several adapted DoFs, the first other DoF's: named `"<disturbance> at <dof>"`).
     fn class_violation(&self, p: &EvalPoint) -> Option<Violation> {
-        p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
+        let first = p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
             let base = self.classes.get(i);
             (base.is_some_and(|c| d.class != *c) || d.class.is_none()).then(|| {
                 Violation::ClassChanged {
@@ -168,6 +184,23 @@ impl Admissibility {
                     from: base.copied().flatten(),
                     to: d.class,
                 }
+            })
+        });
+        first.or_else(|| {
+            p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
+                let base = self.dof_classes.get(i);
+                d.dof_classes
+                    .iter()
+                    .enumerate()
+                    .skip(1)
+                    .find_map(|(j, dc)| {
+                        let from = base.and_then(|b| b.get(j).copied()).flatten();
+                        (dc.class != from || dc.class.is_none()).then(|| Violation::ClassChanged {
+                            disturbance: format!("{} at {}", d.name, dc.dof),
+                            from,
+                            to: dc.class,
+                        })
+                    })
             })
         })
     }
@@ -273,14 +306,32 @@ pub fn baseline_value(r: &StudyRunner<'_>) -> Vec<f64> {
         .collect()
 }
 
-/// The Cartesian product of the parameters' grids, the last parameter fastest.
+/// The Cartesian product of the parameters' grids, the last parameter fastest. A
+/// multi-component study without any grid sweeps the global sample instead (nothing beyond the
+/// baseline with `global = false`); beside other grids, a parameter without one stays at its
+/// baseline value.
 pub fn grid(r: &StudyRunner<'_>) -> Vec<Vec<f64>> {
+    let params = &r.study.params;
+    if params.iter().all(|p| p.grid.is_empty()) {
+        let s = &r.study.search;
+        return if s.global {
+            super::search::global_sample(params, s.samples, r.problem.seed)
+        } else {
+            Vec::new()
+        };
+    }
+    let base = baseline_value(r);
     let mut grid: Vec<Vec<f64>> = vec![vec![]];
-    for p in &r.study.params {
+    for (i, p) in params.iter().enumerate() {
+        let values = if p.grid.is_empty() {
+            std::slice::from_ref(&base[i])
+        } else {
+            p.grid.as_slice()
+        };
         grid = grid
             .iter()
             .flat_map(|g| {
-                p.grid.iter().map(move |v| {
+                values.iter().map(move |v| {
                     let mut x = g.clone();
                     x.push(*v);
                     x

@@ -312,6 +312,7 @@ fn judge(
             let mut pt = r.summarise_to(p, &of, false, Stage::Portrait);
             for (d, k) in pt.per_disturbance.iter_mut().zip(&known.per_disturbance) {
                 d.class = k.class;
+                d.dof_classes = k.dof_classes.clone();
             }
             pt.class = known.class;
             pt.classification = known.classification.clone();

@@ -11,6 +11,7 @@ use solvers::optim::sobol_box;
 
 use super::screen::Known;
 use super::{Judge, MagnitudeSearch, SearchCtx, SearchOutcome, TrustRegion};
+use crate::problem::ParamDef;
 use crate::study::evaluate::EvalPoint;
 use crate::study::result::Region;
 
@@ -39,17 +40,22 @@ pub struct Solved {
 impl Global {
     /// The sample: `samples` Sobol points of the box (one parameter: and both bounds).
     pub fn sample(&self, ctx: &SearchCtx<'_, '_>) -> Vec<Vec<f64>> {
-        let params = &ctx.runner.study.params;
-        let lo: Vec<f64> = params.iter().map(|p| p.bounds.0).collect();
-        let hi: Vec<f64> = params.iter().map(|p| p.bounds.1).collect();
-        // the loader validated the sample's size and the bounds
-        let mut xs = sobol_box(self.samples, &lo, &hi, self.seed).unwrap_or_default();
-        if params.len() == 1 {
-            xs.push(lo);
-            xs.push(hi);
-        }
-        xs
+        sample(&ctx.runner.study.params, self.samples, self.seed)
     }
+}
+
+/// `samples` Sobol points of the parameters' box scrambled with `seed` (one parameter: and
+/// both bounds).
+pub fn sample(params: &[ParamDef], samples: usize, seed: u64) -> Vec<Vec<f64>> {
+    let lo: Vec<f64> = params.iter().map(|p| p.bounds.0).collect();
+    let hi: Vec<f64> = params.iter().map(|p| p.bounds.1).collect();
+    // the loader validated the sample's size and the bounds
+    let mut xs = sobol_box(samples, &lo, &hi, seed).unwrap_or_default();
+    if params.len() == 1 {
+        xs.push(lo);
+        xs.push(hi);
+    }
+    xs
 }
 
 impl MagnitudeSearch for Global {
@@ -60,6 +66,10 @@ impl MagnitudeSearch for Global {
         }
         let solved = super::clusters::regions(self, ctx, start);
         let mut out = outcome(&solved, start);
+        if ctx.runner.study.params.iter().all(|p| p.grid.is_empty()) {
+            // the sweep is this sample: its best point is a region's, searched already
+            return out;
+        }
         // the bracketed search's trust region from the grid's best point too (every candidate
         // fully judged): the global phase never ends worse than it
         let tr = TrustRegion {

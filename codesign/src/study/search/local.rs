@@ -151,7 +151,10 @@ pub fn minimise_nd(g: &Global, ctx: &SearchCtx<'_, '_>, start: &Known) -> (Vec<f
             converged: res.converged,
             exact_gradients: res.exact_gradients > 0,
         };
-        (res.x, method)
+        if r.study.adaptation.parts().is_empty() {
+            return (res.x, method);
+        }
+        polish(g, &mut p, res, method, (&lo, &hi))
     } else {
         let ps = PatternSearch {
             settings: PatternSettings {
@@ -168,4 +171,73 @@ pub fn minimise_nd(g: &Global, ctx: &SearchCtx<'_, '_>, start: &Known) -> (Vec<f
         };
         (res.x, method)
     }
+}
+
+/// Initial step of the polish after a multi-component study's trust region (a fraction of each
+/// parameter's range).
+const POLISH_STEP: f64 = 0.02;
+
+/// Most rounds of the polish.
+const POLISH_ROUNDS: usize = 8;
+
+/// A multi-component study's trust region ends where the class changes at some DoF (a
+/// boundary its QP cannot see: steps across it are refused and cut); the compass search
+/// polishes its point on fully admissible candidates, round after round from each round's end,
+/// until a round moves nowhere (its first poll then tried every parameter +- [`POLISH_STEP`] of
+/// its range and found nothing better) or the budget (`max_evals` again) is spent.
+fn polish(
+    g: &Global,
+    p: &mut RegionProblem<'_, '_, '_>,
+    tr: solvers::optim::TrustQpResult,
+    method: SearchMethod,
+    (lo, hi): (&[f64], &[f64]),
+) -> (Vec<f64>, SearchMethod) {
+    let SearchMethod::TrustRegion {
+        steps,
+        qps,
+        evals,
+        converged,
+        exact_gradients,
+    } = method
+    else {
+        return (tr.x, method);
+    };
+    let mut x = tr.x;
+    let mut fx = tr.fx;
+    let (mut moves, mut spent) = (0, 0);
+    for _ in 0..POLISH_ROUNDS {
+        if spent >= g.max_evals {
+            break;
+        }
+        let ps = PatternSearch {
+            settings: PatternSettings {
+                step: POLISH_STEP,
+                tol: 1e-3 * POLISH_STEP,
+                max_evals: g.max_evals - spent,
+            },
+        };
+        let s0 = Sample {
+            value: fx,
+            gradient: None,
+        };
+        let res = ps.solve(p, &x, &s0, lo, hi);
+        spent += res.evals;
+        moves += res.steps;
+        let moved = res.steps > 0;
+        x = res.x;
+        fx = res.fx;
+        if !moved {
+            break;
+        }
+    }
+    let method = SearchMethod::Polished {
+        steps,
+        qps,
+        evals,
+        converged,
+        exact_gradients,
+        polish_moves: moves,
+        polish_evals: spent,
+    };
+    (x, method)
 }

@@ -39,6 +39,26 @@ pub enum SearchMethod {
         /// Whether it used the objective's gradients (else central differences).
         exact_gradients: bool,
     },
+    /// A multi-component study: the trust region, then the compass search polishing its point
+    /// along the class boundaries the QP cannot see (until a whole poll at the initial step,
+    /// 2 % of each range, finds nothing better):
+    /// `trust-region QP (...): ...; compass polish: 3 moves, 40 evaluations`.
+    Polished {
+        /// Accepted trust-region steps.
+        steps: usize,
+        /// QP subproblems solved.
+        qps: usize,
+        /// The trust region's evaluations.
+        evals: usize,
+        /// Whether the trust region converged.
+        converged: bool,
+        /// Whether it used the objective's gradients.
+        exact_gradients: bool,
+        /// The polish's moves.
+        polish_moves: usize,
+        /// The polish's evaluations.
+        polish_evals: usize,
+    },
     /// The derivative-free compass search (several parameters, a non-smooth objective):
     /// `compass search (derivative-free): 5 moves, 9 polls, 30 evaluations[, converged]`.
     Compass {
@@ -57,6 +77,7 @@ const EDGE: &str = "at the edge of the admissible interval (J falls towards it; 
 const TRUST: &str = "trust-region QP (clarabel): ";
 const TRUST_EXACT: &str = "trust-region QP (clarabel, exact gradients): ";
 const COMPASS: &str = "compass search (derivative-free): ";
+const POLISH: &str = "; compass polish: ";
 
 fn status_name(s: ScalarStatus) -> &'static str {
     match s {
@@ -85,6 +106,25 @@ impl fmt::Display for SearchMethod {
                 "{}{steps} steps, {qps} QPs, {evals} evaluations{}",
                 if exact_gradients { TRUST_EXACT } else { TRUST },
                 if converged { ", converged" } else { "" }
+            ),
+            SearchMethod::Polished {
+                steps,
+                qps,
+                evals,
+                converged,
+                exact_gradients,
+                polish_moves,
+                polish_evals,
+            } => write!(
+                f,
+                "{}{POLISH}{polish_moves} moves, {polish_evals} evaluations",
+                SearchMethod::TrustRegion {
+                    steps,
+                    qps,
+                    evals,
+                    converged,
+                    exact_gradients
+                }
             ),
             SearchMethod::Compass {
                 moves,
@@ -120,6 +160,28 @@ impl FromStr for SearchMethod {
         }
         if s == EDGE {
             return Ok(SearchMethod::Edge);
+        }
+        if let Some((tr, polish)) = s.split_once(POLISH) {
+            let SearchMethod::TrustRegion {
+                steps,
+                qps,
+                evals,
+                converged,
+                exact_gradients,
+            } = tr.parse()?
+            else {
+                return Err(bad());
+            };
+            let (m, e) = polish.split_once(", ").ok_or_else(bad)?;
+            return Ok(SearchMethod::Polished {
+                steps,
+                qps,
+                evals,
+                converged,
+                exact_gradients,
+                polish_moves: counted(Some(m), "moves").ok_or_else(bad)?,
+                polish_evals: counted(Some(e), "evaluations").ok_or_else(bad)?,
+            });
         }
         if let Some(inner) = s.strip_prefix("brent (").and_then(|r| r.strip_suffix(')')) {
             let (status, evals) = inner.split_once(", ").ok_or_else(bad)?;
@@ -227,6 +289,18 @@ mod tests {
                     exact_gradients: true,
                 },
                 "trust-region QP (clarabel, exact gradients): 3 steps, 5 QPs, 6 evaluations, converged",
+            ),
+            (
+                SearchMethod::Polished {
+                    steps: 3,
+                    qps: 5,
+                    evals: 6,
+                    converged: false,
+                    exact_gradients: true,
+                    polish_moves: 2,
+                    polish_evals: 30,
+                },
+                "trust-region QP (clarabel, exact gradients): 3 steps, 5 QPs, 6 evaluations; compass polish: 2 moves, 30 evaluations",
             ),
             (
                 SearchMethod::Compass {

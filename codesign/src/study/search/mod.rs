@@ -25,7 +25,7 @@ mod trust_region;
 use std::cell::{Cell, RefCell};
 
 pub use bracketed::Bracketed;
-pub use global::Global;
+pub use global::{Global, sample as global_sample};
 pub use method::{SearchMethod, UnknownMethod};
 pub use screen::{Depth, Known};
 pub use trust_region::TrustRegion;
