@@ -12,6 +12,7 @@ mod hardening;
 mod inputs;
 mod lqr;
 mod margins;
+mod multi;
 mod problems;
 mod recorded;
 mod reports;
