@@ -3,6 +3,7 @@
 
 mod batch;
 mod common;
+mod combine;
 mod components;
 mod docs;
 mod explore;

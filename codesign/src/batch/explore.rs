@@ -70,6 +70,15 @@ pub fn explore_jobs(
     doc: &Table,
     first: usize,
 ) -> Result<Vec<Job>, BatchError> {
+    if ex.combine > 1 {
+        // a combination's study starts from its singles' optima: its job could only be
+        // written once they are known, which one expansion up front cannot do
+        return Err(BatchError::Input(format!(
+            "{}: explore.combine = {}: codesign batch runs the single pairs only; give \
+             combine = 1 here (codesign run designs the combinations)",
+            ctx.file, ex.combine
+        )));
+    }
     let mut d = doc.clone();
     let raw = match d.remove("explore") {
         Some(Value::Table(t)) => t,

@@ -129,6 +129,12 @@ pub struct Design {
     pub acceptable_range: Option<[f64; 2]>,
     /// The tuned value re-checked by simulations the search never saw.
     pub verified: bool,
+    /// A combination's parts, in its study's order (absent for a single).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub components: Vec<super::combine::DesignPart>,
+    /// What a combination adds over its best part (absent for a single, or without an optimum).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub over_best_part: Option<super::combine::OverBestPart>,
     /// The pair's full study (`null` for a skipped pair).
     pub study: Option<StudyResult>,
 }
@@ -162,6 +168,8 @@ impl Design {
             active_constraint: None,
             acceptable_range: None,
             verified: false,
+            components: Vec::new(),
+            over_best_part: None,
             study: None,
         }
     }
@@ -203,6 +211,8 @@ impl Design {
             active_constraint: o.and_then(|o| o.active_constraint.clone()),
             acceptable_range: s.acceptable_range,
             verified: s.verified,
+            components: Vec::new(),
+            over_best_part: None,
             study: Some(s),
         }
     }

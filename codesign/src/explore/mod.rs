@@ -9,23 +9,29 @@
 //!    `[[study]]` ([`run_study`]: sweep, constrained search, verification), sharing the
 //!    simulation cache: every pair's baseline is the unadapted loop, found there.
 //! 3. [`design`]: each pair's outcome as a [`Design`], ranked best first ([`design::rank`]).
+//! 4. With `combine` above 1, [`combine`]: sets of the best improving singles at distinct DoFs,
+//!    each designed together as a multi-component study (run in parallel, the same cache),
+//!    ranked with the singles; each lists its parts and what it adds over its best part.
 //!
 //! A pair's study is exactly the `[[study]]` with that DoF, component, `parameters` (each with
 //! its bounds and no grid, or the exploration's grid size), `search`, `objective` and
 //! `constraints`, so its result is that study's, to the bit, whatever the thread count.
 //! [`jobs`] writes each pair as such a study for `codesign batch`.
 
+pub mod combine;
 pub mod design;
 pub mod jobs;
 pub mod plan;
 
 use rayon::prelude::*;
 
+pub use combine::{DesignPart, OverBestPart};
+use combine::Single;
 pub use design::{Design, DesignReason, DesignStatus};
 pub use plan::{DofBaseline, Plan, PlannedPair, SkipReason};
 
 use crate::cache::SimCache;
-use crate::problem::{ExploreDef, Problem};
+use crate::problem::{ExploreDef, Problem, StudyDef};
 use crate::study::sweep::Admissibility;
 use crate::study::{Stage, StudyOutput, StudyRunner, run_study};
 
@@ -38,6 +44,9 @@ pub struct ExploreOutput {
     pub outputs: Vec<StudyOutput>,
 }
 
+/// A design with its evaluation and its study (none for a skipped pair).
+type Ranked = (Design, (Option<StudyOutput>, Option<StudyDef>));
+
 /// Runs the exploration of `problem` (validated with it: nothing here can fail).
 pub fn run_explore(
     problem: &Problem,
@@ -46,18 +55,8 @@ pub fn run_explore(
     until: Stage,
 ) -> ExploreOutput {
     let plan = plan::plan(problem, ex, cache, until);
-    let mut pairs = problem.clone();
-    pairs.studies = plan.studies();
-    let outs: Vec<StudyOutput> = (0..pairs.studies.len())
-        .into_par_iter()
-        .map(|k| {
-            let mut r = StudyRunner::new(&pairs, k, cache);
-            r.until = until;
-            run_study(&r)
-        })
-        .collect();
-    let mut outs = outs.into_iter();
-    let mut designs: Vec<(Design, Option<StudyOutput>)> = plan
+    let mut outs = run_studies(problem, plan.studies(), cache, until).into_iter();
+    let mut designs: Vec<Ranked> = plan
         .pairs
         .iter()
         .map(|pp| {
@@ -71,7 +70,7 @@ pub fn run_explore(
                         (b.class, b.j),
                         why.clone(),
                     ),
-                    None,
+                    (None, None),
                 ),
                 Ok(def) => {
                     let o = outs.next().expect("one output per planned study");
@@ -81,15 +80,104 @@ pub fn run_explore(
                         pp.suggestion.clone(),
                         adm.violation(&o.baseline),
                     );
-                    (d, Some(o))
+                    (d, (Some(o), Some(def.clone())))
                 }
             }
         })
         .collect();
     design::rank(&mut designs);
-    let (designs, outputs): (Vec<Design>, Vec<Option<StudyOutput>>) = designs.into_iter().unzip();
+    if ex.combine > 1 {
+        let combined = combinations(problem, ex, cache, until, &designs);
+        designs.extend(combined);
+        design::rank(&mut designs);
+    }
+    let (designs, outputs): (Vec<Design>, Vec<Option<StudyOutput>>) =
+        designs.into_iter().map(|(d, (o, _))| (d, o)).unzip();
     ExploreOutput {
         designs,
         outputs: outputs.into_iter().flatten().collect(),
     }
+}
+
+/// Runs `studies` of `problem` in parallel (each as its own `[[study]]` would run).
+fn run_studies(
+    problem: &Problem,
+    studies: Vec<StudyDef>,
+    cache: &SimCache,
+    until: Stage,
+) -> Vec<StudyOutput> {
+    let mut p = problem.clone();
+    p.studies = studies;
+    (0..p.studies.len())
+        .into_par_iter()
+        .map(|k| {
+            let mut r = StudyRunner::new(&p, k, cache);
+            r.until = until;
+            run_study(&r)
+        })
+        .collect()
+}
+
+/// The combinations of the ranked singles `designs` ([`combine`]), run, as designs.
+fn combinations(
+    problem: &Problem,
+    ex: &ExploreDef,
+    cache: &SimCache,
+    until: Stage,
+    designs: &[Ranked],
+) -> Vec<Ranked> {
+    let entering: Vec<Single<'_>> = designs
+        .iter()
+        .filter(|(d, _)| d.improves())
+        .filter_map(|(d, (_, def))| {
+            Some(Single {
+                design: d,
+                study: def.as_ref()?,
+            })
+        })
+        .take(ex.combine_singles())
+        .collect();
+    let dofs: Vec<&str> = entering.iter().map(|s| s.design.dof.as_str()).collect();
+    let planned: Vec<(Vec<usize>, Result<StudyDef, SkipReason>)> = combine::subsets(&dofs, ex.combine)
+        .into_iter()
+        .map(|set| {
+            let singles: Vec<Single<'_>> = set.iter().map(|&k| entering[k]).collect();
+            let study = combine::combination_study(ex, &singles);
+            (set, study)
+        })
+        .collect();
+    let defs = planned
+        .iter()
+        .filter_map(|(_, s)| s.as_ref().ok().cloned())
+        .collect();
+    let mut outs = run_studies(problem, defs, cache, until).into_iter();
+    planned
+        .into_iter()
+        .map(|(set, study)| {
+            let singles: Vec<Single<'_>> = set.iter().map(|&k| entering[k]).collect();
+            let first = singles[0].design;
+            let def = match study {
+                Err(why) => {
+                    let join = |f: &dyn Fn(&Design) -> &str| {
+                        singles.iter().map(|s| f(s.design)).collect::<Vec<_>>().join("+")
+                    };
+                    let d = Design::skipped(
+                        &join(&|d| d.dof.as_str()),
+                        &join(&|d| d.component.as_str()),
+                        None,
+                        (first.baseline_class, first.j_baseline),
+                        why,
+                    );
+                    return (d, (None, None));
+                }
+                Ok(def) => def,
+            };
+            let o = outs.next().expect("one output per planned combination");
+            let adm = Admissibility::new(&def.constraints, &o.baseline);
+            let mut d = Design::of_study(o.result.clone(), None, adm.violation(&o.baseline));
+            d.components = combine::design_parts(&singles, &d);
+            d.over_best_part = combine::over_best_part(&singles, d.j);
+            (d, (Some(o), Some(def)))
+        })
+        .collect()
 }

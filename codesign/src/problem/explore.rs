@@ -22,6 +22,8 @@ use crate::plant::Plant;
 
 /// Suggestions tried per DoF by default.
 pub const DEFAULT_TOP: usize = 3;
+/// Most components of one combination (`explore.combine`).
+pub const MAX_COMBINE: usize = 3;
 /// Most grid points per parameter of an exploration's pair.
 pub const MAX_EXPLORE_GRID: usize = 50;
 
@@ -50,6 +52,8 @@ pub struct ExploreDef {
     pub components: ComponentChoice,
     /// Grid points per tuned parameter.
     pub grid: usize,
+    /// Most components designed together (`1`: the singles only).
+    pub combine: usize,
     /// The search keys of every pair (`tol` and `samples` resolved per pair: see
     /// [`SearchKeys::resolve`]).
     pub search: SearchKeys,
@@ -64,6 +68,15 @@ pub struct ExploreDef {
 }
 
 impl ExploreDef {
+    /// How many of the best admissible singles enter the combinations: `top` with
+    /// `components = "suggested"`, [`DEFAULT_TOP`] with a list.
+    pub fn combine_singles(&self) -> usize {
+        match self.components {
+            ComponentChoice::Suggested { top } => top,
+            ComponentChoice::Listed(_) => DEFAULT_TOP,
+        }
+    }
+
     /// The search bounds of `component`'s parameter `name`: the override, or the library's.
     pub fn bounds_of(&self, component: &Component, name: &str) -> Option<(f64, f64)> {
         let over = self
@@ -166,6 +179,10 @@ pub fn build_explore(
         Some(g) => count(src, g, "explore.grid", 2, MAX_EXPLORE_GRID as i64)?,
         None => DEFAULT_GRID,
     };
+    let combine = match &ex.combine {
+        Some(c) => count(src, c, "explore.combine", 1, MAX_COMBINE as i64)?,
+        None => 1,
+    };
     let search = search_settings(src, "explore", &ex.search)?;
     let objective = objective(src, "explore", ex.objective.as_ref(), controller)?;
     let mut constraints = constraints.clone();
@@ -180,6 +197,7 @@ pub fn build_explore(
         dofs,
         components: components.clone(),
         grid,
+        combine,
         search,
         objective,
         constraints,

@@ -387,6 +387,8 @@ pub struct ExploreSpec {
     pub top: Option<Spanned<i64>>,
     /// Grid points per tuned parameter, evenly spaced across its bounds (default 7).
     pub grid: Option<Spanned<i64>>,
+    /// Most components designed together (1 to 3, default 1: the singles only).
+    pub combine: Option<Spanned<i64>>,
     /// Search settings, as a study's.
     #[serde(default)]
     pub search: SearchSpec,

@@ -42,10 +42,11 @@ pub fn build_study(
         None => one_component(src, plant, library, &base, st)?,
     };
     check_grid_points(src, &base, &params)?;
-    let mut search = search_settings(src, &base, &st.search)?.resolve(&params);
-    if !adaptation.parts().is_empty() && st.search.max_evals.is_none() {
+    let keys = search_settings(src, &base, &st.search)?;
+    let mut search = keys.resolve(&params);
+    if !adaptation.parts().is_empty() {
         // several components: a budget that grows with the box
-        search.max_evals = DEFAULT_MAX_EVALS.max(MULTI_EVALS_PER_PARAM * params.len());
+        search.max_evals = keys.multi_max_evals(params.len());
     }
     let mut constraints = constraints.clone();
     if let Some(c) = &st.constraints {
@@ -419,9 +420,22 @@ pub struct SearchKeys {
     pub global: bool,
     /// The global sample's size, if given.
     pub samples: Option<usize>,
+    /// Whether `max_evals` was given (else it is the default, which a multi-component study
+    /// raises with its number of parameters: [`SearchKeys::multi_max_evals`]).
+    pub max_evals_given: bool,
 }
 
 impl SearchKeys {
+    /// The budget of a multi-component study tuning `n` parameters: the one given, else
+    /// [`MULTI_EVALS_PER_PARAM`] per parameter (at least [`DEFAULT_MAX_EVALS`]).
+    pub fn multi_max_evals(&self, n: usize) -> usize {
+        if self.max_evals_given {
+            self.max_evals
+        } else {
+            DEFAULT_MAX_EVALS.max(MULTI_EVALS_PER_PARAM * n)
+        }
+    }
+
     /// The search of a study whose tuned parameters are `params` (at least one).
     pub fn resolve(&self, params: &[ParamDef]) -> SearchDef {
         SearchDef {
@@ -493,6 +507,7 @@ pub(super) fn search_settings(
         max_evals,
         global: spec.global.as_ref().is_none_or(|g| *g.get_ref()),
         samples,
+        max_evals_given: spec.max_evals.is_some(),
     })
 }
 

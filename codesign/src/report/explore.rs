@@ -120,13 +120,58 @@ fn winner_line(out: &mut String, designs: &[Design]) {
     }
 }
 
+/// What each combination adds over its best part (nothing without combinations).
+fn combinations(out: &mut String, designs: &[Design]) {
+    let combos: Vec<&Design> = designs.iter().filter(|d| !d.components.is_empty()).collect();
+    if combos.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "Combinations: the best admissible singles at distinct DoFs designed together ({} \
+         of them), each as a multi-component study started from its singles' optima and the \
+         global sample of the whole box.\n",
+        combos.len()
+    );
+    for d in combos {
+        let parts: Vec<String> = d
+            .components
+            .iter()
+            .map(|p| format!("`{}` at `{}`", p.component, p.dof))
+            .collect();
+        let gain = match &d.over_best_part {
+            Some(b) => format!(
+                "J = {} against {} with its best part alone (`{}` at `{}`, tuned on its own): \
+                 {} % {}",
+                num_or_na(d.j),
+                num(b.j),
+                b.component,
+                b.dof,
+                num(b.further_reduction_pct.abs()),
+                if b.further_reduction_pct >= 0.0 {
+                    "lower"
+                } else {
+                    "higher"
+                }
+            ),
+            None => status(d),
+        };
+        let _ = writeln!(out, "- Rank {}: {}: {gain}.", d.rank, parts.join(" + "));
+    }
+    out.push('\n');
+}
+
 /// The section, when the run explored.
 pub fn section(out: &mut String, result: &RunResult, outputs: &[StudyOutput], links: &FigureLinks) {
     let Some(designs) = &result.designs else {
         return;
     };
     let _ = writeln!(out, "## Where to add what\n");
-    let ran = designs.iter().filter(|d| d.study.is_some()).count();
+    let ran = designs
+        .iter()
+        .filter(|d| d.study.is_some() && d.components.is_empty())
+        .count();
+    let singles = designs.iter().filter(|d| d.components.is_empty()).count();
     let _ = writeln!(
         out,
         "The exploration tried {ran} (DoF, component) pair{} ({} skipped), each tuned by the \
@@ -134,9 +179,10 @@ pub fn section(out: &mut String, result: &RunResult, outputs: &[StudyOutput], li
          constraints, against the unadapted loop (simulated once for every pair). Ranked by J, \
          lowest first; inadmissible and skipped pairs last, with the reason.\n",
         if ran == 1 { "" } else { "s" },
-        designs.len() - ran
+        singles - ran
     );
     winner_line(out, designs);
+    combinations(out, designs);
     let header = [
         "Rank",
         "DoF",

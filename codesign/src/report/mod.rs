@@ -432,6 +432,7 @@ pub(crate) mod tests {
                 j: baseline.j_mean,
                 rms_u: baseline.rms_u,
                 classes: vec![Some(Family::Spiral), Some(Family::Spiral)],
+                dof_classes: vec![],
                 portraits: vec![],
                 margins: sample_margins(0.5),
                 j_window: baseline.j_mean,

@@ -172,6 +172,11 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
         j: b.j_mean,
         rms_u: b.rms_u,
         classes: sweep.admissibility.classes.clone(),
+        dof_classes: if r.study.adaptation.parts().is_empty() {
+            Vec::new()
+        } else {
+            sweep.admissibility.dof_classes.clone()
+        },
         portraits: b.portrait_summaries.clone(),
         margins: b.margins.clone(),
         j_window: b.j_window,

@@ -66,6 +66,10 @@ pub struct Baseline {
     pub rms_u: Option<f64>,
     /// Classes per disturbance.
     pub classes: Vec<Option<Family>>,
+    /// A multi-component study: the class at every adapted DoF (in the study's order), per
+    /// disturbance; absent for one DoF.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dof_classes: Vec<Vec<Option<Family>>>,
     /// What each disturbance's averaged portrait is made of (from the portrait stage on).
     pub portraits: Vec<crate::portrait::PortraitSummary>,
     /// Stability and robustness margins of the baseline's closed loop.
