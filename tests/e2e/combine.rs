@@ -30,7 +30,7 @@ fn run_json(path: &str, extra: &[&str]) -> Value {
 /// The shipped problem's text before its `[explore]`, and the whole text.
 fn texts() -> (String, String) {
     let text = std::fs::read_to_string(root().join(PROBLEM)).unwrap();
-    let head = text[..text.find("[explore]").unwrap()].to_string();
+    let head = text[..text.find("\n[explore]").unwrap() + 1].to_string();
     (head, text)
 }
 
