@@ -61,7 +61,10 @@ fn plain_study(d: &Value, grids: bool) -> String {
                     (true, true) => format!("grid = [0.0, {v:?}], "),
                     (true, false) => "grid = [0.0], ".to_string(),
                 };
-                format!("{{ name = \"{n}\", {grid}bounds = [{:?}, {:?}] }}", b[0], b[1])
+                format!(
+                    "{{ name = \"{n}\", {grid}bounds = [{:?}, {:?}] }}",
+                    b[0], b[1]
+                )
             })
             .collect();
         s.push_str(&format!(
@@ -86,7 +89,10 @@ fn combinations_rank_with_the_singles_and_the_best_is_a_plain_multi_component_st
         .take_while(|d| d["status"] == "admissible")
         .map(|d| f(&d["J"]))
         .collect();
-    assert!(admissible.windows(2).all(|w| w[0] <= w[1]), "{admissible:?}");
+    assert!(
+        admissible.windows(2).all(|w| w[0] <= w[1]),
+        "{admissible:?}"
+    );
     let (singles, combos): (Vec<&Value>, Vec<&Value>) =
         ds.iter().partition(|d| d.get("components").is_none());
     assert_eq!(singles.len(), 6, "3 masses x 2 components");
@@ -192,7 +198,10 @@ fn the_report_says_what_each_combination_adds_over_its_best_part() {
     let o = run(&["run", PROBLEM, "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "stderr: {}", stderr(&o));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(md.contains("Combinations: the best admissible singles"), "{md}");
+    assert!(
+        md.contains("Combinations: the best admissible singles"),
+        "{md}"
+    );
     assert!(md.contains("with its best part alone"), "{md}");
     assert!(md.contains("Components designed together"), "{md}");
 }

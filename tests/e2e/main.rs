@@ -2,8 +2,8 @@
 //! exit code. Fixtures live in `tests/fixtures/`.
 
 mod batch;
-mod common;
 mod combine;
+mod common;
 mod components;
 mod docs;
 mod explore;

@@ -119,9 +119,7 @@ pub fn combination_study(ex: &ExploreDef, singles: &[Single<'_>]) -> Result<Stud
             count: params.len(),
         });
     }
-    let join = |f: &dyn Fn(&PartDef) -> &str| {
-        parts.iter().map(f).collect::<Vec<_>>().join("+")
-    };
+    let join = |f: &dyn Fn(&PartDef) -> &str| parts.iter().map(f).collect::<Vec<_>>().join("+");
     let label = join(&|p| p.component.name());
     let dof_name = join(&|p| p.dof_name.as_str());
     let mut search = ex.search.resolve(&params);

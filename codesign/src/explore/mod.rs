@@ -25,8 +25,8 @@ pub mod plan;
 
 use rayon::prelude::*;
 
-pub use combine::{DesignPart, OverBestPart};
 use combine::Single;
+pub use combine::{DesignPart, OverBestPart};
 pub use design::{Design, DesignReason, DesignStatus};
 pub use plan::{DofBaseline, Plan, PlannedPair, SkipReason};
 
@@ -138,14 +138,15 @@ fn combinations(
         .take(ex.combine_singles())
         .collect();
     let dofs: Vec<&str> = entering.iter().map(|s| s.design.dof.as_str()).collect();
-    let planned: Vec<(Vec<usize>, Result<StudyDef, SkipReason>)> = combine::subsets(&dofs, ex.combine)
-        .into_iter()
-        .map(|set| {
-            let singles: Vec<Single<'_>> = set.iter().map(|&k| entering[k]).collect();
-            let study = combine::combination_study(ex, &singles);
-            (set, study)
-        })
-        .collect();
+    let planned: Vec<(Vec<usize>, Result<StudyDef, SkipReason>)> =
+        combine::subsets(&dofs, ex.combine)
+            .into_iter()
+            .map(|set| {
+                let singles: Vec<Single<'_>> = set.iter().map(|&k| entering[k]).collect();
+                let study = combine::combination_study(ex, &singles);
+                (set, study)
+            })
+            .collect();
     let defs = planned
         .iter()
         .filter_map(|(_, s)| s.as_ref().ok().cloned())
@@ -159,7 +160,11 @@ fn combinations(
             let def = match study {
                 Err(why) => {
                     let join = |f: &dyn Fn(&Design) -> &str| {
-                        singles.iter().map(|s| f(s.design)).collect::<Vec<_>>().join("+")
+                        singles
+                            .iter()
+                            .map(|s| f(s.design))
+                            .collect::<Vec<_>>()
+                            .join("+")
                     };
                     let d = Design::skipped(
                         &join(&|d| d.dof.as_str()),

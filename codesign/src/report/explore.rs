@@ -122,7 +122,10 @@ fn winner_line(out: &mut String, designs: &[Design]) {
 
 /// What each combination adds over its best part (nothing without combinations).
 fn combinations(out: &mut String, designs: &[Design]) {
-    let combos: Vec<&Design> = designs.iter().filter(|d| !d.components.is_empty()).collect();
+    let combos: Vec<&Design> = designs
+        .iter()
+        .filter(|d| !d.components.is_empty())
+        .collect();
     if combos.is_empty() {
         return;
     }
