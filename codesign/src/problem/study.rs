@@ -181,6 +181,9 @@ fn matrix_adaptation(
     )?))
 }
 
+/// A component resolved in the library, with the values held fixed.
+pub(super) type Resolved = (Box<Component>, Vec<(String, f64)>);
+
 /// The component `c` of the library acting at DoF `dof`, with the values `fixed` holds
 /// (keys under `base`: `component`, `fixed.<name>`).
 pub(super) fn resolve_component(
@@ -191,7 +194,7 @@ pub(super) fn resolve_component(
     dof: usize,
     c: &Spanned<String>,
     fixed_spec: &BTreeMap<String, Spanned<f64>>,
-) -> Result<(Box<Component>, Vec<(String, f64)>), ProblemError> {
+) -> Result<Resolved, ProblemError> {
     let key = format!("{base}.component");
     let name = c.get_ref();
     let dof_name = &plant.dofs()[dof].name;
