@@ -294,6 +294,7 @@ impl Problem {
                 &constraints,
                 &controller,
                 &cost,
+                &x_eq,
                 ex,
             )?),
             None => None,
