@@ -472,7 +472,10 @@ fn operating_point_holds_a_fixed_parameter_at_each_joints_pose() {
     let ds = designs(&ex);
     assert_eq!(ds.len(), 2);
     for (dof, pose) in [("shoulder_lift_joint", -1.0), ("elbow_joint", 1.0)] {
-        let d = ds.iter().find(|d| d["dof"] == dof).expect("a design at the DoF");
+        let d = ds
+            .iter()
+            .find(|d| d["dof"] == dof)
+            .expect("a design at the DoF");
         let study = format!(
             "[[study]]\ndof = \"{dof}\"\ncomponent = \"preloaded_torsion_spring\"\n\
              fixed = {{ q_pose = {pose:?} }}\nparameters = [\

@@ -182,6 +182,7 @@ fn shown(values: &[(String, f64)]) -> String {
 }
 
 /// Builds `[explore]`; `constraints` are the problem's.
+#[allow(clippy::too_many_arguments)] // the loaded parts of the problem it checks against
 pub fn build_explore(
     src: &Source<'_>,
     plant: &Plant,
