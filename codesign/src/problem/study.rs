@@ -93,6 +93,8 @@ fn one_component(
     let dof = dof_index(src, plant, &format!("{base}.dof"), dof_spec)?;
     let adaptation = adaptation(src, plant, library, base, dof, st)?;
     let params = params(src, base, &st.parameter, &st.parameters)?;
+    // the size of the grid first (as before several components): a huge grid is named as such
+    check_grid_points(src, base, &params)?;
     if let AdaptationDef::Component { component, fixed } = &adaptation {
         let specs = param_specs(base, &st.parameter, &st.parameters);
         check_component_params(src, base, &specs, component, fixed, &params)?;
