@@ -173,6 +173,9 @@ pub struct Problem {
     pub limits: Vec<StateLimit>,
     /// Disturbances with their trial counts.
     pub disturbances: Vec<(Disturbance, usize)>,
+    /// The DoFs some disturbance's pulse pushes, sorted ([`Disturbance::pushed_dofs`]): the
+    /// forcing columns of the exact path's loops ([`crate::sim::LoopSpec::pushed`]).
+    pub pushed: Vec<usize>,
     /// Sensor noise.
     pub noise: NoiseModel,
     /// Cost.
@@ -287,16 +290,17 @@ impl Problem {
                      an exploration as one job per (DoF, component) pair",
                 ));
             }
-            Some(ex) => Some(super::explore::build_explore(
-                src,
-                &plant,
-                &library,
-                &constraints,
-                &controller,
-                &cost,
-                &x_eq,
-                ex,
-            )?),
+            Some(ex) => {
+                let cx = super::explore::ExploreContext {
+                    plant: &plant,
+                    x_eq: &x_eq,
+                    library: &library,
+                    constraints: &constraints,
+                    controller: &controller,
+                    cost: &cost,
+                };
+                Some(super::explore::build_explore(src, &cx, ex)?)
+            }
             None => None,
         };
         super::budget::check(src, &sim, &disturbances, &plant, &studies)?;
@@ -324,6 +328,7 @@ impl Problem {
             controller,
             sim,
             limits,
+            pushed: Disturbance::pushed_dofs(disturbances.iter().map(|(d, _)| d)),
             disturbances,
             noise,
             cost,

@@ -14,11 +14,13 @@
 //! Frechet derivative of `expm` at `H` along `dH` is the upper-right block of
 //! `expm([[H, dH], [0, H]])` (Najfeld & Havel 1995; Higham, *Functions of Matrices*, Thm 3.6),
 //! so `dPhi = dF22` and `dQd = dF22^T F12 + F22^T dF12` are exact to rounding, not finite
-//! differences.
+//! differences. It is formed without that block of twice the size, by the differentiated
+//! Pade approximant of [`super::expm_frechet_upper`] (its work shared by the directions, and
+//! every product taken block by block: the Van Loan block is block upper-triangular).
 
 use nalgebra::DMatrix;
 
-use super::{OdeError, expm};
+use super::{OdeError, UpperBlock, expm, expm_frechet_upper, expm_upper};
 
 /// The propagator and cost matrix of one interval: `xi(h) = phi xi(0)`,
 /// `int_0^h xi^T W xi = xi(0)^T q xi(0)`.
@@ -65,14 +67,14 @@ fn check(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<usize, OdeError> 
     Ok(p)
 }
 
-/// Van Loan's block matrix `[[-M^T, W], [0, M]] h`.
-fn van_loan_block(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> DMatrix<f64> {
-    let p = m.nrows();
-    let mut c = DMatrix::zeros(2 * p, 2 * p);
-    c.view_mut((0, 0), (p, p)).copy_from(&(-m.transpose() * h));
-    c.view_mut((0, p), (p, p)).copy_from(&(w * h));
-    c.view_mut((p, p), (p, p)).copy_from(&(m * h));
-    c
+/// Van Loan's block matrix `[[-M^T, W], [0, M]] h`, block upper-triangular ([`UpperBlock`]:
+/// its exponential and Frechet derivatives at half the work of the dense `2p` form).
+fn van_loan_block(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> UpperBlock {
+    UpperBlock {
+        a11: -m.transpose() * h,
+        a12: w * h,
+        a22: m * h,
+    }
 }
 
 fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
@@ -89,17 +91,21 @@ fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
 /// assert!((c.phi[(0, 0)] - (-1.0f64).exp()).abs() < 1e-15);
 /// ```
 pub fn interval_cost(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<IntervalCost, OdeError> {
-    let p = check(m, w, h)?;
-    let f = expm(&van_loan_block(m, w, h))?;
-    let f12 = f.view((0, p), (p, p));
-    let f22 = f.view((p, p), (p, p)).into_owned();
-    let q = symmetric(f22.transpose() * f12);
-    Ok(IntervalCost { phi: f22, q })
+    check(m, w, h)?;
+    Ok(from_exponential(expm_upper(&van_loan_block(m, w, h))?).0)
+}
+
+/// The interval cost from `expm` of the Van Loan block, and that block's `F12`.
+fn from_exponential(f: UpperBlock) -> (IntervalCost, DMatrix<f64>) {
+    let q = symmetric(f.a22.transpose() * &f.a12);
+    (IntervalCost { phi: f.a22, q }, f.a12)
 }
 
 /// The interval cost and its derivatives along each direction `(dM_i, dW_i)`.
 ///
-/// One matrix exponential of size `4 p` per direction (`p` the size of `M`).
+/// The derivatives are the Frechet derivatives of the exponential of Van Loan's `2 p` block
+/// ([`expm_frechet_upper`]: its powers and factors shared by the directions; `p` the size of
+/// `M`).
 pub fn interval_cost_derivatives(
     m: &DMatrix<f64>,
     w: &DMatrix<f64>,
@@ -108,8 +114,7 @@ pub fn interval_cost_derivatives(
 ) -> Result<(IntervalCost, Vec<IntervalCostDerivative>), OdeError> {
     let p = check(m, w, h)?;
     let hb = van_loan_block(m, w, h);
-    let base = interval_cost(m, w, h)?;
-    let mut out = Vec::with_capacity(directions.len());
+    let mut dhs = Vec::with_capacity(directions.len());
     for (dm, dw) in directions {
         check(dm, dw, h)?;
         if dm.nrows() != p {
@@ -119,20 +124,18 @@ pub fn interval_cost_derivatives(
                 got: dm.nrows(),
             });
         }
-        let dh = van_loan_block(dm, dw, h);
-        let q2 = 2 * p;
-        let mut big = DMatrix::zeros(2 * q2, 2 * q2);
-        big.view_mut((0, 0), (q2, q2)).copy_from(&hb);
-        big.view_mut((0, q2), (q2, q2)).copy_from(&dh);
-        big.view_mut((q2, q2), (q2, q2)).copy_from(&hb);
-        let e = expm(&big)?;
-        let f12 = e.view((0, p), (p, p));
-        let f22 = e.view((p, p), (p, p));
-        let df12 = e.view((0, q2 + p), (p, p));
-        let df22 = e.view((p, q2 + p), (p, p)).into_owned();
-        let dq = symmetric(df22.transpose() * f12 + f22.transpose() * df12);
-        out.push(IntervalCostDerivative { dphi: df22, dq });
+        dhs.push(van_loan_block(dm, dw, h));
     }
+    // the Frechet derivatives of expm at the Van Loan block, sharing its powers and factors
+    let (f, ls) = expm_frechet_upper(&hb, &dhs)?;
+    let (base, f12) = from_exponential(f);
+    let out = ls
+        .into_iter()
+        .map(|l| {
+            let dq = symmetric(l.a22.transpose() * &f12 + base.phi.transpose() * &l.a12);
+            IntervalCostDerivative { dphi: l.a22, dq }
+        })
+        .collect();
     Ok((base, out))
 }
 
@@ -219,7 +222,9 @@ mod tests {
             ds[0].dq
         );
         assert!((&ds[0].dphi - &fd_phi).amax() < 1e-8 * fd_phi.amax());
-        assert!((base.q - interval_cost(&m, &w, h).unwrap().q).amax() == 0.0);
+        let plain = interval_cost(&m, &w, h).unwrap();
+        assert!((&base.q - &plain.q).amax() < 1e-14 * plain.q.amax());
+        assert!((&base.phi - &plain.phi).amax() < 1e-14 * plain.phi.amax());
         let (phi, dphi) = expm_derivative(&m, &ds_dm(), h).unwrap();
         assert!((phi - expm(&(&m * h)).unwrap()).amax() < 1e-14);
         assert!((dphi - fd_phi).amax() < 1e-8);
