@@ -2,6 +2,7 @@
 //! exit code. Fixtures live in `tests/fixtures/`.
 
 mod batch;
+mod combine;
 mod common;
 mod components;
 mod docs;
@@ -13,6 +14,7 @@ mod hardening;
 mod inputs;
 mod lqr;
 mod margins;
+mod multi;
 mod problems;
 mod recorded;
 mod reports;

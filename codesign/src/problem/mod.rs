@@ -21,6 +21,7 @@ mod recorded;
 mod simulation;
 pub mod spec;
 mod study;
+mod study_parts;
 mod task;
 mod tracking;
 mod unsimulated;
@@ -34,7 +35,7 @@ pub use explore::{
     BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, Fixed, MAX_EXPLORE_GRID,
 };
 pub use matrix::MAX_DIM;
-pub use model::{AdaptationDef, ParamDef, Problem, SearchDef, StudyDef};
+pub use model::{AdaptationDef, ParamDef, PartDef, Problem, SearchDef, StudyDef};
 pub use params::{DEFAULT_GRID, even_grid, grid_points};
 pub use plants::PlantSpec;
 pub use spec::Objective;

@@ -230,6 +230,7 @@ pub(super) fn study(
     sweep_section(out, s, &params, &names);
     outcome_section(out, s, &params);
     super::environments::environments_section(out, s);
+    super::parts::markdown(out, s);
     if !links.is_empty() {
         let _ = writeln!(out, "### Figures\n");
         for (file, caption) in links {

@@ -20,6 +20,7 @@ pub mod environments;
 pub mod explore;
 pub mod figures;
 pub mod markdown;
+mod parts;
 pub mod summary;
 pub mod svg;
 
@@ -283,6 +284,7 @@ pub(crate) mod tests {
             } else {
                 vec![]
             },
+            dof_classes: vec![],
         }
     }
 
@@ -360,6 +362,7 @@ pub(crate) mod tests {
             gradient_note: None,
             environments: vec![],
             environment: None,
+            dof_portraits: vec![],
         }
     }
 
@@ -434,6 +437,7 @@ pub(crate) mod tests {
                 j: baseline.j_mean,
                 rms_u: baseline.rms_u,
                 classes: vec![Some(Family::Spiral), Some(Family::Spiral)],
+                dof_classes: vec![],
                 portraits: vec![],
                 margins: sample_margins(0.5),
                 j_window: baseline.j_mean,
@@ -491,6 +495,8 @@ pub(crate) mod tests {
             regions: vec![],
             search_points: vec![],
             recorded_baseline: None,
+            parameters: vec![],
+            components: vec![],
         };
         let result = RunResult {
             problem: "toy".into(),

@@ -151,6 +151,7 @@ pub fn combine(envs: Vec<EvalPoint>) -> EvalPoint {
         j_infinite: mean_all(envs.iter().map(|p| p.j_infinite)),
         gradient,
         gradient_note: envs.iter().find_map(|p| p.gradient_note),
+        dof_portraits: first.dof_portraits.clone(),
         environments: envs,
         environment: None,
     }
@@ -194,6 +195,7 @@ fn disturbance(ds: &[&DisturbanceStats]) -> DisturbanceStats {
         failures: ds.iter().map(|d| d.failures).sum(),
         trials: ds.iter().map(|d| d.trials).sum(),
         class: ds[0].class,
+        dof_classes: ds[0].dof_classes.clone(),
         reasons,
     }
 }

@@ -331,6 +331,7 @@ fn judge(
             let mut pt = r.summarise_without_gradient(p, &of, false, Stage::Portrait);
             for (d, k) in pt.per_disturbance.iter_mut().zip(&known.per_disturbance) {
                 d.class = k.class;
+                d.dof_classes = k.dof_classes.clone();
             }
             pt.class = known.class;
             pt.classification = known.classification.clone();
