@@ -154,6 +154,7 @@ fn interleaved(_c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
+                task: None,
             };
             let settings = SimSettings {
                 method,
@@ -222,6 +223,7 @@ fn bench(c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
+                task: None,
             };
             let settings = SimSettings {
                 method,

@@ -46,6 +46,7 @@ fn bench(c: &mut Criterion) {
             forces: &[],
             limits: &[],
             x_eq: &x_eq,
+            task: None,
         };
         Prepared::new(
             &spec,

@@ -64,6 +64,7 @@ fn bench(c: &mut Criterion) {
         forces: &[],
         limits: &[],
         x_eq: &x0,
+        task: None,
     };
     let settings = SimSettings {
         horizon: 5.0,

@@ -161,6 +161,9 @@ pub struct Cost {
     pub reference: Vec<f64>,
     /// Window or infinite.
     pub horizon: Horizon,
+    /// eta_w: the weight of the total positive work of the inputs
+    /// ([`crate::sim::InputStats::positive_work`]) added to J along a task.
+    pub work_weight: f64,
 }
 
 /// A sampled trajectory: states `x` (`rows x n`, row-major) and inputs `u` (`rows x m`) on a
@@ -387,6 +390,7 @@ mod tests {
             }),
             reference: vec![0.0],
             horizon: Horizon::Simulation,
+            work_weight: 0.0,
         };
         let tr = Trajectory {
             x: &x,

@@ -50,6 +50,7 @@ fn spec<'a>(
         forces: &[],
         limits,
         x_eq,
+        task: None,
     }
 }
 

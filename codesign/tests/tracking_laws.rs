@@ -284,23 +284,11 @@ fn a_run_refuses_what_it_cannot_simulate_yet_with_a_typed_error() {
     use codesign::api::{self, Error, ProblemInput, RunOptions, Silent};
     use codesign::problem::Unsimulated;
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/urdf");
-    let cases = [
-        (
-            "[controller]\nkind = \"pd\"\nkp = 30.0\nkd = 4.0\n[task]\nreference = { pivot = \"0.1*sin(t)\" }\n",
-            Unsimulated::Task,
-            "task",
-        ),
-        (
-            "[controller]\nkind = \"pd\"\nkp = 30.0\nkd = 4.0\nki = 2.0\n",
-            Unsimulated::Integral,
-            "controller.ki",
-        ),
-        (
-            "[controller]\nkind = \"computed_torque\"\nkp = 30.0\nkd = 4.0\n",
-            Unsimulated::ComputedTorque,
-            "controller.kind",
-        ),
-    ];
+    let cases = [(
+        "[controller]\nkind = \"pd\"\nkp = 30.0\nkd = 4.0\n[task]\nreference = { pivot = \"0.1*sin(t)\" }\n[cost]\nhorizon = \"infinite\"\n",
+        Unsimulated::Task,
+        "cost.horizon",
+    )];
     for (extra, what, key) in cases {
         let text = format!("{PENDULUM}{extra}");
         // `check` accepts the file...
@@ -325,6 +313,6 @@ fn a_run_refuses_what_it_cannot_simulate_yet_with_a_typed_error() {
         };
         assert_eq!(n.what, what);
         assert_eq!(n.error.key.as_deref(), Some(key));
-        assert!(n.error.message.contains("not simulated yet"), "{}", n.error);
+        assert!(n.error.message.contains("not simulated"), "{}", n.error);
     }
 }

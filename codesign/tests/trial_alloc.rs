@@ -288,6 +288,7 @@ fn prepare(c: &Case, horizon: f64) -> Prepared {
         forces: &c.forces,
         limits: &c.limits,
         x_eq: &x_eq,
+        task: None,
     };
     let settings = SimSettings {
         horizon,

@@ -1,4 +1,5 @@
-"""Tasks (issue 24, part 1): check validates a [task] table, run refuses it with the CLI's error."""
+"""Tasks (issue 24): check validates a [task] table, run simulates it; what is not simulated
+(an infinite horizon along a task) is refused with the CLI's error."""
 
 import pytest
 
@@ -12,14 +13,15 @@ TASK = {
 }
 
 
-def test_check_accepts_a_task_and_run_refuses_it(root, monkeypatch):
+def test_check_accepts_a_task_and_run_refuses_an_infinite_horizon_along_it(root, monkeypatch):
     monkeypatch.chdir(root)
     summary = codesign.check(TASK)
     assert summary["plant"] == "urdf"
+    infinite = dict(TASK, cost={"horizon": "infinite"})
     with pytest.raises(codesign.ProblemError) as e:
-        codesign.run(TASK)
-    assert e.value.key == "task"
-    assert "tasks are not simulated yet" in e.value.message
+        codesign.run(infinite)
+    assert e.value.key == "cost.horizon"
+    assert "not simulated along a task" in e.value.message
 
 
 def test_a_bad_reference_names_the_key(root, monkeypatch):

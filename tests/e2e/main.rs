@@ -19,4 +19,5 @@ mod size;
 mod stages;
 mod study;
 mod task;
+mod task_trials;
 mod urdf;

@@ -1,6 +1,6 @@
 //! `[task]` and the tracking controllers through the real binary: `check` accepts valid tasks
-//! (expressions, waypoints, recordings) and `run` refuses them with a clear exit-2 error until
-//! trials follow tasks; bad references and controller keys exit 2 naming the key; a PD
+//! (expressions, waypoints, recordings) and `run` simulates them (an infinite horizon along a
+//! task is refused with exit 2); bad references and controller keys exit 2 naming the key; a PD
 //! regulation loop runs and equals the same gains given as state feedback.
 
 use serde_json::Value;
@@ -24,7 +24,7 @@ fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
 }
 
 #[test]
-fn check_accepts_tasks_and_run_refuses_them_until_trials_follow_tasks() {
+fn check_accepts_tasks_and_run_simulates_them() {
     let dir = temp_dir("task_check_run");
     let cases = [
         "[task]\nreference = { pivot = \"0.3*sin(2*pi*1.2*t)\" }",
@@ -37,28 +37,24 @@ fn check_accepts_tasks_and_run_refuses_them_until_trials_follow_tasks() {
         assert!(o.status.success(), "{task}: {}", stderr(&o));
         assert!(stdout(&o).contains(": ok (urdf plant"), "{}", stdout(&o));
         let o = run(&["run", &f, "--quiet", "--no-write"]);
-        assert_input_error(&o, &["task: tasks are not simulated yet", "codesign check"]);
+        assert!(o.status.success(), "{task}: {}", stderr(&o));
     }
-    // a PID's integral and computed torque are validated but not simulated yet either
+    // a PID's integral and computed torque are simulated too
     let pid = "kind = \"pd\"\nkp = 300.0\nkd = 11.0\nki = 50.0";
-    let f = write(&dir, "pid.toml", &pendulum("", pid, ""));
-    assert!(run(&["check", &f]).status.success());
-    assert_input_error(
-        &run(&["run", &f, "--quiet", "--no-write"]),
-        &["controller.ki", "a PID's integral is not simulated yet"],
-    );
     let ct = "kind = \"computed_torque\"\nkp = 100.0\nkd = 20.0";
-    let f = write(&dir, "ct.toml", &pendulum("", ct, ""));
+    for (name, c) in [("pid", pid), ("ct", ct)] {
+        let f = write(&dir, &format!("{name}.toml"), &pendulum("", c, ""));
+        assert!(run(&["check", &f]).status.success());
+        let o = run(&["run", &f, "--quiet", "--no-write"]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+    }
+    // what is still not simulated is refused with exit 2 naming the key
+    let inf = "[task]\nreference = { pivot = \"0.1*sin(t)\" }\n[cost]\nhorizon = \"infinite\"";
+    let f = write(&dir, "inf.toml", &pendulum("", PD, inf));
     assert!(run(&["check", &f]).status.success());
     assert_input_error(
         &run(&["run", &f, "--quiet", "--no-write"]),
-        &["controller.kind", "computed torque is not simulated yet"],
-    );
-    // batch runs refuse them too
-    let out = dir.join("batch-out");
-    assert_input_error(
-        &run(&["batch", &f, "--out", out.to_str().unwrap(), "--quiet"]),
-        &["computed torque is not simulated yet"],
+        &["cost.horizon", "not simulated along a task"],
     );
 }
 

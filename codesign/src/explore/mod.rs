@@ -75,7 +75,8 @@ pub fn run_explore(
                 ),
                 Ok(def) => {
                     let o = outs.next().expect("one output per planned study");
-                    let adm = Admissibility::new(&def.constraints, &o.baseline);
+                    let adm = Admissibility::new(&def.constraints, &o.baseline)
+                        .along_task(problem.task.is_some());
                     let d = Design::of_study(
                         o.result.clone(),
                         pp.suggestion.clone(),

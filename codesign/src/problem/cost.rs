@@ -24,6 +24,10 @@ pub fn build_cost(
         Some(x) => number(src, x, "cost.settle_weight", |x| x >= 0.0, ">= 0")?,
         None => 0.0,
     };
+    let work_weight = match &c.work_weight {
+        Some(x) => number(src, x, "cost.work_weight", |x| x >= 0.0, ">= 0")?,
+        None => 0.0,
+    };
     let settle = match &c.settle {
         Some(st) => Some(settle_rule(src, st, plant)?),
         None => None,
@@ -46,6 +50,7 @@ pub fn build_cost(
         settle,
         reference,
         horizon: c.horizon.as_ref().map(|h| *h.get_ref()).unwrap_or_default(),
+        work_weight,
     })
 }
 

@@ -12,13 +12,19 @@ use crate::sim::{Disturbance, NoiseModel, Pulse, StateNoise};
 /// Most trials per disturbance.
 pub const MAX_TRIALS: i64 = 1_000_000;
 
+/// Name of the undisturbed trial of a problem with a `[task]`.
+pub const TASK_TRIAL: &str = "task";
+
 /// The disturbance set with each disturbance's trial count. Without any `[[disturbance]]`,
-/// the paper's default: a release from 0.1 at the last DoF's position.
+/// the paper's default: a release from 0.1 at the last DoF's position. With a `[task]`
+/// (`task`), the disturbances act on top of the task and the undisturbed task is one more
+/// trial, the first (named [`TASK_TRIAL`]); there is then no default disturbance.
 pub fn build_disturbances(
     src: &Source<'_>,
     spec: &[DisturbanceSpec],
     trials: &TrialsSpec,
     plant: &Plant,
+    task: bool,
 ) -> Result<Vec<(Disturbance, usize)>, ProblemError> {
     let n = plant.nx();
     let default_trials = match &trials.count {
@@ -54,7 +60,29 @@ pub fn build_disturbances(
             trials,
         ));
     }
-    if out.is_empty() {
+    if task {
+        if let Some((d, _)) = out.iter().find(|(d, _)| d.name == TASK_TRIAL) {
+            return Err(src.key(
+                "disturbance",
+                format!(
+                    "a disturbance is named {:?}, the name of the undisturbed task's trial: \
+                     rename it",
+                    d.name
+                ),
+            ));
+        }
+        out.insert(
+            0,
+            (
+                Disturbance {
+                    name: TASK_TRIAL.into(),
+                    offset: vec![0.0; n],
+                    pulses: vec![],
+                },
+                1,
+            ),
+        );
+    } else if out.is_empty() {
         let mut offset = vec![0.0; n];
         match plant.dofs().last() {
             Some(dof) => offset[dof.position] = 0.1,

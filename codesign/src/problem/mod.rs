@@ -25,7 +25,7 @@ mod unsimulated;
 
 pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
-pub use disturbances::MAX_TRIALS;
+pub use disturbances::{MAX_TRIALS, TASK_TRIAL};
 pub use error::{ProblemError, Source};
 pub use explore::{BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, MAX_EXPLORE_GRID};
 pub use matrix::MAX_DIM;

@@ -196,7 +196,13 @@ impl Problem {
         let sim = build_sim(src, &spec.simulation)?;
         let mut limits = build_limits(src, &spec.limits, &plant, &x_eq)?;
         super::plants::add_position_limits(&plant, &mut limits);
-        let disturbances = build_disturbances(src, &spec.disturbances, &spec.trials, &plant)?;
+        let disturbances = build_disturbances(
+            src,
+            &spec.disturbances,
+            &spec.trials,
+            &plant,
+            spec.task.is_some(),
+        )?;
         let sampled = controller.sample_period.is_some();
         let noise = build_noise(src, &spec.noise, &plant, sampled)?;
         let cost = build_cost(src, &spec.cost, &plant, &x_eq)?;

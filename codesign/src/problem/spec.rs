@@ -205,6 +205,8 @@ pub struct CostSpec {
     pub reference: Option<Spanned<Vec<f64>>>,
     /// `"simulation"` (the window, default) or `"infinite"` (the window plus the tail).
     pub horizon: Option<Spanned<crate::cost::Horizon>>,
+    /// eta_w: weight of the total positive work of the inputs (default 0).
+    pub work_weight: Option<Spanned<f64>>,
 }
 
 /// When a trial counts as settled.

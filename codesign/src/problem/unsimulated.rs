@@ -1,12 +1,12 @@
-//! What `codesign check` validates but a run cannot simulate yet (issue 24, part 1): a
-//! `[task]`, a PID's integral, a computed-torque controller. A run refuses them with a
-//! [`NotSimulated`] (exit 2) instead of silently simulating something else.
+//! What `codesign check` validates but a run cannot simulate yet: an infinite cost horizon
+//! along a `[task]`. A run refuses it with a [`NotSimulated`] (exit 2) instead of silently
+//! simulating something else. (Tasks, a PID's integral and computed torque, refused here
+//! before, are simulated since issue 24 part 2.)
 
 use serde::Serialize;
 
 use super::error::{ProblemError, Source};
 use super::spec::ProblemSpec;
-use crate::control::ControlLaw;
 use crate::control::Controller;
 
 /// A table or key a run cannot simulate yet.
@@ -32,47 +32,28 @@ pub struct NotSimulated {
     pub error: ProblemError,
 }
 
-/// The first thing of a validated file that a run cannot simulate yet.
+/// The first thing of a validated file that a run cannot simulate yet: an infinite cost
+/// horizon along a task (the tail `z(T)^T P z(T)` is a regulation loop's free response about
+/// the operating point, not a task's). Tasks, a PID's integral and computed torque are
+/// simulated ([`crate::sim`]'s tracking loops).
 pub(super) fn not_simulated(
     src: &Source<'_>,
     spec: &ProblemSpec,
-    controller: &Controller,
+    _controller: &Controller,
 ) -> Option<NotSimulated> {
-    const LATER: &str = "`codesign check` validates it; `run` simulates it in a coming version";
-    if spec.task.is_some() {
-        let error = src.key(
-            "task",
-            format!(
-                "tasks are not simulated yet: {LATER} (remove [task] to run the study as \
-                 regulation about the operating point)"
-            ),
-        );
-        return Some(NotSimulated {
-            what: Unsimulated::Task,
-            error,
-        });
+    spec.task.as_ref()?;
+    let horizon = spec.cost.horizon.as_ref()?;
+    if *horizon.get_ref() != crate::cost::Horizon::Infinite {
+        return None;
     }
-    if controller.law().integrators() > 0 {
-        let e = format!("a PID's integral is not simulated yet: {LATER} (remove ki for a PD)");
-        let error = match &spec.controller.ki {
-            Some(k) => src.at(k.span(), "controller.ki", e),
-            None => src.key("controller.ki", e),
-        };
-        return Some(NotSimulated {
-            what: Unsimulated::Integral,
-            error,
-        });
-    }
-    if let ControlLaw::ComputedTorque(_) = controller.law() {
-        let error = src.at(
-            spec.controller.kind.span(),
-            "controller.kind",
-            format!("computed torque is not simulated yet: {LATER}"),
-        );
-        return Some(NotSimulated {
-            what: Unsimulated::ComputedTorque,
-            error,
-        });
-    }
-    None
+    let error = src.at(
+        horizon.span(),
+        "cost.horizon",
+        "\"infinite\" is not simulated along a task (its tail is the free response about the \
+         operating point): use horizon = \"simulation\" with [task]",
+    );
+    Some(NotSimulated {
+        what: Unsimulated::Task,
+        error,
+    })
 }

@@ -356,6 +356,7 @@ pub(crate) mod tests {
             j_infinite: None,
             gradient: None,
             gradient_note: None,
+            inputs: None,
         }
     }
 
@@ -394,6 +395,7 @@ pub(crate) mod tests {
             j_infinite: p.j_infinite,
             gradient: None,
             gradient_note: None,
+            inputs: None,
         }
     }
 
@@ -433,6 +435,8 @@ pub(crate) mod tests {
                 margins: sample_margins(0.5),
                 j_window: baseline.j_mean,
                 j_infinite: None,
+                inputs: None,
+                task_class: None,
             },
             sweep: sweep.iter().map(row).collect(),
             stability_boundaries: vec![1.4],
@@ -462,6 +466,7 @@ pub(crate) mod tests {
                 active_constraint: Some(min_decay()),
                 gradient: None,
                 gradient_note: None,
+                inputs: None,
             }),
             fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),

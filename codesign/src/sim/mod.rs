@@ -22,7 +22,9 @@ pub(crate) use exact::interior_edges;
 mod noise;
 mod nonlinear;
 mod sensitivity;
+mod tracking;
 pub use sensitivity::{ParamDirection, TrialSensitivity};
+pub use tracking::{InputStats, input_stats, tracks, tracks_law};
 
 pub use disturbance::{Disturbance, Pulse};
 pub use noise::{GOLDEN, NoiseModel, StateNoise, mix64, splitmix64, trial_seed};
@@ -268,7 +270,12 @@ impl RunningCost {
     /// `(e^T Gamma e, u^T gamma u)` at `(x, u)`.
     #[inline]
     pub fn rates(&self, x: &[f64], u: &[f64]) -> (f64, f64) {
-        let r = &self.reference;
+        self.rates_about(x, &self.reference, u)
+    }
+
+    /// The rates with the error taken about `r` instead of `x*` (a task's `x_ref(t)`).
+    #[inline]
+    pub fn rates_about(&self, x: &[f64], r: &[f64], u: &[f64]) -> (f64, f64) {
         (
             quad(&self.gamma_x, |i| x[i] - r[i]),
             quad(&self.gamma_u, |i| u[i]),
@@ -342,6 +349,9 @@ pub struct LoopSpec<'a> {
     pub limits: &'a [StateLimit],
     /// Equilibrium (linearisation point of the plant).
     pub x_eq: &'a [f64],
+    /// The task the controller tracks, if any: trials start on its reference and the
+    /// controller applies its tracking law along it ([`Controller::track`]).
+    pub task: Option<&'a crate::task::Task>,
 }
 
 impl LoopSpec<'_> {
@@ -590,7 +600,7 @@ pub fn runs_exact(spec: &LoopSpec<'_>, s: &SimSettings) -> bool {
         return false;
     };
     let linear = spec.plant.is_linear() && spec.forces.iter().all(|f| f.law.is_linear());
-    let linear_feedback = spec.controller.is_linear() || ratio.is_some();
+    let linear_feedback = (spec.controller.is_linear() || ratio.is_some()) && !tracks(spec);
     match s.method {
         Method::Auto | Method::Exact => linear && linear_feedback,
         Method::Dopri5 | Method::Rk4 => false,
@@ -604,7 +614,7 @@ fn resolve_path(
     ratio: Option<usize>,
 ) -> Result<Path, SimError> {
     let linear = spec.plant.is_linear() && spec.forces.iter().all(|f| f.law.is_linear());
-    let linear_feedback = spec.controller.is_linear() || ratio.is_some();
+    let linear_feedback = (spec.controller.is_linear() || ratio.is_some()) && !tracks(spec);
     let method = match s.method {
         Method::Auto if linear && linear_feedback => Method::Exact,
         Method::Auto if ratio.is_some() => Method::Rk4,
@@ -614,7 +624,8 @@ fn resolve_path(
     match method {
         Method::Exact if !(linear && linear_feedback) => Err(setting(
             "simulation.method",
-            "\"exact\" needs a linear plant, linear components and linear (unsaturated or sampled) feedback",
+            "\"exact\" needs a linear plant, linear components and linear (unsaturated or sampled) \
+             regulation feedback (a task, computed torque and a PID's integral are integrated)",
         )),
         Method::Exact => Ok(Path::Exact(Box::new(exact::ExactLoop::new(
             spec,

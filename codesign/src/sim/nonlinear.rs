@@ -14,13 +14,15 @@ use std::cell::{Cell, RefCell};
 use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents};
 
 use super::noise::NoiseSampler;
+use super::tracking::Tracking;
 use super::{
     CostIntegral, Disturbance, FailReason, IntegratorStop, LoopSpec, RunCtx, RunningCost, SimError,
     SimSettings, StateLimit, Trial, TrialStatus,
 };
 use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
-use crate::control::Controller;
+use crate::control::{Controller, LawScratch};
 use crate::plant::Plant;
+use crate::task::ReferencePoint;
 
 /// A nonlinear loop, ready to integrate.
 #[derive(Debug, Clone)]
@@ -36,6 +38,10 @@ pub(crate) struct NonlinearLoop {
     pub(super) check_forces: bool,
     /// The running cost integrated as two extra states (`int e'Gamma e`, `int u'gamma u`).
     pub(super) cost: Option<RunningCost>,
+    /// A loop that applies its controller's tracking law ([`Controller::track`]): along a
+    /// task, or a law the regulation feedback `u* - K (x - x*)` cannot express (computed
+    /// torque, a PID's integral). `None`: the regulation feedback.
+    pub(super) tracking: Option<Tracking>,
     pub(super) nx: usize,
     pub(super) nu: usize,
     pub(super) nd: usize,
@@ -47,6 +53,8 @@ struct LoopRhs<'a, const CHECK: bool> {
     l: &'a NonlinearLoop,
     d: &'a Disturbance,
     held: Option<&'a [f64]>,
+    /// The integrators' rates held with the input (a sampled tracking loop with a PID).
+    held_rates: Option<&'a [f64]>,
     /// The last evaluation with a non-finite component force: `(force index, q, qd)`.
     bad_force: &'a BadForce,
     scratch: &'a RhsScratch,
@@ -55,11 +63,28 @@ struct LoopRhs<'a, const CHECK: bool> {
 /// Scratch of the right-hand side, sized from the loop once per trial (the solvers call the
 /// right-hand side through `&self`, so it sits behind a `RefCell`): the input `u` of continuous
 /// feedback and the generalised forces, one per DoF. No allocation per evaluation.
-struct RhsScratch(RefCell<(Vec<f64>, Vec<f64>)>);
+struct RhsScratch(RefCell<Buffers>);
+
+/// The buffers behind [`RhsScratch`].
+struct Buffers {
+    u: Vec<f64>,
+    tau: Vec<f64>,
+    /// The integrators' rates (a PID).
+    dz: Vec<f64>,
+    /// The reference at the evaluation's time (a tracking loop).
+    r: ReferencePoint,
+    law: LawScratch,
+}
 
 impl RhsScratch {
     fn new(l: &NonlinearLoop) -> Self {
-        RhsScratch(RefCell::new((vec![0.0; l.nu], vec![0.0; l.nd])))
+        RhsScratch(RefCell::new(Buffers {
+            u: vec![0.0; l.nu],
+            tau: vec![0.0; l.nd],
+            dz: vec![0.0; l.ni()],
+            r: ReferencePoint::at_rest(&l.x_eq),
+            law: l.controller.scratch(),
+        }))
     }
 }
 
@@ -83,14 +108,15 @@ impl<'a, const CHECK: bool> LoopRhs<'a, CHECK> {
     fn new(
         l: &'a NonlinearLoop,
         d: &'a Disturbance,
-        held: Option<&'a [f64]>,
+        held: Option<(&'a [f64], &'a [f64])>,
         bad_force: &'a BadForce,
         scratch: &'a RhsScratch,
     ) -> Self {
         LoopRhs {
             l,
             d,
-            held,
+            held: held.map(|h| h.0),
+            held_rates: held.map(|h| h.1),
             bad_force,
             scratch,
         }
@@ -106,11 +132,25 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let l = self.l;
         let n = l.nx;
+        let ni = l.ni();
         let mut scratch = self.scratch.0.borrow_mut();
-        let (ubuf, tau) = &mut *scratch;
-        let u: &[f64] = match self.held {
-            Some(h) => h,
-            None => {
+        let Buffers {
+            u: ubuf,
+            tau,
+            dz,
+            r,
+            law,
+        } = &mut *scratch;
+        if let Some(tr) = &l.tracking {
+            tr.reference(t, r);
+        }
+        let u: &[f64] = match (self.held, &l.tracking) {
+            (Some(h), _) => h,
+            (None, Some(_)) => {
+                l.controller.track(&x[..n], r, &x[n..n + ni], law, ubuf, dz);
+                ubuf
+            }
+            (None, None) => {
                 l.controller.control(&x[..n], ubuf);
                 ubuf
             }
@@ -138,10 +178,20 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
                 dx[i] += s;
             }
         }
+        // a held input holds its integrators' rates too (a sampled PID's forward-Euler sum)
+        let rates: &[f64] = match self.held_rates {
+            Some(h) => h,
+            None => dz,
+        };
+        dx[n..n + ni].copy_from_slice(&rates[..ni]);
         if let Some(c) = &l.cost {
-            let (rs, ri) = c.rates(&x[..n], u);
-            dx[n] = rs;
-            dx[n + 1] = ri;
+            let e_ref = match &l.tracking {
+                Some(tr) if tr.has_task() => r.x.as_slice(),
+                _ => c.reference.as_slice(),
+            };
+            let (rs, ri) = c.rates_about(&x[..n], e_ref, u);
+            dx[n + ni] = rs;
+            dx[n + ni + 1] = ri;
         }
     }
 }
@@ -210,6 +260,7 @@ impl NonlinearLoop {
             rk4,
             check_forces: spec.forces.iter().any(|f| may_be_undefined(&f.law)),
             cost: None,
+            tracking: Tracking::of(spec),
             nx,
             nu: spec.plant.nu(),
             nd: spec.plant.dofs().len(),
@@ -221,9 +272,31 @@ impl NonlinearLoop {
         self.cost = Some(cost.clone());
     }
 
-    /// The integrated state's size: the plant's states, then the cost's two.
+    /// Number of integrator states (a PID's, after the plant's states).
+    pub(super) fn ni(&self) -> usize {
+        self.tracking
+            .as_ref()
+            .map_or(0, |_| self.controller.law().integrators())
+    }
+
+    /// The integrated state's size: the plant's states, the integrators', then the cost's two.
     fn dim(&self) -> usize {
-        self.nx + if self.cost.is_some() { 2 } else { 0 }
+        self.nx + self.ni() + if self.cost.is_some() { 2 } else { 0 }
+    }
+
+    /// The input at output row `x` (the plant's states, then the integrators') at time `t`.
+    fn output_input(&self, t: f64, x: &[f64], s: &RhsScratch, u: &mut [f64]) {
+        let n = self.nx;
+        match &self.tracking {
+            Some(tr) => {
+                let mut b = s.0.borrow_mut();
+                let Buffers { dz, r, law, .. } = &mut *b;
+                tr.reference(t, r);
+                let ni = dz.len();
+                self.controller.track(&x[..n], r, &x[n..n + ni], law, u, dz);
+            }
+            None => self.controller.control(&x[..n], u),
+        }
     }
 
     pub(crate) fn run(
@@ -264,12 +337,17 @@ impl NonlinearLoop {
         }
     }
 
-    /// The initial integrated state: `x_eq + offset`, then the cost's zeros.
+    /// The initial integrated state: `x_eq + offset` (along a task `x_ref(0) + offset`), then
+    /// the integrators' and the cost's zeros.
     fn initial(&self, d: &Disturbance) -> Vec<f64> {
+        let start = match self.tracking.as_ref().and_then(Tracking::task) {
+            Some(task) => task.initial_state(),
+            None => self.x_eq.clone(),
+        };
         (0..self.dim())
             .map(|i| {
                 if i < self.nx {
-                    self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0)
+                    start[i] + d.offset.get(i).copied().unwrap_or(0.0)
                 } else {
                     0.0
                 }
@@ -277,11 +355,13 @@ impl NonlinearLoop {
             .collect()
     }
 
-    /// The integral held in the integrated state `z` (after the plant's states).
+    /// The integral held in the integrated state `z` (after the plant's and the integrators'
+    /// states).
     fn integral(&self, z: &[f64]) -> Option<CostIntegral> {
+        let i = self.nx + self.ni();
         self.cost.as_ref().map(|_| CostIntegral {
-            state: z[self.nx],
-            input: z[self.nx + 1],
+            state: z[i],
+            input: z[i + 1],
         })
     }
 
@@ -306,8 +386,10 @@ impl NonlinearLoop {
             return;
         };
         let mut x = self.initial(d);
-        let mut y = vec![0.0; n];
+        let ni = self.ni();
+        let mut y = vec![0.0; n + ni];
         let mut held = vec![0.0; m];
+        let mut held_rates = vec![0.0; ni];
         let scratch = RhsScratch::new(self);
         let bad_force = BadForce::new(None);
         for k in 0..steps {
@@ -315,8 +397,10 @@ impl NonlinearLoop {
             trial.x[k * n..(k + 1) * n].copy_from_slice(&x[..n]);
             trial.integral = self.integral(&x);
             if k % ratio == 0 {
-                noise.measure(&x[..n], &mut y);
-                self.controller.control(&y, &mut held);
+                noise.measure(&x[..n], &mut y[..n]);
+                y[n..].copy_from_slice(&x[n..n + ni]);
+                self.output_input(t0, &y, &scratch, &mut held);
+                held_rates.copy_from_slice(&scratch.0.borrow().dz);
             }
             trial.u[k * m..(k + 1) * m].copy_from_slice(&held);
             trial.rows = k + 1;
@@ -328,7 +412,8 @@ impl NonlinearLoop {
             if k + 1 == steps {
                 break;
             }
-            let sys = LoopRhs::<CHECK>::new(self, d, Some(&held), &bad_force, &scratch);
+            let sys =
+                LoopRhs::<CHECK>::new(self, d, Some((&held, &held_rates)), &bad_force, &scratch);
             for j in 0..s.substeps {
                 let _ = rk.step_inplace(&sys, t0 + j as f64 * h, &mut x, h);
             }
@@ -349,9 +434,10 @@ impl NonlinearLoop {
         let fail = |trial: &mut Trial, reason: FailReason, t: f64| {
             trial.status = TrialStatus::Failed { reason, t };
         };
+        let scratch = RhsScratch::new(self);
         if let Some(reason) = ctx.check(&x0[..n]) {
             trial.x[..n].copy_from_slice(&x0[..n]);
-            self.controller.control(&x0[..n], &mut trial.u[..m]);
+            self.output_input(0.0, &x0, &scratch, &mut trial.u[..m]);
             trial.integral = self.integral(&x0);
             trial.rows = 1;
             return fail(trial, reason, 0.0);
@@ -367,7 +453,6 @@ impl NonlinearLoop {
             }
         };
         let bad_force = BadForce::new(None);
-        let scratch = RhsScratch::new(self);
         let sys = LoopRhs::<CHECK>::new(self, d, None, &bad_force, &scratch);
         let events = LimitEvents {
             limits: ctx.limits,
@@ -402,11 +487,13 @@ impl NonlinearLoop {
             trial.integral = self.integral(&aug[last * nz..(last + 1) * nz]);
         }
         for k in 0..trial.rows {
-            let (xs, us) = (
-                &trial.x[k * n..(k + 1) * n],
-                &mut trial.u[k * m..(k + 1) * m],
-            );
-            self.controller.control(xs, us);
+            let us = &mut trial.u[k * m..(k + 1) * m];
+            let t = grid[k];
+            if nz > n {
+                self.output_input(t, &aug[k * nz..(k + 1) * nz], &scratch, us);
+            } else {
+                self.output_input(t, &trial.x[k * n..(k + 1) * n], &scratch, us);
+            }
         }
         match outcome.status {
             OdeStatus::Completed => {}

@@ -261,6 +261,9 @@ impl NonlinearLoop {
         dirs: &[ParamDirection],
     ) -> Option<TrialSensitivity> {
         self.cost.as_ref()?;
+        if self.tracking.is_some() {
+            return None;
+        }
         let (n, m) = (self.nx, self.nu);
         let b = n + 2;
         let dim = b * (1 + dirs.len());

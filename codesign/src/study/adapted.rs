@@ -110,6 +110,7 @@ impl<'a> Adapted<'a> {
                 &[]
             },
             x_eq: &self.problem.x_eq,
+            task: self.problem.task.as_ref(),
         }
     }
 
@@ -183,6 +184,8 @@ impl<'a> Adapted<'a> {
             ControllerOrigin::Lqr(Box::new(design)),
         )
         .ok()
+        // the same feed-forward along a task
+        .map(|c| c.with_law(c0.law().clone()))
     }
 
     /// Whether the loop at `p` under `c` integrates its cost with its state (a nonlinear loop:

@@ -68,6 +68,7 @@ pub fn row(p: &EvalPoint, adm: &Admissibility, names: &[String]) -> SweepRow {
         j_infinite: p.j_infinite,
         gradient: named_gradient(names, &p.gradient),
         gradient_note: p.gradient_note,
+        inputs: p.inputs.clone(),
     }
 }
 
@@ -112,6 +113,7 @@ pub fn optimum(
         active_constraint: active,
         gradient: named_gradient(names, &o.gradient),
         gradient_note: o.gradient_note,
+        inputs: o.inputs.clone(),
     })
 }
 
@@ -170,10 +172,16 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
         j: b.j_mean,
         rms_u: b.rms_u,
         classes: sweep.admissibility.classes.clone(),
+        task_class: r
+            .problem
+            .task
+            .as_ref()
+            .and_then(|_| sweep.admissibility.classes.first().copied().flatten()),
         portraits: b.portrait_summaries.clone(),
         margins: b.margins.clone(),
         j_window: b.j_window,
         j_infinite: b.j_infinite,
+        inputs: b.inputs.clone(),
     }
 }
 

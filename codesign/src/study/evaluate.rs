@@ -137,6 +137,9 @@ pub struct EvalPoint {
     pub gradient: Option<Vec<f64>>,
     /// What the gradient leaves out (the settling term) or why there is none.
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// Along a task: each input's effort (RMS and positive work averaged over the trials,
+    /// the peak over all of them); `None` without a task or where a trial failed.
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// A study ready to evaluate candidates.

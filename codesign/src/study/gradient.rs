@@ -38,6 +38,10 @@ pub enum GradientNote {
     /// A nonlinear loop's forward sensitivities were asked for but could not be formed (a
     /// trial stopped, or the loop's linearisation or tail is missing).
     SensitivityFailed,
+    /// The loop tracks a task, or its controller is computed torque or a PID with an
+    /// integral: the exact gradients assume the regulation law `u = u* - K (x - x*)`, so
+    /// none is reported and the search runs derivative-free.
+    TrackingLaw,
 }
 
 impl std::fmt::Display for GradientNote {
@@ -49,6 +53,9 @@ impl std::fmt::Display for GradientNote {
             GradientNote::NotRequested => "not computed for this nonlinear loop's point",
             GradientNote::SensitivityFailed => {
                 "the forward sensitivities of this nonlinear loop could not be formed"
+            }
+            GradientNote::TrackingLaw => {
+                "not formed along a task or for computed torque or a PID's integral (the exact gradients assume the regulation law u = u* - K (x - x*)): the search runs derivative-free"
             }
         })
     }

@@ -29,6 +29,7 @@ pub mod search;
 pub mod simulate;
 pub mod summarise;
 pub mod sweep;
+mod task_trials;
 pub mod verify;
 
 pub use evaluate::{EvalPoint, StudyError, StudyRunner, TrialRecord};

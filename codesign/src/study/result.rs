@@ -66,6 +66,10 @@ pub struct Baseline {
     pub rms_u: Option<f64>,
     /// Classes per disturbance.
     pub classes: Vec<Option<Family>>,
+    /// Along a task: the class of the studied DoF's portrait along the undisturbed task (the
+    /// first entry of `classes`; a periodic task is a closed orbit, a centre).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_class: Option<Family>,
     /// What each disturbance's averaged portrait is made of (from the portrait stage on).
     pub portraits: Vec<crate::portrait::PortraitSummary>,
     /// Stability and robustness margins of the baseline's closed loop.
@@ -76,6 +80,9 @@ pub struct Baseline {
     /// Mean J over the infinite horizon.
     #[serde(rename = "J_infinite")]
     pub j_infinite: Option<f64>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// One row of the sweep (Table 5 style).
@@ -125,6 +132,9 @@ pub struct SweepRow {
     /// What the gradient leaves out (the settling term), or why there is none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// A candidate the search (or the acceptable-range bracketing) evaluated beyond the grid.
@@ -158,6 +168,9 @@ pub struct SearchPoint {
     /// boundary: no simulation), `simulated` (its trials and costs; its class not fitted), or
     /// `classified`.
     pub depth: super::search::Depth,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// An admissible region the global phase found (`regions[]`), with its local search's best.
@@ -220,6 +233,9 @@ pub struct Optimum {
     /// What the gradient leaves out (the settling term), or why there is none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gradient_note: Option<super::gradient::GradientNote>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// A gradient in the study's parameter order as `{ name: value }`.

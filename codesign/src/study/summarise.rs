@@ -184,22 +184,33 @@ impl StudyRunner<'_> {
     ) -> EvalPoint {
         let depth = depth.min(self.until);
         let prob = self.problem;
+        // along a task: each trial's input effort, then everything about its error view
+        let along = super::task_trials::AlongTask::of(prob, of);
+        let view = along.as_ref().map(|a| a.view(of));
+        let raw = of;
+        let of = view.as_ref().unwrap_or(of);
         let an = self.adapted().analysis(p, of.controller);
-        let records: Vec<TrialRecord> = of
+        let mut records: Vec<TrialRecord> = of
             .jobs
             .iter()
             .enumerate()
             .map(|(i, &job)| self.record(job, of.trial(i), &an))
             .collect();
+        if let Some(a) = &along {
+            a.add_work(prob.cost.work_weight, &mut records);
+        }
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
         let mut summaries = Vec::new();
         let mut classifications = Vec::with_capacity(prob.disturbances.len());
         for d in 0..prob.disturbances.len() {
             let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
+            // the undisturbed task's portrait is the motion itself (`task_class`); the
+            // disturbances' are their error transients
+            let src = if d == 0 && along.is_some() { raw } else { of };
             let ok: Vec<&Trial> = idx
                 .iter()
-                .filter_map(|&i| of.trial(i).ok())
+                .filter_map(|&i| src.trial(i).ok())
                 .filter(|tr| tr.status.is_ok())
                 .collect();
             let out = self.portrait_of(d, &ok, depth);
@@ -225,6 +236,7 @@ impl StudyRunner<'_> {
         );
         let sa = an.spectral_abscissa;
         let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
+        let inputs = along.as_ref().and_then(|a| a.mean_inputs(all_ok));
         EvalPoint {
             values: p.to_vec(),
             j_mean,
@@ -245,6 +257,7 @@ impl StudyRunner<'_> {
             j_infinite,
             gradient,
             gradient_note,
+            inputs,
         }
     }
 
@@ -257,6 +270,10 @@ impl StudyRunner<'_> {
         an: &Analysis,
         all_ok: bool,
     ) -> (Option<Vec<f64>>, Option<GradientNote>) {
+        if crate::sim::tracks_law(of.controller) || self.problem.task.is_some() {
+            // the exact gradients assume the regulation law u = u* - K (x - x*)
+            return (None, Some(GradientNote::TrackingLaw));
+        }
         let settle_note =
             (self.problem.cost.eta > 0.0).then_some(GradientNote::WithoutSettlingTerm);
         let Ok(trials) = &of.trials else {

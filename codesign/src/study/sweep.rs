@@ -61,6 +61,8 @@ pub struct Admissibility {
     pub constraints: Resolved,
     /// State indices of `max_peak`, in its order.
     peak_states: Vec<(usize, String, f64)>,
+    /// Whether the first disturbance is the undisturbed task ([`Admissibility::along_task`]).
+    task: bool,
 }
 
 impl Admissibility {
@@ -70,7 +72,14 @@ impl Admissibility {
             classes: baseline.per_disturbance.iter().map(|d| d.class).collect(),
             constraints: Resolved::new(c, baseline),
             peak_states: c.max_peak.clone(),
+            task: false,
         }
+    }
+
+    /// The rule along a task: the first disturbance is the undisturbed task's trial.
+    pub fn along_task(mut self, task: bool) -> Self {
+        self.task = task;
+        self
     }
 
     /// Whether `p` is admissible.
@@ -78,12 +87,17 @@ impl Admissibility {
         self.violation(p).is_none()
     }
 
-    /// Whether every disturbance's class equals the baseline's.
+    /// Whether every disturbance's class equals the baseline's. Along a task the undisturbed
+    /// task's trial (the first, [`crate::problem::TASK_TRIAL`]) is left out: its motion is the
+    /// reference's, prescribed whatever the component (its class, `task_class`, is reported;
+    /// a centre and a spiral of vanishing decay fit a tracked orbit alike), and the invariance
+    /// is that of the error transients after each disturbance.
     pub fn class_kept(&self, p: &EvalPoint) -> bool {
         p.per_disturbance
             .iter()
             .zip(&self.classes)
-            .all(|(d, c)| d.class == *c)
+            .enumerate()
+            .all(|(i, (d, c))| (self.task && i == 0) || d.class == *c)
     }
 
     /// Whether the linear analysis alone admits a decay rate: the necessary condition checked
@@ -161,6 +175,9 @@ impl Admissibility {
     /// The first disturbance whose class differs from the baseline's, or is undecided.
     fn class_violation(&self, p: &EvalPoint) -> Option<Violation> {
         p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
+            if self.task && i == 0 {
+                return None;
+            }
             let base = self.classes.get(i);
             (base.is_some_and(|c| d.class != *c) || d.class.is_none()).then(|| {
                 Violation::ClassChanged {
@@ -229,7 +246,8 @@ impl Sweep {
         let mut evals = r.evaluate_many(&cands, true);
         let points = evals.split_off(1);
         let baseline = evals.pop().expect("baseline evaluated");
-        let mut admissibility = Admissibility::new(&r.study.constraints, &baseline);
+        let mut admissibility = Admissibility::new(&r.study.constraints, &baseline)
+            .along_task(r.problem.task.is_some());
         if let Some(rec) = &r.study.recorded {
             // steps 1-2 from the experiment: every disturbance keeps the recorded class
             let class = Some(rec.class());

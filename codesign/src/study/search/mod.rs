@@ -118,6 +118,7 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
                 &p.gradient,
             ),
             gradient_note: p.gradient_note,
+            inputs: p.inputs.clone(),
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));

@@ -77,6 +77,7 @@ impl Known {
             violation: self.violation.clone(),
             margins: self.margins.clone(),
             depth: self.depth,
+            inputs: p.and_then(|p| p.inputs.clone()),
         }
     }
 }
