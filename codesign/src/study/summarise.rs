@@ -187,8 +187,9 @@ impl StudyRunner<'_> {
         // along a task: each trial's input effort, then everything about its error view
         let along = super::task_trials::AlongTask::of(prob, of);
         let view = along.as_ref().map(|a| a.view(of));
-        let raw = of;
+        let transient = along.as_ref().map(|a| a.transient(of));
         let of = view.as_ref().unwrap_or(of);
+        let por = transient.as_ref().unwrap_or(of);
         let an = self.adapted().analysis(p, of.controller);
         let mut records: Vec<TrialRecord> = of
             .jobs
@@ -205,12 +206,11 @@ impl StudyRunner<'_> {
         let mut classifications = Vec::with_capacity(prob.disturbances.len());
         for d in 0..prob.disturbances.len() {
             let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
-            // the undisturbed task's portrait is the motion itself (`task_class`); the
-            // disturbances' are their error transients
-            let src = if d == 0 && along.is_some() { raw } else { of };
+            // along a task: the undisturbed task's portrait is the motion itself
+            // (`task_class`); the disturbances' are their transients about it
             let ok: Vec<&Trial> = idx
                 .iter()
-                .filter_map(|&i| src.trial(i).ok())
+                .filter_map(|&i| por.trial(i).ok())
                 .filter(|tr| tr.status.is_ok())
                 .collect();
             let out = self.portrait_of(d, &ok, depth);

@@ -6,6 +6,13 @@
 //! `e = x - x_ref(t)`, as eq (6) along a task asks; the quadratic part of J comes from the
 //! integrator, which integrates it about `x_ref(t)` ([`crate::sim`]'s tracking loops).
 //! `[cost] work_weight` adds `eta_w x` the trial's total positive work to its J.
+//!
+//! The portraits are formed from the *transient view* instead: the undisturbed task's trial
+//! as simulated (its portrait is the motion, `task_class`), and each disturbed trial as
+//! `x* + (x(t) - x_task(t))`, its difference from the undisturbed task's trial. That is the
+//! error transient the disturbance causes, and it decays as a regulation loop's does even
+//! where a component outside the controller's nominal model leaves a steady periodic
+//! tracking error (which is in J, but is no transient).
 
 use super::evaluate::TrialRecord;
 use super::summarise::TrialsOf;
@@ -16,6 +23,7 @@ use crate::task::Task;
 /// The error views and input efforts of a candidate's trials along a task.
 pub(crate) struct AlongTask {
     view: Vec<Trial>,
+    transient: Vec<Trial>,
     stats: Vec<Vec<InputStats>>,
 }
 
@@ -25,7 +33,22 @@ impl AlongTask {
         let task = prob.task.as_ref()?;
         let trials = of.trials.as_ref().ok()?;
         let dt = prob.sim.dt;
+        // the undisturbed task's trial (disturbance 0, one trial)
+        let task_trial = of
+            .jobs
+            .iter()
+            .position(|j| j.0 == 0)
+            .map(|i| &trials[i])
+            .filter(|t| t.status.is_ok());
         Some(AlongTask {
+            transient: trials
+                .iter()
+                .zip(of.jobs)
+                .map(|(t, &(d, _))| match task_trial {
+                    Some(base) if d > 0 => difference_view(&prob.x_eq, t, base),
+                    _ => t.clone(),
+                })
+                .collect(),
             stats: trials
                 .iter()
                 .map(|t| input_stats(&prob.plant, t, dt))
@@ -40,6 +63,11 @@ impl AlongTask {
     /// The trials' error views, in the jobs of `of`.
     pub(crate) fn view<'a>(&'a self, of: &TrialsOf<'a>) -> TrialsOf<'a> {
         TrialsOf::new(of.controller, of.jobs, Ok(&self.view))
+    }
+
+    /// The trials' transient views (see the module docs), in the jobs of `of`.
+    pub(crate) fn transient<'a>(&'a self, of: &TrialsOf<'a>) -> TrialsOf<'a> {
+        TrialsOf::new(of.controller, of.jobs, Ok(&self.transient))
     }
 
     /// Adds `eta_w x` each trial's total positive work to its J (window and total).
@@ -91,6 +119,21 @@ fn error_view(task: &Task, x_eq: &[f64], tr: &Trial, dt: f64) -> Trial {
         task.state_reference(k as f64 * dt, &mut r);
         for i in 0..n {
             row[i] += x_eq[i] - r[i];
+        }
+    }
+    out
+}
+
+/// `x* + (x(t_k) - x_base(t_k))` on the trial's rows (rows past the base's end keep the
+/// base's last row).
+fn difference_view(x_eq: &[f64], tr: &Trial, base: &Trial) -> Trial {
+    let n = tr.nx;
+    let mut out = tr.clone();
+    let last = base.rows.saturating_sub(1);
+    for (k, row) in out.x.chunks_exact_mut(n).take(tr.rows).enumerate() {
+        let b = &base.x[k.min(last) * n..(k.min(last) + 1) * n];
+        for i in 0..n {
+            row[i] += x_eq[i] - b[i];
         }
     }
     out
