@@ -242,3 +242,55 @@ fn work_weight_adds_the_positive_work_and_trials_do_not_depend_on_the_jobs() {
     let r3 = result(&dir, "w3", &text(0.0), &["--jobs", "1"]);
     assert_eq!(r2["studies"], r3["studies"]);
 }
+
+/// Runs a shipped problem into `dir` and returns its result document.
+fn shipped(dir: &std::path::Path, name: &str) -> Value {
+    let f = super::common::root().join(format!("problems/{name}.toml"));
+    let out = dir.join(name);
+    let o = run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{name}: {}", stderr(&o));
+    serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn the_ur5_pick_and_place_spring_is_the_least_squares_fit_of_the_rnea_torque() {
+    // codesign/tests/data/pinocchio/make_pick_place_reference.py (Pinocchio's RNEA along the
+    // shipped reference, no codesign code)
+    let reference: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            super::common::root()
+                .join("codesign/tests/data/pinocchio/pick_place_reference.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let dir = temp_dir("task_ur5_pick_place");
+    let r = shipped(&dir, "ur5-pick-and-place");
+    let s = &r["studies"][0];
+    let opt = &s["optimum"]["values"];
+    for (i, key) in ["t0", "k"].iter().enumerate() {
+        let (got, want) = (opt[i].as_f64().unwrap(), reference[key].as_f64().unwrap());
+        assert!(
+            (got - want).abs() < 0.05 * want,
+            "{key}: {got} vs the least-squares {want}"
+        );
+    }
+    let base = &s["baseline"]["inputs"][1];
+    assert_eq!(base["name"], "shoulder_lift_joint");
+    let (rms, want) = (
+        base["rms"].as_f64().unwrap(),
+        reference["rms_needed"]["shoulder_lift_joint"]
+            .as_f64()
+            .unwrap(),
+    );
+    assert!(
+        (rms - want).abs() < 0.03 * want,
+        "baseline shoulder RMS {rms} vs RNEA's {want}"
+    );
+}
