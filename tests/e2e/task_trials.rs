@@ -264,8 +264,7 @@ fn the_ur5_pick_and_place_spring_is_the_least_squares_fit_of_the_rnea_torque() {
     // shipped reference, no codesign code)
     let reference: Value = serde_json::from_str(
         &std::fs::read_to_string(
-            super::common::root()
-                .join("codesign/tests/data/pinocchio/pick_place_reference.json"),
+            super::common::root().join("codesign/tests/data/pinocchio/pick_place_reference.json"),
         )
         .unwrap(),
     )
@@ -293,4 +292,29 @@ fn the_ur5_pick_and_place_spring_is_the_least_squares_fit_of_the_rnea_torque() {
         (rms - want).abs() < 0.03 * want,
         "baseline shoulder RMS {rms} vs RNEA's {want}"
     );
+}
+
+#[test]
+fn a_knock_on_the_swinging_leg_keeps_its_transient_class_with_any_spring() {
+    // the disturbed trial's portrait is its difference from the undisturbed task's trial: a
+    // spring outside the nominal model leaves a steady periodic tracking error (in J) that
+    // is no transient, so the knock's class stays the baseline's and every row is admissible
+    let dir = temp_dir("task_leg_shipped");
+    let r = shipped(&dir, "swinging-leg");
+    let s = &r["studies"][0];
+    assert_eq!(s["baseline"]["task_class"], "centre");
+    let knock = s["baseline"]["classes"][1].clone();
+    assert!(knock.is_string(), "{knock}");
+    for row in s["sweep"].as_array().unwrap() {
+        assert_eq!(
+            row["per_disturbance"][1]["class"], knock,
+            "{}",
+            row["values"]
+        );
+        assert_eq!(row["admissible"], true, "{}", row["values"]);
+    }
+    // k* = I w^2 - m g l <q sin q>/<q^2> = 9.9307 for the shipped leg (three periods)
+    let k = s["optimum"]["values"][0].as_f64().unwrap();
+    assert!((k - 9.9307).abs() < 0.03 * 9.9307, "{k}");
+    assert_eq!(s["suggestions"][0]["component"], "torsional_spring");
 }

@@ -4,11 +4,14 @@
 //!   family's fitted template overlaid, legend with `C` (the paper's Fig. 2a);
 //! - `cost_vs_p_<tag>.svg`: J and RMS u against the parameter, N/A points omitted, stability
 //!   boundaries, baseline and optimum marked (Fig. 3);
-//! - `portraits_by_p_<tag>.svg`: the averaged portraits of every sweep value (Fig. 4b).
+//! - `portraits_by_p_<tag>.svg`: the averaged portraits of every sweep value (Fig. 4b);
+//! - `torque_<tag>.svg`: along a task, each joint's input over the undisturbed task, baseline
+//!   (dashed) and optimum (solid), one panel per joint that carries load (the task's portrait
+//!   is `portrait_fit`'s: the first disturbance is the undisturbed task).
 //!
 //! `<tag>` is [`super::study_tag`]. A figure is produced only when its data exists.
 
-use super::svg::{Band, Marker, Plot, Series, Style, VLine, palette, ramp};
+use super::svg::{Band, Marker, Plot, Series, Style, VLine, palette, ramp, render_grid};
 use super::{num, study_tag};
 use crate::fit::Classification;
 use crate::portrait::AveragedPortrait;
@@ -90,6 +93,15 @@ fn figures_tagged(tag: &str, study: &StudyResult, output: Option<&StudyOutput>) 
         v.push(Figure {
             file: format!("cost_vs_p_{tag}.svg"),
             caption: "J and RMS u against the parameter; N/A points omitted (cf. Fig. 3)".into(),
+            svg,
+        });
+    }
+    if let Some(svg) = output.and_then(|o| torque_over_time(study, o)) {
+        v.push(Figure {
+            file: format!("torque_{tag}.svg"),
+            caption: "Each joint's input over the undisturbed task: baseline (dashed) and \
+                      optimum (solid)"
+                .into(),
             svg,
         });
     }
@@ -439,6 +451,61 @@ pub fn portraits_by_p(study: &StudyResult, output: &StudyOutput) -> Option<Strin
             .push(Series::new(label, portrait_points(p), ramp(f), Style::Line).width(1.2));
     }
     Some(plot.render())
+}
+
+/// Along a task: per joint, its input over the undisturbed task at the baseline (dashed) and the
+/// optimum (solid); joints whose peak is under 1 % of the largest are left out. `None` without
+/// a task's series at the baseline.
+pub fn torque_over_time(study: &StudyResult, output: &StudyOutput) -> Option<String> {
+    let base = output.baseline.task_series.as_ref()?;
+    let opt = output.optimum.as_ref().and_then(|o| o.task_series.as_ref());
+    let m = base.nu;
+    let col = |s: &crate::study::TaskSeries, j: usize| -> Vec<(f64, f64)> {
+        s.u.chunks_exact(s.nu)
+            .enumerate()
+            .map(|(k, row)| (k as f64 * s.dt, row[j]))
+            .collect()
+    };
+    let peak = |j: usize| -> f64 {
+        let p = |s: &crate::study::TaskSeries| {
+            s.u.chunks_exact(s.nu)
+                .map(|r| r[j].abs())
+                .fold(0.0, f64::max)
+        };
+        p(base).max(opt.map_or(0.0, p))
+    };
+    let largest = (0..m).map(peak).fold(0.0, f64::max);
+    let plots: Vec<Plot> = (0..m)
+        .filter(|&j| largest > 0.0 && peak(j) >= 0.01 * largest)
+        .map(|j| {
+            let name = base
+                .names
+                .get(j)
+                .cloned()
+                .unwrap_or_else(|| format!("u{}", j + 1));
+            let mut p = Plot::new(
+                format!("{}: {name} along the task", study.dof),
+                "t (s)",
+                format!("u ({name})"),
+            );
+            p.series.push(Series::new(
+                "baseline",
+                col(base, j),
+                palette(0),
+                Style::Dashed,
+            ));
+            if let Some(o) = opt {
+                p.series
+                    .push(Series::new("optimum", col(o, j), palette(1), Style::Line));
+            }
+            p
+        })
+        .collect();
+    match plots.len() {
+        0 => None,
+        1 => Some(plots[0].render()),
+        n => Some(render_grid(&plots, n.min(2))),
+    }
 }
 
 #[cfg(test)]

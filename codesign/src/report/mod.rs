@@ -357,6 +357,7 @@ pub(crate) mod tests {
             gradient: None,
             gradient_note: None,
             inputs: None,
+            task_series: None,
         }
     }
 

@@ -140,6 +140,9 @@ pub struct EvalPoint {
     /// Along a task: each input's effort (RMS and positive work averaged over the trials,
     /// the peak over all of them); `None` without a task or where a trial failed.
     pub inputs: Option<Vec<crate::sim::InputStats>>,
+    /// Along a task: the undisturbed task's trial's inputs over time (for the report's
+    /// torque figure; not in the result document).
+    pub task_series: Option<super::task_trials::TaskSeries>,
 }
 
 /// A study ready to evaluate candidates.

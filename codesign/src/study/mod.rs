@@ -30,6 +30,7 @@ pub mod simulate;
 pub mod summarise;
 pub mod sweep;
 mod task_trials;
+pub use task_trials::TaskSeries;
 pub mod verify;
 
 pub use evaluate::{EvalPoint, StudyError, StudyRunner, TrialRecord};

@@ -187,6 +187,7 @@ impl StudyRunner<'_> {
         // along a task: each trial's input effort, then everything about its error view
         let along = super::task_trials::AlongTask::of(prob, of);
         let view = along.as_ref().map(|a| a.view(of));
+        let raw = of;
         let transient = along.as_ref().map(|a| a.transient(of));
         let of = view.as_ref().unwrap_or(of);
         let por = transient.as_ref().unwrap_or(of);
@@ -237,6 +238,7 @@ impl StudyRunner<'_> {
         let sa = an.spectral_abscissa;
         let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
         let inputs = along.as_ref().and_then(|a| a.mean_inputs(all_ok));
+        let task_series = super::task_trials::AlongTask::task_series(prob, raw);
         EvalPoint {
             values: p.to_vec(),
             j_mean,
@@ -258,6 +260,7 @@ impl StudyRunner<'_> {
             gradient,
             gradient_note,
             inputs,
+            task_series,
         }
     }
 

@@ -20,6 +20,19 @@ use crate::problem::Problem;
 use crate::sim::{InputStats, Trial, input_stats};
 use crate::task::Task;
 
+/// The inputs of the undisturbed task's trial on the output grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskSeries {
+    /// The output step (s).
+    pub dt: f64,
+    /// The inputs' names.
+    pub names: Vec<String>,
+    /// Number of inputs.
+    pub nu: usize,
+    /// `rows x nu`, row-major.
+    pub u: Vec<f64>,
+}
+
 /// The error views and input efforts of a candidate's trials along a task.
 pub(crate) struct AlongTask {
     view: Vec<Trial>,
@@ -63,6 +76,20 @@ impl AlongTask {
     /// The trials' error views, in the jobs of `of`.
     pub(crate) fn view<'a>(&'a self, of: &TrialsOf<'a>) -> TrialsOf<'a> {
         TrialsOf::new(of.controller, of.jobs, Ok(&self.view))
+    }
+
+    /// The undisturbed task's trial's inputs over time (the report's torque figure).
+    pub(crate) fn task_series(prob: &Problem, of: &TrialsOf<'_>) -> Option<TaskSeries> {
+        prob.task.as_ref()?;
+        let trials = of.trials.as_ref().ok()?;
+        let i = of.jobs.iter().position(|j| j.0 == 0)?;
+        let tr = &trials[i];
+        tr.status.is_ok().then(|| TaskSeries {
+            dt: prob.sim.dt,
+            names: prob.plant.input_names(),
+            nu: tr.nu,
+            u: tr.u[..tr.rows * tr.nu].to_vec(),
+        })
     }
 
     /// The trials' transient views (see the module docs), in the jobs of `of`.
