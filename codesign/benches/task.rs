@@ -2,12 +2,15 @@
 //! reference (minimum-jerk waypoints on the shoulder and elbow): the reference point
 //! `(x_ref, xdot_ref)`, a PD with inverse-dynamics feed-forward (one RNEA) and computed torque
 //! (one RNEA at the measured state), through `Task::point_at` and `Controller::track`, and an
-//! expression reference on Taylor2 numbers. Part 2's target (issue 24) is a 3 s UR5 task trial in
-//! <= 10 ms on one core; these are its per-step costs.
+//! expression reference on Taylor2 numbers: the per-step costs. And the whole thing: one 3 s UR5
+//! task trial (PD + inverse-dynamics feed-forward, the study's simulator `sim::Prepared`,
+//! Dormand-Prince at rtol 1e-6, 10 ms output grid, the running cost integrated about
+//! `x_ref(t)`), whose target (issue 24) is <= 10 ms on one core.
 
 use std::path::PathBuf;
 
 use codesign::problem::{Problem, Source};
+use codesign::sim::{LoopSpec, NoiseModel, Prepared};
 use codesign::task::ReferencePoint;
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -22,6 +25,8 @@ CONTROLLER
 
 [simulation]
 horizon = 3.0
+dt = 0.01
+rtol = 1e-6
 
 [task]
 reference = { shoulder_lift_joint = { waypoints = [[0.0, -1.0], [0.8, -0.4], [1.4, -0.4], [2.4, -1.2], [3.0, -1.0]] }, elbow_joint = { waypoints = [[0.0, 1.0], [0.8, 0.3], [1.4, 0.3], [2.4, 1.3], [3.0, 1.0]] }, wrist_3_joint = "0.2*sin(2*pi*0.5*t)" }
@@ -71,6 +76,31 @@ fn bench(c: &mut Criterion) {
             u[1]
         })
     });
+    trial(c, &pd);
+}
+
+/// One 3 s task trial of the UR5 under PD + inverse-dynamics feed-forward.
+fn trial(c: &mut Criterion, pd: &Problem) {
+    let spec = LoopSpec {
+        plant: &pd.plant,
+        controller: &pd.controller,
+        delta_a: None,
+        forces: &[],
+        limits: &pd.limits,
+        x_eq: &pd.x_eq,
+        task: pd.task.as_ref(),
+    };
+    let prepared = Prepared::new(&spec, &pd.sim)
+        .expect("the loop prepares")
+        .integrating_cost(&pd.cost.running());
+    let noise = NoiseModel::default();
+    let d = &pd.disturbances[0].0;
+    let mut g = c.benchmark_group("task_ur5");
+    g.sample_size(20);
+    g.bench_function("trial_3s_pd_inverse_dynamics", |b| {
+        b.iter(|| prepared.run(d, &noise, 1))
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench);
