@@ -154,7 +154,11 @@ fn interleaved(_c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
+<<<<<<< HEAD
                 task: None,
+=======
+                pushed: &[],
+>>>>>>> main
             };
             let settings = SimSettings {
                 method,
@@ -223,7 +227,11 @@ fn bench(c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
+<<<<<<< HEAD
                 task: None,
+=======
+                pushed: &[],
+>>>>>>> main
             };
             let settings = SimSettings {
                 method,

@@ -182,6 +182,29 @@ impl StudyRunner<'_> {
         keep_portraits: bool,
         depth: Stage,
     ) -> EvalPoint {
+        self.summarise_with(p, of, keep_portraits, depth, true)
+    }
+
+    /// [`StudyRunner::summarise_to`] without the gradient (`gradient` and `gradient_note`
+    /// `None`): for evaluations nobody reports a gradient of (the verification's re-runs).
+    pub fn summarise_without_gradient(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        keep_portraits: bool,
+        depth: Stage,
+    ) -> EvalPoint {
+        self.summarise_with(p, of, keep_portraits, depth, false)
+    }
+
+    fn summarise_with(
+        &self,
+        p: &[f64],
+        of: &TrialsOf<'_>,
+        keep_portraits: bool,
+        depth: Stage,
+        gradient: bool,
+    ) -> EvalPoint {
         let depth = depth.min(self.until);
         let prob = self.problem;
         // along a task: each trial's input effort, then everything about its error view
@@ -236,9 +259,17 @@ impl StudyRunner<'_> {
                 .collect::<Vec<_>>(),
         );
         let sa = an.spectral_abscissa;
+<<<<<<< HEAD
         let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
         let inputs = along.as_ref().and_then(|a| a.mean_inputs(all_ok));
         let task_series = super::task_trials::AlongTask::task_series(prob, raw);
+=======
+        let (gradient, gradient_note) = if gradient {
+            self.gradient_of(p, of, &an, all_ok)
+        } else {
+            (None, None)
+        };
+>>>>>>> main
         EvalPoint {
             values: p.to_vec(),
             j_mean,
