@@ -154,11 +154,8 @@ fn interleaved(_c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
-<<<<<<< HEAD
                 task: None,
-=======
                 pushed: &[],
->>>>>>> main
             };
             let settings = SimSettings {
                 method,
@@ -227,11 +224,8 @@ fn bench(c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
-<<<<<<< HEAD
                 task: None,
-=======
                 pushed: &[],
->>>>>>> main
             };
             let settings = SimSettings {
                 method,

@@ -89,6 +89,7 @@ fn trial(c: &mut Criterion, pd: &Problem) {
         limits: &pd.limits,
         x_eq: &pd.x_eq,
         task: pd.task.as_ref(),
+        pushed: &pd.pushed,
     };
     let prepared = Prepared::new(&spec, &pd.sim)
         .expect("the loop prepares")

@@ -46,11 +46,8 @@ fn bench(c: &mut Criterion) {
             forces: &[],
             limits: &[],
             x_eq: &x_eq,
-<<<<<<< HEAD
             task: None,
-=======
             pushed: &[],
->>>>>>> main
         };
         Prepared::new(
             &spec,

@@ -64,11 +64,8 @@ fn bench(c: &mut Criterion) {
         forces: &[],
         limits: &[],
         x_eq: &x0,
-<<<<<<< HEAD
         task: None,
-=======
         pushed: &[],
->>>>>>> main
     };
     let settings = SimSettings {
         horizon: 5.0,

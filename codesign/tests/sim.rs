@@ -53,12 +53,9 @@ fn spec<'a>(
         forces: &[],
         limits,
         x_eq,
-<<<<<<< HEAD
         task: None,
-=======
         // every DoF (the pulse tests push them)
         pushed: &EVERY_DOF[..plant.dofs().len()],
->>>>>>> main
     }
 }
 

@@ -289,11 +289,8 @@ fn prepare(c: &Case, horizon: f64) -> Prepared {
         forces: &c.forces,
         limits: &c.limits,
         x_eq: &x_eq,
-<<<<<<< HEAD
         task: None,
-=======
         pushed: &pushed,
->>>>>>> main
     };
     let settings = SimSettings {
         horizon,

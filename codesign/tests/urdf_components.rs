@@ -121,11 +121,8 @@ fn a_spring_at_a_joint_moves_the_trial_as_pinocchio_says() {
         forces: &forces,
         limits: &[],
         x_eq: &x_eq,
-<<<<<<< HEAD
         task: None,
-=======
         pushed: &[],
->>>>>>> main
     };
     let settings = SimSettings {
         horizon: r.trial.horizon,
@@ -178,11 +175,8 @@ fn a_preloaded_spring_at_an_unactuated_joint_enters_the_linearisation() {
         forces: &forces,
         limits: &[],
         x_eq: &x_eq,
-<<<<<<< HEAD
         task: None,
-=======
         pushed: &[],
->>>>>>> main
     };
     // joint1 is not actuated: the preload cannot be compensated, the feed-forward stays u0
     assert_eq!(spec.feedforward(), plant.default_feedforward());
@@ -236,11 +230,8 @@ fn a_preloaded_spring_at_an_actuated_joint_takes_its_static_torque_off_the_feed_
         forces: &forces,
         limits: &[],
         x_eq: &x_eq,
-<<<<<<< HEAD
         task: None,
-=======
         pushed: &[],
->>>>>>> main
     };
     let ff = spec.feedforward();
     assert!(
@@ -320,11 +311,8 @@ fn an_undefined_component_force_fails_the_trial_with_the_laws_diagnosis() {
         forces: &forces,
         limits: &[],
         x_eq: &x_eq,
-<<<<<<< HEAD
         task: None,
-=======
         pushed: &[],
->>>>>>> main
     };
     let swing = Disturbance {
         name: "swing".into(),

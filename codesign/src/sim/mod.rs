@@ -359,18 +359,15 @@ pub struct LoopSpec<'a> {
     pub limits: &'a [StateLimit],
     /// Equilibrium (linearisation point of the plant).
     pub x_eq: &'a [f64],
-<<<<<<< HEAD
     /// The task the controller tracks, if any: trials start on its reference and the
     /// controller applies its tracking law along it ([`Controller::track`]).
     pub task: Option<&'a crate::task::Task>,
-=======
     /// The DoFs a pulse may push, sorted and distinct ([`Disturbance::pushed_dofs`] of the
     /// disturbances the loop will run): the exact path discretises the forcing columns of
     /// these only (a 150-mass chain released from an offset has none, so its discretisation
     /// and window model are `n + 1` wide instead of `n + 1 + 150`). A trial whose pulse pushes
     /// another DoF fails on that path ([`FailReason::UnpreparedPulse`]).
     pub pushed: &'a [usize],
->>>>>>> main
 }
 
 impl LoopSpec<'_> {

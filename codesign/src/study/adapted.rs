@@ -110,11 +110,8 @@ impl<'a> Adapted<'a> {
                 &[]
             },
             x_eq: &self.problem.x_eq,
-<<<<<<< HEAD
             task: self.problem.task.as_ref(),
-=======
             pushed: &self.problem.pushed,
->>>>>>> main
         }
     }
 

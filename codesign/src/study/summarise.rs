@@ -259,17 +259,13 @@ impl StudyRunner<'_> {
                 .collect::<Vec<_>>(),
         );
         let sa = an.spectral_abscissa;
-<<<<<<< HEAD
-        let (gradient, gradient_note) = self.gradient_of(p, of, &an, all_ok);
         let inputs = along.as_ref().and_then(|a| a.mean_inputs(all_ok));
         let task_series = super::task_trials::AlongTask::task_series(prob, raw);
-=======
         let (gradient, gradient_note) = if gradient {
             self.gradient_of(p, of, &an, all_ok)
         } else {
             (None, None)
         };
->>>>>>> main
         EvalPoint {
             values: p.to_vec(),
             j_mean,
