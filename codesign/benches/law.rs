@@ -154,6 +154,7 @@ fn interleaved(_c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
+                task: None,
                 pushed: &[],
             };
             let settings = SimSettings {
@@ -223,6 +224,7 @@ fn bench(c: &mut Criterion) {
                 forces: &forces,
                 limits: &[],
                 x_eq: &x_eq,
+                task: None,
                 pushed: &[],
             };
             let settings = SimSettings {

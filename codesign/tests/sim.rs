@@ -53,6 +53,7 @@ fn spec<'a>(
         forces: &[],
         limits,
         x_eq,
+        task: None,
         // every DoF (the pulse tests push them)
         pushed: &EVERY_DOF[..plant.dofs().len()],
     }

@@ -289,6 +289,7 @@ fn prepare(c: &Case, horizon: f64) -> Prepared {
         forces: &c.forces,
         limits: &c.limits,
         x_eq: &x_eq,
+        task: None,
         pushed: &pushed,
     };
     let settings = SimSettings {

@@ -22,4 +22,5 @@ mod size;
 mod stages;
 mod study;
 mod task;
+mod task_trials;
 mod urdf;

@@ -28,7 +28,7 @@ mod unsimulated;
 
 pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
-pub use disturbances::MAX_TRIALS;
+pub use disturbances::{MAX_TRIALS, TASK_TRIAL};
 pub use environment::{Environment, MAX_ENVIRONMENTS};
 pub use error::{ProblemError, Source};
 pub use explore::{

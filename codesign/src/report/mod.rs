@@ -363,6 +363,8 @@ pub(crate) mod tests {
             environments: vec![],
             environment: None,
             dof_portraits: vec![],
+            inputs: None,
+            task_series: None,
         }
     }
 
@@ -402,6 +404,7 @@ pub(crate) mod tests {
             gradient: None,
             gradient_note: None,
             environments: vec![],
+            inputs: None,
         }
     }
 
@@ -443,6 +446,8 @@ pub(crate) mod tests {
                 j_window: baseline.j_mean,
                 j_infinite: None,
                 environments: vec![],
+                inputs: None,
+                task_class: None,
             },
             sweep: sweep.iter().map(row).collect(),
             stability_boundaries: vec![1.4],
@@ -473,6 +478,7 @@ pub(crate) mod tests {
                 gradient: None,
                 gradient_note: None,
                 environments: vec![],
+                inputs: None,
             }),
             fixed_gain_optimum: None,
             acceptable_range: Some([0.1, 1.3]),

@@ -71,6 +71,7 @@ pub fn row(p: &EvalPoint, adm: &Admissibility, names: &[String]) -> SweepRow {
         gradient: named_gradient(names, &p.gradient),
         gradient_note: p.gradient_note,
         environments: super::environments::environment_rows(p, Some(adm)),
+        inputs: p.inputs.clone(),
     }
 }
 
@@ -116,6 +117,7 @@ pub fn optimum(
         gradient: named_gradient(names, &o.gradient),
         gradient_note: o.gradient_note,
         environments: super::environments::environment_rows(o, Some(&sweep.admissibility)),
+        inputs: o.inputs.clone(),
     })
 }
 
@@ -179,11 +181,17 @@ fn baseline(r: &StudyRunner<'_>, sweep: &Sweep) -> Baseline {
         } else {
             sweep.admissibility.dof_classes.clone()
         },
+        task_class: r
+            .problem
+            .task
+            .as_ref()
+            .and_then(|_| sweep.admissibility.classes.first().copied().flatten()),
         portraits: b.portrait_summaries.clone(),
         margins: b.margins.clone(),
         j_window: b.j_window,
         j_infinite: b.j_infinite,
         environments: super::environments::environment_rows(b, Some(&sweep.admissibility)),
+        inputs: b.inputs.clone(),
     }
 }
 

@@ -152,9 +152,36 @@ pub fn combine(envs: Vec<EvalPoint>) -> EvalPoint {
         gradient,
         gradient_note: envs.iter().find_map(|p| p.gradient_note),
         dof_portraits: first.dof_portraits.clone(),
+        inputs: mean_inputs(&envs),
+        task_series: first.task_series.clone(),
         environments: envs,
         environment: None,
     }
+}
+
+/// Each input's effort over the environments (RMS and positive work averaged, the peak the
+/// largest), where every environment has it.
+fn mean_inputs(envs: &[EvalPoint]) -> Option<Vec<crate::sim::InputStats>> {
+    let all: Vec<&Vec<crate::sim::InputStats>> = envs
+        .iter()
+        .map(|p| p.inputs.as_ref())
+        .collect::<Option<_>>()?;
+    let first = all.first()?;
+    let n = all.len() as f64;
+    Some(
+        (0..first.len())
+            .map(|j| crate::sim::InputStats {
+                name: first[j].name.clone(),
+                rms: all.iter().map(|s| s[j].rms).sum::<f64>() / n,
+                peak: all.iter().map(|s| s[j].peak).fold(0.0, f64::max),
+                positive_work: all
+                    .iter()
+                    .map(|s| s[j].positive_work)
+                    .collect::<Option<Vec<f64>>>()
+                    .map(|w| w.iter().sum::<f64>() / n),
+            })
+            .collect(),
+    )
 }
 
 /// What the result reports of a candidate in each environment (`environments = [{ name, J,

@@ -92,6 +92,10 @@ pub struct Baseline {
     /// disturbance; absent for one DoF.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub dof_classes: Vec<Vec<Option<Family>>>,
+    /// Along a task: the class of the studied DoF's portrait along the undisturbed task (the
+    /// first entry of `classes`; a periodic task is a closed orbit, a centre).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_class: Option<Family>,
     /// What each disturbance's averaged portrait is made of (from the portrait stage on).
     pub portraits: Vec<crate::portrait::PortraitSummary>,
     /// Stability and robustness margins of the baseline's closed loop.
@@ -105,6 +109,9 @@ pub struct Baseline {
     /// With `[[environment]]`: the candidate in each environment.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub environments: Vec<EnvironmentJ>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// One row of the sweep (Table 5 style).
@@ -157,6 +164,9 @@ pub struct SweepRow {
     /// With `[[environment]]`: the candidate in each environment.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub environments: Vec<EnvironmentJ>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// A candidate the search (or the acceptable-range bracketing) evaluated beyond the grid.
@@ -193,6 +203,9 @@ pub struct SearchPoint {
     /// With `[[environment]]`: the candidate in each environment.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub environments: Vec<EnvironmentJ>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// An admissible region the global phase found (`regions[]`), with its local search's best.
@@ -258,6 +271,9 @@ pub struct Optimum {
     /// With `[[environment]]`: the candidate in each environment.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub environments: Vec<EnvironmentJ>,
+    /// Along a task: each input's effort `{ name, rms, peak, positive_work }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<crate::sim::InputStats>>,
 }
 
 /// A gradient in the study's parameter order as `{ name: value }`.

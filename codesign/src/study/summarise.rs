@@ -217,13 +217,23 @@ impl StudyRunner<'_> {
     ) -> EvalPoint {
         let depth = depth.min(self.until);
         let prob = self.problem;
+        // along a task: each trial's input effort, then everything about its error view
+        let along = super::task_trials::AlongTask::of(prob, of);
+        let view = along.as_ref().map(|a| a.view(of));
+        let raw = of;
+        let transient = along.as_ref().map(|a| a.transient(of));
+        let of = view.as_ref().unwrap_or(of);
+        let por = transient.as_ref().unwrap_or(of);
         let an = self.adapted().analysis(p, of.controller);
-        let records: Vec<TrialRecord> = of
+        let mut records: Vec<TrialRecord> = of
             .jobs
             .iter()
             .enumerate()
             .map(|(i, &job)| self.record(job, of.trial(i), &an))
             .collect();
+        if let Some(a) = &along {
+            a.add_work(prob.cost.work_weight, &mut records);
+        }
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
         let mut summaries = Vec::new();
@@ -232,9 +242,11 @@ impl StudyRunner<'_> {
         let mut dof_portraits: Vec<Vec<Option<AveragedPortrait>>> = vec![Vec::new(); parts.len()];
         for d in 0..prob.disturbances.len() {
             let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
+            // along a task: the undisturbed task's portrait is the motion itself
+            // (`task_class`); the disturbances' are their transients about it
             let ok: Vec<&Trial> = idx
                 .iter()
-                .filter_map(|&i| of.trial(i).ok())
+                .filter_map(|&i| por.trial(i).ok())
                 .filter(|tr| tr.status.is_ok())
                 .collect();
             let out = self.portrait_of(d, self.study.dof, &ok, depth);
@@ -257,6 +269,8 @@ impl StudyRunner<'_> {
                 .collect::<Vec<_>>(),
         );
         let sa = an.spectral_abscissa;
+        let inputs = along.as_ref().and_then(|a| a.mean_inputs(all_ok));
+        let task_series = super::task_trials::AlongTask::task_series(prob, raw);
         let (gradient, gradient_note) = if gradient {
             self.gradient_of(p, of, &an, all_ok)
         } else {
@@ -289,6 +303,8 @@ impl StudyRunner<'_> {
             } else {
                 Vec::new()
             },
+            inputs,
+            task_series,
         }
     }
 
@@ -329,6 +345,10 @@ impl StudyRunner<'_> {
         an: &Analysis,
         all_ok: bool,
     ) -> (Option<Vec<f64>>, Option<GradientNote>) {
+        if crate::sim::tracks_law(of.controller) || self.problem.task.is_some() {
+            // the exact gradients assume the regulation law u = u* - K (x - x*)
+            return (None, Some(GradientNote::TrackingLaw));
+        }
         let settle_note =
             (self.problem.cost.eta > 0.0).then_some(GradientNote::WithoutSettlingTerm);
         let Ok(trials) = &of.trials else {

@@ -67,6 +67,8 @@ pub struct Admissibility {
     /// With `[[environment]]`: the rule of each environment, from its baseline (a candidate
     /// is admissible when it is in every environment).
     pub environments: Vec<Admissibility>,
+    /// Whether the first disturbance is the undisturbed task ([`Admissibility::along_task`]).
+    task: bool,
 }
 
 impl Admissibility {
@@ -94,10 +96,12 @@ impl Admissibility {
                     constraints: constraints.clone(),
                     peak_states: c.max_peak.clone(),
                     environments: Vec::new(),
+                    task: false,
                 })
                 .collect(),
             constraints,
             peak_states: c.max_peak.clone(),
+            task: false,
         }
     }
 
@@ -109,12 +113,26 @@ impl Admissibility {
         self.environments.iter().zip(&p.environments)
     }
 
+    /// The rule along a task: the first disturbance is the undisturbed task's trial (in every
+    /// environment too).
+    pub fn along_task(mut self, task: bool) -> Self {
+        self.task = task;
+        for e in &mut self.environments {
+            e.task = task;
+        }
+        self
+    }
+
     /// Whether `p` is admissible.
     pub fn ok(&self, p: &EvalPoint) -> bool {
         self.violation(p).is_none()
     }
 
-    /// Whether every disturbance's class equals the baseline's (at every adapted DoF).
+    /// Whether every disturbance's class equals the baseline's. Along a task the undisturbed
+    /// task's trial (the first, [`crate::problem::TASK_TRIAL`]) is left out: its motion is the
+    /// reference's, prescribed whatever the component (its class, `task_class`, is reported;
+    /// a centre and a spiral of vanishing decay fit a tracked orbit alike), and the invariance
+    /// is that of the error transients after each disturbance.
     pub fn class_kept(&self, p: &EvalPoint) -> bool {
         if !self.environments.is_empty() {
             return self.per_environment(p).all(|(a, q)| a.class_kept(q));
@@ -122,13 +140,16 @@ impl Admissibility {
         p.per_disturbance
             .iter()
             .zip(&self.classes)
-            .all(|(d, c)| d.class == *c)
+            .enumerate()
+            .all(|(i, (d, c))| (self.task && i == 0) || d.class == *c)
             && p.per_disturbance
                 .iter()
                 .zip(&self.dof_classes)
-                .all(|(d, cs)| {
-                    d.dof_classes.len() == cs.len()
-                        && d.dof_classes.iter().zip(cs).all(|(a, b)| a.class == *b)
+                .enumerate()
+                .all(|(i, (d, cs))| {
+                    (self.task && i == 0)
+                        || (d.dof_classes.len() == cs.len()
+                            && d.dof_classes.iter().zip(cs).all(|(a, b)| a.class == *b))
                 })
     }
 
@@ -216,6 +237,9 @@ impl Admissibility {
     /// for several adapted DoFs, the first other DoF's: named `"<disturbance> at <dof>"`).
     fn class_violation(&self, p: &EvalPoint) -> Option<Violation> {
         let first = p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
+            if self.task && i == 0 {
+                return None;
+            }
             let base = self.classes.get(i);
             (base.is_some_and(|c| d.class != *c) || d.class.is_none()).then(|| {
                 Violation::ClassChanged {
@@ -227,6 +251,9 @@ impl Admissibility {
         });
         first.or_else(|| {
             p.per_disturbance.iter().enumerate().find_map(|(i, d)| {
+                if self.task && i == 0 {
+                    return None;
+                }
                 let base = self.dof_classes.get(i);
                 d.dof_classes
                     .iter()
@@ -301,7 +328,8 @@ impl Sweep {
         let mut evals = r.evaluate_many(&cands, true);
         let points = evals.split_off(1);
         let baseline = evals.pop().expect("baseline evaluated");
-        let mut admissibility = Admissibility::new(&r.study.constraints, &baseline);
+        let mut admissibility = Admissibility::new(&r.study.constraints, &baseline)
+            .along_task(r.problem.task.is_some());
         if let Some(rec) = &r.study.recorded {
             // steps 1-2 from the experiment: every disturbance keeps the recorded class
             let class = Some(rec.class());

@@ -122,6 +122,7 @@ impl<'r, 'a> SearchCtx<'r, 'a> {
                 &p,
                 Some(&self.sweep.admissibility),
             ),
+            inputs: p.inputs.clone(),
         });
         if let Some(w) = why {
             self.reasons.borrow_mut().push((p.values[0], w));

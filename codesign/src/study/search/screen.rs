@@ -80,6 +80,7 @@ impl Known {
             environments: p.map_or_else(Vec::new, |p| {
                 crate::study::environments::environment_rows(p, None)
             }),
+            inputs: p.and_then(|p| p.inputs.clone()),
         }
     }
 }
