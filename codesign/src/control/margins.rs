@@ -117,13 +117,26 @@ pub fn margins(
     period: Option<f64>,
     abscissa: f64,
 ) -> Margins {
+    // every channel's loop, broken at its input with the others closed, has the same closed
+    // loop A - B K: its eigenvalues once for all
+    let closed = solvers::eigen::eigenvalues(&(a - b * k));
+    margins_given(a, b, k, period, abscissa, &closed)
+}
+
+/// [`margins`] given the eigenvalues `closed` of the closed loop `A - B K` (as
+/// [`super::LoopStability::eigenvalues`] holds them), so that they are computed once per loop.
+pub fn margins_given(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    period: Option<f64>,
+    abscissa: f64,
+    closed: &Result<Vec<num_complex::Complex64>, solvers::eigen::EigenError>,
+) -> Margins {
     let settings = MarginSettings::default();
     let m = b.ncols();
     let mut channels = Vec::with_capacity(m);
     let (mut gm, mut pm, mut dm) = (Margin::Unbounded, Margin::Unbounded, Margin::Unbounded);
-    // every channel's loop, broken at its input with the others closed, has the same closed
-    // loop A - B K: its eigenvalues once for all
-    let closed = solvers::eigen::eigenvalues(&(a - b * k));
     for j in 0..m {
         // the other channels closed
         let mut aj = a.clone();
@@ -132,7 +145,7 @@ pub fn margins(
         }
         let bj: Vec<f64> = b.column(j).iter().copied().collect();
         let kj: Vec<f64> = k.row(j).iter().copied().collect();
-        let lm = match &closed {
+        let lm = match closed {
             Ok(ev) => loop_margins_with(&aj, &bj, &kj, period, ev, &settings),
             Err(e) => Err(MarginError::Eigen(*e)),
         }

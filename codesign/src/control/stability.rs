@@ -7,6 +7,8 @@
 //! `ln(max |eig(Ad - Bd K)|) / h` (negative exactly when the sampled loop is stable).
 
 use nalgebra::DMatrix;
+use num_complex::Complex64;
+use solvers::eigen::EigenError;
 use solvers::ode::OdeError;
 
 /// A sampled loop: the discretised plant and its closed-loop matrix.
@@ -29,6 +31,9 @@ pub struct LoopStability {
     pub spectral_abscissa: f64,
     /// The sampled loop, for sampled-data feedback.
     pub sampled: Option<SampledLoop>,
+    /// The eigenvalues of the closed-loop matrix (`A - B K`, or `Phi` for a sampled loop),
+    /// computed once here and shared with the margins ([`super::margins::margins_given`]).
+    pub eigenvalues: Result<Vec<Complex64>, EigenError>,
 }
 
 /// The stability of `(A, B)` under `u = -K x`, continuous (`period = None`) or sampled with a
@@ -40,16 +45,27 @@ pub fn loop_stability(
     period: Option<f64>,
 ) -> Result<LoopStability, OdeError> {
     let Some(h) = period else {
+        let eigenvalues = solvers::eigen::eigenvalues(&(a - b * k));
+        // as `solvers::eigen::spectral_abscissa`, `+inf` where the eigenvalues fail
+        let sa = eigenvalues.as_ref().map_or(f64::INFINITY, |ev| {
+            ev.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max)
+        });
         return Ok(LoopStability {
-            spectral_abscissa: super::spectral_abscissa(&(a - b * k)),
+            spectral_abscissa: sa,
             sampled: None,
+            eigenvalues,
         });
     };
     let (ad, bd) = solvers::ode::zoh(a, b, h)?;
     let phi = &ad - &bd * k;
-    let rho = super::spectral_radius(&phi);
+    let eigenvalues = solvers::eigen::eigenvalues(&phi);
+    // as `solvers::eigen::spectral_radius`, `+inf` where the eigenvalues fail
+    let rho = eigenvalues.as_ref().map_or(f64::INFINITY, |ev| {
+        ev.iter().map(|e| e.norm()).fold(0.0, f64::max)
+    });
     Ok(LoopStability {
         spectral_abscissa: rho.ln() / h,
+        eigenvalues,
         sampled: Some(SampledLoop {
             ad,
             bd,

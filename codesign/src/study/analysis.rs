@@ -4,9 +4,9 @@
 //! `u = u* - K (x - x*)`. Computed once per candidate (the tail's `P` is shared by its trials).
 
 use nalgebra::{DMatrix, DVector};
-use solvers::riccati::{lyapunov, stein};
+use solvers::riccati::{LyapunovOperator, lyapunov, stein};
 
-use crate::control::margins::margins;
+use crate::control::margins::margins_given;
 use crate::control::{Controller, Margins, SampledLoop, loop_stability};
 use crate::cost::{LinearLoop, Tail, TailKind, TailRefusal, WindowModel};
 use crate::problem::Problem;
@@ -24,6 +24,9 @@ pub struct Analysis {
     /// The exact window-cost model of a linear loop (`None` for a nonlinear loop, whose trials
     /// carry their integrated cost).
     pub window: Option<WindowModel>,
+    /// The Lyapunov operator of a stable continuous closed loop `A - B K` (its real Schur form),
+    /// factored once for the tail's `P` and shared with the tail gradient.
+    pub lyapunov: Option<LyapunovOperator>,
 }
 
 impl Analysis {
@@ -40,6 +43,7 @@ impl Analysis {
             },
             tail: Err(TailRefusal::NoLoop),
             window: None,
+            lyapunov: None,
         }
     }
 }
@@ -67,11 +71,16 @@ pub fn analyse(prob: &Problem, lin: &LinearParts, c: &Controller, linear: bool) 
     };
     let sa = st.spectral_abscissa;
     let m = match &st.sampled {
-        None => margins(a, b, k, None, sa),
-        Some(s) => margins(&s.ad, &s.bd, k, Some(s.period), sa),
+        None => margins_given(a, b, k, None, sa, &st.eigenvalues),
+        Some(s) => margins_given(&s.ad, &s.bd, k, Some(s.period), sa, &st.eigenvalues),
     };
-    let tail = if sa < 0.0 {
-        tail(prob, a, b, c0, c, st.sampled.as_ref(), linear)
+    let stable = sa < 0.0;
+    let lyapunov = (stable && st.sampled.is_none())
+        .then(|| LyapunovOperator::continuous(&(a - b * k)).ok())
+        .flatten();
+    let tail = if stable {
+        let sampled = st.sampled.as_ref();
+        tail(prob, a, b, c0, c, sampled, lyapunov.as_ref(), linear)
     } else {
         Err(TailRefusal::Unstable {
             spectral_abscissa: sa,
@@ -83,6 +92,7 @@ pub fn analyse(prob: &Problem, lin: &LinearParts, c: &Controller, linear: bool) 
         margins: m,
         tail,
         window,
+        lyapunov,
     }
 }
 
@@ -104,7 +114,9 @@ pub fn window_model(prob: &Problem, lin: &LinearParts, c: &Controller) -> Option
 }
 
 /// `P` and the steady state of the closed loop; `None` where the steady state has a nonzero
-/// cost rate (its infinite-horizon cost diverges).
+/// cost rate (its infinite-horizon cost diverges). `op`, where given, is the continuous loop's
+/// Lyapunov operator (the same Schur form [`lyapunov`] would compute).
+#[allow(clippy::too_many_arguments)]
 fn tail(
     prob: &Problem,
     a: &DMatrix<f64>,
@@ -112,6 +124,7 @@ fn tail(
     c0: &[f64],
     c: &Controller,
     sampled: Option<&SampledLoop>,
+    op: Option<&LyapunovOperator>,
     linear: bool,
 ) -> Result<Tail, TailRefusal> {
     let cost = &prob.cost;
@@ -138,7 +151,11 @@ fn tail(
     let p = match sampled {
         None => {
             let q = &cost.gamma_x + k.transpose() * &cost.gamma_u * k;
-            lyapunov(&acl, &q).map_err(TailRefusal::Lyapunov)?
+            match op {
+                Some(op) => op.solve(&q),
+                None => lyapunov(&acl, &q),
+            }
+            .map_err(TailRefusal::Lyapunov)?
         }
         Some(SampledLoop { phi, period, .. }) => {
             let wd = solvers::ode::van_loan_cost(a, b, &cost.gamma_x, &cost.gamma_u, *period)

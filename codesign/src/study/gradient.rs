@@ -182,7 +182,8 @@ impl StudyRunner<'_> {
         let tail = match prob.cost.horizon {
             Horizon::Infinite => {
                 let t = an.tail.as_ref().map_err(|_| GradientFailure::NoLoop)?;
-                Some((t, tail_directions(prob, &lin, c, t, &dirs)?))
+                let op = an.lyapunov.as_ref();
+                Some((t, tail_directions(prob, &lin, c, t, op, &dirs)?))
             }
             Horizon::Simulation => None,
         };
@@ -351,12 +352,14 @@ fn window_directions(
 /// One direction of the tail: `(dP, dx_ss)`.
 pub(super) type TailDirection = (DMatrix<f64>, DVector<f64>);
 
-/// `(dP, dx_ss)` of the tail along each direction.
+/// `(dP, dx_ss)` of the tail along each direction; `op`, where given, is the continuous loop's
+/// Lyapunov operator already factored by the analysis ([`Analysis::lyapunov`]).
 pub(super) fn tail_directions(
     prob: &crate::problem::Problem,
     lin: &LinearParts,
     c: &Controller,
     tail: &Tail,
+    op: Option<&LyapunovOperator>,
     dirs: &[LoopDirection],
 ) -> Result<Vec<TailDirection>, GradientFailure> {
     let (a, b, k) = (&lin.a, &lin.b, &c.k);
@@ -374,7 +377,14 @@ pub(super) fn tail_directions(
     };
     match c.sample_period {
         None => {
-            let op = LyapunovOperator::continuous(&acl)?;
+            let own;
+            let op = match op {
+                Some(op) => op,
+                None => {
+                    own = LyapunovOperator::continuous(&acl)?;
+                    &own
+                }
+            };
             dirs.iter()
                 .map(|d| {
                     let dacl = &d.da - b * &d.dk;

@@ -76,8 +76,9 @@ impl StudyRunner<'_> {
         let tail = match prob.cost.horizon {
             Horizon::Infinite => {
                 let an = adapted.analysis(p, c);
+                let op = an.lyapunov.as_ref();
                 let t = an.tail.map_err(|_| GradientFailure::NoLoop)?;
-                let td = super::gradient::tail_directions(prob, &lin, c, &t, &ldirs)?;
+                let td = super::gradient::tail_directions(prob, &lin, c, &t, op, &ldirs)?;
                 Some((t, td))
             }
             Horizon::Simulation => None,
