@@ -9,8 +9,10 @@ mod constraints;
 mod controller;
 mod cost;
 mod disturbances;
+pub mod environment;
 pub mod error;
 mod explore;
+pub mod keypath;
 pub mod matrix;
 mod model;
 mod params;
@@ -26,6 +28,7 @@ mod unsimulated;
 pub use budget::{MAX_CANDIDATE_VALUES, MAX_RUN_VALUES};
 pub use constraints::{Bound, Constraints};
 pub use disturbances::MAX_TRIALS;
+pub use environment::{Environment, MAX_ENVIRONMENTS};
 pub use error::{ProblemError, Source};
 pub use explore::{
     BaselineProblem, ComponentChoice, DEFAULT_TOP, ExploreDef, Fixed, MAX_EXPLORE_GRID,
