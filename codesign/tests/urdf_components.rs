@@ -122,7 +122,7 @@ fn a_spring_at_a_joint_moves_the_trial_as_pinocchio_says() {
         limits: &[],
         x_eq: &x_eq,
         task: None,
-        pushed: &[],
+        pushed: &every_dof(&plant),
     };
     let settings = SimSettings {
         horizon: r.trial.horizon,
@@ -176,7 +176,7 @@ fn a_preloaded_spring_at_an_unactuated_joint_enters_the_linearisation() {
         limits: &[],
         x_eq: &x_eq,
         task: None,
-        pushed: &[],
+        pushed: &every_dof(&plant),
     };
     // joint1 is not actuated: the preload cannot be compensated, the feed-forward stays u0
     assert_eq!(spec.feedforward(), plant.default_feedforward());
@@ -231,7 +231,7 @@ fn a_preloaded_spring_at_an_actuated_joint_takes_its_static_torque_off_the_feed_
         limits: &[],
         x_eq: &x_eq,
         task: None,
-        pushed: &[],
+        pushed: &every_dof(&plant),
     };
     let ff = spec.feedforward();
     assert!(
@@ -312,7 +312,7 @@ fn an_undefined_component_force_fails_the_trial_with_the_laws_diagnosis() {
         limits: &[],
         x_eq: &x_eq,
         task: None,
-        pushed: &[],
+        pushed: &every_dof(&plant),
     };
     let swing = Disturbance {
         name: "swing".into(),
@@ -367,4 +367,10 @@ fn an_undefined_component_force_fails_the_trial_with_the_laws_diagnosis() {
     .unwrap()
     .run(&small, &NoiseModel::default(), 1);
     assert_eq!(tr.status, TrialStatus::Completed);
+}
+
+/// Every DoF of `plant` (the exact path's forcing columns for pulses at any of them: the
+/// linearisation's full `E`).
+fn every_dof(plant: &Plant) -> Vec<usize> {
+    (0..plant.dofs().len()).collect()
 }

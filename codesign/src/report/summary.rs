@@ -153,6 +153,16 @@ fn recorded(s: &mut String, r: &RecordedSummary) {
     );
 }
 
+/// A candidate's parameter value, or its values `[a, b, ...]` when it tunes several.
+fn shown_values(value: f64, values: &[f64]) -> String {
+    if values.len() > 1 {
+        let v: Vec<String> = values.iter().map(|x| format!("{x:.4}")).collect();
+        format!("[{}]", v.join(", "))
+    } else {
+        format!("{value:.4}")
+    }
+}
+
 /// The sweep table (the paper's Table 5 with margins and admissibility).
 fn sweep(s: &mut String, st: &StudyResult) {
     line(
@@ -175,8 +185,8 @@ fn sweep(s: &mut String, st: &StudyResult) {
         line(
             s,
             format_args!(
-                "  {:>10.4} {:>12} {:>10} {:>10} {:>10} {:>6} {:>8.4} {:>7} {:>7}  {}",
-                row.value,
+                "  {:>10} {:>12} {:>10} {:>10} {:>10} {:>6} {:>8.4} {:>7} {:>7}  {}",
+                shown_values(row.value, &row.values),
                 f(row.j),
                 f(row.j_std),
                 f(row.rms_u),
@@ -227,12 +237,7 @@ fn outcome(s: &mut String, st: &StudyResult) {
                 format_args!(
                     "  optimum {} = {}: J = {:.4} ({:.1}% lower), RMS u {:.4} ({:.1}% lower), class {} [{}]",
                     st.parameter,
-                    if st.parameters.is_empty() {
-                        format!("{:.4}", o.value)
-                    } else {
-                        let v: Vec<String> = o.values.iter().map(|x| format!("{x:.4}")).collect();
-                        format!("[{}]", v.join(", "))
-                    },
+                    shown_values(o.value, &o.values),
                     o.j,
                     o.reduction_pct,
                     o.rms_u,
