@@ -432,7 +432,7 @@ pub struct SearchKeys {
 
 impl SearchKeys {
     /// The budget of a multi-component study tuning `n` parameters: the one given, else
-    /// [`MULTI_EVALS_PER_PARAM`] per parameter (at least [`DEFAULT_MAX_EVALS`]).
+    /// `MULTI_EVALS_PER_PARAM` (20) per parameter (at least [`DEFAULT_MAX_EVALS`]).
     pub fn multi_max_evals(&self, n: usize) -> usize {
         if self.max_evals_given {
             self.max_evals
