@@ -11,22 +11,6 @@ use crate::common::*;
 
 const PROBLEM: &str = "problems/three-mass-chain-combine.toml";
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(f).collect()
-}
-
-fn run_json(path: &str, extra: &[&str]) -> Value {
-    let mut args = vec!["run", path, "--json", "--no-write", "--quiet"];
-    args.extend_from_slice(extra);
-    let o = run(&args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
 /// The shipped problem's text before its `[explore]`, and the whole text.
 fn texts() -> (String, String) {
     let text = std::fs::read_to_string(root().join(PROBLEM)).unwrap();
@@ -79,7 +63,7 @@ fn plain_study(d: &Value, grids: bool) -> String {
 
 #[test]
 fn combinations_rank_with_the_singles_and_the_best_is_a_plain_multi_component_study() {
-    let v = run_json(PROBLEM, &[]);
+    let v = run_file_json(PROBLEM, &[]);
     let ds = v["designs"].as_array().unwrap();
     for (i, d) in ds.iter().enumerate() {
         assert_eq!(d["rank"], i + 1);
@@ -177,7 +161,7 @@ fn combinations_rank_with_the_singles_and_the_best_is_a_plain_multi_component_st
     for grids in [true, false] {
         let p = temp_dir(&format!("combine_plain_{grids}")).join("p.toml");
         std::fs::write(&p, format!("{head}{}", plain_study(best, grids))).unwrap();
-        let w = run_json(p.to_str().unwrap(), &[]);
+        let w = run_file_json(p.to_str().unwrap(), &[]);
         let o = &w["studies"][0]["optimum"];
         let (a, b) = (f(&best["J"]), f(&o["J"]));
         assert!(
@@ -210,7 +194,7 @@ fn the_report_says_what_each_combination_adds_over_its_best_part() {
 fn a_combining_exploration_is_identical_for_one_and_two_jobs() {
     let mut docs = Vec::new();
     for jobs in ["1", "2"] {
-        let mut v = run_json(PROBLEM, &["--jobs", jobs]);
+        let mut v = run_file_json(PROBLEM, &["--jobs", jobs]);
         v.as_object_mut().unwrap().remove("timing");
         docs.push(serde_json::to_string(&v).unwrap());
     }

@@ -66,3 +66,23 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// A JSON number (panics naming the value otherwise).
+pub fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// A JSON list of numbers.
+pub fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(f).collect()
+}
+
+/// `codesign run PATH --json --no-write --quiet EXTRA...`: its result document (the run must
+/// succeed).
+pub fn run_file_json(path: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["run", path, "--json", "--no-write", "--quiet"];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(o.status.success(), "stderr: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}

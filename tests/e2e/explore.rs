@@ -72,10 +72,6 @@ fn designs(v: &Value) -> &Vec<Value> {
     v["designs"].as_array().expect("designs")
 }
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
 const SUGGESTED: &str = r#"[explore]
 dofs = "all"
 components = "suggested"

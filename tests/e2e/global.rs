@@ -30,10 +30,6 @@ fn study(path: &str) -> Value {
     v["studies"][0].take()
 }
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
 const GRID: &str = "grid = [0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0], bounds = [0.0, 30.0] }";
 
 /// Tolerance on J against the exact x0'P x0 of the reference (issue 22's "Done when").

@@ -14,22 +14,6 @@ use crate::common::*;
 const PROBLEM: &str = "problems/three-mass-chain-multi.toml";
 const WIDTHS: [f64; 6] = [100.0, 10.0, 100.0, 10.0, 100.0, 10.0];
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(f).collect()
-}
-
-fn run_json(path: &str, extra: &[&str]) -> Value {
-    let mut args = vec!["run", path, "--json", "--no-write", "--quiet"];
-    args.extend_from_slice(extra);
-    let o = run(&args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
 /// The shipped problem's text before its `[[study]]`.
 fn header() -> String {
     let text = std::fs::read_to_string(root().join(PROBLEM)).unwrap();
@@ -58,7 +42,7 @@ fn judge(name: &str, points: &[Vec<f64>]) -> Vec<(f64, bool)> {
     }
     let p = temp_dir(name).join("p.toml");
     std::fs::write(&p, text).unwrap();
-    let v = run_json(p.to_str().unwrap(), &[]);
+    let v = run_file_json(p.to_str().unwrap(), &[]);
     v["studies"]
         .as_array()
         .unwrap()
@@ -154,7 +138,7 @@ fn the_six_parameter_chain_is_exact_and_no_worse_than_its_parts_scipy_or_its_nei
     )
     .unwrap();
     let k_ref = floats(&reference["K"][0]);
-    let v = run_json(PROBLEM, &[]);
+    let v = run_file_json(PROBLEM, &[]);
     // the fixed LQR gain is scipy's
     for (a, b) in floats(&v["controller"]["gain"][0]).iter().zip(&k_ref) {
         assert!((a - b).abs() <= 1e-8 * b.abs().max(1.0), "K {a} vs {b}");
@@ -207,7 +191,7 @@ fn the_six_parameter_chain_is_exact_and_no_worse_than_its_parts_scipy_or_its_nei
     }
     let p = temp_dir("multi_singles").join("p.toml");
     std::fs::write(&p, text).unwrap();
-    let singles = run_json(p.to_str().unwrap(), &[]);
+    let singles = run_file_json(p.to_str().unwrap(), &[]);
     for s in singles["studies"].as_array().unwrap() {
         let js = f(&s["optimum"]["J"]);
         eprintln!("single at {}: J = {js}", s["dof"]);
@@ -286,8 +270,8 @@ fn small_variant(name: &str) -> std::path::PathBuf {
 fn a_multi_component_study_is_identical_for_one_and_two_jobs() {
     let p = small_variant("multi_jobs");
     let path = p.to_str().unwrap();
-    let mut a = run_json(path, &["--jobs", "1"]);
-    let mut b = run_json(path, &["--jobs", "2"]);
+    let mut a = run_file_json(path, &["--jobs", "1"]);
+    let mut b = run_file_json(path, &["--jobs", "2"]);
     a.as_object_mut().unwrap().remove("timing");
     b.as_object_mut().unwrap().remove("timing");
     assert_eq!(a, b);

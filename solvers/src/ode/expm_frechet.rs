@@ -12,6 +12,7 @@
 use nalgebra::DMatrix;
 
 use super::OdeError;
+use super::expm::{B3, B5, B7, B9, B13};
 use super::upper::{PadeMatrix, UpperBlock};
 
 /// `ell_m` of Al-Mohy & Higham (2009), Table 6.1, for m = 3, 5, 7, 9, 13.
@@ -23,42 +24,8 @@ const ELL: [(usize, f64); 5] = [
     (13, 4.74e0),
 ];
 
-/// Pade coefficients `b_0..b_m` of `r_m` (as in [`super::expm`]).
-const B: [&[f64]; 4] = [
-    &[120.0, 60.0, 12.0, 1.0],
-    &[30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0],
-    &[
-        17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0,
-    ],
-    &[
-        17643225600.0,
-        8821612800.0,
-        2075673600.0,
-        302702400.0,
-        30270240.0,
-        2162160.0,
-        110880.0,
-        3960.0,
-        90.0,
-        1.0,
-    ],
-];
-const B13: [f64; 14] = [
-    64764752532480000.0,
-    32382376266240000.0,
-    7771770303897600.0,
-    1187353796428800.0,
-    129060195264000.0,
-    10559470521600.0,
-    670442572800.0,
-    33522128640.0,
-    1323241920.0,
-    40840800.0,
-    960960.0,
-    16380.0,
-    182.0,
-    1.0,
-];
+/// Pade coefficients `b_0..b_m` of `r_m`, `m` = 3, 5, 7, 9 (those of [`super::expm`]).
+const B: [&[f64]; 4] = [&B3, &B5, &B7, &B9];
 
 /// What the directions share: the scaled `A`, its powers, the Pade parts and the factors.
 struct Shared<T: PadeMatrix> {
