@@ -476,3 +476,262 @@ fn bad_batch_tables_exit_2_naming_the_file_and_key() {
     let o = batch(&[s(&empty)], &d.join("out"), &[]);
     assert_input_error(&o, &["no .toml problem files"]);
 }
+
+/// A reduced `problems/three-mass-chain-combine.toml` (a damper at each mass, a 3-point grid,
+/// a small search, `combine = 2`: 3 singles, then the 3 pairs of them) in a fresh folder.
+fn combine_problem(name: &str) -> PathBuf {
+    let text =
+        std::fs::read_to_string(root().join("problems/three-mass-chain-combine.toml")).unwrap();
+    let head = &text[..text.find("\n[explore]").unwrap() + 1];
+    let p = temp_dir(name).join("chain.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "{head}[explore]\ndofs = \"all\"\ncomponents = [\"linear_damper\"]\ngrid = 3\n\
+             combine = 2\nsearch = {{ samples = 8, max_evals = 20 }}\n\n\
+             [explore.bounds]\nlinear_damper = {{ c = [0.0, 10.0] }}\n"
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// The result files of the combination jobs of a batch folder (from its summary).
+fn combination_files(dir: &Path) -> Vec<PathBuf> {
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    v["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["variant"]["explore.singles"].is_array())
+        .map(|r| {
+            dir.join("jobs")
+                .join(format!("{}.json", r["hash"].as_str().unwrap()))
+        })
+        .collect()
+}
+
+#[test]
+fn a_combining_exploration_batches_as_codesign_run_designs_it() {
+    let p = combine_problem("batch_combine");
+    let dir = p.parent().unwrap();
+    let run = run_file_json(s(&p), &[]);
+    let one = dir.join("j1");
+    let o = ok(batch(&[s(&p)], &one, &["--jobs", "1"]));
+    // 3 singles, then the 3 pairs of them at distinct masses
+    assert!(
+        stderr(&o).contains("batch: 6 jobs, 3 of them combinations (6 run, 0 already done)"),
+        "{}",
+        stderr(&o)
+    );
+    let sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(one.join("summary.json")).unwrap()).unwrap();
+    let (a, b) = (
+        run["designs"].as_array().unwrap(),
+        sum["designs"].as_array().unwrap(),
+    );
+    assert_eq!(a.len(), 6);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        for key in [
+            "rank",
+            "dof",
+            "component",
+            "status",
+            "parameters",
+            "values",
+            "J",
+            "J_baseline",
+            "components",
+            "over_best_part",
+            "study",
+        ] {
+            // bit-identical: the same JSON numbers
+            assert_eq!(
+                x.get(key),
+                y.get(key),
+                "{key} of {} {}",
+                x["dof"],
+                x["component"]
+            );
+        }
+    }
+    assert!(a.iter().filter(|d| d.get("components").is_some()).count() == 3);
+    // each combination's job is the multi-component [[study]] with its singles' optima
+    let combos = combination_files(&one);
+    assert_eq!(combos.len(), 3);
+    // --jobs 2: the same bytes
+    let two = dir.join("j2");
+    ok(batch(&[s(&p)], &two, &["--jobs", "2", "--quiet"]));
+    assert!(summaries(&one) == summaries(&two), "--jobs 1 and 2 differ");
+    // resumable: only the deleted combination runs again
+    std::fs::remove_file(&combos[1]).unwrap();
+    let o = ok(batch(&[s(&p)], &one, &[]));
+    assert!(
+        stderr(&o).contains("(1 run, 5 already done)"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(summaries(&one) == summaries(&two));
+    assert_eq!(job_files(&one), job_files(&two));
+    // A single whose optimum changes (its result edited: still a valid result of its job)
+    // re-runs the two combinations it enters, which start from its optimum; the third is kept.
+    let sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(one.join("summary.json")).unwrap()).unwrap();
+    let first = &sum["results"][0];
+    let path = one
+        .join("jobs")
+        .join(format!("{}.json", first["hash"].as_str().unwrap()));
+    let mut rec: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let v = &mut rec["result"]["studies"][0]["optimum"]["values"][0];
+    *v = serde_json::json!(f(v) * 0.9);
+    std::fs::write(&path, format!("{rec}\n")).unwrap();
+    let o = ok(batch(&[s(&p)], &one, &[]));
+    assert!(
+        stderr(&o).contains("(2 run, 4 already done)"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn combining_shards_wait_for_the_singles_then_merge_as_the_unsharded_batch() {
+    let p = combine_problem("batch_combine_shards");
+    let dir = p.parent().unwrap();
+    let local = dir.join("local");
+    ok(batch(&[s(&p)], &local, &["--quiet"]));
+    // Shards run one after the other: shard 0 finds shard 1's singles missing.
+    let a = dir.join("seq");
+    let shard = |i: usize, d: &Path| {
+        cmd(&[
+            "batch",
+            s(&p),
+            "--out",
+            s(d),
+            "--shard",
+            &format!("{i}/2"),
+            "--quiet",
+        ])
+        .output()
+        .unwrap()
+    };
+    let o = shard(0, &a);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    for needle in ["wait for 1 single(s)", "of shard(s) 1", "rerun this shard"] {
+        assert!(stderr(&o).contains(needle), "{needle}: {}", stderr(&o));
+    }
+    assert!(!a.join("shards/shard-0-of-2.jsonl").exists());
+    let m = ok(cmd(&["missing", s(&a), "--shards", "2"]).output().unwrap());
+    assert_eq!(stdout(&m), "0-1\n");
+    ok(shard(1, &a));
+    ok(shard(0, &a));
+    ok(merge(&a));
+    assert!(
+        summaries(&a) == summaries(&local),
+        "sequential shards differ"
+    );
+    // As the SLURM script runs them: every shard's first phase, then every shard.
+    let b = dir.join("array");
+    for phase in [&["--phase", "first"][..], &[]] {
+        for i in 0..2 {
+            let mut args = vec!["batch", s(&p), "--out", s(&b), "--shards", "2", "--quiet"];
+            args.extend(phase);
+            ok(cmd(&args)
+                .env("SLURM_ARRAY_TASK_ID", i.to_string())
+                .output()
+                .unwrap());
+            let written = b.join(format!("shards/shard-{i}-of-2.jsonl")).exists();
+            assert_eq!(written, phase.is_empty(), "shard {i} {phase:?}");
+        }
+    }
+    ok(merge(&b));
+    assert!(
+        summaries(&b) == summaries(&local),
+        "two-phase shards differ"
+    );
+    assert_eq!(job_files(&b), job_files(&local));
+    // The submit script of such a batch runs the two phases as two arrays, the second after
+    // the first: run here through a stand-in for sbatch that runs each job at once.
+    let c = dir.join("slurm");
+    let o = ok(cmd(&[
+        "slurm-script",
+        s(&p),
+        "--shards",
+        "2",
+        "--cpus-per-task",
+        "1",
+        "--out",
+        s(&c),
+    ])
+    .output()
+    .unwrap());
+    let script = stdout(&o);
+    assert!(script.contains("--shards 2 --phase first\n"), "{script}");
+    assert!(
+        script.contains("--dependency=\"afterok:$first_id\""),
+        "{script}"
+    );
+    let fake = dir.join("fake-bin");
+    std::fs::create_dir_all(&fake).unwrap();
+    std::fs::write(fake.join("sbatch"), FAKE_SBATCH).unwrap();
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::Permissions::from_mode(0o755);
+        std::fs::set_permissions(fake.join("sbatch"), mode).unwrap();
+    }
+    std::fs::write(dir.join("submit.sh"), &script).unwrap();
+    let path = format!("{}:{}", s(&fake), std::env::var("PATH").unwrap());
+    let o = ok(Command::new("bash")
+        .args([s(&dir.join("submit.sh")), "--wait"])
+        .env("PATH", path)
+        .env("FAKE_SBATCH_LOG", dir.join("sbatch.log"))
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .output()
+        .unwrap());
+    let log = std::fs::read_to_string(dir.join("sbatch.log")).unwrap();
+    let jobs: Vec<&str> = log.lines().collect();
+    assert_eq!(jobs.len(), 3, "{log}");
+    assert!(jobs[0].contains("--job-name=codesign-first"), "{log}");
+    assert!(jobs[1].contains("--dependency=afterok:101"), "{log}");
+    assert!(jobs[2].contains("--dependency=afterok:102"), "{log}");
+    assert!(stdout(&o).contains("merge job 103 done"), "{}", stdout(&o));
+    assert!(
+        summaries(&c) == summaries(&local),
+        "the SLURM batch differs"
+    );
+}
+
+/// A stand-in for `sbatch` (bash, on PATH): logs its arguments to `$FAKE_SBATCH_LOG`, numbers
+/// jobs from 101, and runs the job script from standard input at once (an array's tasks one
+/// after the other, with SLURM_ARRAY_TASK_ID), in `--chdir`; a job whose dependency failed is
+/// not run and counts as failed; prints the job id (`--parsable`). The jobs' output goes to
+/// `$FAKE_SBATCH_LOG.out`.
+const FAKE_SBATCH: &str = r#"#!/usr/bin/env bash
+set -uo pipefail
+log=$FAKE_SBATCH_LOG
+array="" dep="" dir=$PWD
+for a in "$@"; do
+    case $a in
+        --array=*) array=${a#--array=0-} ;;
+        --dependency=*) dep=${a#--dependency=afterok:} ;;
+        --chdir=*) dir=${a#--chdir=} ;;
+    esac
+done
+job=$(mktemp)
+cat >"$job"
+id=$(($(cat "$log.count" 2>/dev/null || echo 100) + 1))
+echo "$id" >"$log.count"
+echo "$*" >>"$log"
+if [[ -n $dep && -e $log.failed.$dep ]]; then
+    touch "$log.failed.$id"
+elif [[ -n $array ]]; then
+    for ((i = 0; i <= array; i++)); do
+        (cd "$dir" && SLURM_JOB_ID=$id SLURM_ARRAY_TASK_ID=$i bash "$job" >>"$log.out" 2>&1) || touch "$log.failed.$id"
+    done
+else
+    (cd "$dir" && SLURM_JOB_ID=$id bash "$job" >>"$log.out" 2>&1) || touch "$log.failed.$id"
+fi
+echo "$id"
+"#;

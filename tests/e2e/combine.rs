@@ -3,7 +3,8 @@
 //! distinct DoFs ranked with the singles, each listing its parts and what it adds over its best
 //! part; the best combination reproduced by a plain multi-component `[[study]]` to 1e-6 (the
 //! same start grids, and with no grid at all: the global sample alone); the report's lines;
-//! identical JSON for `--jobs 1` and 2; bad `combine` values and `codesign batch` exit 2.
+//! identical JSON for `--jobs 1` and 2; bad `combine` values exit 2 (`codesign batch` on such a
+//! file: tests/e2e/batch.rs).
 
 use serde_json::Value;
 
@@ -202,7 +203,7 @@ fn a_combining_exploration_is_identical_for_one_and_two_jobs() {
 }
 
 #[test]
-fn bad_combine_values_and_batch_exit_2() {
+fn bad_combine_values_exit_2() {
     let (_, text) = texts();
     for (bad, needles) in [
         ("combine = 0", &["explore.combine", "[1, 3]"][..]),
@@ -214,7 +215,4 @@ fn bad_combine_values_and_batch_exit_2() {
         let o = run(&["check", p.to_str().unwrap()]);
         assert_input_error(&o, needles);
     }
-    let out = temp_dir("combine_batch");
-    let o = run(&["batch", PROBLEM, "--out", out.to_str().unwrap(), "--quiet"]);
-    assert_input_error(&o, &["explore.combine = 2", "codesign batch"]);
 }

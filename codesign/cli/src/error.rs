@@ -13,6 +13,9 @@ pub enum CliError {
     Input(String),
     /// Anything else (I/O failure writing outputs, an internal error): exit code 1.
     Internal(anyhow::Error),
+    /// The work done is kept but not complete, to be rerun later (a batch shard whose
+    /// combinations wait for other shards' singles): exit code 3, the message on stderr.
+    Incomplete(String),
 }
 
 impl CliError {
@@ -27,6 +30,7 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Internal(_) => 1,
+            CliError::Incomplete(_) => 3,
         }
     }
 }
@@ -34,7 +38,7 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CliError::Input(m) => write!(f, "{m}"),
+            CliError::Input(m) | CliError::Incomplete(m) => write!(f, "{m}"),
             CliError::Internal(e) => write!(f, "{e:#}"),
         }
     }

@@ -1,7 +1,8 @@
 //! The `codesign` command-line tool: a thin layer over the `codesign` library. Each subcommand
 //! (one file each) parses its arguments (clap), turns them into the library's options struct,
 //! makes one call of [`codesign::api`] and prints the result. Errors the user can fix (bad
-//! files, bad arguments) exit with code 2, others with 1 ([`error::CliError`]).
+//! files, bad arguments) exit with code 2, others with 1; a batch shard whose combinations wait
+//! for other shards exits with 3 ([`error::CliError`]).
 
 mod batch;
 mod check;
@@ -89,6 +90,7 @@ fn main() {
         match &e {
             CliError::Input(m) => eprintln!("error: {m}"),
             CliError::Internal(err) => eprintln!("error: {err:#}"),
+            CliError::Incomplete(m) => eprintln!("{m}"),
         }
         std::process::exit(code);
     }

@@ -12,6 +12,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::{Error, validate_jobs, with_jobs};
+use crate::batch::explore::SecondPhase;
 use crate::batch::runner::RunOutcome;
 use crate::batch::shard::{self, Tidy};
 use crate::batch::summary::{self, Summary};
@@ -32,6 +33,22 @@ pub struct BatchOptions {
     pub jobs: Option<usize>,
     /// Run only this shard (default: everything).
     pub shard: Option<ShardSpec>,
+    /// Which phases to run (default [`Phase::All`]).
+    pub phase: Phase,
+}
+
+/// Which jobs a batch runs. A file with `explore.combine` above 1 has two phases: its singles
+/// (known up front, with every other job of the batch), then its combinations (known once
+/// every single of the file has a result in the folder).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Phase {
+    /// Only the jobs known up front; no shard file and no summary is written (the job results
+    /// are in `DIR/jobs/`). The first array of a two-phase SLURM batch.
+    First,
+    /// Every job: the jobs known up front, then the combinations (a shard runs those it owns
+    /// once every single of the batch has a result in the folder).
+    #[default]
+    All,
 }
 
 impl Default for BatchOptions {
@@ -41,6 +58,7 @@ impl Default for BatchOptions {
             out: PathBuf::from(crate::batch::slurm::DEFAULT_OUT),
             jobs: None,
             shard: None,
+            phase: Phase::All,
         }
     }
 }
@@ -67,15 +85,28 @@ pub enum BatchWritten {
         /// `summary.csv`.
         csv: PathBuf,
     },
+    /// Nothing: only the first phase ran ([`Phase::First`]).
+    FirstPhase,
+    /// Nothing: the combination phase waits for singles without a result in the folder (other
+    /// shards own them, or they failed); rerun this shard once they are there.
+    Waiting {
+        /// The singles without a result (job ids, ascending).
+        singles: Vec<usize>,
+        /// The shards that own them, ascending.
+        shards: Vec<usize>,
+    },
 }
 
 /// What [`batch`] returns.
 #[derive(Debug, Clone)]
 pub struct BatchReport {
-    /// Jobs of the whole batch.
+    /// Jobs of the whole batch (without the combinations when they were not expanded).
     pub jobs: usize,
     /// Jobs of this shard (all without a shard).
     pub owned: usize,
+    /// The combination jobs, once expanded (`None`: not expanded, or the batch has none to
+    /// expand).
+    pub combinations: Option<usize>,
     /// The shard run, if any.
     pub shard: Option<ShardSpec>,
     /// What ran and what was re-used.
@@ -89,15 +120,19 @@ pub struct BatchReport {
 /// with `j mod N = I` and writes `DIR/shards/shard-I-of-N.jsonl`, which [`merge`] reduces.
 /// Every job's result is kept in `DIR/jobs/<hash>.json`, so a rerun (after a crash, a kill or
 /// a failed array task) only runs what is not there yet. The observer hears of each job done
-/// ([`Unit::Jobs`]).
+/// ([`Unit::Jobs`]), once per phase.
+///
+/// Explorations with `combine` above 1 run in two phases ([`Phase`]): the jobs known up front,
+/// then the combinations, expanded from the singles' results in the folder. A shard that finds
+/// singles of other shards without a result writes nothing but its job results
+/// ([`BatchWritten::Waiting`]).
 pub fn batch(options: &BatchOptions, observer: &dyn Observer) -> Result<BatchReport, Error> {
     options.validate()?;
     let files = b::collect_files(&options.paths)?;
-    let jobs = b::expand_files(&files)?;
-    for j in &jobs {
+    let expanded = b::expand_batch(&files)?;
+    for j in &expanded.jobs {
         j.problem.check_simulated()?;
     }
-    let study_hash = b::study_hash(jobs.iter().map(|j| j.hash.as_str()));
     let dir = &options.out;
     if dir.exists() && !dir.is_dir() {
         return Err(OptionError::at(Field::Out)
@@ -105,30 +140,52 @@ pub fn batch(options: &BatchOptions, observer: &dyn Observer) -> Result<BatchRep
             .into());
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let owned: Vec<&b::Job> = jobs
-        .iter()
-        .filter(|j| options.shard.is_none_or(|s| s.owns(j.id)))
-        .collect();
-    let done = AtomicUsize::new(0);
-    let outcome = with_jobs(options.jobs, || {
-        b::run_jobs(
-            &owned,
-            dir,
-            |reused| {
-                done.store(reused, Ordering::Relaxed);
-                observer.start(Unit::Jobs, owned.len(), reused);
-            },
-            || observer.advance(done.fetch_add(1, Ordering::Relaxed) + 1),
-        )
-    });
-    observer.finish();
-    let outcome = outcome??;
-    let written = match options.shard {
+    let (owned, mut outcome) = run_owned(&expanded.jobs, options, observer)?;
+    let mut report = BatchReport {
+        jobs: expanded.jobs.len(),
+        owned,
+        combinations: None,
+        shard: options.shard,
+        outcome: outcome.clone(),
+        written: BatchWritten::FirstPhase,
+    };
+    if options.phase == Phase::First {
+        return Ok(report);
+    }
+    let combos = match b::explore::second_phase(&expanded, dir)? {
+        SecondPhase::Jobs(c) => c,
+        SecondPhase::Waiting(singles) => {
+            let mut shards: Vec<usize> = singles
+                .iter()
+                .map(|&j| options.shard.map_or(0, |s| j % s.count))
+                .collect();
+            shards.sort_unstable();
+            shards.dedup();
+            report.written = BatchWritten::Waiting { singles, shards };
+            return Ok(report);
+        }
+    };
+    if !expanded.combining.is_empty() {
+        for j in &combos {
+            j.problem.check_simulated()?;
+        }
+        let (n, second) = run_owned(&combos, options, observer)?;
+        outcome.lines.extend(second.lines);
+        outcome.ran += second.ran;
+        outcome.reused += second.reused;
+        outcome.stale_removed += second.stale_removed;
+        report.owned += n;
+        report.jobs += combos.len();
+        report.combinations = Some(combos.len());
+    }
+    let all = expanded.jobs.iter().chain(&combos);
+    let study_hash = b::study_hash(all.map(|j| j.hash.as_str()));
+    report.written = match options.shard {
         Some(s) => BatchWritten::Shard(shard::write_shard(
             dir,
             s,
             &study_hash,
-            jobs.len(),
+            report.jobs,
             &outcome.lines,
         )?),
         None => {
@@ -137,13 +194,35 @@ pub fn batch(options: &BatchOptions, observer: &dyn Observer) -> Result<BatchRep
             BatchWritten::Summary { summary, json, csv }
         }
     };
-    Ok(BatchReport {
-        jobs: jobs.len(),
-        owned: owned.len(),
-        shard: options.shard,
-        outcome,
-        written,
-    })
+    report.outcome = outcome;
+    Ok(report)
+}
+
+/// Runs the jobs of `jobs` that the shard of `options` owns (all without one) on its thread
+/// pool; returns how many it owns and what ran.
+fn run_owned(
+    jobs: &[b::Job],
+    options: &BatchOptions,
+    observer: &dyn Observer,
+) -> Result<(usize, RunOutcome), Error> {
+    let owned: Vec<&b::Job> = jobs
+        .iter()
+        .filter(|j| options.shard.is_none_or(|s| s.owns(j.id)))
+        .collect();
+    let done = AtomicUsize::new(0);
+    let outcome = with_jobs(options.jobs, || {
+        b::run_jobs(
+            &owned,
+            &options.out,
+            |reused| {
+                done.store(reused, Ordering::Relaxed);
+                observer.start(Unit::Jobs, owned.len(), reused);
+            },
+            || observer.advance(done.fetch_add(1, Ordering::Relaxed) + 1),
+        )
+    });
+    observer.finish();
+    Ok((owned.len(), outcome??))
 }
 
 /// Options of [`merge`].

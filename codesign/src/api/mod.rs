@@ -62,7 +62,7 @@ pub use crate::options::{Field, OptionError};
 pub use crate::progress::{Observer, Silent, Unit};
 pub use batch::{
     BatchOptions, BatchReport, BatchWritten, MergeOptions, MergeReport, MissingOptions,
-    MissingReport, batch, merge, missing,
+    MissingReport, Phase, batch, merge, missing,
 };
 pub use check::{
     CheckFailure, CheckOptions, CheckReport, CheckSummary, Checked, CheckedFile, check,

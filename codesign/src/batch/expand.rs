@@ -66,15 +66,37 @@ pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
     Ok(files)
 }
 
-/// Every job of the files, in order, each validated (including what a run checks before it
-/// starts), so that a bad variant fails before any work.
+/// Every job of the files known before any runs, in order, each validated (including what a
+/// run checks before it starts), so that a bad variant fails before any work.
 pub fn expand_files(files: &[PathBuf]) -> Result<Vec<Job>, BatchError> {
-    let mut jobs = Vec::new();
+    Ok(expand_batch(files)?.jobs)
+}
+
+/// A batch as expanded before any runs: its jobs, and the combination phases of its files with
+/// `explore.combine` above 1, whose jobs follow once their singles have results
+/// ([`super::explore::combination_jobs`]).
+#[derive(Debug, Clone)]
+pub struct Expanded {
+    /// The jobs known up front, numbered from 0.
+    pub jobs: Vec<Job>,
+    /// The combination phases, in file order.
+    pub combining: Vec<super::explore::Combining>,
+}
+
+/// Every job of the files known before any runs ([`expand_files`]) and their combination
+/// phases.
+pub fn expand_batch(files: &[PathBuf]) -> Result<Expanded, BatchError> {
+    let mut out = Expanded {
+        jobs: Vec::new(),
+        combining: Vec::new(),
+    };
     for f in files {
-        let next = jobs.len();
-        jobs.extend(expand_file(f, next)?);
+        let next = out.jobs.len();
+        let (jobs, combining) = expand_file(f, next)?;
+        out.jobs.extend(jobs);
+        out.combining.extend(combining);
     }
-    Ok(jobs)
+    Ok(out)
 }
 
 /// Seed of job `id` in a batch whose problem seed is `seed` (SplitMix64 of both; below 2^63,
@@ -209,8 +231,11 @@ fn input(e: ProblemError) -> BatchError {
     BatchError::Input(e.to_string())
 }
 
-/// The jobs of one file, numbered from `first`.
-fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
+/// The jobs of one file, numbered from `first`, and its combination phase if it has one.
+type FileJobs = (Vec<Job>, Option<super::explore::Combining>);
+
+/// The jobs of one file, numbered from `first` ([`FileJobs`]).
+fn expand_file(path: &Path, first: usize) -> Result<FileJobs, BatchError> {
     let text = problem::read_text(path).map_err(input)?;
     let file = path.display().to_string();
     let src = Source {
@@ -312,7 +337,7 @@ fn expand_file(path: &Path, first: usize) -> Result<Vec<Job>, BatchError> {
             problem: prob,
         });
     }
-    Ok(jobs)
+    Ok((jobs, None))
 }
 
 /// A variant that fails validation: the message names the file, the `[batch]` key it most

@@ -12,7 +12,10 @@
 //!    A file with `[explore]` becomes one job per (DoF, component) pair that runs
 //!    ([`explore`]): the file with `[explore]` replaced by that pair's `[[study]]`, its seed
 //!    kept (every pair sees the same noise, as in `codesign run`), plus one job with the file's
-//!    own studies if it has any.
+//!    own studies if it has any. With `explore.combine` above 1 the file has a second phase:
+//!    once its singles have results, one job per combination ([`explore::second_phase`]),
+//!    numbered after every first-phase job; a shard runs the combinations it owns once every
+//!    single of the batch has a result in the folder.
 //! 2. [`runner`]: each job's result goes to `DIR/jobs/<hash>.json` atomically; a rerun re-uses
 //!    every valid result file, so a killed batch resumes where it stopped.
 //! 3. [`shard`]: job `j` belongs to shard `j mod n`; a shard writes one JSON Lines file (a
@@ -30,7 +33,9 @@ pub mod shard;
 pub mod slurm;
 pub mod summary;
 
-pub use expand::{Job, KeyPathError, collect_files, expand_files, study_hash};
+pub use expand::{
+    Expanded, Job, KeyPathError, collect_files, expand_batch, expand_files, study_hash,
+};
 pub use runner::run_jobs;
 pub use shard::{ShardError, ShardHeader, ShardSpec};
 

@@ -41,6 +41,9 @@ pub enum ShardError {
         #[source]
         source: Box<ShardError>,
     },
+    /// `--shards 0`.
+    #[error("--shards 0: the number of shards must be at least 1")]
+    ShardsZero,
     /// `--shards N` outside a SLURM array task.
     #[error(
         "--shards {count} takes the shard index from SLURM_ARRAY_TASK_ID, which is not set \
@@ -112,6 +115,10 @@ impl ShardSpec {
 
     /// Shard `SLURM_ARRAY_TASK_ID` of `count` (`task_id` is the variable's value, if set).
     pub fn from_task_id(count: usize, task_id: Option<&str>) -> Result<ShardSpec, ShardError> {
+        if count == 0 {
+            // named as typed (`--shards`), and before the task id, which cannot help
+            return Err(ShardError::ShardsZero);
+        }
         let Some(raw) = task_id else {
             return Err(ShardError::NoTaskId { count });
         };
@@ -531,6 +538,11 @@ mod tests {
                 .contains("does not exist")
         );
         assert!(ShardSpec::from_task_id(4, Some("x")).is_err());
+        // --shards 0 is named as typed, with or without a task id (not `--shard I/0`)
+        for id in [None, Some("0")] {
+            let e = ShardSpec::from_task_id(0, id).unwrap_err().to_string();
+            assert_eq!(e, "--shards 0: the number of shards must be at least 1");
+        }
         assert_eq!(ShardSpec::from_task_id(4, Some("3")).unwrap().index, 3);
         let s = ShardSpec::new(2, 3).unwrap();
         assert!(s.owns(2) && s.owns(5) && !s.owns(3));

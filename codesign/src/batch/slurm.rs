@@ -9,7 +9,10 @@
 //! return, or `bash submit.sh --wait` (or with `CODESIGN_SLURM_WAIT=1`) to block until the merge
 //! job ends (what CI uses): it exits 0 only if the merge job succeeded, which it proves by a
 //! marker file `DIR/slurm-logs/merge.JOBID.ok` written after `codesign merge`, because
-//! `sbatch --wait` exits 0 for a job cancelled before it started. Every path in the script is absolute and
+//! `sbatch --wait` exits 0 for a job cancelled before it started. A batch with an exploration
+//! whose `combine` is above 1 gets a first array before the shard array (`--phase first`: every
+//! job known up front), which the shard array waits for (`afterok`), so that its tasks find
+//! every single's result and run their combinations. Every path in the script is absolute and
 //! single-quoted; the job scripts go to `sbatch` on standard input through quoted here-documents,
 //! so nothing in them is expanded by the submitting shell.
 //!
@@ -108,6 +111,9 @@ pub struct ScriptSpec {
     pub time: Option<String>,
     /// Job name of the array.
     pub job_name: String,
+    /// Whether a problem file explores with `combine` above 1: the shard array then waits for a
+    /// first-phase array (`--phase first`) that runs every job known up front.
+    pub two_phase: bool,
 }
 
 /// The submit script of a batch: the options checked, every path made absolute against the
@@ -124,6 +130,7 @@ pub fn resolve(options: &SlurmOptions, cwd: &Path) -> Result<ScriptSpec, Error> 
     let bin_abs = absolute(&options.bin, cwd, What::Field(Field::Bin))?;
     check_executable(&bin_abs)?;
     let mut problems = Vec::with_capacity(options.problems.len());
+    let mut two_phase = false;
     for p in &options.problems {
         let abs = absolute(p, cwd, What::Problem)?;
         if !abs.is_file() {
@@ -133,6 +140,7 @@ pub fn resolve(options: &SlurmOptions, cwd: &Path) -> Result<ScriptSpec, Error> 
             )));
         }
         problems.push(path_text(&abs, What::Problem)?);
+        two_phase |= combines(&abs);
     }
     let out_abs = absolute(&options.out, cwd, What::Field(Field::Out))?;
     if out_abs.exists() && !out_abs.is_dir() {
@@ -152,7 +160,23 @@ pub fn resolve(options: &SlurmOptions, cwd: &Path) -> Result<ScriptSpec, Error> 
         partition: options.partition.clone(),
         time: options.time.clone(),
         job_name: options.job_name.clone(),
+        two_phase,
     })
+}
+
+/// Whether the problem file at `path` explores with `combine` above 1 (read as TOML only: a
+/// file that is not valid is left to the batch to report).
+fn combines(path: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return false;
+    };
+    let Ok(doc) = text.parse::<toml::Table>() else {
+        return false;
+    };
+    doc.get("explore")
+        .and_then(|e| e.get("combine"))
+        .and_then(toml::Value::as_integer)
+        .is_some_and(|c| c > 1)
 }
 
 /// What a path is, in messages: an option's value or a problem file.
@@ -301,18 +325,60 @@ pub fn sh_quote(s: &str) -> String {
     q
 }
 
+/// What the array jobs of a script share: the quoted binary, problems and output folder, the
+/// optional SLURM options (one continuation line each) and the CPUs per task.
+struct ArrayText<'a> {
+    spec: &'a ScriptSpec,
+    bin: String,
+    out: String,
+    problems: String,
+    common: String,
+}
+
+impl ArrayText<'_> {
+    /// The submission of one job array into the variable `var`: its job name, extra `sbatch`
+    /// options (continuation lines), log file stem, here-document delimiter and the flags
+    /// after `--shards N`.
+    fn submit(
+        &self,
+        var: &str,
+        name: &str,
+        extra: &str,
+        log: &str,
+        eof: &str,
+        flags: &str,
+    ) -> String {
+        let n = self.spec.shards;
+        let last = n - 1;
+        let cpus = self.spec.cpus_per_task;
+        let (bin, out, problems, common) = (&self.bin, &self.out, &self.problems, &self.common);
+        let name = sh_quote(name);
+        format!(
+            r#"{var}=$(
+    sbatch --parsable \
+        --job-name={name} \
+{extra}        --array=0-{last} \
+        --cpus-per-task={cpus} \
+{common}        --chdir="$out" \
+        --output=slurm-logs/{log}-%a-of-{n}.%A.out \
+        <<'{eof}'
+#!/usr/bin/env bash
+set -euo pipefail
+export RAYON_NUM_THREADS="${{SLURM_CPUS_PER_TASK:-{cpus}}}"
+exec {bin} batch {problems} --out {out} --shards {n}{flags}
+{eof}
+)"#
+        )
+    }
+}
+
 /// The submit script for `spec` (pure text generation; `spec` must come from [`resolve`] or
-/// hold equally validated values).
+/// hold equally validated values). With [`ScriptSpec::two_phase`] a first array runs the jobs
+/// known up front (`--phase first`) and the shard array depends on it.
 pub fn render_script(spec: &ScriptSpec) -> String {
     let n = spec.shards;
-    let last = n - 1;
-    let bin = sh_quote(&spec.bin);
-    let out = sh_quote(&spec.out);
     let problems: Vec<String> = spec.problems.iter().map(|p| sh_quote(p)).collect();
-    let problems = problems.join(" ");
-    let job_name = sh_quote(&spec.job_name);
-    let merge_name = sh_quote(&format!("{}-merge", spec.job_name));
-    // Options shared by both jobs, one per continuation line.
+    // Options shared by all jobs, one per continuation line.
     let mut common = String::new();
     if let Some(p) = &spec.partition {
         let _ = writeln!(common, "        --partition={} \\", sh_quote(p));
@@ -320,9 +386,16 @@ pub fn render_script(spec: &ScriptSpec) -> String {
     if let Some(t) = &spec.time {
         let _ = writeln!(common, "        --time={} \\", sh_quote(t));
     }
-    let cpus = spec.cpus_per_task;
-
-    let mut s = preamble(n);
+    let text = ArrayText {
+        spec,
+        bin: sh_quote(&spec.bin),
+        out: sh_quote(&spec.out),
+        problems: problems.join(" "),
+        common,
+    };
+    let (bin, out, common) = (&text.bin, &text.out, &text.common);
+    let merge_name = sh_quote(&format!("{}-merge", spec.job_name));
+    let mut s = preamble(n, spec.two_phase);
     let _ = write!(
         s,
         r#"bin={bin}
@@ -331,23 +404,64 @@ logs="$out/slurm-logs"
 mkdir -p -- "$out/shards" "$logs"
 rm -f -- "$logs"/merge.*.ok
 
-array_id=$(
-    sbatch --parsable \
-        --job-name={job_name} \
-        --array=0-{last} \
-        --cpus-per-task={cpus} \
-{common}        --chdir="$out" \
-        --output=slurm-logs/shard-%a-of-{n}.%A.out \
-        <<'CODESIGN_SHARD_JOB'
-#!/usr/bin/env bash
-set -euo pipefail
-export RAYON_NUM_THREADS="${{SLURM_CPUS_PER_TASK:-{cpus}}}"
-exec {bin} batch {problems} --out {out} --shards {n}
-CODESIGN_SHARD_JOB
-)
+"#
+    );
+    let mut cancel = String::from(r#"scancel "$array_id" 2>/dev/null || true"#);
+    if spec.two_phase {
+        let first = text.submit(
+            "first_id",
+            &format!("{}-first", spec.job_name),
+            "",
+            "first",
+            "CODESIGN_FIRST_JOB",
+            " --phase first",
+        );
+        let dep =
+            "        --dependency=\"afterok:$first_id\" \\\n        --kill-on-invalid-dep=yes \\\n";
+        let shards = text.submit(
+            "array_id",
+            &spec.job_name,
+            dep,
+            "shard",
+            "CODESIGN_SHARD_JOB",
+            "",
+        );
+        let _ = write!(
+            s,
+            r#"{first}
+first_id=${{first_id%%;*}}
+echo "submitted first-phase array job $first_id ({n} task(s): every job known up front), logs in $logs"
+
+if ! {shards}; then
+    echo "error: submitting the shard array job failed; cancelling first-phase array job $first_id" >&2
+    scancel "$first_id" 2>/dev/null || true
+    exit 1
+fi
+array_id=${{array_id%%;*}}
+echo "submitted shard array job $array_id ({n} task(s), the combinations; after every task of job $first_id succeeds)"
+"#
+        );
+        cancel = r#"scancel "$array_id" "$first_id" 2>/dev/null || true"#.into();
+    } else {
+        let shards = text.submit(
+            "array_id",
+            &spec.job_name,
+            "",
+            "shard",
+            "CODESIGN_SHARD_JOB",
+            "",
+        );
+        let _ = write!(
+            s,
+            r#"{shards}
 array_id=${{array_id%%;*}}
 echo "submitted shard array job $array_id ({n} task(s)), logs in $logs"
-
+"#
+        );
+    }
+    let _ = write!(
+        s,
+        r#"
 merge_job() {{
     sbatch "$@" \
         --job-name={merge_name} \
@@ -368,7 +482,7 @@ CODESIGN_MERGE_JOB
 if [[ $wait == 0 ]]; then
     if ! merge_id=$(merge_job --parsable); then
         echo "error: submitting the merge job failed; cancelling shard array job $array_id" >&2
-        scancel "$array_id" 2>/dev/null || true
+        {cancel}
         exit 1
     fi
     echo "submitted merge job ${{merge_id%%;*}} (runs after every shard of job $array_id succeeds)"
@@ -389,7 +503,7 @@ if [[ $status != 0 || -z $merge_id || ! -e "$logs/merge.$merge_id.ok" ]]; then
     if [[ -n $missing ]]; then
         echo "error: shards without results: $missing (resubmit with --array=$missing)" >&2
     fi
-    scancel "$array_id" 2>/dev/null || true
+    {cancel}
     exit 1
 fi
 echo "merge job $merge_id done: $out/summary.json and $out/summary.csv"
@@ -399,8 +513,20 @@ echo "merge job $merge_id done: $out/summary.json and $out/summary.csv"
 }
 
 /// The script's header comment, `set -euo pipefail` and the `--wait` argument handling.
-fn preamble(n: u32) -> String {
+fn preamble(n: u32, two_phase: bool) -> String {
     let mut s = String::new();
+    let phases = if two_phase {
+        format!(
+            r#"#
+# An exploration with combine > 1 is in the batch: a first array of {n} task(s) runs
+#   codesign batch PROBLEM... --out DIR --shards {n} --phase first
+# (every job known up front, the singles among them), and the shard array waits for all of it
+# (afterok): its tasks find every single's result in DIR/jobs/ and run their combinations.
+"#
+        )
+    } else {
+        String::new()
+    };
     let _ = write!(
         s,
         r#"#!/usr/bin/env bash
@@ -412,7 +538,7 @@ fn preamble(n: u32) -> String {
 # succeeded, runs `codesign merge DIR` and writes DIR/summary.json and DIR/summary.csv.
 # SLURM logs go to DIR/slurm-logs/. If a shard fails, the merge job is cancelled;
 # `codesign missing DIR --shards {n}` prints the --array= list of shards to resubmit.
-#
+{phases}#
 #   bash submit.sh          submit both jobs and return
 #   bash submit.sh --wait   submit, then wait for the merge job; exits 0 only if it succeeded
 #                           (the same: {WAIT_ENV}=1 bash submit.sh)
@@ -455,6 +581,7 @@ mod tests {
             partition: Some("short".into()),
             time: Some("01:30:00".into()),
             job_name: "study".into(),
+            two_phase: false,
         }
     }
 
@@ -539,6 +666,42 @@ mod tests {
         assert!(s.ends_with("\"\n"));
         // No braces left over from the format string.
         assert!(!s.contains("{n}") && !s.contains("{bin}") && !s.contains("{{"));
+    }
+
+    #[test]
+    fn a_combining_batch_runs_its_first_phase_as_an_array_the_shards_wait_for() {
+        let one = render_script(&spec());
+        assert!(!one.contains("first_id") && !one.contains("--phase"));
+        let mut sp = spec();
+        sp.two_phase = true;
+        let s = render_script(&sp);
+        assert!(s.contains(
+            "exec '/opt/codesign/bin/codesign' batch '/data/p1.toml' '/data/my problem'\\''s.toml' \
+             --out '/scratch/run 1' --shards 4 --phase first\n"
+        ));
+        assert!(s.contains("--shards 4\nCODESIGN_SHARD_JOB\n"));
+        assert!(s.contains("--job-name='study-first' \\\n"));
+        assert!(s.contains("--output=slurm-logs/first-%a-of-4.%A.out \\\n"));
+        // the shard array waits for the whole first array; the merge for the shard array
+        let shards = &s[s.find("if ! array_id=$(").unwrap()..];
+        assert!(shards.contains("        --dependency=\"afterok:$first_id\" \\\n        --kill-on-invalid-dep=yes \\\n        --array=0-3"));
+        assert!(s.contains("--dependency=\"afterok:$array_id\""));
+        assert!(s.contains("scancel \"$array_id\" \"$first_id\""));
+        assert_eq!(s.matches("CODESIGN_FIRST_JOB").count(), 2);
+        assert_eq!(s.matches("CODESIGN_SHARD_JOB").count(), 2);
+        assert_eq!(s.matches("        --partition='short' \\\n").count(), 3);
+        assert!(s.contains("# An exploration with combine > 1"));
+        assert!(!s.contains("{n}") && !s.contains("{{"));
+        // a problem file exploring with combine > 1 makes the script two-phase
+        let dir = scratch("two_phase");
+        std::fs::write(dir.join("c.toml"), "[explore]\ncombine = 2\n").unwrap();
+        assert!(
+            !resolve(&args(vec![PathBuf::from("p.toml")]), &dir)
+                .unwrap()
+                .two_phase
+        );
+        let both = args(vec![PathBuf::from("p.toml"), PathBuf::from("c.toml")]);
+        assert!(resolve(&both, &dir).unwrap().two_phase);
     }
 
     #[test]

@@ -86,19 +86,42 @@ struct SummaryDoc<'a> {
     study_hash: &'a str,
     jobs: usize,
     results: Vec<JobSummary<'a>>,
-    /// The pairs of an exploration (jobs with `explore.dof`), ranked as `codesign run` ranks
-    /// its `designs` (without the skipped pairs, which are not jobs).
+    /// The pairs and combinations of an exploration (jobs with `explore.dof`), ranked as
+    /// `codesign run` ranks its `designs` (without the skipped ones, which are not jobs).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     designs: Vec<crate::explore::Design>,
 }
 
-/// The designs of the exploration jobs among `records`, ranked best first.
+/// The designs of the exploration jobs among `records`, ranked best first; a combination (a
+/// job with `explore.singles`) lists its parts and what it adds over its best part, from its
+/// singles' results ([`crate::explore::combine::design_parts`]).
 pub fn designs(records: &[Record]) -> Vec<crate::explore::Design> {
-    let mut v: Vec<(crate::explore::Design, ())> = records
+    use crate::explore::{Design, combine};
+    let design = |r: &Record| {
+        r.result
+            .studies
+            .first()
+            .map(|s| Design::of_study(s.clone(), None, None))
+    };
+    let by_id: std::collections::BTreeMap<usize, &Record> =
+        records.iter().map(|r| (r.job, r)).collect();
+    let mut v: Vec<(Design, ())> = records
         .iter()
         .filter(|r| r.variant.contains_key("explore.dof"))
-        .filter_map(|r| r.result.studies.first())
-        .map(|s| (crate::explore::Design::of_study(s.clone(), None, None), ()))
+        .filter_map(|r| {
+            let mut d = design(r)?;
+            if let Some(Value::Array(ids)) = r.variant.get("explore.singles") {
+                let parts: Vec<Design> = ids
+                    .iter()
+                    .filter_map(|id| by_id.get(&(id.as_u64()? as usize)))
+                    .filter_map(|s| design(s))
+                    .collect();
+                let parts: Vec<&Design> = parts.iter().collect();
+                d.components = combine::design_parts(&parts, &d);
+                d.over_best_part = combine::over_best_part(&parts, d.j);
+            }
+            Some((d, ()))
+        })
         .collect();
     crate::explore::design::rank(&mut v);
     v.into_iter().map(|(d, ())| d).collect()

@@ -138,22 +138,60 @@ pub fn combination_study(ex: &ExploreDef, singles: &[Single<'_>]) -> Result<Stud
     })
 }
 
-/// A combination's parts as its design lists them.
-pub fn design_parts(singles: &[Single<'_>], combined: &Design) -> Vec<DesignPart> {
+/// The singles that enter the combinations, from the singles ranked best first
+/// ([`super::design::rank`]) with their studies (none for a skipped pair): the first
+/// [`ExploreDef::combine_singles`] that improve on the unadapted loop.
+pub fn entrants<'a>(
+    ex: &ExploreDef,
+    ranked: impl IntoIterator<Item = (&'a Design, Option<&'a StudyDef>)>,
+) -> Vec<Single<'a>> {
+    ranked
+        .into_iter()
+        .filter(|(d, _)| d.improves())
+        .filter_map(|(design, study)| {
+            Some(Single {
+                design,
+                study: study?,
+            })
+        })
+        .take(ex.combine_singles())
+        .collect()
+}
+
+/// The combinations of `entering` ([`entrants`]): each set of their indices ([`subsets`]) with
+/// its study ([`combination_study`]) or why it is skipped.
+pub fn planned(
+    ex: &ExploreDef,
+    entering: &[Single<'_>],
+) -> Vec<(Vec<usize>, Result<StudyDef, SkipReason>)> {
+    let dofs: Vec<&str> = entering.iter().map(|s| s.design.dof.as_str()).collect();
+    subsets(&dofs, ex.combine)
+        .into_iter()
+        .map(|set| {
+            let singles: Vec<Single<'_>> = set.iter().map(|&k| entering[k]).collect();
+            let study = combination_study(ex, &singles);
+            (set, study)
+        })
+        .collect()
+}
+
+/// A combination's parts as its design lists them, from its singles' designs (in its study's
+/// order).
+pub fn design_parts(singles: &[&Design], combined: &Design) -> Vec<DesignPart> {
     let mut offset = 0;
     singles
         .iter()
         .map(|s| {
-            let n = s.study.params.len();
+            let n = s.parameters.len();
             let part = DesignPart {
-                dof: s.study.dof_name.clone(),
-                component: s.design.component.clone(),
-                parameters: s.study.params.iter().map(|p| p.name.clone()).collect(),
+                dof: s.dof.clone(),
+                component: s.component.clone(),
+                parameters: s.parameters.clone(),
                 values: combined
                     .values
                     .as_ref()
                     .map(|v| v[offset..offset + n].to_vec()),
-                single_values: s.design.values.clone().unwrap_or_default(),
+                single_values: s.values.clone().unwrap_or_default(),
             };
             offset += n;
             part
@@ -161,17 +199,17 @@ pub fn design_parts(singles: &[Single<'_>], combined: &Design) -> Vec<DesignPart
         .collect()
 }
 
-/// What the combination (with J `j`) adds over its best part.
-pub fn over_best_part(singles: &[Single<'_>], j: Option<f64>) -> Option<OverBestPart> {
+/// What the combination (with J `j`) adds over its best part (of its singles' designs).
+pub fn over_best_part(singles: &[&Design], j: Option<f64>) -> Option<OverBestPart> {
     let j = j?;
     let best = singles
         .iter()
-        .filter_map(|s| Some((s, s.design.j?)))
+        .filter_map(|s| Some((s, s.j?)))
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let (s, jb) = best;
     Some(OverBestPart {
-        dof: s.design.dof.clone(),
-        component: s.design.component.clone(),
+        dof: s.dof.clone(),
+        component: s.component.clone(),
         j: jb,
         further_reduction_pct: if jb != 0.0 {
             100.0 * (jb - j) / jb

@@ -127,27 +127,8 @@ fn combinations(
     until: Stage,
     designs: &[Ranked],
 ) -> Vec<Ranked> {
-    let entering: Vec<Single<'_>> = designs
-        .iter()
-        .filter(|(d, _)| d.improves())
-        .filter_map(|(d, (_, def))| {
-            Some(Single {
-                design: d,
-                study: def.as_ref()?,
-            })
-        })
-        .take(ex.combine_singles())
-        .collect();
-    let dofs: Vec<&str> = entering.iter().map(|s| s.design.dof.as_str()).collect();
-    let planned: Vec<(Vec<usize>, Result<StudyDef, SkipReason>)> =
-        combine::subsets(&dofs, ex.combine)
-            .into_iter()
-            .map(|set| {
-                let singles: Vec<Single<'_>> = set.iter().map(|&k| entering[k]).collect();
-                let study = combine::combination_study(ex, &singles);
-                (set, study)
-            })
-            .collect();
+    let entering = combine::entrants(ex, designs.iter().map(|(d, (_, def))| (d, def.as_ref())));
+    let planned = combine::planned(ex, &entering);
     let defs = planned
         .iter()
         .filter_map(|(_, s)| s.as_ref().ok().cloned())
@@ -181,8 +162,9 @@ fn combinations(
             let o = outs.next().expect("one output per planned combination");
             let adm = Admissibility::new(&def.constraints, &o.baseline);
             let mut d = Design::of_study(o.result.clone(), None, adm.violation(&o.baseline));
-            d.components = combine::design_parts(&singles, &d);
-            d.over_best_part = combine::over_best_part(&singles, d.j);
+            let parts: Vec<&Design> = singles.iter().map(|s| s.design).collect();
+            d.components = combine::design_parts(&parts, &d);
+            d.over_best_part = combine::over_best_part(&parts, d.j);
             (d, (Some(o), Some(def)))
         })
         .collect()
