@@ -372,40 +372,12 @@ exec {bin} batch {problems} --out {out} --shards {n}{flags}
     }
 }
 
-/// The submit script for `spec` (pure text generation; `spec` must come from [`resolve`] or
-/// hold equally validated values). With [`ScriptSpec::two_phase`] a first array runs the jobs
-/// known up front (`--phase first`) and the shard array depends on it.
-pub fn render_script(spec: &ScriptSpec) -> String {
+/// The submission of the shard array (after the first-phase array, for a two-phase batch) and
+/// the command that cancels what was submitted.
+fn arrays(text: &ArrayText<'_>) -> (String, String) {
+    let spec = text.spec;
     let n = spec.shards;
-    let problems: Vec<String> = spec.problems.iter().map(|p| sh_quote(p)).collect();
-    // Options shared by all jobs, one per continuation line.
-    let mut common = String::new();
-    if let Some(p) = &spec.partition {
-        let _ = writeln!(common, "        --partition={} \\", sh_quote(p));
-    }
-    if let Some(t) = &spec.time {
-        let _ = writeln!(common, "        --time={} \\", sh_quote(t));
-    }
-    let text = ArrayText {
-        spec,
-        bin: sh_quote(&spec.bin),
-        out: sh_quote(&spec.out),
-        problems: problems.join(" "),
-        common,
-    };
-    let (bin, out, common) = (&text.bin, &text.out, &text.common);
-    let merge_name = sh_quote(&format!("{}-merge", spec.job_name));
-    let mut s = preamble(n, spec.two_phase);
-    let _ = write!(
-        s,
-        r#"bin={bin}
-out={out}
-logs="$out/slurm-logs"
-mkdir -p -- "$out/shards" "$logs"
-rm -f -- "$logs"/merge.*.ok
-
-"#
-    );
+    let mut s = String::new();
     let mut cancel = String::from(r#"scancel "$array_id" 2>/dev/null || true"#);
     if spec.two_phase {
         let first = text.submit(
@@ -459,6 +431,45 @@ echo "submitted shard array job $array_id ({n} task(s)), logs in $logs"
 "#
         );
     }
+    (s, cancel)
+}
+
+/// The submit script for `spec` (pure text generation; `spec` must come from [`resolve`] or
+/// hold equally validated values). With [`ScriptSpec::two_phase`] a first array runs the jobs
+/// known up front (`--phase first`) and the shard array depends on it.
+pub fn render_script(spec: &ScriptSpec) -> String {
+    let n = spec.shards;
+    let problems: Vec<String> = spec.problems.iter().map(|p| sh_quote(p)).collect();
+    // Options shared by all jobs, one per continuation line.
+    let mut common = String::new();
+    if let Some(p) = &spec.partition {
+        let _ = writeln!(common, "        --partition={} \\", sh_quote(p));
+    }
+    if let Some(t) = &spec.time {
+        let _ = writeln!(common, "        --time={} \\", sh_quote(t));
+    }
+    let text = ArrayText {
+        spec,
+        bin: sh_quote(&spec.bin),
+        out: sh_quote(&spec.out),
+        problems: problems.join(" "),
+        common,
+    };
+    let (bin, out, common) = (&text.bin, &text.out, &text.common);
+    let merge_name = sh_quote(&format!("{}-merge", spec.job_name));
+    let mut s = preamble(n, spec.two_phase);
+    let _ = write!(
+        s,
+        r#"bin={bin}
+out={out}
+logs="$out/slurm-logs"
+mkdir -p -- "$out/shards" "$logs"
+rm -f -- "$logs"/merge.*.ok
+
+"#
+    );
+    let (arrays, cancel) = arrays(&text);
+    s.push_str(&arrays);
     let _ = write!(
         s,
         r#"
@@ -521,7 +532,8 @@ fn preamble(n: u32, two_phase: bool) -> String {
 # An exploration with combine > 1 is in the batch: a first array of {n} task(s) runs
 #   codesign batch PROBLEM... --out DIR --shards {n} --phase first
 # (every job known up front, the singles among them), and the shard array waits for all of it
-# (afterok): its tasks find every single's result in DIR/jobs/ and run their combinations.
+# (afterok): its tasks find every single's result in DIR/jobs/ and run their combinations
+# (three jobs in all).
 "#
         )
     } else {
