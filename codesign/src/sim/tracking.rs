@@ -83,25 +83,26 @@ pub struct InputStats {
     pub positive_work: Option<f64>,
 }
 
-/// The velocity state each input's power is taken at, with the force one unit of input makes.
-fn input_velocities(plant: &Plant) -> Vec<Option<(usize, f64)>> {
+/// The velocity states each input's power is taken at, each with the generalised force one
+/// unit of the input makes there: input `j` delivers the power `u_j * sum_i g_i qdot_i`
+/// (`B_u^T qdot` for a mechanical plant, whose column may drive several DoFs, as an actuator
+/// pushing two masses apart does). `None` where the input drives no joint (a state-space plant).
+fn input_velocities(plant: &Plant) -> Vec<Option<Vec<(usize, f64)>>> {
     let dofs = plant.dofs();
     match plant {
         Plant::Urdf(p) => p
             .actuated()
             .iter()
-            .map(|&d| Some((dofs[d].velocity, 1.0)))
+            .map(|&d| Some(vec![(dofs[d].velocity, 1.0)]))
             .collect(),
-        Plant::CartPole(p) => vec![Some((dofs[0].velocity, p.params.force_per_input))],
+        Plant::CartPole(p) => vec![Some(vec![(dofs[0].velocity, p.params.force_per_input)])],
         Plant::Mechanical(p) => (0..p.input.ncols())
             .map(|j| {
-                let rows: Vec<usize> = (0..p.input.nrows())
+                let drives: Vec<(usize, f64)> = (0..p.input.nrows())
                     .filter(|&i| p.input[(i, j)] != 0.0)
+                    .map(|i| (dofs[i].velocity, p.input[(i, j)]))
                     .collect();
-                match rows.as_slice() {
-                    [i] => Some((dofs[*i].velocity, p.input[(*i, j)])),
-                    _ => None,
-                }
+                (!drives.is_empty()).then_some(drives)
             })
             .collect(),
         Plant::StateSpace(_) => vec![None; plant.nu()],
@@ -124,8 +125,10 @@ pub fn input_stats(plant: &Plant, tr: &Trial, dt: f64) -> Vec<InputStats> {
                 let u = tr.u[k * m + j];
                 sq += w * u * u;
                 peak = peak.max(u.abs());
-                if let Some((v, g)) = vel {
-                    work += w * (g * u * tr.x[k * n + v]).max(0.0);
+                if let Some(drives) = &vel {
+                    let x = &tr.x[k * n..(k + 1) * n];
+                    let speed: f64 = drives.iter().map(|&(v, g)| g * x[v]).sum();
+                    work += w * (u * speed).max(0.0);
                 }
             }
             InputStats {
@@ -184,5 +187,45 @@ mod tests {
             "{:?}",
             s.positive_work
         );
+    }
+
+    /// An actuator pushing two masses apart (input column `[1, -1]`) delivers
+    /// `u (qdot1 - qdot2)`: with `u = sin t`, `qdot1 = cos t` it does twice the work of one mass
+    /// when `qdot2 = -cos t`, and none when the masses move together.
+    #[test]
+    fn positive_work_of_an_input_between_two_masses() {
+        let eye = nalgebra::DMatrix::<f64>::identity(2, 2);
+        let b = nalgebra::DMatrix::from_column_slice(2, 1, &[1.0, -1.0]);
+        let plant = Plant::Mechanical(
+            crate::plant::Mechanical::new(eye.clone(), eye.clone(), eye, b, None, vec![false; 2])
+                .unwrap(),
+        );
+        let dofs = plant.dofs();
+        let (v1, v2) = (dofs[0].velocity, dofs[1].velocity);
+        let rows = 20_001;
+        let dt = 2.0 * std::f64::consts::PI / (rows - 1) as f64;
+        let work = |sign: f64| {
+            let (mut x, mut u) = (Vec::new(), Vec::new());
+            for k in 0..rows {
+                let t = k as f64 * dt;
+                let mut row = [0.0; 4];
+                row[v1] = t.cos();
+                row[v2] = sign * t.cos();
+                x.extend(row);
+                u.push(t.sin());
+            }
+            let tr = Trial {
+                status: TrialStatus::Completed,
+                rows,
+                nx: 4,
+                nu: 1,
+                x,
+                u,
+                integral: None,
+            };
+            input_stats(&plant, &tr, dt)[0].positive_work.unwrap()
+        };
+        assert!((work(-1.0) - 2.0).abs() < 1e-7, "{}", work(-1.0));
+        assert!(work(1.0).abs() < 1e-12, "{}", work(1.0));
     }
 }
