@@ -207,6 +207,7 @@ fn cases() -> Vec<Case> {
     }];
     for (name, period, method) in [
         ("cart-pole dopri5", None, Method::Dopri5),
+        ("cart-pole rosenbrock", None, Method::Rosenbrock),
         ("cart-pole rk4", Some(0.002), Method::Rk4),
     ] {
         out.push(Case {
@@ -263,6 +264,7 @@ fn cases() -> Vec<Case> {
     let u0 = robot.default_feedforward();
     for (name, period, method) in [
         ("urdf dopri5", None, Method::Dopri5),
+        ("urdf rosenbrock", None, Method::Rosenbrock),
         ("urdf rk4", Some(0.002), Method::Rk4),
     ] {
         out.push(Case {

@@ -12,6 +12,9 @@
 //!   their edges fall on the grid, averaged over the step otherwise);
 //! - **dopri5**: continuous-time feedback on a nonlinear loop, adaptive Dormand-Prince with the
 //!   pulse edges as breakpoints and the limits as stop events located in time;
+//! - **rosenbrock** (only when asked for, `method = "rosenbrock"`): continuous-time feedback on a
+//!   stiff nonlinear loop, adaptive Rosenbrock-W (ROS34PW2) with the same breakpoints and stop
+//!   events;
 //! - **rk4**: sampled-data feedback on a nonlinear loop: fixed-step RK4 sub-steps between samples
 //!   with the input held (zero-order hold).
 
@@ -46,6 +49,10 @@ pub enum Method {
     Exact,
     /// Adaptive Dormand-Prince 5(4).
     Dopri5,
+    /// Adaptive Rosenbrock-W ROS34PW2 (order 3, L-stable; [`solvers::ode::Rosenbrock`]) for a
+    /// stiff continuous loop: steps sized by accuracy where a fast closed-loop mode (a large
+    /// derivative gain on a light link) holds Dormand-Prince to its stability bound.
+    Rosenbrock,
     /// Fixed-step RK4 with `substeps` steps per output interval.
     Rk4,
 }
@@ -619,7 +626,7 @@ pub fn runs_exact(spec: &LoopSpec<'_>, s: &SimSettings) -> bool {
     let linear_feedback = (spec.controller.is_linear() || ratio.is_some()) && !tracks(spec);
     match s.method {
         Method::Auto | Method::Exact => linear && linear_feedback,
-        Method::Dopri5 | Method::Rk4 => false,
+        Method::Dopri5 | Method::Rosenbrock | Method::Rk4 => false,
     }
 }
 
@@ -652,8 +659,12 @@ fn resolve_path(
             "simulation.method",
             "a sampled controller (controller.sample_rate) runs with \"rk4\" or \"exact\", not \"dopri5\"",
         )),
-        Method::Rk4 | Method::Dopri5 => Ok(Path::Nonlinear(Box::new(
-            nonlinear::NonlinearLoop::new(spec, s, method == Method::Rk4)?,
+        Method::Rosenbrock if ratio.is_some() => Err(setting(
+            "simulation.method",
+            "a sampled controller (controller.sample_rate) runs with \"rk4\" or \"exact\", not \"rosenbrock\"",
+        )),
+        Method::Rk4 | Method::Dopri5 | Method::Rosenbrock => Ok(Path::Nonlinear(Box::new(
+            nonlinear::NonlinearLoop::new(spec, s, method)?,
         ))),
         Method::Auto => Err(setting(
             "simulation.method",

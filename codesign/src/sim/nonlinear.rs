@@ -1,5 +1,6 @@
-//! The integrated path for nonlinear loops: Dormand-Prince for continuous feedback, RK4 with a
-//! zero-order hold for sampled feedback.
+//! The integrated path for nonlinear loops: Dormand-Prince (or, when asked for, the stiff
+//! Rosenbrock-W ROS34PW2) for continuous feedback, RK4 with a zero-order hold for sampled
+//! feedback.
 //!
 //! A component force that is not a finite number (an expression outside its domain, a table
 //! queried outside its range) makes the state non-finite and the trial fail; the right-hand side
@@ -11,13 +12,16 @@
 
 use std::cell::{Cell, RefCell};
 
-use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4, StopEvents};
+use solvers::ode::{
+    Dopri5, Dopri5Settings, OdeError, OdeOutcome, OdeStatus, OdeSystem, Rk4, Rosenbrock,
+    RosenbrockSettings, StopEvents,
+};
 
 use super::noise::NoiseSampler;
 use super::tracking::Tracking;
 use super::{
-    CostIntegral, Disturbance, FailReason, IntegratorStop, LoopSpec, RunCtx, RunningCost, SimError,
-    SimSettings, StateLimit, Trial, TrialStatus,
+    CostIntegral, Disturbance, FailReason, IntegratorStop, LoopSpec, Method, RunCtx, RunningCost,
+    SimError, SimSettings, StateLimit, Trial, TrialStatus,
 };
 use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::{Controller, LawScratch};
@@ -32,7 +36,8 @@ pub(crate) struct NonlinearLoop {
     pub(super) delta_rm: Option<Vec<f64>>,
     pub(super) forces: Vec<AppliedForce>,
     pub(super) x_eq: Vec<f64>,
-    pub(super) rk4: bool,
+    /// The resolved integrator: [`Method::Rk4`], [`Method::Dopri5`] or [`Method::Rosenbrock`].
+    pub(super) method: Method,
     /// Whether a force law can be undefined (an expression, a table without extrapolation):
     /// only then does the right-hand side watch for non-finite forces.
     pub(super) check_forces: bool,
@@ -196,6 +201,48 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
     }
 }
 
+/// The adaptive integrator of a continuous loop: Dormand-Prince, or Rosenbrock-W where asked.
+enum Adaptive {
+    Dopri5(Box<Dopri5>),
+    Rosenbrock(Box<Rosenbrock>),
+}
+
+impl Adaptive {
+    /// The integrator of `method` (Dormand-Prince unless it is [`Method::Rosenbrock`]) with the
+    /// tolerances and step guard of `s`.
+    fn new(method: Method, dim: usize, s: Dopri5Settings) -> Result<Self, OdeError> {
+        Ok(match method {
+            Method::Rosenbrock => {
+                let r = RosenbrockSettings {
+                    rtol: s.rtol,
+                    atol: s.atol,
+                    max_steps: s.max_steps,
+                    ..Default::default()
+                };
+                Adaptive::Rosenbrock(Box::new(Rosenbrock::new(dim, r)?))
+            }
+            _ => Adaptive::Dopri5(Box::new(Dopri5::new(dim, s)?)),
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn integrate<S: OdeSystem, E: StopEvents>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        x0: &[f64],
+        t_out: &[f64],
+        out: &mut [f64],
+        events: &E,
+        breakpoints: &[f64],
+    ) -> Result<OdeOutcome, OdeError> {
+        match self {
+            Adaptive::Dopri5(d) => d.integrate(sys, t0, x0, t_out, out, events, breakpoints),
+            Adaptive::Rosenbrock(r) => r.integrate(sys, t0, x0, t_out, out, events, breakpoints),
+        }
+    }
+}
+
 /// Whether a law can have no value at a finite `(q, qd)`: an expression (a domain error) or a
 /// table without extrapolation (outside its range). The built-in closed forms cannot.
 fn may_be_undefined(law: &ForceLaw) -> bool {
@@ -236,7 +283,11 @@ impl StopEvents for LimitEvents<'_> {
 }
 
 impl NonlinearLoop {
-    pub(crate) fn new(spec: &LoopSpec<'_>, _s: &SimSettings, rk4: bool) -> Result<Self, SimError> {
+    pub(crate) fn new(
+        spec: &LoopSpec<'_>,
+        _s: &SimSettings,
+        method: Method,
+    ) -> Result<Self, SimError> {
         let nx = spec.plant.nx();
         let delta_rm = spec.delta_a.map(|d| {
             let mut v = Vec::with_capacity(nx * nx);
@@ -257,7 +308,7 @@ impl NonlinearLoop {
             delta_rm,
             forces: spec.forces.to_vec(),
             x_eq: spec.x_eq.to_vec(),
-            rk4,
+            method,
             check_forces: spec.forces.iter().any(|f| may_be_undefined(&f.law)),
             cost: None,
             tracking: Tracking::of(spec),
@@ -306,7 +357,7 @@ impl NonlinearLoop {
         noise: &mut NoiseSampler<'_>,
         trial: &mut Trial,
     ) {
-        if self.rk4 {
+        if self.method == Method::Rk4 {
             if self.check_forces {
                 self.run_rk4::<true>(ctx, d, noise, trial)
             } else {
@@ -442,7 +493,7 @@ impl NonlinearLoop {
             trial.rows = 1;
             return fail(trial, reason, 0.0);
         }
-        let mut ode = match Dopri5::new(self.dim(), settings) {
+        let mut ode = match Adaptive::new(self.method, self.dim(), settings) {
             Ok(o) => o,
             Err(e) => {
                 return fail(
@@ -479,6 +530,9 @@ impl NonlinearLoop {
             }
         };
         trial.rows = outcome.n_out;
+        if std::env::var_os("TMP_ODE_STATS").is_some() {
+            eprintln!("TMP_ODE_STATS {:?} {:?}", self.method, outcome.stats);
+        }
         if nz > n {
             for k in 0..trial.rows {
                 trial.x[k * n..(k + 1) * n].copy_from_slice(&aug[k * nz..k * nz + n]);

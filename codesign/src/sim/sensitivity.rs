@@ -19,7 +19,7 @@ use solvers::ode::{Dopri5, Dopri5Settings, OdeStatus, OdeSystem, Rk4};
 
 use super::noise::NoiseSampler;
 use super::nonlinear::NonlinearLoop;
-use super::{Disturbance, RunCtx};
+use super::{Disturbance, Method, RunCtx};
 use crate::component_law::AppliedForce;
 
 /// One parameter's direction of a nonlinear loop.
@@ -261,7 +261,9 @@ impl NonlinearLoop {
         dirs: &[ParamDirection],
     ) -> Option<TrialSensitivity> {
         self.cost.as_ref()?;
-        if self.tracking.is_some() {
+        // a tracking loop, and a loop on the Rosenbrock path (its trials are not Dormand-Prince's:
+        // the caller differentiates them otherwise)
+        if self.tracking.is_some() || self.method == Method::Rosenbrock {
             return None;
         }
         let (n, m) = (self.nx, self.nu);
@@ -272,7 +274,7 @@ impl NonlinearLoop {
             *zi = self.x_eq[i] + d.offset.get(i).copied().unwrap_or(0.0);
         }
         let s = ctx.settings;
-        if self.rk4 {
+        if self.method == Method::Rk4 {
             let steps = s.n_samples();
             let h = s.dt / s.substeps as f64;
             let ratio = ctx.ratio.unwrap_or(1);

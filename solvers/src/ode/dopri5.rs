@@ -640,11 +640,11 @@ impl Dopri5 {
 }
 
 /// The stop-event convention: an event is violated unless `g > 0` (NaN counts as violated).
-fn violated(g: f64) -> bool {
+pub(super) fn violated(g: f64) -> bool {
     g.is_nan() || g <= 0.0
 }
 
-fn all_finite(v: &[f64]) -> bool {
+pub(super) fn all_finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 

@@ -1,0 +1,96 @@
+//! The Rosenbrock-W path (`simulation.method = "rosenbrock"`) on a stiff UR5 task trial: the
+//! PD's kd = 100 N m s/rad on the light wrist links gives a closed-loop pole near -5,900 1/s.
+//! Its trajectory at rtol 1e-6 is compared with Dormand-Prince's at the same rtol, both against
+//! a Dormand-Prince reference at rtol 1e-11: the Rosenbrock trial is as accurate.
+
+use std::path::PathBuf;
+
+use codesign::problem::{Problem, Source};
+use codesign::sim::{LoopSpec, NoiseModel, Prepared, Trial};
+
+const UR5: &str = r#"
+[plant]
+kind = "urdf"
+file = "robots/ur5/ur5_robot.urdf"
+operating_point = { shoulder_lift_joint = -1.0, elbow_joint = 1.0, wrist_1_joint = -1.5708, wrist_2_joint = -1.5708 }
+
+[controller]
+kind = "pd"
+kp = 2000.0
+kd = 100.0
+feedforward = "inverse_dynamics"
+
+[simulation]
+horizon = 3.0
+dt = 0.01
+SETTINGS
+
+[task]
+reference = { shoulder_lift_joint = { waypoints = [[0.0, -1.0], [0.8, -0.4], [1.4, -0.4], [2.4, -1.2], [3.0, -1.0]] }, elbow_joint = { waypoints = [[0.0, 1.0], [0.8, 0.3], [1.4, 0.3], [2.4, 1.3], [3.0, 1.0]] }, wrist_3_joint = "0.2*sin(2*pi*0.5*t)" }
+
+[cost]
+state_weight = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+input_weight = [0.0, 0.01, 0.0, 0.0, 0.0, 0.0]
+settle_weight = 0.0
+"#;
+
+fn trial(settings: &str) -> Trial {
+    let text = UR5.replace("SETTINGS", settings);
+    let src = Source {
+        name: "stiff.toml",
+        text: &text,
+    };
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems");
+    let p = Problem::from_source(&src, "stiff", Some(&dir)).expect("the problem loads");
+    let spec = LoopSpec {
+        plant: &p.plant,
+        controller: &p.controller,
+        delta_a: None,
+        forces: &[],
+        limits: &p.limits,
+        x_eq: &p.x_eq,
+        task: p.task.as_ref(),
+        pushed: &p.pushed,
+    };
+    let prepared = Prepared::new(&spec, &p.sim)
+        .expect("the loop prepares")
+        .integrating_cost(&p.cost.running());
+    let t = prepared.run(&p.disturbances[0].0, &NoiseModel::default(), 1);
+    assert!(t.status.is_ok(), "{settings}: {:?}", t.status);
+    t
+}
+
+/// The largest deviation from the reference of the joint positions, the joint velocities, the
+/// inputs and the integrated cost (relative).
+fn errors(t: &Trial, r: &Trial) -> [f64; 4] {
+    let n = t.nx / 2;
+    let mut e = [0.0f64; 4];
+    for (row, rr) in t.x.chunks_exact(t.nx).zip(r.x.chunks_exact(r.nx)) {
+        for i in 0..t.nx {
+            let k = usize::from(i >= n);
+            e[k] = e[k].max((row[i] - rr[i]).abs());
+        }
+    }
+    for (u, ur) in t.u.iter().zip(&r.u) {
+        e[2] = e[2].max((u - ur).abs());
+    }
+    let (a, b) = (t.integral.unwrap(), r.integral.unwrap());
+    e[3] = ((a.state - b.state) / b.state)
+        .abs()
+        .max(((a.input - b.input) / b.input).abs());
+    e
+}
+
+#[test]
+fn rosenbrock_trial_is_as_accurate_as_dormand_prince() {
+    let reference = trial("rtol = 1e-11\natol = 1e-13");
+    let dopri = trial("rtol = 1e-6");
+    let ros = trial("rtol = 1e-6\nmethod = \"rosenbrock\"");
+    assert_eq!(ros.rows, 301);
+    let (ed, er) = (errors(&dopri, &reference), errors(&ros, &reference));
+    println!("dopri5 errors {ed:?}\nrosenbrock errors {er:?}");
+    // positions, velocities, inputs, cost: within the tolerance's scale
+    for (k, bound) in [(0, 1e-5), (1, 1e-4), (2, 1e-1), (3, 1e-5)] {
+        assert!(er[k] < bound, "rosenbrock error {k}: {} (dopri5 {})", er[k], ed[k]);
+    }
+}
