@@ -3,12 +3,9 @@
 //! `(x_ref, xdot_ref)`, a PD with inverse-dynamics feed-forward (one RNEA) and computed torque
 //! (one RNEA at the measured state), through `Task::point_at` and `Controller::track`, and an
 //! expression reference on Taylor2 numbers: the per-step costs. And the whole thing: one 3 s UR5
-//! task trial (PD + inverse-dynamics feed-forward, the study's simulator `sim::Prepared`, rtol
-//! 1e-6, 10 ms output grid, the running cost integrated about `x_ref(t)`), whose target (issue
-//! 26) is <= 10 ms on one core: `trial_3s_pd_inverse_dynamics` with Dormand-Prince (the default
-//! method), `trial_3s_pd_inverse_dynamics_rosenbrock` the same trial with
-//! `simulation.method = "rosenbrock"` (the PD's kd = 100 on the light wrist links puts a
-//! closed-loop pole near -5,900 1/s: Dormand-Prince's steps are held by its stability bound).
+//! task trial (PD + inverse-dynamics feed-forward, the study's simulator `sim::Prepared`,
+//! Dormand-Prince at rtol 1e-6, 10 ms output grid, the running cost integrated about
+//! `x_ref(t)`), whose target (issue 24) is <= 10 ms on one core.
 
 use std::path::PathBuf;
 
@@ -30,16 +27,13 @@ CONTROLLER
 horizon = 3.0
 dt = 0.01
 rtol = 1e-6
-METHOD
 
 [task]
 reference = { shoulder_lift_joint = { waypoints = [[0.0, -1.0], [0.8, -0.4], [1.4, -0.4], [2.4, -1.2], [3.0, -1.0]] }, elbow_joint = { waypoints = [[0.0, 1.0], [0.8, 0.3], [1.4, 0.3], [2.4, 1.3], [3.0, 1.0]] }, wrist_3_joint = "0.2*sin(2*pi*0.5*t)" }
 "#;
 
-fn load(controller: &str, method: &str) -> Problem {
-    let text = UR5
-        .replace("CONTROLLER", controller)
-        .replace("METHOD", method);
+fn load(controller: &str) -> Problem {
+    let text = UR5.replace("CONTROLLER", controller);
     let src = Source {
         name: "bench.toml",
         text: &text,
@@ -49,9 +43,8 @@ fn load(controller: &str, method: &str) -> Problem {
 }
 
 fn bench(c: &mut Criterion) {
-    let pd_law = "kind = \"pd\"\nkp = 2000.0\nkd = 100.0\nfeedforward = \"inverse_dynamics\"";
-    let pd = load(pd_law, "");
-    let ct = load("kind = \"computed_torque\"\nkp = 400.0\nkd = 40.0", "");
+    let pd = load("kind = \"pd\"\nkp = 2000.0\nkd = 100.0\nfeedforward = \"inverse_dynamics\"");
+    let ct = load("kind = \"computed_torque\"\nkp = 400.0\nkd = 40.0");
     let task = pd.task.clone().expect("a task");
     let mut r = ReferencePoint::at_rest(&pd.x_eq);
     let mut x = pd.x_eq.clone();
@@ -83,13 +76,11 @@ fn bench(c: &mut Criterion) {
             u[1]
         })
     });
-    trial(c, &pd, "trial_3s_pd_inverse_dynamics");
-    let stiff = load(pd_law, "method = \"rosenbrock\"");
-    trial(c, &stiff, "trial_3s_pd_inverse_dynamics_rosenbrock");
+    trial(c, &pd);
 }
 
 /// One 3 s task trial of the UR5 under PD + inverse-dynamics feed-forward.
-fn trial(c: &mut Criterion, pd: &Problem, name: &str) {
+fn trial(c: &mut Criterion, pd: &Problem) {
     let spec = LoopSpec {
         plant: &pd.plant,
         controller: &pd.controller,
@@ -107,7 +98,7 @@ fn trial(c: &mut Criterion, pd: &Problem, name: &str) {
     let d = &pd.disturbances[0].0;
     let mut g = c.benchmark_group("task_ur5");
     g.sample_size(20);
-    g.bench_function(name, |b| {
+    g.bench_function("trial_3s_pd_inverse_dynamics", |b| {
         b.iter(|| prepared.run(d, &noise, 1))
     });
     g.finish();

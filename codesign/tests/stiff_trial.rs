@@ -1,7 +1,10 @@
 //! The Rosenbrock-W path (`simulation.method = "rosenbrock"`) on a stiff UR5 task trial: the
 //! PD's kd = 100 N m s/rad on the light wrist links gives a closed-loop pole near -5,900 1/s.
 //! Its trajectory at rtol 1e-6 is compared with Dormand-Prince's at the same rtol, both against
-//! a Dormand-Prince reference at rtol 1e-11: the Rosenbrock trial is as accurate.
+//! a Dormand-Prince reference at rtol 1e-11: the Rosenbrock trial is within the tolerance's
+//! scale too. (At this atol, 1e-10, the third-order method is accuracy-limited: it takes more
+//! steps than Dormand-Prince's stability-limited ~9,500; it pays on stiffer loops or looser
+//! tolerances, see `solvers::ode::rosenbrock`.)
 
 use std::path::PathBuf;
 
@@ -61,7 +64,8 @@ fn trial(settings: &str) -> Trial {
 }
 
 /// The largest deviation from the reference of the joint positions, the joint velocities, the
-/// inputs and the integrated cost (relative).
+/// inputs, and the relative error of the integrated input cost (the state cost is ~0: the arm
+/// follows its reference to the integrator's precision).
 fn errors(t: &Trial, r: &Trial) -> [f64; 4] {
     let n = t.nx / 2;
     let mut e = [0.0f64; 4];
@@ -75,9 +79,7 @@ fn errors(t: &Trial, r: &Trial) -> [f64; 4] {
         e[2] = e[2].max((u - ur).abs());
     }
     let (a, b) = (t.integral.unwrap(), r.integral.unwrap());
-    e[3] = ((a.state - b.state) / b.state)
-        .abs()
-        .max(((a.input - b.input) / b.input).abs());
+    e[3] = ((a.input - b.input) / b.input).abs();
     e
 }
 
@@ -89,8 +91,14 @@ fn rosenbrock_trial_is_as_accurate_as_dormand_prince() {
     assert_eq!(ros.rows, 301);
     let (ed, er) = (errors(&dopri, &reference), errors(&ros, &reference));
     println!("dopri5 errors {ed:?}\nrosenbrock errors {er:?}");
-    // positions, velocities, inputs, cost: within the tolerance's scale
-    for (k, bound) in [(0, 1e-5), (1, 1e-4), (2, 1e-1), (3, 1e-5)] {
-        assert!(er[k] < bound, "rosenbrock error {k}: {} (dopri5 {})", er[k], ed[k]);
+    // measured: dopri5 [7.3e-11, 3.5e-8, 3.5e-6, 6.1e-13], rosenbrock [2.0e-9, 4.2e-8, 1.3e-6,
+    // 4.0e-9]: both at the tolerance's scale (rtol 1e-6, atol 1e-10)
+    for (k, bound) in [(0, 1e-7), (1, 1e-6), (2, 1e-4), (3, 1e-7)] {
+        assert!(
+            er[k] < bound,
+            "rosenbrock error {k}: {} (dopri5 {})",
+            er[k],
+            ed[k]
+        );
     }
 }

@@ -530,9 +530,6 @@ impl NonlinearLoop {
             }
         };
         trial.rows = outcome.n_out;
-        if std::env::var_os("TMP_ODE_STATS").is_some() {
-            eprintln!("TMP_ODE_STATS {:?} {:?}", self.method, outcome.stats);
-        }
         if nz > n {
             for k in 0..trial.rows {
                 trial.x[k * n..(k + 1) * n].copy_from_slice(&aug[k * nz..k * nz + n]);

@@ -38,14 +38,24 @@ const GAMMA: f64 = 4.358_665_215_084_59e-1;
 const ALPHA: [[f64; 4]; 4] = [
     [0.0, 0.0, 0.0, 0.0],
     [8.717_330_430_169_180_1e-1, 0.0, 0.0, 0.0],
-    [8.445_706_001_536_942_3e-1, -1.129_906_423_648_418_5e-1, 0.0, 0.0],
+    [
+        8.445_706_001_536_942_3e-1,
+        -1.129_906_423_648_418_5e-1,
+        0.0,
+        0.0,
+    ],
     [0.0, 0.0, 1.0, 0.0],
 ];
 /// `gamma_ij` below the diagonal.
 const GAMMA_LOWER: [[f64; 4]; 4] = [
     [0.0, 0.0, 0.0, 0.0],
     [-8.717_330_430_169_180_1e-1, 0.0, 0.0, 0.0],
-    [-9.033_805_701_304_408_2e-1, 5.418_067_238_809_532_6e-2, 0.0, 0.0],
+    [
+        -9.033_805_701_304_408_2e-1,
+        5.418_067_238_809_532_6e-2,
+        0.0,
+        0.0,
+    ],
     [
         2.421_238_070_609_534_6e-1,
         -1.223_250_583_904_514_7,
@@ -481,7 +491,11 @@ impl Rosenbrock {
                     last_rejected = false;
                 }
                 StepEnd::Free => {
-                    h = if last_rejected { hh * fac.min(1.0) } else { hh * fac };
+                    h = if last_rejected {
+                        hh * fac.min(1.0)
+                    } else {
+                        hh * fac
+                    };
                     last_rejected = false;
                 }
             }
@@ -578,7 +592,13 @@ impl Rosenbrock {
 
     /// One trial step of size `hh` from `(t, x)` with `f0 = f(t, x)`: writes `x_new` and
     /// returns the scaled error norm. The stage at the step's end is evaluated at `t_full`.
-    fn trial_step<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64, hh: f64, t_full: f64) -> Trial {
+    fn trial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        hh: f64,
+        t_full: f64,
+    ) -> Trial {
         if !self.factor(hh) {
             return Trial::Failed;
         }
@@ -609,7 +629,11 @@ impl Rosenbrock {
                     }
                     y[k] = s;
                 }
-                let ti = if co.t[i] >= 1.0 { t_full } else { t + co.t[i] * hh };
+                let ti = if co.t[i] >= 1.0 {
+                    t_full
+                } else {
+                    t + co.t[i] * hh
+                };
                 sys.rhs(ti, y, rhs);
                 for k in 0..n {
                     let mut s = rhs[k];
@@ -810,8 +834,16 @@ mod tests {
         let s = Dopri5Settings::default().with_tolerances(1e-13, 1e-15);
         let mut d = Dopri5::new(2, s).unwrap();
         let mut out = [0.0; 2];
-        d.integrate(&sys, 0.3, &[0.7, -0.4], &[0.3 + h], &mut out, &NoEvents, &[])
-            .unwrap();
+        d.integrate(
+            &sys,
+            0.3,
+            &[0.7, -0.4],
+            &[0.3 + h],
+            &mut out,
+            &NoEvents,
+            &[],
+        )
+        .unwrap();
         out.to_vec()
     }
 
@@ -883,7 +915,15 @@ mod tests {
         let tight = Dopri5Settings::default().with_tolerances(1e-12, 1e-14);
         Dopri5::new(2, tight)
             .unwrap()
-            .integrate(&sys, 0.0, &[0.7, -0.4], &grid, &mut reference, &NoEvents, &[])
+            .integrate(
+                &sys,
+                0.0,
+                &[0.7, -0.4],
+                &grid,
+                &mut reference,
+                &NoEvents,
+                &[],
+            )
             .unwrap();
         let worst = out
             .iter()
@@ -912,7 +952,10 @@ mod tests {
         };
         assert!((t - 0.5).abs() < 1e-9, "{t}");
         assert_eq!(o.n_out, 3);
-        assert!((out[1] - 0.2).abs() < 1e-12 && (out[2] - 0.7).abs() < 1e-9, "{out:?}");
+        assert!(
+            (out[1] - 0.2).abs() < 1e-12 && (out[2] - 0.7).abs() < 1e-9,
+            "{out:?}"
+        );
         assert!((r.state()[0] - 1.0).abs() < 1e-9);
     }
 
@@ -922,9 +965,15 @@ mod tests {
         for bad in [
             RosenbrockSettings { rtol: 0.0, ..d },
             RosenbrockSettings { atol: 0.0, ..d },
-            RosenbrockSettings { jacobian_age: 0, ..d },
+            RosenbrockSettings {
+                jacobian_age: 0,
+                ..d
+            },
             RosenbrockSettings { fac_max: 0.5, ..d },
-            RosenbrockSettings { h_max: f64::NAN, ..d },
+            RosenbrockSettings {
+                h_max: f64::NAN,
+                ..d
+            },
         ] {
             assert!(Rosenbrock::new(2, bad).is_err(), "{bad:?}");
         }
@@ -933,8 +982,16 @@ mod tests {
         let mut r = Rosenbrock::new(1, d).unwrap();
         let mut out = [0.0; 2];
         assert!(
-            r.integrate(&sys, 0.0, &[f64::NAN], &[0.0, 1.0], &mut out, &NoEvents, &[])
-                .is_err()
+            r.integrate(
+                &sys,
+                0.0,
+                &[f64::NAN],
+                &[0.0, 1.0],
+                &mut out,
+                &NoEvents,
+                &[]
+            )
+            .is_err()
         );
     }
 }
