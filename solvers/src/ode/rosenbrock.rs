@@ -29,6 +29,9 @@
 //! `n x n` iteration matrix, four triangular solves, and `n` right-hand sides per Jacobian.
 //! Runs do not allocate.
 
+// The tableau keeps the digits as published; the small dense kernels index several arrays at once.
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)]
+
 use super::dopri5::{all_finite, check_inputs, violated};
 use super::{OdeError, OdeOutcome, OdeStats, OdeStatus, OdeSystem, StopEvents};
 
