@@ -15,7 +15,7 @@
 //! cached trials: the trials do not depend on the cost's weights.
 
 use nalgebra::{DMatrix, DVector};
-use solvers::ode::{OdeError, expm, interval_cost};
+use solvers::ode::{OdeError, expm, interval_costs};
 
 use crate::sim::Disturbance;
 
@@ -149,13 +149,11 @@ impl WindowModel {
     }
 
     fn interval(&self, h: f64) -> Result<Interval, OdeError> {
-        let s = interval_cost(&self.m, &self.ws, h)?;
-        let u = interval_cost(&self.m, &self.wu, h)?;
-        Ok(Interval {
-            phi: s.phi,
-            qs: s.q,
-            qu: u.q,
-        })
+        // one Van Loan exponential for both weights: they share its diagonal blocks
+        let (phi, mut q) = interval_costs(&self.m, &[&self.ws, &self.wu], h)?;
+        let qu = q.pop().expect("two weights");
+        let qs = q.pop().expect("two weights");
+        Ok(Interval { phi, qs, qu })
     }
 
     /// The augmented state at row `k` of a trial (`x`, `u` row-major) with the pulses at `t`.
@@ -258,23 +256,38 @@ impl WindowModel {
     }
 }
 
-/// `v^T Q v`.
+/// `v^T Q v`, column by column (`Q` column-major), skipping the zero entries of `v`.
 #[inline]
 fn quad(q: &DMatrix<f64>, v: &DVector<f64>) -> f64 {
     let p = v.len();
+    let vs = v.as_slice();
     let mut s = 0.0;
-    for j in 0..p {
-        let vj = v[j];
+    for (col, &vj) in q.as_slice().chunks_exact(p.max(1)).zip(vs) {
         if vj == 0.0 {
             continue;
         }
-        let mut r = 0.0;
-        for i in 0..p {
-            r += q[(i, j)] * v[i];
-        }
-        s += r * vj;
+        s += dot(col, vs) * vj;
     }
     s
+}
+
+/// `a . b` in eight interleaved partial sums (they vectorise; a window cost is two such dot
+/// products of the augmented state's length per column and row of a trial).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    const L: usize = 8;
+    let n = a.len().min(b.len()) / L * L;
+    let mut acc = [0.0; L];
+    for (x, y) in a[..n].chunks_exact(L).zip(b[..n].chunks_exact(L)) {
+        for k in 0..L {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut r = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    for (x, y) in a[n..].iter().zip(&b[n..]) {
+        r += x * y;
+    }
+    r
 }
 
 /// The generator `M` of `xi` and the map `T` with `[e; u] = T xi` (see the module docs).

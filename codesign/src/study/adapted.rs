@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 
 use super::StudyError;
 use crate::component_law::{AppliedForce, ForceLaw};
-use crate::control::{Controller, ControllerOrigin, design_lqr, loop_stability};
+use crate::control::{Controller, ControllerOrigin, design_lqr};
 use crate::problem::{AdaptationDef, PartDef, Problem, StudyDef};
 use crate::sim::{LoopSpec, Method, Prepared, SimSettings};
 
@@ -193,13 +193,25 @@ impl<'a> Adapted<'a> {
     }
 
     /// Spectral abscissa of the linearised closed loop at `p` with controller `c` (for a
-    /// sampled controller, `ln(max |eig(Ad - Bd K)|) / T`: [`loop_stability`]); `+inf` where
+    /// sampled controller, `ln(max |eig(Ad - Bd K)|) / T`: [`crate::control::loop_stability`]); `+inf` where
     /// it cannot be formed.
     pub fn spectral_abscissa(&self, p: &[f64], c: &Controller) -> f64 {
+        self.linear(p).map_or(f64::INFINITY, |(a, b)| {
+            super::analysis::spectral_abscissa(&a, &b, c)
+        })
+    }
+
+    /// The margins of the linearised closed loop at `p` with controller `c`: those of
+    /// [`Adapted::analysis`], without its tail and window model (memoised with the loop's
+    /// stability: [`super::analysis::loop_verdict`]).
+    pub fn margins(&self, p: &[f64], c: &Controller) -> crate::control::Margins {
         self.linear(p)
             .ok()
-            .and_then(|(a, b)| loop_stability(&a, &b, &c.k, c.sample_period).ok())
-            .map_or(f64::INFINITY, |s| s.spectral_abscissa)
+            .and_then(|(a, b)| super::analysis::loop_verdict(&a, &b, c))
+            .map_or_else(
+                || super::analysis::Analysis::unavailable().margins,
+                |v| v.margins.clone(),
+            )
     }
 
     /// The co-design controller at `p`: an LQR with the problem's weights re-designed on the

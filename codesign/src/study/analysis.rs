@@ -2,12 +2,21 @@
 //! ([`crate::control::margins`]) and the infinite-horizon tail model ([`crate::cost::Tail`]),
 //! all from the adapted linearisation `x' = A x + B u + c0` and the controller
 //! `u = u* - K (x - x*)`. Computed once per candidate (the tail's `P` is shared by its trials).
+//!
+//! The closed loop's stability and margins (its eigenvalues, the open loop's, the frequency
+//! sweep) are memoised by the loop's matrices ([`loop_verdict`]): the search judges a candidate
+//! by them before simulating it ([`crate::study::evaluate::StudyRunner::margins_at`]) and the
+//! summary of its trials needs them again; the memo returns the very value computed the first
+//! time, so results do not depend on it.
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
 
 use nalgebra::{DMatrix, DVector};
 use solvers::riccati::{LyapunovOperator, lyapunov, stein};
 
 use crate::control::margins::margins_given;
-use crate::control::{Controller, Margins, SampledLoop, loop_stability};
+use crate::control::{Controller, LoopStability, Margins, SampledLoop, loop_stability};
 use crate::cost::{LinearLoop, Tail, TailKind, TailRefusal, WindowModel};
 use crate::problem::Problem;
 
@@ -61,19 +70,117 @@ pub struct LinearParts {
     pub c0: Vec<f64>,
 }
 
+/// A closed loop's stability and margins.
+#[derive(Debug, Clone)]
+pub struct LoopVerdict {
+    /// The stability (eigenvalues, the sampled loop).
+    pub stability: LoopStability,
+    /// The margins.
+    pub margins: Margins,
+}
+
+/// One memoised verdict and the loop it is of.
+struct MemoEntry {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    k: DMatrix<f64>,
+    period: Option<u64>,
+    verdict: Arc<LoopVerdict>,
+}
+
+impl MemoEntry {
+    fn is_of(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        k: &DMatrix<f64>,
+        period: Option<u64>,
+    ) -> bool {
+        self.period == period && self.k == *k && self.b == *b && self.a == *a
+    }
+}
+
+/// Verdicts kept (the most recent first judged; a study's search revisits the last few
+/// candidates).
+const MEMO_ENTRIES: usize = 16;
+
+static MEMO: Mutex<VecDeque<MemoEntry>> = Mutex::new(VecDeque::new());
+
+fn memo() -> std::sync::MutexGuard<'static, VecDeque<MemoEntry>> {
+    // a panic elsewhere cannot leave an entry half-written: push and pop are whole
+    MEMO.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The memoised verdict of the loop `(a, b, k, period)`, if it was judged recently.
+fn memoised(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    period: Option<f64>,
+) -> Option<Arc<LoopVerdict>> {
+    let period = period.map(f64::to_bits);
+    memo()
+        .iter()
+        .find(|e| e.is_of(a, b, k, period))
+        .map(|e| e.verdict.clone())
+}
+
+/// The stability and margins of `x' = A x + B u` under `c` (`None` where the sampled loop's
+/// discretisation fails), memoised by `(A, B, K, period)` (see the module docs).
+pub fn loop_verdict(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &Controller,
+) -> Option<Arc<LoopVerdict>> {
+    let k = &c.k;
+    if let Some(v) = memoised(a, b, k, c.sample_period) {
+        return Some(v);
+    }
+    let st = loop_stability(a, b, k, c.sample_period).ok()?;
+    let sa = st.spectral_abscissa;
+    let margins = match &st.sampled {
+        None => margins_given(a, b, k, None, sa, &st.eigenvalues),
+        Some(s) => margins_given(&s.ad, &s.bd, k, Some(s.period), sa, &st.eigenvalues),
+    };
+    let verdict = Arc::new(LoopVerdict {
+        stability: st,
+        margins,
+    });
+    let mut m = memo();
+    if m.len() >= MEMO_ENTRIES {
+        m.pop_front();
+    }
+    m.push_back(MemoEntry {
+        a: a.clone(),
+        b: b.clone(),
+        k: k.clone(),
+        period: c.sample_period.map(f64::to_bits),
+        verdict: verdict.clone(),
+    });
+    Some(verdict)
+}
+
+/// The spectral abscissa of the loop under `c` ([`loop_stability`]), from the memo where the
+/// loop was judged; `+inf` where it cannot be formed. Not memoised itself: a stability scan's
+/// points are not judged again.
+pub fn spectral_abscissa(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &Controller) -> f64 {
+    if let Some(v) = memoised(a, b, &c.k, c.sample_period) {
+        return v.stability.spectral_abscissa;
+    }
+    loop_stability(a, b, &c.k, c.sample_period).map_or(f64::INFINITY, |s| s.spectral_abscissa)
+}
+
 /// Analyses the loop `(a, b, c0)` under controller `c`; `linear` says whether the plant and
 /// components are linear (an exact tail) or not (a linearised one).
 pub fn analyse(prob: &Problem, lin: &LinearParts, c: &Controller, linear: bool) -> Analysis {
     let (a, b, c0) = (&lin.a, &lin.b, lin.c0.as_slice());
     let k = &c.k;
-    let Ok(st) = loop_stability(a, b, k, c.sample_period) else {
+    let Some(v) = loop_verdict(a, b, c) else {
         return Analysis::unavailable();
     };
+    let st = &v.stability;
     let sa = st.spectral_abscissa;
-    let m = match &st.sampled {
-        None => margins_given(a, b, k, None, sa, &st.eigenvalues),
-        Some(s) => margins_given(&s.ad, &s.bd, k, Some(s.period), sa, &st.eigenvalues),
-    };
+    let m = v.margins.clone();
     let stable = sa < 0.0;
     let lyapunov = (stable && st.sampled.is_none())
         .then(|| LyapunovOperator::continuous(&(a - b * k)).ok())

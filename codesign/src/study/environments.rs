@@ -75,12 +75,12 @@ impl<'a> StudyRunner<'a> {
     /// The margins of the linearised loop at `p` under `c`: the worst over environments.
     pub fn margins_at(&self, p: &[f64], c: &Controller) -> Margins {
         if !self.has_environments() {
-            return self.adapted().analysis(p, c).margins;
+            return self.adapted().margins(p, c);
         }
         let all: Vec<Margins> = self
             .environment_runners()
             .iter()
-            .map(|r| r.adapted().analysis(p, c).margins)
+            .map(|r| r.adapted().margins(p, c))
             .collect();
         worst_margins(&all)
     }

@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 
 use super::OdeError;
 use super::expm::{B3, B5, B7, B9, B13};
-use super::upper::{PadeMatrix, UpperBlock};
+use super::upper::{PadeMatrix, SharedUpper, UpperBlock};
 
 /// `ell_m` of Al-Mohy & Higham (2009), Table 6.1, for m = 3, 5, 7, 9, 13.
 const ELL: [(usize, f64); 5] = [
@@ -86,6 +86,16 @@ pub fn expm_frechet_upper(
 /// `e^A` of a block upper-triangular matrix ([`expm_frechet_upper`] without directions).
 pub fn expm_upper(a: &UpperBlock) -> Result<UpperBlock, OdeError> {
     Ok(expm_frechet_upper(a, &[])?.0)
+}
+
+/// `e^A` of block upper-triangular matrices sharing their diagonal blocks ([`SharedUpper`]).
+pub(crate) fn expm_shared(a: &SharedUpper) -> Result<SharedUpper, OdeError> {
+    if !a.finite() {
+        return Err(OdeError::NonFiniteInput {
+            what: "expm_upper argument",
+        });
+    }
+    Ok(frechet(a, &[])?.0)
 }
 
 fn frechet<T: PadeMatrix>(a: &T, es: &[T]) -> Result<(T, Vec<T>), OdeError> {

@@ -20,6 +20,8 @@
 
 use nalgebra::DMatrix;
 
+use super::expm_frechet::expm_shared;
+use super::upper::SharedUpper;
 use super::{OdeError, UpperBlock, expm, expm_frechet_upper, expm_upper};
 
 /// The propagator and cost matrix of one interval: `xi(h) = phi xi(0)`,
@@ -93,6 +95,38 @@ fn symmetric(m: DMatrix<f64>) -> DMatrix<f64> {
 pub fn interval_cost(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<IntervalCost, OdeError> {
     check(m, w, h)?;
     Ok(from_exponential(expm_upper(&van_loan_block(m, w, h))?).0)
+}
+
+/// The propagator and the cost matrices of one interval of length `h` for several weights
+/// `ws` at once: `(Phi, [Qd_1, Qd_2, ...])`, as [`interval_cost`] of each weight gives them (to
+/// rounding), for about `(1 + w) / (2 w)` of the work of `w` calls. The Van Loan blocks of one
+/// generator share their diagonal blocks `-M^T h` and `M h`, and so do their Pade parts and
+/// squarings ([`SharedUpper`]); only the upper-right blocks are formed per weight.
+///
+/// ```
+/// use nalgebra::dmatrix;
+/// let m = dmatrix![0.0, 1.0; -4.0, -0.4];
+/// let (ws, wu) = (dmatrix![2.0, 0.0; 0.0, 1.0], dmatrix![0.0, 0.0; 0.0, 0.5]);
+/// let (phi, qs) = solvers::ode::interval_costs(&m, &[&ws, &wu], 0.1).unwrap();
+/// let one = solvers::ode::interval_cost(&m, &wu, 0.1).unwrap();
+/// assert!((&qs[1] - &one.q).amax() < 1e-14 && (&phi - &one.phi).amax() < 1e-14);
+/// ```
+pub fn interval_costs(
+    m: &DMatrix<f64>,
+    ws: &[&DMatrix<f64>],
+    h: f64,
+) -> Result<(DMatrix<f64>, Vec<DMatrix<f64>>), OdeError> {
+    for w in ws {
+        check(m, w, h)?;
+    }
+    let f = expm_shared(&SharedUpper {
+        a11: -m.transpose() * h,
+        a12: ws.iter().map(|w| *w * h).collect(),
+        a22: m * h,
+    })?;
+    let f22t = f.a22.transpose();
+    let qs = f.a12.iter().map(|f12| symmetric(&f22t * f12)).collect();
+    Ok((f.a22, qs))
 }
 
 /// The interval cost from `expm` of the Van Loan block, and that block's `F12`.

@@ -49,7 +49,8 @@ pub use error::OdeError;
 pub use expm::expm;
 pub use expm_frechet::{expm_frechet, expm_frechet_upper, expm_upper};
 pub use interval_cost::{
-    IntervalCost, IntervalCostDerivative, expm_derivative, interval_cost, interval_cost_derivatives,
+    IntervalCost, IntervalCostDerivative, expm_derivative, interval_cost,
+    interval_cost_derivatives, interval_costs,
 };
 pub use outcome::{OdeOutcome, OdeStats, OdeStatus};
 pub use rk4::Rk4;

@@ -246,3 +246,127 @@ impl PadeMatrix for UpperBlock {
         })
     }
 }
+
+/// Several block upper-triangular matrices `[[a11, a12_i], [0, a22]]` that share their
+/// diagonal blocks (Van Loan blocks of one generator and several weights): their Pade parts and
+/// squarings share the diagonal blocks' products, and each further upper-right block adds two
+/// products of size `p` to each product (instead of four). Block by block the arithmetic is
+/// that of [`UpperBlock`]; the degree and scaling are chosen for the largest of the matrices.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SharedUpper {
+    pub(crate) a11: DMatrix<f64>,
+    pub(crate) a12: Vec<DMatrix<f64>>,
+    pub(crate) a22: DMatrix<f64>,
+}
+
+/// The factors of a [`SharedUpper`]: its diagonal blocks' and its upper-right blocks.
+pub(crate) struct SharedFactor {
+    f11: DenseFactor,
+    a12: Vec<DMatrix<f64>>,
+    f22: DenseFactor,
+}
+
+impl PadeMatrix for SharedUpper {
+    type Factor = SharedFactor;
+
+    fn size(&self) -> usize {
+        2 * self.a11.nrows()
+    }
+
+    fn identity_like(&self) -> Self {
+        let p = self.a11.nrows();
+        SharedUpper {
+            a11: DMatrix::identity(p, p),
+            a12: vec![DMatrix::zeros(p, p); self.a12.len()],
+            a22: DMatrix::identity(p, p),
+        }
+    }
+
+    fn mul(&self, o: &Self) -> Self {
+        SharedUpper {
+            a11: &self.a11 * &o.a11,
+            a12: self
+                .a12
+                .iter()
+                .zip(&o.a12)
+                .map(|(s12, o12)| &self.a11 * o12 + s12 * &o.a22)
+                .collect(),
+            a22: &self.a22 * &o.a22,
+        }
+    }
+
+    fn scaled(&self, s: f64) -> Self {
+        SharedUpper {
+            a11: &self.a11 * s,
+            a12: self.a12.iter().map(|b| b * s).collect(),
+            a22: &self.a22 * s,
+        }
+    }
+
+    fn plus(self, o: &Self) -> Self {
+        SharedUpper {
+            a11: self.a11 + &o.a11,
+            a12: self
+                .a12
+                .into_iter()
+                .zip(&o.a12)
+                .map(|(b, c)| b + c)
+                .collect(),
+            a22: self.a22 + &o.a22,
+        }
+    }
+
+    fn minus(&self, o: &Self) -> Self {
+        SharedUpper {
+            a11: &self.a11 - &o.a11,
+            a12: self.a12.iter().zip(&o.a12).map(|(b, c)| b - c).collect(),
+            a22: &self.a22 - &o.a22,
+        }
+    }
+
+    fn norm1(&self) -> f64 {
+        // the largest of the matrices' norms ([`UpperBlock::norm1`] of each)
+        let left = norm1(&self.a11);
+        let right = self
+            .a12
+            .iter()
+            .map(|a12| {
+                a12.column_iter()
+                    .zip(self.a22.column_iter())
+                    .map(|(u, l)| u.iter().chain(l.iter()).map(|v| v.abs()).sum::<f64>())
+                    .fold(0.0, f64::max)
+            })
+            .fold(norm1(&self.a22), f64::max);
+        left.max(right)
+    }
+
+    fn finite(&self) -> bool {
+        std::iter::once(&self.a11)
+            .chain(&self.a12)
+            .chain(std::iter::once(&self.a22))
+            .all(|b| b.iter().all(|v| v.is_finite()))
+    }
+
+    fn factor(self) -> SharedFactor {
+        SharedFactor {
+            f11: DenseFactor::new(self.a11),
+            a12: self.a12,
+            f22: DenseFactor::new(self.a22),
+        }
+    }
+
+    fn solve(f: &SharedFactor, rhs: &Self) -> Option<Self> {
+        // as [`UpperBlock`]'s back substitution, once per upper-right block
+        let x22 = f.f22.solve(&rhs.a22)?;
+        let mut a12 = Vec::with_capacity(rhs.a12.len());
+        for (r12, f12) in rhs.a12.iter().zip(&f.a12) {
+            a12.push(f.f11.solve(&(r12 - f12 * &x22))?);
+        }
+        let x11 = f.f11.solve(&rhs.a11)?;
+        Some(SharedUpper {
+            a11: x11,
+            a12,
+            a22: x22,
+        })
+    }
+}
