@@ -327,3 +327,36 @@ pub fn generator(lp: &LinearLoop<'_>, reference: &[f64]) -> (DMatrix<f64>, DMatr
     m.view_mut((0, one + 1), (n, nd)).copy_from(lp.e);
     (m, t)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quad_matches_the_plain_double_sum() {
+        // lengths below, at and past the eight partial sums, with zero entries skipped
+        for p in [1, 5, 8, 13, 40] {
+            let q = DMatrix::from_fn(p, p, |i, j| {
+                ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64
+            });
+            let v = DVector::from_fn(p, |i, _| {
+                if i % 4 == 1 {
+                    0.0
+                } else {
+                    1.0 / (i + 1) as f64
+                }
+            });
+            let mut want = 0.0;
+            for i in 0..p {
+                for j in 0..p {
+                    want += v[i] * q[(i, j)] * v[j];
+                }
+            }
+            let got = quad(&q, &v);
+            assert!(
+                (got - want).abs() <= 1e-13 * want.abs().max(1.0),
+                "p {p}: {got} vs {want}"
+            );
+        }
+    }
+}

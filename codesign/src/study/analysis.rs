@@ -286,3 +286,57 @@ fn tail(
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ControllerOrigin;
+    use solvers::test_models::paper;
+
+    fn controller(k: DMatrix<f64>, period: Option<f64>) -> Controller {
+        let n = k.ncols();
+        Controller::new(
+            k,
+            vec![0.0; n],
+            vec![0.0],
+            None,
+            period,
+            ControllerOrigin::Given,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_memoised_verdict_is_the_one_computed_directly() {
+        let (a, b) = (paper::a(), paper::b());
+        // a gain of its own (not another test's), continuous and sampled
+        let k = DMatrix::from_row_slice(1, 4, &[-3.1, -1.7, 0.9, 0.37]);
+        for period in [None, Some(0.05)] {
+            let c = controller(k.clone(), period);
+            let first = loop_verdict(&a, &b, &c).unwrap();
+            let st = loop_stability(&a, &b, &k, period).unwrap();
+            assert_eq!(first.stability, st);
+            let m = match &st.sampled {
+                None => margins_given(&a, &b, &k, None, st.spectral_abscissa, &st.eigenvalues),
+                Some(s) => margins_given(
+                    &s.ad,
+                    &s.bd,
+                    &k,
+                    period,
+                    st.spectral_abscissa,
+                    &st.eigenvalues,
+                ),
+            };
+            assert_eq!(first.margins, m);
+            // judged again: the memo's value itself
+            let again = loop_verdict(&a, &b, &c).unwrap();
+            assert!(Arc::ptr_eq(&first, &again));
+            assert_eq!(spectral_abscissa(&a, &b, &c), st.spectral_abscissa);
+        }
+        // another gain is another loop
+        let other = controller(&k * 1.01, None);
+        let v = loop_verdict(&a, &b, &other).unwrap();
+        let st = loop_stability(&a, &b, &other.k, None).unwrap();
+        assert_eq!(v.stability.spectral_abscissa, st.spectral_abscissa);
+    }
+}

@@ -269,6 +269,42 @@ mod tests {
     }
 
     #[test]
+    fn several_weights_match_one_call_each() {
+        // weights of different norms (the degree and scaling are the largest's), and a
+        // generator past the size from which the factors are faer's blocked LU
+        let (m, w) = system(0.0);
+        let small = &w * 1e-3;
+        let big = &w * 40.0;
+        let (phi, qs) = interval_costs(&m, &[&w, &small, &big], 0.7).unwrap();
+        for (q, wi) in qs.iter().zip([&w, &small, &big]) {
+            let one = interval_cost(&m, wi, 0.7).unwrap();
+            assert!(
+                (q - &one.q).amax() <= 1e-13 * one.q.amax(),
+                "{q} vs {}",
+                one.q
+            );
+            assert!((&phi - &one.phi).amax() <= 1e-13 * one.phi.amax());
+        }
+        let p = 70;
+        let m = DMatrix::from_fn(p, p, |i, j| {
+            if i == j {
+                -1.0 - 0.01 * i as f64
+            } else {
+                ((i * 13 + j * 7) % 17) as f64 / 170.0 - 0.05
+            }
+        });
+        let ws = DMatrix::from_fn(p, p, |i, j| 1.0 / (1.0 + i as f64 + j as f64));
+        let wu = DMatrix::from_fn(p, p, |i, j| if i == j { 0.5 } else { 0.0 });
+        let (phi, qs) = interval_costs(&m, &[&ws, &wu], 0.3).unwrap();
+        for (q, wi) in qs.iter().zip([&ws, &wu]) {
+            let one = interval_cost(&m, wi, 0.3).unwrap();
+            assert!((q - &one.q).amax() <= 1e-12 * one.q.amax());
+            assert!((&phi - &one.phi).amax() <= 1e-12 * one.phi.amax());
+        }
+        assert!(interval_costs(&m, &[&ws, &dmatrix![1.0]], 0.3).is_err());
+    }
+
+    #[test]
     fn bad_shapes_and_steps_are_errors() {
         let m = dmatrix![0.0, 1.0; 0.0, 0.0];
         assert!(interval_cost(&m, &dmatrix![1.0], 0.1).is_err());
