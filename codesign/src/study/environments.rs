@@ -38,16 +38,25 @@ impl<'a> StudyRunner<'a> {
             .collect()
     }
 
-    /// [`StudyRunner::evaluate_many`] in every environment, combined per candidate.
+    /// [`StudyRunner::evaluate_many_for`] in every environment, combined per candidate (every
+    /// class of every environment is formed: the rule judges each environment on its own).
     pub(super) fn evaluate_environments(
         &self,
         candidates: &[Vec<f64>],
         keep_portraits: bool,
+        need: super::evaluate::Need<'_>,
     ) -> Vec<EvalPoint> {
+        let need = super::evaluate::Need {
+            refuse_early: None,
+            ..need
+        };
         let mut per_env: Vec<std::vec::IntoIter<EvalPoint>> = self
             .environment_runners()
             .iter()
-            .map(|r| r.evaluate_many(candidates, keep_portraits).into_iter())
+            .map(|r| {
+                r.evaluate_many_for(candidates, keep_portraits, need)
+                    .into_iter()
+            })
             .collect();
         candidates
             .iter()

@@ -11,6 +11,7 @@ use super::adapted::Adapted;
 use super::outcome::{SetupFailure, TrialFailure};
 use super::simulate::{Simulator, TrialSet};
 use super::summarise::TrialsOf;
+use super::sweep::Admissibility;
 use crate::cache::SimCache;
 use crate::components::ComponentError;
 use crate::control::Controller;
@@ -169,6 +170,45 @@ pub struct EvalPoint {
     pub task_series: Option<super::task_trials::TaskSeries>,
 }
 
+/// What an evaluation forms beyond its trials' costs, the linear analysis and (to the runner's
+/// last stage) the portraits' classes: an evaluation request. The objective's gradient is
+/// formed only where a search reads it (the gradient-based local search, the reported
+/// optimum, a grid the user asked for), and a candidate the search only needs to judge may stop
+/// classifying at the first class that refuses it.
+#[derive(Debug, Clone, Copy)]
+pub struct Need<'n> {
+    /// Form the objective's gradient (else `gradient` is `None` and `gradient_note` is
+    /// [`super::gradient::GradientNote::NotRequested`]).
+    pub gradient: bool,
+    /// Classify the portraits only until one breaks this rule's class invariance, in the order
+    /// [`Admissibility::violation`] reads them: the first refusal decides, so the verdict and
+    /// the violation are those of a full evaluation; the classes after it stay `None`.
+    pub refuse_early: Option<&'n Admissibility>,
+}
+
+impl Need<'static> {
+    /// Everything: the gradient and every class.
+    pub const ALL: Need<'static> = Need {
+        gradient: true,
+        refuse_early: None,
+    };
+    /// Every class, no gradient.
+    pub const NO_GRADIENT: Need<'static> = Need {
+        gradient: false,
+        refuse_early: None,
+    };
+}
+
+impl<'n> Need<'n> {
+    /// Without the gradient, judged by `rule` (classes only until the first refusal).
+    pub fn judge(rule: &'n Admissibility) -> Need<'n> {
+        Need {
+            gradient: false,
+            refuse_early: Some(rule),
+        }
+    }
+}
+
 /// A study ready to evaluate candidates.
 pub struct StudyRunner<'a> {
     /// The problem.
@@ -202,6 +242,21 @@ impl<'a> StudyRunner<'a> {
             until: Stage::Report,
             objective: problem.studies[index].objective,
             nominal: problem,
+        }
+    }
+
+    /// A copy that stops after the simulation stage (trials, costs and the linear analysis; no
+    /// portraits or fits).
+    pub fn costs_only(&self) -> StudyRunner<'a> {
+        StudyRunner {
+            problem: self.problem,
+            study: self.study,
+            index: self.index,
+            fit: self.fit.clone(),
+            cache: self.cache,
+            until: self.until.min(Stage::Simulate),
+            objective: self.objective,
+            nominal: self.nominal,
         }
     }
 
@@ -255,14 +310,25 @@ impl<'a> StudyRunner<'a> {
 
     /// Evaluates several candidates, parallel over (candidate, disturbance, trial); the result
     /// does not depend on the thread count. A candidate given twice is summarised once.
+    /// Everything is formed ([`Need::ALL`]).
     pub fn evaluate_many(&self, candidates: &[Vec<f64>], keep_portraits: bool) -> Vec<EvalPoint> {
+        self.evaluate_many_for(candidates, keep_portraits, Need::ALL)
+    }
+
+    /// [`StudyRunner::evaluate_many`] forming what `need` asks for.
+    pub fn evaluate_many_for(
+        &self,
+        candidates: &[Vec<f64>],
+        keep_portraits: bool,
+        need: Need<'_>,
+    ) -> Vec<EvalPoint> {
         if self.has_environments() {
-            return self.evaluate_environments(candidates, keep_portraits);
+            return self.evaluate_environments(candidates, keep_portraits, need);
         }
         if self.objective == Objective::Codesign {
             return candidates
                 .par_iter()
-                .map(|p| self.evaluate_redesigned(p, keep_portraits))
+                .map(|p| self.evaluate_redesigned(p, keep_portraits, need))
                 .collect();
         }
         let set = TrialSet::in_sample(&self.adapted());
@@ -287,7 +353,7 @@ impl<'a> StudyRunner<'a> {
                     Err(e) => Err(SetupFailure::Study(e.clone())),
                 };
                 let of = TrialsOf::new(&self.problem.controller, &set.jobs, trials);
-                let mut pt = self.summarise(p, &of, keep_portraits);
+                let mut pt = self.summarise_for(p, &of, keep_portraits, need);
                 if self.study.codesign
                     && let Some(c) = self.redesign(p)
                 {
@@ -304,7 +370,7 @@ impl<'a> StudyRunner<'a> {
 
     /// Evaluates one candidate with the LQR re-designed on its adapted plant (co-design
     /// objective); a failed design makes every trial a failure with that reason.
-    fn evaluate_redesigned(&self, p: &[f64], keep_portraits: bool) -> EvalPoint {
+    fn evaluate_redesigned(&self, p: &[f64], keep_portraits: bool, need: Need<'_>) -> EvalPoint {
         let set = TrialSet::in_sample(&self.adapted());
         let fixed = &self.problem.controller;
         let c = self.controller_for(p);
@@ -318,14 +384,19 @@ impl<'a> StudyRunner<'a> {
             None => Err(SetupFailure::Redesign),
         };
         let of = TrialsOf::new(c.as_deref().unwrap_or(fixed), &set.jobs, trials);
-        let mut pt = self.summarise(p, &of, keep_portraits);
+        let mut pt = self.summarise_for(p, &of, keep_portraits, need);
         pt.j_codesign = pt.j_mean;
         pt
     }
 
     /// Evaluates one candidate.
     pub fn evaluate(&self, p: &[f64], keep_portraits: bool) -> EvalPoint {
-        self.evaluate_many(&[p.to_vec()], keep_portraits)
+        self.evaluate_for(p, keep_portraits, Need::ALL)
+    }
+
+    /// Evaluates one candidate, forming what `need` asks for.
+    pub fn evaluate_for(&self, p: &[f64], keep_portraits: bool, need: Need<'_>) -> EvalPoint {
+        self.evaluate_many_for(&[p.to_vec()], keep_portraits, need)
             .pop()
             .expect("one candidate, one point")
     }

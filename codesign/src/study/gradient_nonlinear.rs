@@ -10,7 +10,7 @@
 use nalgebra::DVector;
 use rayon::prelude::*;
 
-use super::evaluate::{EvalPoint, StudyRunner};
+use super::evaluate::{EvalPoint, Need, StudyRunner};
 use super::gradient::{GradientFailure, GradientNote, LoopDirection};
 use super::simulate::TrialSet;
 use crate::control::Controller;
@@ -19,9 +19,9 @@ use crate::problem::AdaptationDef;
 use crate::sim::{ParamDirection, trial_seed};
 
 impl StudyRunner<'_> {
-    /// Fills in the gradient of a point whose gradient was not requested (a nonlinear loop):
-    /// the sensitivity runs at its values under the study's controller. A point with a
-    /// gradient, or without a J, is left as it is.
+    /// Fills in the gradient of a point whose gradient was not requested: a linear loop's exact
+    /// gradient from its (cached) trials, a nonlinear loop's sensitivity runs at its values
+    /// under the study's controller. A point with a gradient, or without a J, is left as it is.
     pub fn complete_gradient(&self, pt: &mut EvalPoint) {
         if pt.gradient.is_some()
             || pt.j_mean.is_none()
@@ -39,6 +39,9 @@ impl StudyRunner<'_> {
             pt.environments = combined.environments;
             return;
         }
+        if self.exact_gradient_on_request(pt) {
+            return;
+        }
         let Some(c) = self.controller_for(&pt.values) else {
             return;
         };
@@ -50,6 +53,25 @@ impl StudyRunner<'_> {
             }
             Err(_) => pt.gradient_note = Some(GradientNote::SensitivityFailed),
         }
+    }
+
+    /// Fills in a linear loop's exact gradient at a point evaluated without it (from its cached
+    /// trials: the costs and the linear analysis formed again); whether the point now has
+    /// what a full evaluation gives it (false: a nonlinear loop's point, left as it is).
+    pub fn exact_gradient_on_request(&self, pt: &mut EvalPoint) -> bool {
+        if pt.gradient.is_some()
+            || pt.j_mean.is_none()
+            || pt.gradient_note != Some(GradientNote::NotRequested)
+        {
+            return true;
+        }
+        let q = self.costs_only().evaluate_for(&pt.values, false, Need::ALL);
+        if q.gradient_note == Some(GradientNote::NotRequested) {
+            return false;
+        }
+        pt.gradient = q.gradient;
+        pt.gradient_note = q.gradient_note;
+        true
     }
 
     /// The gradient of mean J (without the settling term) of a nonlinear loop at `p` under

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::evaluate::{EvalPoint, StudyRunner};
+use super::evaluate::{EvalPoint, Need, StudyRunner};
 use super::outcome::Violation;
 use super::sweep::Sweep;
 use crate::fit::Family;
@@ -63,7 +63,8 @@ pub fn parts(r: &StudyRunner<'_>, sweep: &Sweep, optimum: Option<&EvalPoint>) ->
     let evals = if alone.is_empty() {
         Vec::new()
     } else {
-        r.evaluate_many(&alone, false)
+        // judged as far as the report needs: J, the first class and the first violation
+        r.evaluate_many_for(&alone, false, Need::judge(&sweep.admissibility))
     };
     let j0 = sweep.j0();
     parts

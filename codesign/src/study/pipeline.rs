@@ -163,7 +163,10 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
             objective: Objective::Fixed,
             nominal: r.nominal,
         };
-        let (fs, ff) = search_stages(&fixed);
+        let (fs, mut ff) = search_stages(&fixed);
+        if let Some(o) = &mut ff.optimum {
+            fixed.exact_gradient_on_request(o);
+        }
         found.fixed_gain_optimum = ff.optimum.as_ref().and_then(|o| {
             optimum_of(
                 &fs,

@@ -4,9 +4,12 @@
 
 use super::Stage;
 use super::analysis::Analysis;
-use super::evaluate::{DisturbanceStats, DofClass, EvalPoint, StudyRunner, TrialRecord, mean_std};
+use super::evaluate::{
+    DisturbanceStats, DofClass, EvalPoint, Need, StudyRunner, TrialRecord, mean_std,
+};
 use super::gradient::GradientNote;
 use super::outcome::{SetupFailure, TrialFailure};
+use super::sweep::Admissibility;
 use crate::cost::{ExactWindow, TailRefusal, TrialCost};
 use crate::fit::{Classification, Family, classify};
 use crate::portrait::{AveragedPortrait, PortraitSummary, average_simulated, fit_settings_for};
@@ -179,24 +182,20 @@ impl StudyRunner<'_> {
         }
     }
 
-    /// Summarises one candidate's trials.
-    pub fn summarise(&self, p: &[f64], of: &TrialsOf<'_>, keep_portraits: bool) -> EvalPoint {
-        self.summarise_to(p, of, keep_portraits, self.until)
-    }
-
-    /// [`StudyRunner::summarise`] through stage `depth` at most (e.g. costs without fits).
-    pub fn summarise_to(
+    /// Summarises one candidate's trials, forming what `need` asks for.
+    pub fn summarise_for(
         &self,
         p: &[f64],
         of: &TrialsOf<'_>,
         keep_portraits: bool,
-        depth: Stage,
+        need: Need<'_>,
     ) -> EvalPoint {
-        self.summarise_with(p, of, keep_portraits, depth, true)
+        self.summarise_with(p, of, keep_portraits, self.until, need)
     }
 
-    /// [`StudyRunner::summarise_to`] without the gradient (`gradient` and `gradient_note`
-    /// `None`): for evaluations nobody reports a gradient of (the verification's re-runs).
+    /// Summarises one candidate's trials through stage `depth` at most without the gradient
+    /// (`gradient` `None`, `gradient_note` `not_requested`): for evaluations nobody reports a
+    /// gradient of (the verification's re-runs).
     pub fn summarise_without_gradient(
         &self,
         p: &[f64],
@@ -204,7 +203,7 @@ impl StudyRunner<'_> {
         keep_portraits: bool,
         depth: Stage,
     ) -> EvalPoint {
-        self.summarise_with(p, of, keep_portraits, depth, false)
+        self.summarise_with(p, of, keep_portraits, depth, Need::NO_GRADIENT)
     }
 
     fn summarise_with(
@@ -213,7 +212,7 @@ impl StudyRunner<'_> {
         of: &TrialsOf<'_>,
         keep_portraits: bool,
         depth: Stage,
-        gradient: bool,
+        need: Need<'_>,
     ) -> EvalPoint {
         let depth = depth.min(self.until);
         let prob = self.problem;
@@ -240,23 +239,34 @@ impl StudyRunner<'_> {
         let mut classifications = Vec::with_capacity(prob.disturbances.len());
         let parts = self.study.adaptation.parts();
         let mut dof_portraits: Vec<Vec<Option<AveragedPortrait>>> = vec![Vec::new(); parts.len()];
-        for d in 0..prob.disturbances.len() {
-            let idx: Vec<usize> = (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect();
-            // along a task: the undisturbed task's portrait is the motion itself
-            // (`task_class`); the disturbances' are their transients about it
-            let ok: Vec<&Trial> = idx
-                .iter()
-                .filter_map(|&i| por.trial(i).ok())
-                .filter(|tr| tr.status.is_ok())
-                .collect();
-            let out = self.portrait_of(d, self.study.dof, &ok, depth);
-            let mut stats =
-                disturbance_stats(&prob.disturbances[d].0.name, &idx, &records, out.class);
-            stats.dof_classes = self.other_dofs(d, &ok, depth, &out, &mut dof_portraits);
+        let idx: Vec<Vec<usize>> = (0..prob.disturbances.len())
+            .map(|d| (0..of.jobs.len()).filter(|&i| of.jobs[i].0 == d).collect())
+            .collect();
+        // along a task: the undisturbed task's portrait is the motion itself (`task_class`);
+        // the disturbances' are their transients about it
+        let oks: Vec<Vec<&Trial>> = idx
+            .iter()
+            .map(|idx| {
+                idx.iter()
+                    .filter_map(|&i| por.trial(i).ok())
+                    .filter(|tr| tr.status.is_ok())
+                    .collect()
+            })
+            .collect();
+        let outs = self.portraits(&oks, depth, need.refuse_early);
+        for (d, row) in outs.into_iter().enumerate() {
+            let mut stats = disturbance_stats(
+                &prob.disturbances[d].0.name,
+                &idx[d],
+                &records,
+                row[0].class,
+            );
+            stats.dof_classes = dof_classes(&parts, &row, &mut dof_portraits);
             per_disturbance.push(stats);
-            classifications.push(out.classification);
-            summaries.extend(out.summary);
-            portraits.push(if keep_portraits { out.portrait } else { None });
+            let first = row.into_iter().next().expect("the studied DoF's outcome");
+            classifications.push(first.classification);
+            summaries.extend(first.summary);
+            portraits.push(if keep_portraits { first.portrait } else { None });
         }
         let all: Vec<&TrialCost> = records.iter().filter_map(|r| r.cost.as_ref()).collect();
         let all_ok = all.len() == records.len() && !records.is_empty();
@@ -271,10 +281,10 @@ impl StudyRunner<'_> {
         let sa = an.spectral_abscissa;
         let inputs = along.as_ref().and_then(|a| a.mean_inputs(all_ok));
         let task_series = super::task_trials::AlongTask::task_series(prob, raw);
-        let (gradient, gradient_note) = if gradient {
+        let (gradient, gradient_note) = if need.gradient {
             self.gradient_of(p, of, &an, all_ok)
         } else {
-            (None, None)
+            (None, Some(GradientNote::NotRequested))
         };
         EvalPoint {
             values: p.to_vec(),
@@ -308,32 +318,40 @@ impl StudyRunner<'_> {
         }
     }
 
-    /// A multi-component study: the class at every adapted DoF for disturbance `d` (the first
-    /// DoF's is `first`), each DoF's portrait pushed onto `portraits` (one list per part).
-    fn other_dofs(
+    /// Steps 1-2 for every disturbance (its completed trials `oks[d]`) at every adapted DoF
+    /// (the studied DoF first, then a multi-component study's other parts), as
+    /// `[disturbance][part]`. With `rule`, the portraits are classified in the order the rule
+    /// reads their classes (every disturbance at the studied DoF, then each disturbance's other
+    /// DoFs) until one refuses the candidate; the rest are averaged but not fitted.
+    fn portraits(
         &self,
-        d: usize,
-        ok: &[&Trial],
+        oks: &[Vec<&Trial>],
         depth: Stage,
-        first: &PortraitOutcome,
-        portraits: &mut [Vec<Option<AveragedPortrait>>],
-    ) -> Vec<DofClass> {
+        rule: Option<&Admissibility>,
+    ) -> Vec<Vec<PortraitOutcome>> {
         let parts = self.study.adaptation.parts();
-        let mut out = Vec::with_capacity(parts.len());
-        for (j, part) in parts.iter().enumerate() {
-            let (class, portrait) = if j == 0 {
-                (first.class, first.portrait.clone())
-            } else {
-                let o = self.portrait_of(d, part.dof, ok, depth);
-                (o.class, o.portrait)
-            };
-            portraits[j].push(portrait);
-            out.push(DofClass {
-                dof: part.dof_name.clone(),
-                class,
-            });
+        let dofs: Vec<usize> = std::iter::once(self.study.dof)
+            .chain(parts.iter().skip(1).map(|part| part.dof))
+            .collect();
+        let rule = rule.filter(|r| r.refuses_early() && depth >= Stage::Classify);
+        let mut refused = false;
+        let mut at = |d: usize, j: usize| {
+            let out = self.portrait_of(
+                d,
+                dofs[j],
+                &oks[d],
+                if refused { Stage::Portrait } else { depth },
+            );
+            if let Some(r) = rule {
+                refused = refused || r.refuses_class(d, j, out.class);
+            }
+            out
+        };
+        let mut outs: Vec<Vec<PortraitOutcome>> = (0..oks.len()).map(|d| vec![at(d, 0)]).collect();
+        for (d, row) in outs.iter_mut().enumerate() {
+            row.extend((1..dofs.len()).map(|j| at(d, j)));
         }
-        out
+        outs
     }
 
     /// The objective's gradient at `p` from the summarised trials (every trial completed),
@@ -366,6 +384,28 @@ impl StudyRunner<'_> {
         // a nonlinear loop: formed on request ([`StudyRunner::complete_gradient`])
         (None, Some(GradientNote::NotRequested))
     }
+}
+
+/// A multi-component study: the class at every adapted DoF of one disturbance's `row` (one
+/// outcome per part), each part's portrait pushed onto `portraits` (one list per part); empty
+/// for one DoF.
+fn dof_classes(
+    parts: &[crate::problem::PartDef],
+    row: &[PortraitOutcome],
+    portraits: &mut [Vec<Option<AveragedPortrait>>],
+) -> Vec<DofClass> {
+    parts
+        .iter()
+        .zip(row)
+        .zip(portraits.iter_mut())
+        .map(|((part, out), list)| {
+            list.push(out.portrait.clone());
+            DofClass {
+                dof: part.dof_name.clone(),
+                class: out.class,
+            }
+        })
+        .collect()
 }
 
 /// `(mean J, std J, mean RMS u)` when every trial completed.

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::STABILITY_TOL;
-use super::evaluate::{EvalPoint, StudyRunner};
+use super::evaluate::{EvalPoint, Need, StudyRunner};
 use super::outcome::Violation;
 use crate::fit::Family;
 use crate::problem::{Bound, Constraints};
@@ -151,6 +151,32 @@ impl Admissibility {
                         || (d.dof_classes.len() == cs.len()
                             && d.dof_classes.iter().zip(cs).all(|(a, b)| a.class == *b))
                 })
+    }
+
+    /// Whether the class checks of a candidate may stop at the first class that refuses it
+    /// ([`Admissibility::refuses_class`]): not along a task (the first disturbance's class is
+    /// reported but not judged) nor with environments (each is judged by its own rule).
+    pub fn refuses_early(&self) -> bool {
+        !self.task && self.environments.is_empty()
+    }
+
+    /// Whether `class`, disturbance `d`'s class at adapted DoF `j` (0: the studied DoF),
+    /// refuses the candidate: undecided, or not the baseline's (what
+    /// [`Admissibility::violation`] reports as the class changed). The rule reads every
+    /// disturbance at the studied DoF first, then each disturbance's other DoFs in order.
+    pub fn refuses_class(&self, d: usize, j: usize, class: Option<Family>) -> bool {
+        let base = if j == 0 {
+            match self.classes.get(d) {
+                Some(c) => *c,
+                None => return class.is_none(),
+            }
+        } else {
+            self.dof_classes
+                .get(d)
+                .and_then(|b| b.get(j).copied())
+                .flatten()
+        };
+        class.is_none() || class != base
     }
 
     /// Whether the linear analysis alone admits a decay rate: the necessary condition checked
@@ -325,7 +351,14 @@ impl Sweep {
     pub fn run(r: &StudyRunner<'_>) -> Sweep {
         let mut cands = vec![baseline_value(r)];
         cands.extend(grid(r));
-        let mut evals = r.evaluate_many(&cands, true);
+        // the rows of a grid the user asked for carry their gradient; the global sample's
+        // (a multi-component study without grids) only where the search asks for it
+        let need = if r.study.params.iter().any(|p| !p.grid.is_empty()) {
+            Need::ALL
+        } else {
+            Need::NO_GRADIENT
+        };
+        let mut evals = r.evaluate_many_for(&cands, true, need);
         let points = evals.split_off(1);
         let baseline = evals.pop().expect("baseline evaluated");
         let mut admissibility = Admissibility::new(&r.study.constraints, &baseline)

@@ -28,6 +28,14 @@ pub trait LocalProblem {
     /// below do not model: a failed trial, a lost class).
     fn evaluate(&mut self, x: &[f64]) -> Option<Sample>;
 
+    /// The gradient at `x`, a point [`LocalProblem::evaluate`] gave a [`Sample`] without one:
+    /// for objectives whose gradient costs more than their value, formed only where a search
+    /// reads it (the trust region: its start and its accepted points). Default: `None` (the
+    /// search differentiates numerically, or does without).
+    fn gradient(&mut self, _x: &[f64]) -> Option<Vec<f64>> {
+        None
+    }
+
     /// How many smooth constraints `c_j(x) <= 0` there are.
     fn n_constraints(&self) -> usize {
         0

@@ -259,7 +259,8 @@ impl TrustQp {
         }
     }
 
-    /// The scaled gradient at `x` (sample `sx`): the sample's own, or central differences.
+    /// The scaled gradient at `x` (sample `sx`): the sample's own, else the problem's
+    /// ([`LocalProblem::gradient`]), else central differences.
     fn gradient<P: LocalProblem>(
         &self,
         p: &mut P,
@@ -269,7 +270,11 @@ impl TrustQp {
         st: &mut State,
     ) -> Vec<f64> {
         let n = x.len();
-        if let Some(g) = sx.gradient.as_ref().filter(|g| g.len() == n) {
+        let own = match &sx.gradient {
+            Some(g) => Some(g.clone()),
+            None => p.gradient(x),
+        };
+        if let Some(g) = own.filter(|g| g.len() == n) {
             st.exact_gradients += 1;
             return g.iter().zip(&fr.width).map(|(g, w)| g * w).collect();
         }

@@ -96,12 +96,13 @@ impl LocalProblem for RegionProblem<'_, '_, '_> {
         let k = self.ctx.simulate(&[x.to_vec()]).pop()?;
         Some(Sample {
             value: k.objective()?,
-            gradient: k
-                .point
-                .as_ref()
-                .and_then(|p| p.gradient.clone())
-                .filter(|_| self.gradients),
+            gradient: None,
         })
+    }
+
+    fn gradient(&mut self, x: &[f64]) -> Option<Vec<f64>> {
+        // formed where the trust region reads it: its start and accepted points
+        self.gradients.then(|| self.ctx.gradient_at(x)).flatten()
     }
 
     fn n_constraints(&self) -> usize {
@@ -130,7 +131,7 @@ pub fn minimise_nd(g: &Global, ctx: &SearchCtx<'_, '_>, start: &Known) -> (Vec<f
     let lo: Vec<f64> = r.study.params.iter().map(|p| p.bounds.0).collect();
     let hi: Vec<f64> = r.study.params.iter().map(|p| p.bounds.1).collect();
     let smooth = r.problem.cost.eta == 0.0;
-    let gradients = smooth && start.point.as_ref().is_some_and(|p| p.gradient.is_some());
+    let gradients = smooth && ctx.gradient_at(&start.values).is_some();
     let mut p = RegionProblem { ctx, gradients };
     let x0 = start.values.clone();
     let Some(s0) = p.evaluate(&x0) else {

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use super::SearchCtx;
 use crate::control::Margins;
-use crate::study::Stage;
-use crate::study::evaluate::{EvalPoint, StudyRunner};
+use crate::study::evaluate::{EvalPoint, Need};
+use crate::study::gradient::GradientNote;
 use crate::study::outcome::Violation;
 use crate::study::result::SearchPoint;
 
@@ -85,20 +85,6 @@ impl Known {
     }
 }
 
-/// A copy of `r` that stops after the simulation stage (trials and costs, no fits).
-fn costs_only<'r>(r: &StudyRunner<'r>) -> StudyRunner<'r> {
-    StudyRunner {
-        problem: r.problem,
-        study: r.study,
-        index: r.index,
-        fit: r.fit.clone(),
-        cache: r.cache,
-        until: r.until.min(Stage::Simulate),
-        objective: r.objective,
-        nominal: r.nominal,
-    }
-}
-
 impl SearchCtx<'_, '_> {
     /// What is known about `x`, if it was judged.
     pub fn known_at(&self, x: &[f64]) -> Option<Known> {
@@ -112,6 +98,11 @@ impl SearchCtx<'_, '_> {
 
     /// Records `k` (replacing what was known about its values) and its `search_points` row.
     fn remember(&self, k: Known) {
+        self.record(k, true);
+    }
+
+    /// Records `k`; its `search_points` row is added (`add`) or, where it has one, replaced.
+    fn record(&self, k: Known, add: bool) {
         let row = k.as_search_point(&crate::study::assemble::param_names(self.runner));
         let mut known = self.known.borrow_mut();
         match known.iter().position(|o| o.values == k.values) {
@@ -122,7 +113,8 @@ impl SearchCtx<'_, '_> {
         let mut points = self.points.borrow_mut();
         match points.iter().position(|p| p.values == row.values) {
             Some(i) => points[i] = row,
-            None => points.push(row),
+            None if add => points.push(row),
+            None => {}
         }
     }
 
@@ -163,9 +155,9 @@ impl SearchCtx<'_, '_> {
             }
         }
         if !todo.is_empty() {
-            let cheap = costs_only(self.runner);
+            let cheap = self.runner.costs_only();
             self.simulated.set(self.simulated.get() + todo.len());
-            for p in cheap.evaluate_many(&todo, false) {
+            for p in cheap.evaluate_many_for(&todo, false, Need::NO_GRADIENT) {
                 let violation = self.sweep.admissibility.violation_but_class(&p);
                 self.remember(Known {
                     values: p.values.clone(),
@@ -187,8 +179,9 @@ impl SearchCtx<'_, '_> {
         self.simulate(&[x.to_vec()]).pop()?.objective()
     }
 
-    /// Judges `x` fully (its trials come from the cache where it was simulated before). A
-    /// candidate refused already stays refused: its class cannot make it admissible.
+    /// Judges `x` fully (its trials come from the cache where it was simulated before; its
+    /// classes only until one refuses it, [`Need::judge`]; a gradient formed before is kept).
+    /// A candidate refused already stays refused: its class cannot make it admissible.
     pub fn classify(&self, x: &[f64]) -> Known {
         let before = self.known_at(x);
         if let Some(k) = before
@@ -200,10 +193,20 @@ impl SearchCtx<'_, '_> {
         if before.is_none() && self.linear_at(x).is_some() {
             return self.known_at(x).expect("judged above");
         }
-        if before.is_none_or(|k| k.depth < Depth::Simulated) {
+        if before.as_ref().is_none_or(|k| k.depth < Depth::Simulated) {
             self.simulated.set(self.simulated.get() + 1);
         }
-        let p = self.runner.evaluate(x, false);
+        let mut p = self
+            .runner
+            .evaluate_for(x, false, Need::judge(&self.sweep.admissibility));
+        if let Some(q) = before
+            .as_ref()
+            .and_then(|k| k.point.as_deref())
+            .filter(|q| q.gradient.is_some())
+        {
+            p.gradient = q.gradient.clone();
+            p.gradient_note = q.gradient_note;
+        }
         let violation = self.sweep.admissibility.violation(&p);
         self.classified.set(self.classified.get() + 1);
         let k = Known {
@@ -215,6 +218,33 @@ impl SearchCtx<'_, '_> {
         };
         self.remember(k.clone());
         k
+    }
+
+    /// The objective's gradient at `x`, a judged candidate, formed on request (once: it is kept
+    /// with what is known about `x` and reported in its row); `None` where it cannot be formed
+    /// (a failed trial, a nonlinear loop or a tracking law: the search then differentiates
+    /// numerically) or `x` was not simulated.
+    pub fn gradient_at(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let k = self.known_at(x)?;
+        let pt = k.point.as_deref()?;
+        if pt.gradient.is_some() || pt.gradient_note != Some(GradientNote::NotRequested) {
+            return pt.gradient.clone();
+        }
+        // its trials come from the cache; the costs and the linear analysis are formed again
+        let g = self.runner.costs_only().evaluate_for(x, false, Need::ALL);
+        let mut q = pt.clone();
+        q.gradient = g.gradient;
+        q.gradient_note = g.gradient_note;
+        let gradient = q.gradient.clone();
+        // a sweep point (the search's start) keeps its row in the sweep table only
+        self.record(
+            Known {
+                point: Some(Rc::new(q)),
+                ..k
+            },
+            false,
+        );
+        gradient
     }
 
     /// Candidates fully judged so far (the sweep's included).
