@@ -162,6 +162,24 @@ fn the_six_parameter_chain_is_exact_and_no_worse_than_its_parts_scipy_or_its_nei
         (j - j_exact).abs() <= 1e-6 * j_exact,
         "J {j} vs exact {j_exact}"
     );
+    // the optimum's gradient (formed on request, like the trust region's at its accepted
+    // steps) is the exact J's: central differences of x0' P x0
+    for (i, name) in names.iter().enumerate() {
+        let h = 1e-4 * WIDTHS[i];
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        xp[i] += h;
+        xm[i] -= h;
+        let fd = (exact_j(&xp, &k_ref) - exact_j(&xm, &k_ref)) / (2.0 * h);
+        let g = f(&opt["gradient"][name]);
+        assert!(
+            (g - fd).abs() <= 1e-3 * fd.abs() + 1e-8,
+            "dJ/d{name} {g} vs central differences {fd}"
+        );
+    }
+    // the global sample's rows (nothing reads their gradient) do not pay for one
+    for row in st["sweep"].as_array().unwrap() {
+        assert_eq!(row["gradient_note"], "not_requested", "{row}");
+    }
     let j0 = f(&st["baseline"]["J"]);
     let j0_ref = f(&reference["baseline_J"]);
     assert!((j0 - j0_ref).abs() <= 1e-9 * j0_ref, "J0 {j0} vs {j0_ref}");
