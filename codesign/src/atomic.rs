@@ -9,8 +9,21 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Writes `bytes` to `path` atomically (creating parent folders).
+/// Writes `bytes` to `path` atomically (creating parent folders), flushed to the disk before
+/// the rename.
 pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_with(path, bytes, true)
+}
+
+/// [`write()`] without the flush to the disk: still atomic for the processes that read `path`
+/// and against an interrupted run (the rename publishes a whole file or nothing), not durable
+/// across a power cut. For outputs a rerun regenerates (the report folder), where a flush per
+/// file would cost more than writing them.
+pub fn write_unsynced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_with(path, bytes, false)
+}
+
+fn write_with(path: &Path, bytes: &[u8], sync: bool) -> std::io::Result<()> {
     if let Some(parent) = path.parent()
         && !parent.as_os_str().is_empty()
     {
@@ -24,7 +37,9 @@ pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
+        if sync {
+            f.sync_all()?;
+        }
     }
     std::fs::rename(&tmp, path).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);

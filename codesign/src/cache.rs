@@ -138,6 +138,8 @@ pub struct SimCache {
     rejected: AtomicUsize,
     resimulated: AtomicUsize,
     write_failures: AtomicUsize,
+    times: crate::stage_times::StageTimes,
+    classes: crate::portrait::ClassMemo,
 }
 
 impl SimCache {
@@ -166,6 +168,17 @@ impl SimCache {
             .map_err(|e| fail(format!("cannot write into it ({e})")))?;
         std::fs::remove_file(&probe).map_err(|e| fail(format!("cannot remove a file ({e})")))?;
         Ok(Self::new(Some(dir)))
+    }
+
+    /// The time the run's stages spent so far (the cache is the one state every evaluation of
+    /// a run shares).
+    pub fn times(&self) -> &crate::stage_times::StageTimes {
+        &self.times
+    }
+
+    /// The run's classifications by their exact input (in memory only).
+    pub fn classes(&self) -> &crate::portrait::ClassMemo {
+        &self.classes
     }
 
     /// Records that could not be written to the cache folder (each costs a re-simulation in a

@@ -128,6 +128,9 @@ pub fn run_problem(
     );
     timing.insert("cache_records_rejected".into(), cache.rejected() as f64);
     timing.insert("cache_write_failures".into(), cache.write_failures() as f64);
+    for (key, seconds) in cache.times().entries() {
+        timing.insert(key.into(), seconds);
+    }
     let result = RunResult {
         problem: problem.name.clone(),
         controller: controller_summary(problem),

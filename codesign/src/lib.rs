@@ -56,6 +56,7 @@ pub mod recorded;
 pub mod report;
 pub mod sim;
 pub mod slug;
+pub mod stage_times;
 pub mod study;
 pub mod task;
 pub mod urdf;

@@ -95,7 +95,7 @@ pub fn run(options: &RunOptions, observer: &dyn Observer) -> Result<RunOutput, E
         crate::engine::run_problem(&problem, &cache, options.until, observer)
     })?;
     observer.finish();
-    let (result, outputs) = run?;
+    let (mut result, outputs) = run?;
     let dir = match (&options.report, options.until) {
         (_, until) if until != Stage::Report => None,
         (ReportDir::None, _) => None,
@@ -108,7 +108,7 @@ pub fn run(options: &RunOptions, observer: &dyn Observer) -> Result<RunOutput, E
         if observer.cancelled() {
             return Err(Error::Cancelled);
         }
-        crate::report::write_outputs(d, &problem, &result, &outputs)?;
+        crate::report::write_outputs(d, &problem, &mut result, &outputs)?;
     }
     Ok(RunOutput {
         problem,

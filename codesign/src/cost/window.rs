@@ -208,15 +208,20 @@ impl WindowModel {
     ) -> Result<WindowCost, OdeError> {
         let mut js = 0.0;
         let mut ju = 0.0;
+        // one augmented state for every interval without a pulse edge inside (the common case:
+        // no allocation per row; the same numbers as the split path's first piece)
+        let mut xi = DVector::zeros(self.dim());
         for k in 0..rows.saturating_sub(1) {
-            let pieces = self.pieces(d, k);
-            let (t0, h0) = pieces[0];
-            let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
-            if pieces.len() == 1 {
+            let t0 = k as f64 * self.dt;
+            if !has_interior_edge(d, t0, self.dt) {
+                self.fill_xi(&mut xi, x, u, k, d, t0 + 0.5 * self.dt);
                 js += quad(&self.full.qs, &xi);
                 ju += quad(&self.full.qu, &xi);
                 continue;
             }
+            let pieces = self.pieces(d, k);
+            let (t0, h0) = pieces[0];
+            let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
             for (i, &(t, h)) in pieces.iter().enumerate() {
                 self.set_forces_at(&mut xi, d, t + 0.5 * h);
                 let iv = self.interval(h)?;
@@ -231,6 +236,30 @@ impl WindowModel {
             state: js,
             input: ju,
         })
+    }
+
+    /// [`WindowModel::xi`] into `xi` (of length [`WindowModel::dim`]), without allocating.
+    fn fill_xi(
+        &self,
+        xi: &mut DVector<f64>,
+        x: &[f64],
+        u: &[f64],
+        k: usize,
+        d: &Disturbance,
+        t: f64,
+    ) {
+        let (n, m) = (self.n, self.nu);
+        let v = xi.as_mut_slice();
+        v.fill(0.0);
+        v[..n].copy_from_slice(&x[k * n..(k + 1) * n]);
+        let mut off = n;
+        if self.sampled {
+            v[n..n + m].copy_from_slice(&u[k * m..(k + 1) * m]);
+            off += m;
+        }
+        v[off] = 1.0;
+        let tau = v.len() - self.nd;
+        d.add_forces_on(t, &self.pushed, &mut v[tau..]);
     }
 
     /// The exact state `x(t_k + s)` inside output interval `k` (`0 <= s <= dt`).
@@ -258,23 +287,36 @@ impl WindowModel {
     }
 }
 
-/// `v^T Q v`.
+/// `v^T Q v` (`Q` column-major, the columns of zero entries of `v` skipped).
 #[inline]
 fn quad(q: &DMatrix<f64>, v: &DVector<f64>) -> f64 {
     let p = v.len();
+    let v = v.as_slice();
     let mut s = 0.0;
-    for j in 0..p {
+    for (j, col) in q.as_slice().chunks_exact(p).enumerate().take(p) {
         let vj = v[j];
         if vj == 0.0 {
             continue;
         }
         let mut r = 0.0;
-        for i in 0..p {
-            r += q[(i, j)] * v[i];
+        for (qij, vi) in col.iter().zip(v) {
+            r += qij * vi;
         }
         s += r * vj;
     }
     s
+}
+
+/// Whether a pulse edge of `d` lies strictly inside `[t0, t0 + h]` (the test of
+/// [`crate::sim::interior_edges`], without collecting the edges).
+#[inline]
+fn has_interior_edge(d: &Disturbance, t0: f64, h: f64) -> bool {
+    let tol = 1e-9 * h;
+    d.pulses.iter().any(|p| {
+        [p.start, p.start + p.duration]
+            .iter()
+            .any(|&t| t - t0 > tol && t - t0 < h - tol)
+    })
 }
 
 /// The generator `M` of `xi` and the map `T` with `[e; u] = T xi` (see the module docs).

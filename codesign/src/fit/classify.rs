@@ -272,7 +272,7 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
     let qds: Vec<f64> = qd.iter().map(|v| v / scale).collect();
     let (w_min, delta) = (frame.scales.w_min, frame.scales.delta);
     let fine = Stage::new(frame.grid.clone(), &qs, &qds);
-    let linear_model = fit_linear_model(&frame.grid.t, &qs, &qds, &fine.w[..n], w_min, delta);
+    let linear_model = fit_linear_model(&frame.grid.t, &qs, &qds, &fine.w()[..n], w_min, delta);
     let peak = qs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let w_cross = crossing_frequency(&frame.grid.t, &qs, 0.03 * peak);
     let hints = Hints {
@@ -281,9 +281,9 @@ pub fn classify(p: &Portrait, s: &FitSettings) -> Result<Classification, FitErro
     };
     let runs = fit_families(&frame, s, &hints, &fine, 0);
     let energy = fine
-        .y
+        .y()
         .iter()
-        .zip(&fine.w)
+        .zip(fine.w())
         .map(|(y, w)| w * y * y)
         .sum::<f64>();
     let floor = s.noise_floor * energy;

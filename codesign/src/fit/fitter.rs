@@ -13,7 +13,8 @@
 //! coarse fit is then polished on all samples.
 
 use solvers::lsq::{
-    GaussNewtonModel, LevenbergMarquardt, LmSettings, LmStatus, SeparableModel, VarPro,
+    GaussNewtonModel, LevenbergMarquardt, LmSettings, LmStatus, SeparableData, SeparableModel,
+    VarPro,
 };
 
 use super::basis::Grid;
@@ -44,8 +45,8 @@ impl RowWeights {
 #[derive(Debug, Clone)]
 pub(crate) struct Stage {
     pub grid: Grid,
-    pub y: Vec<f64>,
-    pub w: Vec<f64>,
+    /// The rows `y` and weights `w`, shared by every template's model.
+    pub data: SeparableData,
     pub weights: RowWeights,
 }
 
@@ -73,21 +74,31 @@ impl Stage {
         }
         Self {
             grid,
-            y,
-            w,
+            data: SeparableData::new(y, w).expect("stage data are validated"),
             weights,
         }
+    }
+
+    /// The stacked rows.
+    pub fn y(&self) -> &[f64] {
+        self.data.y()
+    }
+
+    /// The row weights.
+    pub fn w(&self) -> &[f64] {
+        self.data.w()
     }
 
     /// The decimated stage with every `stride`-th sample.
     pub fn decimate(&self, stride: usize) -> Self {
         let n = self.grid.len();
         let (g, idx) = self.grid.decimate(stride);
-        let q: Vec<f64> = idx.iter().map(|&i| self.y[i]).collect();
+        let y = self.y();
+        let q: Vec<f64> = idx.iter().map(|&i| y[i]).collect();
         let qd: Vec<f64> = if self.weights.position_only() {
             Vec::new()
         } else {
-            idx.iter().map(|&i| self.y[n + i]).collect()
+            idx.iter().map(|&i| y[n + i]).collect()
         };
         Stage::weighted(g, &q, &qd, self.weights)
     }
@@ -298,12 +309,8 @@ pub(crate) fn fit_variant(
     let solver = lm(o);
     let first = coarse.unwrap_or(fine);
     let mut spent = Spent::default();
-    let mut vp = VarPro::new(
-        Columns::new(template, first),
-        first.y.clone(),
-        first.w.clone(),
-    )
-    .expect("stage data are validated");
+    let mut vp = VarPro::with_data(Columns::new(template, first), &first.data)
+        .expect("stage data are validated");
     let (ranked, costs) = rank(&mut vp, &candidates, &mut spent);
     // Each start with the bounds of its run: the box, or the start's bracket in a scan.
     let picks: Vec<(usize, Vec<f64>, Vec<f64>)> = if scan {
@@ -344,7 +351,7 @@ pub(crate) fn fit_variant(
     let mut at_theta = false;
     let mut fine_vp = match coarse {
         Some(_) => {
-            let mut f = VarPro::new(Columns::new(template, fine), fine.y.clone(), fine.w.clone())
+            let mut f = VarPro::with_data(Columns::new(template, fine), &fine.data)
                 .expect("stage data are validated");
             let polish = Polish {
                 solver: &solver,
@@ -384,7 +391,7 @@ pub(crate) fn fit_variant(
 /// The candidates ranked by cost (ties keep their order, so the result is deterministic), and
 /// the cost of each candidate in the given order.
 fn rank<M: SeparableModel>(
-    vp: &mut VarPro<M>,
+    vp: &mut VarPro<'_, M>,
     candidates: &[Vec<f64>],
     spent: &mut Spent,
 ) -> (Vec<(f64, usize)>, Vec<f64>) {
@@ -415,7 +422,7 @@ impl Polish<'_> {
     /// the better. Returns whether the model is left at the winner.
     fn best_two<M: SeparableModel>(
         &self,
-        f: &mut VarPro<M>,
+        f: &mut VarPro<'_, M>,
         runs: &[Run],
         theta: &mut Vec<f64>,
         status: &mut LmStatus,
@@ -453,7 +460,7 @@ impl Polish<'_> {
     /// Polishes `theta` inside the box. Returns whether the model is left at the result.
     fn winner<M: SeparableModel>(
         &self,
-        f: &mut VarPro<M>,
+        f: &mut VarPro<'_, M>,
         theta: &mut Vec<f64>,
         status: &mut LmStatus,
         spent: &mut Spent,

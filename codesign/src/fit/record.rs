@@ -615,9 +615,9 @@ pub fn classify_record(r: &Record, s: &RecordSettings) -> Result<RecordClassific
     let res = residuals(&p, &runs);
     let ev = evidence(&p, &runs, &res, fs);
     let energy = fine
-        .y
+        .y()
         .iter()
-        .zip(&fine.w)
+        .zip(fine.w())
         .map(|(y, w)| w * y * y)
         .sum::<f64>();
     let t0 = r.t[p.start];

@@ -7,11 +7,14 @@
 
 pub mod average;
 
+use std::collections::HashMap;
+use std::sync::Mutex;
+
 use serde::{Deserialize, Serialize};
 
 pub use average::{AverageSettings, Averaged, GridRule, Trial, average_trials};
 
-use crate::fit::{FitSettings, Portrait, Window};
+use crate::fit::{Classification, FitSettings, Portrait, Window, classify};
 use crate::sim::Disturbance;
 
 /// A trial-averaged portrait of one DoF.
@@ -94,6 +97,49 @@ pub fn average_simulated(
         q: m.q,
         qdot: m.qdot,
     })
+}
+
+/// Most classifications [`ClassMemo`] keeps (a run meets the same portrait again a few times;
+/// the rest are fitted as usual once it is full).
+const MEMO_ENTRIES: usize = 256;
+
+/// The classifications of a run by their exact input: a portrait met again bit for bit (the
+/// baseline and a grid point at the same value, a verification's re-simulation of the
+/// optimum) with the same settings is not fitted again. The fit is a pure function of the
+/// portrait and the settings, so a hit returns exactly what the fit would: results do not
+/// depend on which thread got there first.
+#[derive(Debug, Default)]
+pub struct ClassMemo {
+    entries: Mutex<MemoMap>,
+}
+
+/// Portrait bits (`t`, `q`, `qdot` one after another) to the settings and classification.
+type MemoMap = HashMap<Vec<u64>, Vec<(FitSettings, Option<Classification>)>>;
+
+impl ClassMemo {
+    /// [`classify`] of `p` under `s` (`None` where the fit refuses the portrait), from the memo
+    /// where this exact input was classified before.
+    pub fn classify(&self, p: &AveragedPortrait, s: &FitSettings) -> Option<Classification> {
+        let key: Vec<u64> =
+            p.t.iter()
+                .chain(&p.q)
+                .chain(&p.qdot)
+                .map(|v| v.to_bits())
+                .collect();
+        let lock = || self.entries.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, c)) = lock()
+            .get(&key)
+            .and_then(|v| v.iter().find(|(fs, _)| fs == s))
+        {
+            return c.clone();
+        }
+        let c = classify(&p.view(), s).ok();
+        let mut m = lock();
+        if m.len() < MEMO_ENTRIES {
+            m.entry(key).or_default().push((s.clone(), c.clone()));
+        }
+        c
+    }
 }
 
 /// The fit settings for one disturbance's portrait: the problem's, with the paper's rule for

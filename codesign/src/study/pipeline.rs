@@ -19,6 +19,7 @@ use super::sweep::Sweep;
 use super::verify::verify;
 use crate::components::Suggestion;
 use crate::problem::Objective;
+use crate::stage_times::StageClock;
 
 /// What a study run returns: the result document and the evaluated sweep points (with their
 /// averaged portraits, for figures), the baseline first.
@@ -121,7 +122,9 @@ fn search_stages(r: &StudyRunner<'_>) -> (Sweep, Found) {
         ..Default::default()
     };
     let ctx = SearchCtx::new(r, &sweep, &decay);
-    optimise(r, &ctx, &mut found);
+    r.cache
+        .times()
+        .time(StageClock::Search, || optimise(r, &ctx, &mut found));
     found.evaluations = ctx.evaluations();
     found.classifications = ctx.classifications();
     found.search_points = ctx.points();
@@ -146,7 +149,11 @@ pub fn run_study(r: &StudyRunner<'_>) -> StudyOutput {
     if r.until >= Stage::Verify
         && let Some(o) = &found.optimum
     {
-        found.verification = Some(verify(r, &sweep, o));
+        found.verification = Some(
+            r.cache
+                .times()
+                .time(StageClock::Verify, || verify(r, &sweep, o)),
+        );
     }
     if r.until >= Stage::Optimise {
         found.parts = super::parts::parts(r, &sweep, found.optimum.as_ref());

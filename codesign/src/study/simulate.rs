@@ -12,6 +12,7 @@ use super::adapted::Adapted;
 use crate::cache::{CacheKey, PROGRAM_VERSION, SimCache};
 use crate::control::Controller;
 use crate::sim::{Method, Prepared, SimSettings, Trial, trial_seed};
+use crate::stage_times::StageClock;
 
 /// Which trials a candidate is judged on: `(disturbance, trial index)` pairs in a fixed order.
 /// Trial `t` of disturbance `d` draws its noise from `trial_seed(seed, d, t)` alone (common
@@ -165,12 +166,17 @@ impl<'a> Simulator<'a> {
             .filter(|&i| first[i] == i && out[i].is_none())
             .collect();
         let settings = &self.adapted.problem.sim;
-        let prepared: Vec<Result<Prepared, StudyError>> = todo
-            .par_iter()
-            .map(|&i| self.adapted.prepare(&candidates[i], c, settings))
-            .collect();
-        let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
-        let mut runs = self.run(&ready, &set).into_iter();
+        let clock = self.cache.times();
+        let (prepared, runs) = clock.time(StageClock::Simulate, || {
+            let prepared: Vec<Result<Prepared, StudyError>> = todo
+                .par_iter()
+                .map(|&i| self.adapted.prepare(&candidates[i], c, settings))
+                .collect();
+            let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
+            let runs = self.run(&ready, &set);
+            (prepared, runs)
+        });
+        let mut runs = runs.into_iter();
         for (ti, &i) in todo.iter().enumerate() {
             out[i] = Some(match (&prepared[ti], &keys[i]) {
                 (Err(e), _) | (_, Err(e)) => Err(e.clone()),

@@ -8,9 +8,10 @@ use super::evaluate::{DisturbanceStats, DofClass, EvalPoint, StudyRunner, TrialR
 use super::gradient::GradientNote;
 use super::outcome::{SetupFailure, TrialFailure};
 use crate::cost::{ExactWindow, TailRefusal, TrialCost};
-use crate::fit::{Classification, Family, classify};
+use crate::fit::{Classification, Family};
 use crate::portrait::{AveragedPortrait, PortraitSummary, average_simulated, fit_settings_for};
 use crate::sim::{Trial, TrialStatus};
+use crate::stage_times::StageClock;
 
 /// A candidate's trials as summarised: the trials of one (disturbance, trial) list, or why the
 /// candidate's loop could not be set up, and the controller they ran under.
@@ -165,7 +166,12 @@ impl StudyRunner<'_> {
         let dist = &prob.disturbances[d].0;
         let summary = Some(portrait.summary(&dist.name, ok.len()));
         let classification = (depth >= Stage::Fit)
-            .then(|| classify(&portrait.view(), &fit_settings_for(&self.fit, dist)).ok())
+            .then(|| {
+                self.cache.times().time(StageClock::Fit, || {
+                    let settings = fit_settings_for(&self.fit, dist);
+                    self.cache.classes().classify(&portrait, &settings)
+                })
+            })
             .flatten();
         let class = classification
             .as_ref()
@@ -224,13 +230,17 @@ impl StudyRunner<'_> {
         let transient = along.as_ref().map(|a| a.transient(of));
         let of = view.as_ref().unwrap_or(of);
         let por = transient.as_ref().unwrap_or(of);
-        let an = self.adapted().analysis(p, of.controller);
-        let mut records: Vec<TrialRecord> = of
-            .jobs
-            .iter()
-            .enumerate()
-            .map(|(i, &job)| self.record(job, of.trial(i), &an))
-            .collect();
+        let clock = self.cache.times();
+        let an = clock.time(StageClock::Margins, || {
+            self.adapted().analysis(p, of.controller)
+        });
+        let mut records: Vec<TrialRecord> = clock.time(StageClock::Cost, || {
+            of.jobs
+                .iter()
+                .enumerate()
+                .map(|(i, &job)| self.record(job, of.trial(i), &an))
+                .collect()
+        });
         if let Some(a) = &along {
             a.add_work(prob.cost.work_weight, &mut records);
         }
@@ -360,7 +370,9 @@ impl StudyRunner<'_> {
         let pairs: Vec<(&Trial, (usize, usize))> =
             trials.iter().zip(of.jobs.iter().copied()).collect();
         if trials.iter().all(|t| t.integral.is_none()) && an.window.is_some() {
-            let g = self.linear_gradient(p, of.controller, &pairs, an).ok();
+            let g = self.cache.times().time(StageClock::Gradient, || {
+                self.linear_gradient(p, of.controller, &pairs, an).ok()
+            });
             return (g, settle_note);
         }
         // a nonlinear loop: formed on request ([`StudyRunner::complete_gradient`])

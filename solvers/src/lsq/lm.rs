@@ -365,6 +365,10 @@ impl LevenbergMarquardt {
                         x.copy_from_slice(&xt);
                         f = ft;
                         model_at_x = true;
+                        if small {
+                            // the run ends here: the linearisation at x would go unread
+                            break 'outer LmStatus::CostTolerance;
+                        }
                         g_old.copy_from_slice(&g);
                         model.linearise(&mut g, &mut h);
                         if s.secant {
@@ -375,9 +379,6 @@ impl LevenbergMarquardt {
                         }
                         mu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
                         nu = 2.0;
-                        if small {
-                            break 'outer LmStatus::CostTolerance;
-                        }
                         break;
                     }
                     None => {

@@ -46,7 +46,7 @@ pub use lm::{
     DenseResiduals, GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus,
     ResidualProblem,
 };
-pub use varpro::{SeparableModel, VarPro, solve_linear_spd};
+pub use varpro::{SeparableData, SeparableModel, VarPro, solve_linear_spd};
 
 /// Errors of the least-squares solvers: bad input, detected before any iteration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

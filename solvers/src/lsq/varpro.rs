@@ -14,6 +14,8 @@
 //! underflowed to zero) is handled by dropping dependent columns (their coefficient is 0).
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas in these kernels
 
+use std::borrow::Cow;
+
 use super::LsqError;
 use super::lm::GaussNewtonModel;
 
@@ -307,14 +309,70 @@ fn solve_factored(l: &[f64], n: usize, scale: &[f64], keep: &[bool], b: &mut [f6
     }
 }
 
-/// Variable-projection model over a [`SeparableModel`], for [`super::LevenbergMarquardt`].
-#[derive(Debug, Clone)]
-pub struct VarPro<M> {
-    model: M,
+/// The data of a separable problem, `y` and the row weights `w`, with what every evaluation
+/// reuses (`W y`, `y^T W y`): built and checked once, shared by the models of several
+/// templates fitted to the same rows ([`VarPro::with_data`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeparableData {
     y: Vec<f64>,
     w: Vec<f64>,
     wy: Vec<f64>,
     yty: f64,
+}
+
+impl SeparableData {
+    /// The data `y` with weights `w` (one non-negative finite weight per row, `y` finite).
+    pub fn new(y: Vec<f64>, w: Vec<f64>) -> Result<Self, LsqError> {
+        if w.len() != y.len() {
+            return Err(LsqError::Dimension {
+                what: "weights",
+                expected: y.len(),
+                found: w.len(),
+            });
+        }
+        if w.iter().any(|v| !v.is_finite() || *v < 0.0) || y.iter().any(|v| !v.is_finite()) {
+            return Err(LsqError::Setting {
+                name: "data",
+                reason: "y must be finite and weights finite and non-negative",
+            });
+        }
+        let wy: Vec<f64> = y.iter().zip(&w).map(|(y, w)| y * w).collect();
+        let yty = dot(&wy, &y);
+        Ok(Self { y, w, wy, yty })
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.y.is_empty()
+    }
+
+    /// The data `y`.
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The row weights `w`.
+    pub fn w(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// `y^T W y`.
+    pub fn yty(&self) -> f64 {
+        self.yty
+    }
+}
+
+/// Variable-projection model over a [`SeparableModel`], for [`super::LevenbergMarquardt`]; the
+/// data are owned ([`VarPro::new`]) or borrowed ([`VarPro::with_data`]).
+#[derive(Debug, Clone)]
+pub struct VarPro<'d, M> {
+    model: M,
+    data: Cow<'d, SeparableData>,
     floor: f64,
     phi: Vec<f64>,
     dphi: Vec<f64>,
@@ -328,24 +386,33 @@ pub struct VarPro<M> {
     cost: f64,
 }
 
-impl<M: SeparableModel> VarPro<M> {
+impl<'d, M: SeparableModel> VarPro<'d, M> {
     /// Wraps `model` with data `y` and weights `w` (one non-negative finite weight per row).
     pub fn new(model: M, y: Vec<f64>, w: Vec<f64>) -> Result<Self, LsqError> {
-        let m = model.n_rows();
-        let k = model.n_linear();
-        let p = model.n_nonlinear();
-        if y.len() != m {
+        if y.len() != model.n_rows() {
             return Err(LsqError::Dimension {
                 what: "y",
-                expected: m,
+                expected: model.n_rows(),
                 found: y.len(),
             });
         }
-        if w.len() != m {
+        Self::wrap(model, Cow::Owned(SeparableData::new(y, w)?))
+    }
+
+    /// Wraps `model` with shared data (checked when they were built).
+    pub fn with_data(model: M, data: &'d SeparableData) -> Result<Self, LsqError> {
+        Self::wrap(model, Cow::Borrowed(data))
+    }
+
+    fn wrap(model: M, data: Cow<'d, SeparableData>) -> Result<Self, LsqError> {
+        let m = model.n_rows();
+        let k = model.n_linear();
+        let p = model.n_nonlinear();
+        if data.len() != m {
             return Err(LsqError::Dimension {
-                what: "weights",
+                what: "y",
                 expected: m,
-                found: w.len(),
+                found: data.len(),
             });
         }
         if k == 0 || k > 8 || p == 0 || p > 8 {
@@ -354,20 +421,10 @@ impl<M: SeparableModel> VarPro<M> {
                 reason: "needs 1 to 8 linear and 1 to 8 nonlinear parameters",
             });
         }
-        if w.iter().any(|v| !v.is_finite() || *v < 0.0) || y.iter().any(|v| !v.is_finite()) {
-            return Err(LsqError::Setting {
-                name: "data",
-                reason: "y must be finite and weights finite and non-negative",
-            });
-        }
-        let wy: Vec<f64> = y.iter().zip(&w).map(|(y, w)| y * w).collect();
-        let yty = dot(&wy, &y);
+        let yty = data.yty;
         Ok(Self {
             model,
-            y,
-            w,
-            wy,
-            yty,
+            data,
             floor: 1e-16 * 0.5 * yty,
             phi: vec![0.0; k * m],
             dphi: vec![0.0; p * k * m],
@@ -383,7 +440,7 @@ impl<M: SeparableModel> VarPro<M> {
 
     /// Sets the zero-residual floor to `rel * 1/2 y^T W y` (default `rel = 1e-16`, the round-off level of the normal-equation cost).
     pub fn with_relative_floor(mut self, rel: f64) -> Self {
-        self.floor = rel.max(0.0) * 0.5 * self.yty;
+        self.floor = rel.max(0.0) * 0.5 * self.data.yty;
         self
     }
 
@@ -394,7 +451,7 @@ impl<M: SeparableModel> VarPro<M> {
 
     /// `1/2 y^T W y`, the cost of the zero model.
     pub fn data_cost(&self) -> f64 {
-        0.5 * self.yty
+        0.5 * self.data.yty
     }
 
     /// Linear coefficients `c` at the current point.
@@ -410,27 +467,28 @@ impl<M: SeparableModel> VarPro<M> {
     /// Cost `1/2 sum w (y - Phi c)^2` at the current point computed from the residuals
     /// themselves (no cancellation, unlike the normal-equation form used while iterating).
     pub fn direct_cost(&self) -> f64 {
-        let m = self.y.len();
+        let (y, w) = (&self.data.y, &self.data.w);
+        let m = y.len();
         let k = self.c.len();
         let mut s = 0.0;
         for i in 0..m {
-            let mut r = self.y[i];
+            let mut r = y[i];
             for l in 0..k {
                 r -= self.phi[l * m + i] * self.c[l];
             }
-            s += self.w[i] * r * r;
+            s += w[i] * r * r;
         }
         0.5 * s
     }
 }
 
-impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
+impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
     fn dim(&self) -> usize {
         self.model.n_nonlinear()
     }
 
     fn cost(&mut self, theta: &[f64]) -> Option<f64> {
-        let m = self.y.len();
+        let m = self.data.y.len();
         let k = self.c.len();
         if !self.model.columns(theta, &mut self.phi) {
             return None;
@@ -439,12 +497,12 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
         self.theta.extend_from_slice(theta);
         match k {
             1 => {
-                let (a, b) = gram_fused::<1>(&self.phi, m, &self.w, &self.wy);
+                let (a, b) = gram_fused::<1>(&self.phi, m, &self.data.w, &self.data.wy);
                 self.factor[0] = a[0][0];
                 self.c[0] = b[0];
             }
             2 => {
-                let (a, b) = gram_fused::<2>(&self.phi, m, &self.w, &self.wy);
+                let (a, b) = gram_fused::<2>(&self.phi, m, &self.data.w, &self.data.wy);
                 self.factor
                     .copy_from_slice(&[a[0][0], a[0][1], a[1][0], a[1][1]]);
                 self.c.copy_from_slice(&b);
@@ -452,9 +510,9 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
             _ => {
                 for a in 0..k {
                     let pa = &self.phi[a * m..(a + 1) * m];
-                    self.c[a] = dot(&self.wy, pa);
+                    self.c[a] = dot(&self.data.wy, pa);
                     for b in a..k {
-                        let v = wdot(&self.w, pa, &self.phi[b * m..(b + 1) * m]);
+                        let v = wdot(&self.data.w, pa, &self.phi[b * m..(b + 1) * m]);
                         self.factor[a * k + b] = v;
                         self.factor[b * k + a] = v;
                     }
@@ -465,7 +523,7 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
         factor_scaled(&mut self.factor, k, &mut self.scale, &mut self.keep);
         solve_factored(&self.factor, k, &self.scale, &self.keep, &mut self.c);
         let btc: f64 = btc0.iter().zip(&self.c).map(|(b, c)| b * c).sum();
-        let f = (0.5 * (self.yty - btc)).max(0.0);
+        let f = (0.5 * (self.data.yty - btc)).max(0.0);
         if !f.is_finite() || self.c.iter().any(|c| !c.is_finite()) {
             return None;
         }
@@ -474,7 +532,7 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
     }
 
     fn linearise(&mut self, grad: &mut [f64], gn: &mut [f64]) {
-        let m = self.y.len();
+        let m = self.data.y.len();
         let k = self.c.len();
         let p = self.model.n_nonlinear();
         let theta = std::mem::take(&mut self.theta);
@@ -486,8 +544,14 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
         let mut uu = [0.0; 64];
         macro_rules! fused {
             ($k:literal, $p:literal) => {{
-                let (vv, yy, qq) =
-                    linearise_fused::<$k, $p>(&self.phi, &self.dphi, &self.c, m, &self.w, &self.wy);
+                let (vv, yy, qq) = linearise_fused::<$k, $p>(
+                    &self.phi,
+                    &self.dphi,
+                    &self.c,
+                    m,
+                    &self.data.w,
+                    &self.data.wy,
+                );
                 for a in 0..$k {
                     for j in 0..$p {
                         v[a * p + j] = vv[a][j];
@@ -522,11 +586,11 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<M> {
                 for j in 0..p {
                     let uj = &self.u[j * m..(j + 1) * m];
                     for a in 0..k {
-                        v[a * p + j] = wdot(&self.w, &self.phi[a * m..(a + 1) * m], uj);
+                        v[a * p + j] = wdot(&self.data.w, &self.phi[a * m..(a + 1) * m], uj);
                     }
-                    uy[j] = dot(&self.wy, uj);
+                    uy[j] = dot(&self.data.wy, uj);
                     for l in j..p {
-                        let x = wdot(&self.w, uj, &self.u[l * m..(l + 1) * m]);
+                        let x = wdot(&self.data.w, uj, &self.u[l * m..(l + 1) * m]);
                         uu[j * p + l] = x;
                         uu[l * p + j] = x;
                     }
