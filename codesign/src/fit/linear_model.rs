@@ -39,14 +39,10 @@ fn wls(cols: &[&[f64]], y: &[f64], w: &[f64]) -> (Vec<f64>, f64) {
     let k = cols.len();
     let mut a = vec![0.0; k * k];
     let mut b = vec![0.0; k];
-    // one pass over the samples; every sum still adds its terms in sample order
-    for s in 0..y.len() {
-        for i in 0..k {
-            let wc = w[s] * cols[i][s];
-            b[i] += wc * y[s];
-            for j in 0..k {
-                a[i * k + j] += wc * cols[j][s];
-            }
+    for i in 0..k {
+        b[i] = (0..y.len()).map(|s| w[s] * cols[i][s] * y[s]).sum();
+        for j in 0..k {
+            a[i * k + j] = (0..y.len()).map(|s| w[s] * cols[i][s] * cols[j][s]).sum();
         }
     }
     solvers::lsq::solve_linear_spd(&mut a, k, &mut b);
