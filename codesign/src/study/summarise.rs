@@ -271,7 +271,7 @@ impl StudyRunner<'_> {
                 &records,
                 row[0].class,
             );
-            stats.dof_classes = dof_classes(&parts, &row, &mut dof_portraits);
+            stats.dof_classes = dof_classes(parts, &row, &mut dof_portraits);
             per_disturbance.push(stats);
             let first = row.into_iter().next().expect("the studied DoF's outcome");
             classifications.push(first.classification);

@@ -101,7 +101,7 @@ pub fn interval_cost(m: &DMatrix<f64>, w: &DMatrix<f64>, h: f64) -> Result<Inter
 /// `ws` at once: `(Phi, [Qd_1, Qd_2, ...])`, as [`interval_cost`] of each weight gives them (to
 /// rounding), for about `(1 + w) / (2 w)` of the work of `w` calls. The Van Loan blocks of one
 /// generator share their diagonal blocks `-M^T h` and `M h`, and so do their Pade parts and
-/// squarings ([`SharedUpper`]); only the upper-right blocks are formed per weight.
+/// squarings (`SharedUpper`); only the upper-right blocks are formed per weight.
 ///
 /// ```
 /// use nalgebra::dmatrix;
