@@ -283,7 +283,6 @@ impl Dopri5 {
         self.reserve_events(n_ev);
         let s = self.settings;
         let mut stats = OdeStats::default();
-        let mut n_out = 0;
         self.x.copy_from_slice(x0);
         let mut t = t0;
         let outcome = |status, n_out, t_end, stats| OdeOutcome {
@@ -292,24 +291,11 @@ impl Dopri5 {
             t_end,
             stats,
         };
-
-        // Rows at t0, then events already violated at t0.
-        while n_out < t_out.len() && t_out[n_out] <= t0 {
-            out[n_out * n..(n_out + 1) * n].copy_from_slice(x0);
-            n_out += 1;
-        }
-        if n_ev > 0 {
-            events.eval(t0, &self.x, &mut self.g_old[..n_ev]);
-            if let Some(index) = self.g_old[..n_ev].iter().position(|&g| violated(g)) {
-                return Ok(outcome(OdeStatus::Event { index, t: t0 }, n_out, t0, stats));
-            }
-        }
-        let Some(&t_end) = t_out.last() else {
-            return Ok(outcome(OdeStatus::Completed, n_out, t0, stats));
-        };
-        if t_end <= t0 {
-            return Ok(outcome(OdeStatus::Completed, n_out, t0, stats));
-        }
+        let (mut n_out, t_end) =
+            match start_run(t0, x0, t_out, out, events, &mut self.g_old[..n_ev]) {
+                Ok(go) => go,
+                Err(ended) => return Ok(ended),
+            };
         let mut bp = breakpoints.partition_point(|&b| b <= t0);
 
         sys.rhs(t, &self.x, &mut self.k[0]);
@@ -640,6 +626,42 @@ impl Dopri5 {
 }
 
 /// The stop-event convention: an event is violated unless `g > 0` (NaN counts as violated).
+/// The start of a run, the same for every integrator: the rows at `t0` get `x0`, then a stop
+/// event already violated at `t0` ends the run there, and so does an empty output grid or one
+/// that ends at `t0`. `Ok((n_out, t_end))`: the rows written and the run's end; `Err`: the
+/// outcome of a run that ended at `t0`. `g` holds the events' values at `t0` afterwards.
+pub(super) fn start_run<E: StopEvents + ?Sized>(
+    t0: f64,
+    x0: &[f64],
+    t_out: &[f64],
+    out: &mut [f64],
+    events: &E,
+    g: &mut [f64],
+) -> Result<(usize, f64), OdeOutcome> {
+    let n = x0.len();
+    let mut n_out = 0;
+    let ended = |status, n_out| OdeOutcome {
+        status,
+        n_out,
+        t_end: t0,
+        stats: OdeStats::default(),
+    };
+    while n_out < t_out.len() && t_out[n_out] <= t0 {
+        out[n_out * n..(n_out + 1) * n].copy_from_slice(x0);
+        n_out += 1;
+    }
+    if !g.is_empty() {
+        events.eval(t0, x0, g);
+        if let Some(index) = g.iter().position(|&v| violated(v)) {
+            return Err(ended(OdeStatus::Event { index, t: t0 }, n_out));
+        }
+    }
+    match t_out.last() {
+        Some(&t_end) if t_end > t0 => Ok((n_out, t_end)),
+        _ => Err(ended(OdeStatus::Completed, n_out)),
+    }
+}
+
 pub(super) fn violated(g: f64) -> bool {
     g.is_nan() || g <= 0.0
 }

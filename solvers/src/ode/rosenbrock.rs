@@ -32,7 +32,7 @@
 // The tableau keeps the digits as published; the small dense kernels index several arrays at once.
 #![allow(clippy::excessive_precision, clippy::needless_range_loop)]
 
-use super::dopri5::{all_finite, check_inputs, violated};
+use super::dopri5::{all_finite, check_inputs, start_run, violated};
 use super::{OdeError, OdeOutcome, OdeStats, OdeStatus, OdeSystem, StopEvents};
 
 /// `gamma`, the diagonal of ROS34PW2's `Gamma` (Rang and Angermann 2005, table 4).
@@ -349,7 +349,6 @@ impl Rosenbrock {
         self.reserve_events(n_ev);
         let s = self.settings;
         let mut stats = OdeStats::default();
-        let mut n_out = 0;
         self.x.copy_from_slice(x0);
         let mut t = t0;
         let outcome = |status, n_out, t_end, stats| OdeOutcome {
@@ -358,22 +357,11 @@ impl Rosenbrock {
             t_end,
             stats,
         };
-        while n_out < t_out.len() && t_out[n_out] <= t0 {
-            out[n_out * n..(n_out + 1) * n].copy_from_slice(x0);
-            n_out += 1;
-        }
-        if n_ev > 0 {
-            events.eval(t0, &self.x, &mut self.g_old[..n_ev]);
-            if let Some(index) = self.g_old[..n_ev].iter().position(|&g| violated(g)) {
-                return Ok(outcome(OdeStatus::Event { index, t: t0 }, n_out, t0, stats));
-            }
-        }
-        let Some(&t_end) = t_out.last() else {
-            return Ok(outcome(OdeStatus::Completed, n_out, t0, stats));
-        };
-        if t_end <= t0 {
-            return Ok(outcome(OdeStatus::Completed, n_out, t0, stats));
-        }
+        let (mut n_out, t_end) =
+            match start_run(t0, x0, t_out, out, events, &mut self.g_old[..n_ev]) {
+                Ok(go) => go,
+                Err(ended) => return Ok(ended),
+            };
         let mut bp = breakpoints.partition_point(|&b| b <= t0);
         sys.rhs(t, &self.x, &mut self.f0);
         stats.rhs_evals += 1;
