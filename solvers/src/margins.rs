@@ -169,8 +169,16 @@ struct Response {
     qb: Vec<f64>,
     kq: Vec<f64>,
     /// Scratch of one evaluation: the working row of the elimination and the running sums of
-    /// the transposed solve.
-    scratch: std::cell::RefCell<(Vec<Complex64>, Vec<Complex64>)>,
+    /// the transposed solve, real and imaginary parts apart (so that the row loops vectorise).
+    scratch: std::cell::RefCell<Scratch>,
+}
+
+/// [`Response::at`]'s working set: four vectors of length `n`.
+struct Scratch {
+    w_re: Vec<f64>,
+    w_im: Vec<f64>,
+    acc_re: Vec<f64>,
+    acc_im: Vec<f64>,
 }
 
 impl Response {
@@ -181,13 +189,17 @@ impl Response {
         let h = hess.h();
         let qb = q.transpose() * DVector::from_column_slice(b);
         let kq = q.transpose() * DVector::from_column_slice(k);
-        let zero = Complex64::new(0.0, 0.0);
         Response {
             n,
             h: h.transpose().as_slice().to_vec(),
             qb: qb.as_slice().to_vec(),
             kq: kq.as_slice().to_vec(),
-            scratch: std::cell::RefCell::new((vec![zero; n], vec![zero; n])),
+            scratch: std::cell::RefCell::new(Scratch {
+                w_re: vec![0.0; n],
+                w_im: vec![0.0; n],
+                acc_re: vec![0.0; n],
+                acc_im: vec![0.0; n],
+            }),
         }
     }
 
@@ -196,28 +208,40 @@ impl Response {
     /// of `M` is untouched until step `c`, so only the working row is kept; each finished row
     /// `U_c` of the triangular factor enters the transposed solve `U^T z = kQ` at once
     /// (`acc_j = sum_{i<j} z_i U_ij`), and `L = z . r` with `r` the eliminated right-hand side.
-    /// The working set is two vectors of length `n`.
+    /// The working set is two complex vectors of length `n`, held as real and imaginary parts
+    /// (the `O(n)` row updates, the whole cost at large `n`, are then plain vectorisable loops;
+    /// the arithmetic is that of `Complex64`'s, term for term).
     fn at(&self, s: Complex64) -> Complex64 {
         let n = self.n;
         let zero = Complex64::new(0.0, 0.0);
         let inf = Complex64::new(f64::INFINITY, 0.0);
         let mut guard = self.scratch.borrow_mut();
-        let (w, acc) = &mut *guard;
-        for (wj, hj) in w.iter_mut().zip(&self.h[..n]) {
-            *wj = Complex64::new(-hj, 0.0);
+        let Scratch {
+            w_re,
+            w_im,
+            acc_re,
+            acc_im,
+        } = &mut *guard;
+        for ((wr, wi), hj) in w_re.iter_mut().zip(w_im.iter_mut()).zip(&self.h[..n]) {
+            *wr = -hj;
+            *wi = 0.0;
         }
-        w[0] += s;
-        acc.fill(zero);
+        w_re[0] += s.re;
+        w_im[0] += s.im;
+        acc_re.fill(0.0);
+        acc_im.fill(0.0);
+        let get = |re: &[f64], im: &[f64], j: usize| Complex64::new(re[j], im[j]);
         // the working row's right-hand side, and L accumulated row by row
         let mut rw = Complex64::new(self.qb[0], 0.0);
         let mut l = zero;
         for c in 0..n {
+            let wc = get(w_re, w_im, c);
+            let accc = get(acc_re, acc_im, c);
             if c + 1 == n {
-                let piv = w[c];
-                if piv.norm_sqr() == 0.0 {
+                if wc.norm_sqr() == 0.0 {
                     return inf;
                 }
-                l += (self.kq[c] - acc[c]) / piv * rw;
+                l += (self.kq[c] - accc) / wc * rw;
                 break;
             }
             // row c + 1 of M: -H[c + 1][j] for j >= c, plus s on the diagonal
@@ -225,40 +249,90 @@ impl Response {
             let below = Complex64::new(-row[c], 0.0);
             let diag = s - row[c + 1];
             let r_below = Complex64::new(self.qb[c + 1], 0.0);
-            if below.norm_sqr() > w[c].norm_sqr() {
+            let w1 = get(w_re, w_im, c + 1);
+            let acc1 = get(acc_re, acc_im, c + 1);
+            let tail = c + 2..n;
+            if below.norm_sqr() > wc.norm_sqr() {
                 // the row below is the pivot row U_c; the working row is eliminated by it
                 let piv = below;
-                let f = w[c] / piv;
-                let z = (self.kq[c] - acc[c]) / piv;
+                let f = wc / piv;
+                let z = (self.kq[c] - accc) / piv;
                 l += z * r_below;
-                acc[c + 1] += z * diag;
-                w[c + 1] -= f * diag;
-                for j in c + 2..n {
-                    let p = -row[j];
-                    acc[j] += z * p;
-                    w[j] -= f * p;
-                }
+                let (a1, w1) = (acc1 + z * diag, w1 - f * diag);
+                (acc_re[c + 1], acc_im[c + 1], w_re[c + 1], w_im[c + 1]) =
+                    (a1.re, a1.im, w1.re, w1.im);
+                // p = -H[c + 1][j], real
+                eliminate_by_row_below(
+                    &row[tail.clone()],
+                    (z, f),
+                    (&mut acc_re[tail.clone()], &mut acc_im[tail.clone()]),
+                    (&mut w_re[tail.clone()], &mut w_im[tail]),
+                );
                 rw -= f * r_below;
             } else {
                 // the working row is the pivot row U_c; it eliminates the row below
-                let piv = w[c];
+                let piv = wc;
                 if piv.norm_sqr() == 0.0 {
                     return inf;
                 }
                 let f = below / piv;
-                let z = (self.kq[c] - acc[c]) / piv;
+                let z = (self.kq[c] - accc) / piv;
                 l += z * rw;
-                acc[c + 1] += z * w[c + 1];
-                w[c + 1] = diag - f * w[c + 1];
-                for j in c + 2..n {
-                    let p = w[j];
-                    acc[j] += z * p;
-                    w[j] = Complex64::new(-row[j], 0.0) - f * p;
-                }
+                let (a1, w1) = (acc1 + z * w1, diag - f * w1);
+                (acc_re[c + 1], acc_im[c + 1], w_re[c + 1], w_im[c + 1]) =
+                    (a1.re, a1.im, w1.re, w1.im);
+                eliminate_row_below(
+                    &row[tail.clone()],
+                    (z, f),
+                    (&mut acc_re[tail.clone()], &mut acc_im[tail.clone()]),
+                    (&mut w_re[tail.clone()], &mut w_im[tail]),
+                );
                 rw = r_below - f * rw;
             }
         }
         l
+    }
+}
+
+/// The tail of [`Response::at`]'s step when the row below pivots: with `p_j = -row_j` (real),
+/// `acc_j += z p_j` and `w_j -= f p_j`.
+fn eliminate_by_row_below(
+    row: &[f64],
+    (z, f): (Complex64, Complex64),
+    (acc_re, acc_im): (&mut [f64], &mut [f64]),
+    (w_re, w_im): (&mut [f64], &mut [f64]),
+) {
+    let it = row
+        .iter()
+        .zip(acc_re.iter_mut().zip(acc_im.iter_mut()))
+        .zip(w_re.iter_mut().zip(w_im.iter_mut()));
+    for ((r, (ar, ai)), (wr, wi)) in it {
+        let p = -r;
+        *ar += z.re * p;
+        *ai += z.im * p;
+        *wr -= f.re * p;
+        *wi -= f.im * p;
+    }
+}
+
+/// The tail of [`Response::at`]'s step when the working row pivots: with `p_j = w_j`,
+/// `acc_j += z p_j` and `w_j = -row_j - f p_j`.
+fn eliminate_row_below(
+    row: &[f64],
+    (z, f): (Complex64, Complex64),
+    (acc_re, acc_im): (&mut [f64], &mut [f64]),
+    (w_re, w_im): (&mut [f64], &mut [f64]),
+) {
+    let it = row
+        .iter()
+        .zip(acc_re.iter_mut().zip(acc_im.iter_mut()))
+        .zip(w_re.iter_mut().zip(w_im.iter_mut()));
+    for ((r, (ar, ai)), (wr, wi)) in it {
+        let (pr, pi) = (*wr, *wi);
+        *ar += z.re * pr - z.im * pi;
+        *ai += z.re * pi + z.im * pr;
+        *wr = -r - (f.re * pr - f.im * pi);
+        *wi = 0.0 - (f.re * pi + f.im * pr);
     }
 }
 
