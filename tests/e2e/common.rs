@@ -77,12 +77,31 @@ pub fn floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array().unwrap().iter().map(f).collect()
 }
 
+/// `codesign ARGS...` as JSON: its stdout parsed (the run must succeed).
+pub fn run_json(args: &[&str]) -> serde_json::Value {
+    let o = run(args);
+    assert!(o.status.success(), "stderr: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout).expect("valid JSON on stdout")
+}
+
 /// `codesign run PATH --json --no-write --quiet EXTRA...`: its result document (the run must
 /// succeed).
-pub fn run_file_json(path: &str, extra: &[&str]) -> serde_json::Value {
+pub fn run_file_json(path: impl AsRef<Path>, extra: &[&str]) -> serde_json::Value {
+    let path = path.as_ref().to_str().expect("a UTF-8 path");
     let mut args = vec!["run", path, "--json", "--no-write", "--quiet"];
     args.extend_from_slice(extra);
-    let o = run(&args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
+    run_json(&args)
+}
+
+/// The shipped `problems/PROBLEM` with each `old` replaced by its `new` (each must occur),
+/// written to `p.toml` in a fresh temporary directory named `name`.
+pub fn variant(name: &str, problem: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(root().join("problems").join(problem)).unwrap();
+    for (old, new) in edits {
+        assert!(text.contains(old), "{old}");
+        text = text.replace(old, new);
+    }
+    let p = temp_dir(name).join("p.toml");
+    std::fs::write(&p, text).unwrap();
+    p
 }

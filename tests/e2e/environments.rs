@@ -4,7 +4,7 @@
 //! environment only makes the candidate inadmissible; `--jobs 1` and 2 agree; bad environments
 //! exit 2 naming `environment[i]...`.
 
-use super::common::{assert_input_error, run, stdout, temp_dir};
+use super::common::{assert_input_error, run, run_file_json, stdout, temp_dir};
 use serde_json::Value;
 
 /// The paper's linear cart-pole (LQR on the nominal A), the theta-row spring swept, no
@@ -65,21 +65,11 @@ parameter = {{ name = "k", grid = [0.0, 3.0, 6.0, 9.0, 12.0, 15.0], bounds = [0.
 const NOMINAL: &str = "[[environment]]\nname = \"nominal\"\n";
 const STIFF: &str = "[[environment]]\nname = \"stiff\"\nset = { \"plant.a[3]\" = [0.0, -0.3106, 23.0, -0.5176], \"disturbance[1].initial.x_dot\" = 0.2 }\n";
 
+/// `text` run as a problem file (`--json --no-write --quiet EXTRA...`), without its `timing`.
 fn run_json(name: &str, text: &str, extra: &[&str]) -> Value {
-    let dir = temp_dir(name);
-    let f = dir.join("p.toml");
+    let f = temp_dir(name).join("p.toml");
     std::fs::write(&f, text).unwrap();
-    let mut args = vec![
-        "run",
-        f.to_str().unwrap(),
-        "--json",
-        "--no-write",
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    let o = run(&args);
-    assert_eq!(o.status.code(), Some(0), "{}", super::common::stderr(&o));
-    let mut v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let mut v = run_file_json(&f, extra);
     v.as_object_mut().unwrap().remove("timing");
     v
 }

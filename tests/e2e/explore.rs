@@ -4,7 +4,7 @@
 //! reasons, the report's "Where to add what", the batch expansion (one job per pair), bad keys
 //! (exit 2, naming the key), and the shipped explore problems.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde_json::Value;
 
@@ -54,20 +54,6 @@ fn write(name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn run_json(p: &Path, extra: &[&str]) -> Value {
-    let mut args = vec![
-        "run",
-        p.to_str().unwrap(),
-        "--json",
-        "--no-write",
-        "--quiet",
-    ];
-    args.extend(extra);
-    let o = run(&args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).expect("valid JSON")
-}
-
 fn designs(v: &Value) -> &Vec<Value> {
     v["designs"].as_array().expect("designs")
 }
@@ -109,7 +95,7 @@ fn plain_study(d: &Value, bounds: &[(&str, [f64; 2])]) -> String {
 #[test]
 fn designs_are_ranked_and_the_best_is_reproduced_by_a_plain_study() {
     let p = write("ranked", &two_mass(SUGGESTED));
-    let v = run_json(&p, &[]);
+    let v = run_file_json(&p, &[]);
     let ds = designs(&v);
     assert_eq!(ds.len(), 4, "2 DoFs x top 2");
     for (i, d) in ds.iter().enumerate() {
@@ -138,7 +124,7 @@ fn designs_are_ranked_and_the_best_is_reproduced_by_a_plain_study() {
     // the same J from a plain study at the same DoF, component and values
     let bounds = [("k", [0.0, 100.0]), ("c", [0.0, 10.0])];
     let q = write("ranked_plain", &two_mass(&plain_study(best, &bounds)));
-    let w = run_json(&q, &[]);
+    let w = run_file_json(&q, &[]);
     let row = &w["studies"][0]["sweep"][0];
     let (a, b) = (f(&best["J"]), f(&row["J"]));
     assert!((a - b).abs() <= 1e-6 * a.abs().max(1e-12), "{a} vs {b}");
@@ -154,8 +140,8 @@ fn one_pair_equals_its_study() {
         "[[study]]\ndof = \"m2\"\ncomponent = \"linear_spring\"\n\
          parameter = { name = \"k\", bounds = [0.0, 80.0] }\n",
     );
-    let v = run_json(&write("pair", &ex), &[]);
-    let w = run_json(&write("pair_study", &st), &[]);
+    let v = run_file_json(&write("pair", &ex), &[]);
+    let w = run_file_json(&write("pair_study", &st), &[]);
     let ds = designs(&v);
     assert_eq!(ds.len(), 1);
     assert_eq!(
@@ -170,7 +156,7 @@ fn results_do_not_depend_on_the_thread_count() {
     let p = write("jobs", &two_mass(SUGGESTED));
     let mut docs = Vec::new();
     for jobs in ["1", "2"] {
-        let mut v = run_json(&p, &["--jobs", jobs]);
+        let mut v = run_file_json(&p, &["--jobs", jobs]);
         v.as_object_mut().unwrap().remove("timing");
         docs.push(serde_json::to_string(&v).unwrap());
     }
@@ -188,7 +174,7 @@ fn the_unadapted_loop_is_simulated_once_for_every_pair() {
              bounds = { linear_spring = { k = [0.0, 50.0] }, linear_damper = { c = [0.0, 4.0] } }\n",
         ),
     );
-    let v = run_json(&p, &[]);
+    let v = run_file_json(&p, &[]);
     assert_eq!(designs(&v).len(), 4);
     let t = &v["timing"];
     // one trial per candidate: the baseline once, then 2 new grid points per pair
@@ -211,7 +197,7 @@ fn pairs_that_cannot_act_are_skipped_with_the_reason() {
             head.replace("horizon = 20.0", "horizon = 8.0")
         ),
     );
-    let v = run_json(&p, &[]);
+    let v = run_file_json(&p, &[]);
     let ds = designs(&v);
     assert_eq!(ds.len(), 4, "every pair is listed");
     assert_eq!(ds[0]["dof"], "pendulum");
@@ -298,7 +284,7 @@ fn batch_runs_one_job_per_pair_with_the_same_results() {
         assert!(r["variant"]["explore.dof"].is_string(), "{r}");
         assert_eq!(r["result"]["studies"].as_array().unwrap().len(), 1);
     }
-    let v = run_json(&p, &[]);
+    let v = run_file_json(&p, &[]);
     let (a, b) = (designs(&v), s["designs"].as_array().unwrap());
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(b) {
@@ -388,7 +374,7 @@ fn bad_explore_keys_exit_2_naming_the_key() {
 
 #[test]
 fn shipped_physical_pivot_exploration_puts_an_elastic_rotational_component_first() {
-    let v = run_json(
+    let v = run_file_json(
         &root().join("problems/paper-simulation-physical-explore.toml"),
         &[],
     );
@@ -418,7 +404,7 @@ fn shipped_physical_pivot_exploration_puts_an_elastic_rotational_component_first
 #[test]
 fn shipped_three_mass_chain_exploration_best_design_is_a_plain_study() {
     let p = root().join("problems/three-mass-chain-explore.toml");
-    let v = run_json(&p, &["--jobs", "2"]);
+    let v = run_file_json(&p, &["--jobs", "2"]);
     let ds = designs(&v);
     assert_eq!(ds.len(), 9, "3 DoFs x top 3");
     let js: Vec<f64> = ds.iter().map(|d| f(&d["J"])).collect();
@@ -434,7 +420,7 @@ fn shipped_three_mass_chain_exploration_best_design_is_a_plain_study() {
         "tmc_plain",
         &format!("{head}{}", plain_study(&ds[0], &bounds)),
     );
-    let w = run_json(&q, &[]);
+    let w = run_file_json(&q, &[]);
     let (a, b) = (f(&ds[0]["J"]), f(&w["studies"][0]["sweep"][0]["J"]));
     assert!((a - b).abs() <= 1e-6 * a, "{a} vs {b}");
 }
@@ -464,7 +450,7 @@ fn operating_point_holds_a_fixed_parameter_at_each_joints_pose() {
              fixed = {{ preloaded_torsion_spring = {{ q_pose = \"operating_point\" }} }}\n"
         )),
     );
-    let ex = run_json(&p, &[]);
+    let ex = run_file_json(&p, &[]);
     let ds = designs(&ex);
     assert_eq!(ds.len(), 2);
     for (dof, pose) in [("shoulder_lift_joint", -1.0), ("elbow_joint", 1.0)] {
@@ -478,7 +464,7 @@ fn operating_point_holds_a_fixed_parameter_at_each_joints_pose() {
              {{ name = \"t0\", grid = [0.0, 80.0], bounds = [0.0, 80.0] }}, \
              {{ name = \"k\", grid = [0.0, 100.0], bounds = [0.0, 100.0] }}]\n{search}\n"
         );
-        let s = run_json(&write(&format!("ur5_study_{dof}"), &ur5(&study)), &[]);
+        let s = run_file_json(&write(&format!("ur5_study_{dof}"), &ur5(&study)), &[]);
         let opt = &s["studies"][0]["optimum"];
         assert_eq!(d["values"], opt["values"], "{dof}");
         assert_eq!(f(&d["J"]), f(&opt["J"]), "{dof}");

@@ -7,24 +7,6 @@ use serde_json::Value;
 
 use crate::common::*;
 
-fn run_json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
-/// `problem` with `old` replaced by `new`, written to a temporary file.
-fn variant(name: &str, problem: &str, edits: &[(&str, &str)]) -> std::path::PathBuf {
-    let mut text = std::fs::read_to_string(root().join("problems").join(problem)).unwrap();
-    for (old, new) in edits {
-        assert!(text.contains(old), "{old}");
-        text = text.replace(old, new);
-    }
-    let p = temp_dir(name).join("p.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 fn study(path: &str) -> Value {
     let mut v = run_json(&["run", path, "--json", "--no-write", "--quiet"]);
     v["studies"][0].take()

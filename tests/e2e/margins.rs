@@ -6,24 +6,6 @@ use serde_json::Value;
 
 use crate::common::*;
 
-fn run_json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
-/// `problem` with `old` replaced by `new`, written to a temporary file.
-fn variant(name: &str, problem: &str, edits: &[(&str, &str)]) -> std::path::PathBuf {
-    let mut text = std::fs::read_to_string(root().join("problems").join(problem)).unwrap();
-    for (old, new) in edits {
-        assert!(text.contains(old), "{old}");
-        text = text.replace(old, new);
-    }
-    let p = temp_dir(name).join("p.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 #[test]
 fn the_default_optimum_is_interior_with_margin_and_j_has_the_fig_3_shape() {
     let v = run_json(&["run", "--json", "--no-write", "--quiet"]);

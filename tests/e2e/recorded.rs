@@ -9,12 +9,6 @@ use serde_json::Value;
 
 use crate::common::*;
 
-fn run_json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
 /// A passive 1-DoF joint (I = 0.1, K = 10, c = 0.08: sigma = 0.4 1/s, w_d = 9.992 rad/s) and a
 /// rotary damper study; `baseline` is the study's extra line (or nothing).
 fn problem(dir: &Path, baseline: &str) -> PathBuf {

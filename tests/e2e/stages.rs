@@ -5,12 +5,6 @@ use serde_json::Value;
 
 use crate::common::*;
 
-fn run_json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
 fn until(stage: &str) -> Value {
     let v = run_json(&["run", "--json", "--no-write", "--quiet", "--until", stage]);
     v["studies"][0].clone()

@@ -6,12 +6,6 @@ use serde_json::Value;
 
 use crate::common::*;
 
-fn run_json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(o.status.success(), "stderr: {}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).expect("valid JSON")
-}
-
 fn strip_timing(mut v: Value) -> Value {
     v.as_object_mut().unwrap().remove("timing");
     v
