@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # End-to-end test of sharded batch runs on a real (single-node, loopback) SLURM cluster.
 #
-#   bash .ci/slurm/test.sh CODESIGN_BIN PROBLEM...
-#   e.g. bash .ci/slurm/test.sh target/release/codesign problems/batch.toml
+#   bash .ci/slurm/test.sh CODESIGN_BIN PROBLEM... [--combine COMBINE_PROBLEM]
+#   e.g. bash .ci/slurm/test.sh target/release/codesign problems/batch.toml \
+#            --combine problems/three-mass-chain-combine.toml
 #
 # Builds nothing. Needs slurm-wlm and munge (install.sh) and root. Steps:
 #   1. runs the unsharded batch locally: BIN batch PROBLEM... --out WORK/local;
@@ -12,7 +13,10 @@
 #      the local run's byte for byte, and all 4 shard files must be there;
 #   4. test "failing shard": the same through a wrapper binary whose array task 2 fails; the
 #      wait (CODESIGN_SLURM_WAIT=1) must fail, no summary may appear, and
-#      `BIN missing DIR --shards 4` must print 2.
+#      `BIN missing DIR --shards 4` must print 2;
+#   5. test "two-phase" (with --combine: an explore file with `combine > 1`): its submit script
+#      runs a first array (the singles), the shard array after it (afterok), then the merge;
+#      summary.json and summary.csv must equal its local unsharded batch's byte for byte.
 # On any failure it prints the SLURM daemon logs and job logs, and exits non-zero. The last
 # line is always `slurm: P passed, F failed`.
 #
@@ -109,18 +113,31 @@ fail() {
     failed=$((failed + 1))
 }
 
-(($# >= 2)) || abort "usage: test.sh CODESIGN_BIN PROBLEM..."
+(($# >= 2)) || abort "usage: test.sh CODESIGN_BIN PROBLEM... [--combine COMBINE_PROBLEM]"
 bin=$1
 shift
 [[ $bin == */* ]] || bin="./$bin"
 [[ $bin == /* ]] || bin="$PWD/$bin"
 [[ -f $bin && -x $bin ]] || abort "codesign binary $bin is not an executable file (build it first)"
 problems=()
-for p in "$@"; do
+combine=""
+while (($# > 0)); do
+    p=$1
+    shift
+    if [[ $p == --combine ]]; then
+        (($# > 0)) || abort "--combine needs a problem file"
+        p=$1
+        shift
+        [[ $p == /* ]] || p="$PWD/$p"
+        [[ -f $p ]] || abort "problem file $p does not exist"
+        combine=$p
+        continue
+    fi
     [[ $p == /* ]] || p="$PWD/$p"
     [[ -f $p ]] || abort "problem file $p does not exist"
     problems+=("$p")
 done
+((${#problems[@]} > 0)) || abort "usage: test.sh CODESIGN_BIN PROBLEM... [--combine COMBINE_PROBLEM]"
 [[ $wait_timeout =~ ^[1-9][0-9]*$ ]] || abort "CODESIGN_SLURM_TIMEOUT must be a positive number of seconds"
 if [[ -n ${CODESIGN_SLURM_CPUS_PER_TASK:-} ]]; then
     cpt=$CODESIGN_SLURM_CPUS_PER_TASK
@@ -140,16 +157,24 @@ flock -n 9 || abort "another slurm test holds $root.lock"
 work=$(mktemp -d /tmp/codesign-slurm-test.XXXXXX) || abort "mktemp failed"
 chmod 0755 "$work"
 
-# 1. The reference: the unsharded local run.
-t0=$(now_ns)
-if ! "$bin" batch "${problems[@]}" --out "$work/local" >"$work/local-batch.log" 2>&1 9>&-; then
-    cat "$work/local-batch.log" >&2
-    abort "the local unsharded batch failed"
+# 1. The references: the unsharded local runs (DIR NAME PROBLEM...).
+local_batch() {
+    local dir=$1 name=$2 f
+    shift 2
+    t0=$(now_ns)
+    if ! "$bin" batch "$@" --out "$dir" >"$dir.batch.log" 2>&1 9>&-; then
+        cat "$dir.batch.log" >&2
+        abort "the local unsharded $name batch failed"
+    fi
+    for f in summary.json summary.csv; do
+        [[ -s $dir/$f ]] || abort "the local $name batch wrote no $dir/$f"
+    done
+    say "local unsharded $name batch: $(secs_since "$t0") s"
+}
+local_batch "$work/local" main "${problems[@]}"
+if [[ -n $combine ]]; then
+    local_batch "$work/local-combine" two-phase "$combine"
 fi
-for f in summary.json summary.csv; do
-    [[ -s $work/local/$f ]] || abort "the local batch wrote no $work/local/$f"
-done
-say "local unsharded batch: $(secs_since "$t0") s"
 
 # 2. The cluster.
 t0=$(now_ns)
@@ -159,56 +184,62 @@ bash "$here/start-cluster.sh" "$root" 9>&- || abort "the SLURM cluster did not s
 source "$root/env"
 say "cluster start: $(secs_since "$t0") s"
 
-# Generates the submit script for output dir $1 and binary $2 into $1.submit.sh.
+# Generates the submit script for output dir $1 and binary $2 into $1.submit.sh, for the
+# problems after them (default: the main ones).
 make_script() {
-    "$bin" slurm-script "${problems[@]}" --shards "$shards" --cpus-per-task "$cpt" \
-        --out "$1" --bin "$2" --partition ci --time 00:30:00 --job-name codesign-ci \
-        >"$1.submit.sh" 2>"$1.slurm-script.log"
+    local out=$1 with=$2
+    shift 2
+    (($# > 0)) || set -- "${problems[@]}"
+    "$bin" slurm-script "$@" --shards "$shards" --cpus-per-task "$cpt" \
+        --out "$out" --bin "$with" --partition ci --time 00:30:00 --job-name codesign-ci \
+        >"$out.submit.sh" 2>"$out.slurm-script.log"
 }
 
-# 3. Sharded run on the cluster must reproduce the local summary byte for byte.
+# 3. (and 5.) A sharded run on the cluster must reproduce the local summary byte for byte:
+# test_sharded NAME LOCAL_DIR PROBLEM...
 test_sharded() {
-    local out="$work/sharded" t rc=0 f i ok=1
-    if ! make_script "$out" "$bin"; then
+    local name=$1 reference=$2 out="$work/$1" t rc=0 f i ok=1
+    shift 2
+    if ! make_script "$out" "$bin" "$@"; then
         cat "$out.slurm-script.log" >&2
-        fail "sharded: codesign slurm-script failed"
+        fail "$name: codesign slurm-script failed"
         return
     fi
     t=$(now_ns)
     # In the background with `wait`, so that a signal to this script is handled at once.
-    timeout "$wait_timeout" bash "$out.submit.sh" --wait >"$work/sharded-submit.log" 2>&1 9>&- &
+    timeout "$wait_timeout" bash "$out.submit.sh" --wait >"$out-submit.log" 2>&1 9>&- &
     child=$!
     wait "$child" || rc=$?
     child=""
-    say "sharded: $shards-task array + merge (submit to merge done): $(secs_since "$t") s"
+    say "$name: $shards-task array(s) + merge (submit to merge done): $(secs_since "$t") s"
     if ((rc != 0)); then
-        cat "$work/sharded-submit.log" >&2
+        cat "$out-submit.log" >&2
         if ((rc == 124)); then
-            fail "sharded: the submit script did not finish within $wait_timeout s"
+            fail "$name: the submit script did not finish within $wait_timeout s"
         else
-            fail "sharded: the submit script exited with $rc"
+            fail "$name: the submit script exited with $rc"
         fi
         return
     fi
     for ((i = 0; i < shards; i++)); do
         f="$out/shards/shard-$i-of-$shards.jsonl"
         if [[ ! -f $f ]]; then
-            fail "sharded: $f is missing"
+            fail "$name: $f is missing"
             ok=0
         fi
     done
     for f in summary.json summary.csv; do
         if [[ ! -f $out/$f ]]; then
-            fail "sharded: merge wrote no $out/$f"
+            fail "$name: merge wrote no $out/$f"
             ok=0
-        elif ! cmp -s -- "$work/local/$f" "$out/$f"; then
-            fail "sharded: $f differs from the local unsharded run's:"
-            diff -- "$work/local/$f" "$out/$f" | head -n 20 >&2
+        elif ! cmp -s -- "$reference/$f" "$out/$f"; then
+            fail "$name: $f differs from the local unsharded run's:"
+            diff -- "$reference/$f" "$out/$f" | head -n 20 >&2
             ok=0
         fi
     done
     if ((ok)); then
-        say "sharded: summary.json and summary.csv identical to the local run: PASS"
+        say "$name: summary.json and summary.csv identical to the local run: PASS"
         passed=$((passed + 1))
     fi
 }
@@ -264,8 +295,11 @@ test_failing_shard() {
     fi
 }
 
-test_sharded
+test_sharded sharded "$work/local" "${problems[@]}"
 test_failing_shard
+if [[ -n $combine ]]; then
+    test_sharded two-phase "$work/local-combine" "$combine"
+fi
 
 # Nothing may be left in the queue.
 left=$(timeout 10 squeue -h -o '%i %j %T' 2>&1) || left="squeue failed: $left"
