@@ -2,6 +2,8 @@
 //! per trial, per-disturbance statistics (Table 5's cells), each disturbance's trial-averaged
 //! portrait ([`crate::portrait`]) and its class (steps 1-2), and feasibility.
 
+use rayon::prelude::*;
+
 use super::Stage;
 use super::analysis::Analysis;
 use super::evaluate::{
@@ -212,6 +214,22 @@ impl StudyRunner<'_> {
         self.summarise_with(p, of, keep_portraits, depth, Need::NO_GRADIENT)
     }
 
+    /// The linear analysis of the loop at `p` and every trial's record (its cost), the
+    /// trials' costs formed in parallel.
+    fn analysis_and_records(&self, p: &[f64], of: &TrialsOf<'_>) -> (Analysis, Vec<TrialRecord>) {
+        let clock = self.cache.times();
+        let an = clock.time(StageClock::Margins, || {
+            self.adapted().analysis(p, of.controller)
+        });
+        let records = of
+            .jobs
+            .par_iter()
+            .enumerate()
+            .map(|(i, &job)| clock.time(StageClock::Cost, || self.record(job, of.trial(i), &an)))
+            .collect();
+        (an, records)
+    }
+
     fn summarise_with(
         &self,
         p: &[f64],
@@ -229,20 +247,6 @@ impl StudyRunner<'_> {
         let transient = along.as_ref().map(|a| a.transient(of));
         let of = view.as_ref().unwrap_or(of);
         let por = transient.as_ref().unwrap_or(of);
-        let clock = self.cache.times();
-        let an = clock.time(StageClock::Margins, || {
-            self.adapted().analysis(p, of.controller)
-        });
-        let mut records: Vec<TrialRecord> = clock.time(StageClock::Cost, || {
-            of.jobs
-                .iter()
-                .enumerate()
-                .map(|(i, &job)| self.record(job, of.trial(i), &an))
-                .collect()
-        });
-        if let Some(a) = &along {
-            a.add_work(prob.cost.work_weight, &mut records);
-        }
         let mut per_disturbance = Vec::with_capacity(prob.disturbances.len());
         let mut portraits = Vec::with_capacity(prob.disturbances.len());
         let mut summaries = Vec::new();
@@ -263,7 +267,14 @@ impl StudyRunner<'_> {
                     .collect()
             })
             .collect();
-        let outs = self.portraits(&oks, depth, need.refuse_early);
+        // the linear analysis and the costs do not depend on the portraits: both at once
+        let ((an, mut records), outs) = rayon::join(
+            || self.analysis_and_records(p, of),
+            || self.portraits(&oks, depth, need.refuse_early),
+        );
+        if let Some(a) = &along {
+            a.add_work(prob.cost.work_weight, &mut records);
+        }
         for (d, row) in outs.into_iter().enumerate() {
             let mut stats = disturbance_stats(
                 &prob.disturbances[d].0.name,
@@ -330,9 +341,12 @@ impl StudyRunner<'_> {
 
     /// Steps 1-2 for every disturbance (its completed trials `oks[d]`) at every adapted DoF
     /// (the studied DoF first, then a multi-component study's other parts), as
-    /// `[disturbance][part]`. With `rule`, the portraits are classified in the order the rule
-    /// reads their classes (every disturbance at the studied DoF, then each disturbance's other
-    /// DoFs) until one refuses the candidate; the rest are averaged but not fitted.
+    /// `[disturbance][part]`, the portraits fitted in parallel. With `rule`, the portraits are
+    /// judged in the order the rule reads their classes (every disturbance at the studied DoF,
+    /// then each disturbance's other DoFs) until one refuses the candidate; the rest are averaged
+    /// but not fitted. The fits run a chunk of as many portraits as there are worker threads at a
+    /// time, and a portrait after the refusal loses the fit it may have got in its chunk: the
+    /// outcome is that of fitting one portrait after another, for any thread count.
     fn portraits(
         &self,
         oks: &[Vec<&Trial>],
@@ -344,24 +358,42 @@ impl StudyRunner<'_> {
             .chain(parts.iter().skip(1).map(|part| part.dof))
             .collect();
         let rule = rule.filter(|r| r.refuses_early() && depth >= Stage::Classify);
-        let mut refused = false;
-        let mut at = |d: usize, j: usize| {
-            let out = self.portrait_of(
-                d,
-                dofs[j],
-                &oks[d],
-                if refused { Stage::Portrait } else { depth },
-            );
-            if let Some(r) = rule {
-                refused = refused || r.refuses_class(d, j, out.class);
-            }
-            out
+        // the order the rule reads the classes in
+        let order: Vec<(usize, usize)> = (0..oks.len())
+            .map(|d| (d, 0))
+            .chain((0..oks.len()).flat_map(|d| (1..dofs.len()).map(move |j| (d, j))))
+            .collect();
+        let chunk = match rule {
+            Some(_) => rayon::current_num_threads().max(1),
+            None => order.len().max(1),
         };
-        let mut outs: Vec<Vec<PortraitOutcome>> = (0..oks.len()).map(|d| vec![at(d, 0)]).collect();
-        for (d, row) in outs.iter_mut().enumerate() {
-            row.extend((1..dofs.len()).map(|j| at(d, j)));
+        let mut refused = false;
+        let mut done: Vec<PortraitOutcome> = Vec::with_capacity(order.len());
+        for jobs in order.chunks(chunk) {
+            let at = if refused { Stage::Portrait } else { depth };
+            let outs: Vec<PortraitOutcome> = jobs
+                .par_iter()
+                .map(|&(d, j)| self.portrait_of(d, dofs[j], &oks[d], at))
+                .collect();
+            for (mut out, &(d, j)) in outs.into_iter().zip(jobs) {
+                if refused {
+                    out.classification = None;
+                    out.class = None;
+                } else if let Some(r) = rule {
+                    refused = r.refuses_class(d, j, out.class);
+                }
+                done.push(out);
+            }
         }
-        outs
+        let mut rows: Vec<Vec<Option<PortraitOutcome>>> = (0..oks.len())
+            .map(|_| (0..dofs.len()).map(|_| None).collect())
+            .collect();
+        for (out, &(d, j)) in done.into_iter().zip(&order) {
+            rows[d][j] = Some(out);
+        }
+        rows.into_iter()
+            .map(|row| row.into_iter().map(|o| o.expect("every portrait judged")).collect())
+            .collect()
     }
 
     /// The objective's gradient at `p` from the summarised trials (every trial completed),
