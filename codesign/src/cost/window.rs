@@ -237,7 +237,7 @@ impl WindowModel {
     }
 
     /// [`WindowModel::xi`] into `xi` (of length [`WindowModel::dim`]), without allocating.
-    fn fill_xi(
+    pub(super) fn fill_xi(
         &self,
         xi: &mut DVector<f64>,
         x: &[f64],
@@ -322,7 +322,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Whether a pulse edge of `d` lies strictly inside `[t0, t0 + h]` (the test of
 /// [`crate::sim::interior_edges`], without collecting the edges).
 #[inline]
-fn has_interior_edge(d: &Disturbance, t0: f64, h: f64) -> bool {
+pub(super) fn has_interior_edge(d: &Disturbance, t0: f64, h: f64) -> bool {
     let tol = 1e-9 * h;
     d.pulses.iter().any(|p| {
         [p.start, p.start + p.duration]

@@ -97,25 +97,32 @@ impl WindowModel {
         let np = dirs.len();
         let n = x.len() / rows.max(1);
         let full = self.piece_derivative(dirs, self.dt())?;
-        let mut dxi: Vec<DVector<f64>> = vec![DVector::zeros(self.dim()); np];
+        let dim = self.dim();
+        let mut dxi: Vec<DVector<f64>> = vec![DVector::zeros(dim); np];
         let mut dj = vec![0.0; np];
+        let mut s = Scratch::new(dim, n, held.map_or(0, |h| h.k.nrows()));
+        // one augmented state for every interval without a pulse edge inside (the common case:
+        // no allocation per row; the same numbers as the split path's first piece)
+        let mut xi = DVector::zeros(dim);
         for k in 0..rows.saturating_sub(1) {
             if let Some(h) = &held
                 && k % h.ratio == 0
             {
-                reset_held(h, k, n, &mut dxi);
+                reset_held(h, k, n, &mut dxi, &mut s);
+            }
+            let t0 = k as f64 * self.dt();
+            if !super::window::has_interior_edge(d, t0, self.dt()) {
+                self.fill_xi(&mut xi, x, u, k, d, t0 + 0.5 * self.dt());
+                step(&full, &xi, &mut dxi, &mut dj, &mut s);
+                continue;
             }
             let pieces = self.pieces(d, k);
             let (t0, h0) = pieces[0];
             let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
-            if pieces.len() == 1 {
-                step(&full, &xi, &mut dxi, &mut dj);
-                continue;
-            }
             for &(t, h) in &pieces {
                 self.set_forces_at(&mut xi, d, t + 0.5 * h);
                 let pd = self.piece_derivative(dirs, h)?;
-                step(&pd, &xi, &mut dxi, &mut dj);
+                step(&pd, &xi, &mut dxi, &mut dj, &mut s);
                 xi = &pd.phi * xi;
             }
         }
@@ -126,27 +133,111 @@ impl WindowModel {
     }
 }
 
-/// One piece: accumulates `2 xi^T Q dxi + xi^T dQ xi` and advances `dxi`.
-fn step(pd: &PieceDerivative, xi: &DVector<f64>, dxi: &mut [DVector<f64>], dj: &mut [f64]) {
-    let qxi = &pd.q * xi;
+/// Work vectors of [`WindowModel::cost_gradient`], allocated once per trial.
+struct Scratch {
+    /// `Q xi`.
+    qxi: DVector<f64>,
+    /// `dQ_i xi`.
+    dqxi: DVector<f64>,
+    /// `Phi dxi_i`.
+    phi_dxi: DVector<f64>,
+    /// `dPhi_i xi`.
+    dphi_xi: DVector<f64>,
+    /// `y - x*` (held input).
+    e: DVector<f64>,
+    /// `K e`, then `u* - K e` (held input).
+    v: DVector<f64>,
+    /// `dK_i e` (held input).
+    dke: DVector<f64>,
+    /// `K dx_i` (held input).
+    kdx: DVector<f64>,
+}
+
+impl Scratch {
+    fn new(dim: usize, n: usize, m: usize) -> Self {
+        Scratch {
+            qxi: DVector::zeros(dim),
+            dqxi: DVector::zeros(dim),
+            phi_dxi: DVector::zeros(dim),
+            dphi_xi: DVector::zeros(dim),
+            e: DVector::zeros(n),
+            v: DVector::zeros(m),
+            dke: DVector::zeros(m),
+            kdx: DVector::zeros(m),
+        }
+    }
+}
+
+/// One piece: accumulates `2 xi^T Q dxi + xi^T dQ xi` and advances `dxi`, without allocating.
+/// The three products of each direction are formed in one pass over the columns, each summed
+/// column after column as nalgebra's `&A * x` (`gemv` with `beta = 0`) sums it: the same
+/// numbers as the products themselves.
+fn step(
+    pd: &PieceDerivative,
+    xi: &DVector<f64>,
+    dxi: &mut [DVector<f64>],
+    dj: &mut [f64],
+    s: &mut Scratch,
+) {
+    s.qxi.gemv(1.0, &pd.q, xi, 0.0);
+    let dim = xi.len();
+    let x = xi.as_slice();
+    let phi = pd.phi.as_slice();
     for i in 0..dxi.len() {
-        dj[i] += 2.0 * qxi.dot(&dxi[i]) + xi.dot(&(&pd.dq[i] * xi));
-        dxi[i] = &pd.phi * &dxi[i] + &pd.dphi[i] * xi;
+        let (dq, dphi) = (pd.dq[i].as_slice(), pd.dphi[i].as_slice());
+        let dx = dxi[i].as_slice();
+        let (a, b, c) = (
+            s.dqxi.as_mut_slice(),
+            s.phi_dxi.as_mut_slice(),
+            s.dphi_xi.as_mut_slice(),
+        );
+        for r in 0..dim {
+            a[r] = x[0] * dq[r];
+            b[r] = dx[0] * phi[r];
+            c[r] = x[0] * dphi[r];
+        }
+        for j in 1..dim {
+            let col = j * dim;
+            let (dq, phi, dphi) = (
+                &dq[col..col + dim],
+                &phi[col..col + dim],
+                &dphi[col..col + dim],
+            );
+            for r in 0..dim {
+                a[r] += x[j] * dq[r];
+                b[r] += dx[j] * phi[r];
+                c[r] += x[j] * dphi[r];
+            }
+        }
+        dj[i] += 2.0 * s.qxi.dot(&dxi[i]) + xi.dot(&s.dqxi);
+        for ((d, a), b) in dxi[i].iter_mut().zip(&s.phi_dxi).zip(&s.dphi_xi) {
+            *d = a + b;
+        }
     }
 }
 
 /// The held input's sensitivity at sample row `k`: `du = -dK (y - x*) - K dx`, zero on the
 /// saturated channels.
-fn reset_held(h: &HeldInput<'_>, k: usize, n: usize, dxi: &mut [DVector<f64>]) {
+fn reset_held(h: &HeldInput<'_>, k: usize, n: usize, dxi: &mut [DVector<f64>], s: &mut Scratch) {
     let m = h.k.nrows();
     let y = &h.y[k * n..(k + 1) * n];
-    let e = DVector::from_iterator(n, (0..n).map(|j| y[j] - h.x_ref[j]));
-    let v = DVector::from_column_slice(h.u_ref) - h.k * &e;
+    for j in 0..n {
+        s.e[j] = y[j] - h.x_ref[j];
+    }
+    s.v.gemv(1.0, h.k, &s.e, 0.0);
+    for j in 0..m {
+        s.v[j] = h.u_ref[j] - s.v[j];
+    }
     for (i, dx) in dxi.iter_mut().enumerate() {
-        let du = -(&h.dk[i] * &e) - h.k * dx.rows(0, n);
+        s.dke.gemv(1.0, &h.dk[i], &s.e, 0.0);
+        s.kdx.gemv(1.0, h.k, &dx.rows(0, n), 0.0);
         for j in 0..m {
-            let saturated = h.saturation.is_some_and(|lim| v[j].abs() > lim[j]);
-            dx[n + j] = if saturated { 0.0 } else { du[j] };
+            let saturated = h.saturation.is_some_and(|lim| s.v[j].abs() > lim[j]);
+            dx[n + j] = if saturated {
+                0.0
+            } else {
+                -s.dke[j] - s.kdx[j]
+            };
         }
     }
 }
