@@ -168,10 +168,8 @@ impl Scratch {
     }
 }
 
-/// One piece: accumulates `2 xi^T Q dxi + xi^T dQ xi` and advances `dxi`, without allocating.
-/// The three products of each direction are formed in one pass over the columns, each summed
-/// column after column as nalgebra's `&A * x` (`gemv` with `beta = 0`) sums it: the same
-/// numbers as the products themselves.
+/// One piece: accumulates `2 xi^T Q dxi + xi^T dQ xi` and advances `dxi`, without allocating
+/// (the products are those of `&A * x`: `gemv` with `beta = 0`, the same numbers).
 fn step(
     pd: &PieceDerivative,
     xi: &DVector<f64>,
@@ -180,36 +178,11 @@ fn step(
     s: &mut Scratch,
 ) {
     s.qxi.gemv(1.0, &pd.q, xi, 0.0);
-    let dim = xi.len();
-    let x = xi.as_slice();
-    let phi = pd.phi.as_slice();
     for i in 0..dxi.len() {
-        let (dq, dphi) = (pd.dq[i].as_slice(), pd.dphi[i].as_slice());
-        let dx = dxi[i].as_slice();
-        let (a, b, c) = (
-            s.dqxi.as_mut_slice(),
-            s.phi_dxi.as_mut_slice(),
-            s.dphi_xi.as_mut_slice(),
-        );
-        for r in 0..dim {
-            a[r] = x[0] * dq[r];
-            b[r] = dx[0] * phi[r];
-            c[r] = x[0] * dphi[r];
-        }
-        for j in 1..dim {
-            let col = j * dim;
-            let (dq, phi, dphi) = (
-                &dq[col..col + dim],
-                &phi[col..col + dim],
-                &dphi[col..col + dim],
-            );
-            for r in 0..dim {
-                a[r] += x[j] * dq[r];
-                b[r] += dx[j] * phi[r];
-                c[r] += x[j] * dphi[r];
-            }
-        }
+        s.dqxi.gemv(1.0, &pd.dq[i], xi, 0.0);
         dj[i] += 2.0 * s.qxi.dot(&dxi[i]) + xi.dot(&s.dqxi);
+        s.phi_dxi.gemv(1.0, &pd.phi, &dxi[i], 0.0);
+        s.dphi_xi.gemv(1.0, &pd.dphi[i], xi, 0.0);
         for ((d, a), b) in dxi[i].iter_mut().zip(&s.phi_dxi).zip(&s.dphi_xi) {
             *d = a + b;
         }
