@@ -206,11 +206,7 @@ fn reset_held(h: &HeldInput<'_>, k: usize, n: usize, dxi: &mut [DVector<f64>], s
         s.kdx.gemv(1.0, h.k, &dx.rows(0, n), 0.0);
         for j in 0..m {
             let saturated = h.saturation.is_some_and(|lim| s.v[j].abs() > lim[j]);
-            dx[n + j] = if saturated {
-                0.0
-            } else {
-                -s.dke[j] - s.kdx[j]
-            };
+            dx[n + j] = if saturated { 0.0 } else { -s.dke[j] - s.kdx[j] };
         }
     }
 }

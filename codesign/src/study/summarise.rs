@@ -392,7 +392,11 @@ impl StudyRunner<'_> {
             rows[d][j] = Some(out);
         }
         rows.into_iter()
-            .map(|row| row.into_iter().map(|o| o.expect("every portrait judged")).collect())
+            .map(|row| {
+                row.into_iter()
+                    .map(|o| o.expect("every portrait judged"))
+                    .collect()
+            })
             .collect()
     }
 
