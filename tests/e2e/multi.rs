@@ -5,7 +5,7 @@
 //! `tests/fixtures/multi/make_chain_reference.py`), against the best one-DoF design at every
 //! mass, against scipy's multi-start minimisation wherever its point keeps every mass's class,
 //! and against its +-2 % neighbours; located exit-2 errors for bad `components` entries; the
-//! same JSON for `--jobs 1` and 2.
+//! same JSON for `--jobs 1`, 2 and 3.
 
 use serde_json::Value;
 
@@ -285,14 +285,19 @@ fn small_variant(name: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn a_multi_component_study_is_identical_for_one_and_two_jobs() {
+fn a_multi_component_study_is_identical_for_one_two_and_three_jobs() {
     let p = small_variant("multi_jobs");
     let path = p.to_str().unwrap();
     let mut a = run_file_json(path, &["--jobs", "1"]);
     let mut b = run_file_json(path, &["--jobs", "2"]);
-    a.as_object_mut().unwrap().remove("timing");
-    b.as_object_mut().unwrap().remove("timing");
+    // three workers fit a candidate's portraits three at a time (two: two at a time) before
+    // the refuse-early rule reads them: the same outcome
+    let mut c = run_file_json(path, &["--jobs", "3"]);
+    for v in [&mut a, &mut b, &mut c] {
+        v.as_object_mut().unwrap().remove("timing");
+    }
     assert_eq!(a, b);
+    assert_eq!(a, c);
     let st = &a["studies"][0];
     assert_eq!(
         st["parameters"],
