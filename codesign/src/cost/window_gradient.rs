@@ -194,12 +194,12 @@ fn step(
 fn reset_held(h: &HeldInput<'_>, k: usize, n: usize, dxi: &mut [DVector<f64>], s: &mut Scratch) {
     let m = h.k.nrows();
     let y = &h.y[k * n..(k + 1) * n];
-    for j in 0..n {
-        s.e[j] = y[j] - h.x_ref[j];
+    for ((e, y), r) in s.e.iter_mut().zip(y).zip(h.x_ref) {
+        *e = y - r;
     }
     s.v.gemv(1.0, h.k, &s.e, 0.0);
-    for j in 0..m {
-        s.v[j] = h.u_ref[j] - s.v[j];
+    for (v, r) in s.v.iter_mut().zip(h.u_ref) {
+        *v = r - *v;
     }
     for (i, dx) in dxi.iter_mut().enumerate() {
         s.dke.gemv(1.0, &h.dk[i], &s.e, 0.0);
