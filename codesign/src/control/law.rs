@@ -122,21 +122,61 @@ impl Controller {
         u: &mut [f64],
         dz: &mut [f64],
     ) {
+        if self.track_feedforward(r, s, u) {
+            self.track_after_feedforward(x, r, z, u, dz);
+        } else if let ControlLaw::ComputedTorque(c) = &self.law {
+            c.control(x, r, s, u);
+            self.saturate(u);
+        }
+    }
+
+    /// The part of [`track`](Self::track) that depends on the reference point alone: the
+    /// feed-forward, into `u`. `false` (nothing written) for a law whose model term depends on
+    /// the state (computed torque). [`track_after_feedforward`](Self::track_after_feedforward)
+    /// completes the command; the two give `track`'s value bit for bit, so a caller that
+    /// evaluates the law many times at one reference (an implicit integrator's Jacobian) may
+    /// keep the feed-forward.
+    #[inline]
+    pub fn track_feedforward(&self, r: &ReferencePoint, s: &mut LawScratch, u: &mut [f64]) -> bool {
         match &self.law {
-            ControlLaw::StateFeedback { feedforward } => {
-                match feedforward {
-                    Some(f) => f.dynamics.feedforward(f.kind, r, s, u),
-                    None => u.copy_from_slice(&self.u_ref),
-                }
-                self.subtract_feedback(x, &r.x, u);
+            ControlLaw::StateFeedback { feedforward } => match feedforward {
+                Some(f) => f.dynamics.feedforward(f.kind, r, s, u),
+                None => u.copy_from_slice(&self.u_ref),
+            },
+            ControlLaw::Pd { feedforward, .. } => {
+                feedforward.dynamics.feedforward(feedforward.kind, r, s, u)
             }
-            ControlLaw::Pd { feedforward, gains } => {
-                feedforward.dynamics.feedforward(feedforward.kind, r, s, u);
+            ControlLaw::ComputedTorque(_) => return false,
+        }
+        true
+    }
+
+    /// The rest of [`track`](Self::track) from the feed-forward in `u`
+    /// ([`track_feedforward`](Self::track_feedforward)): the feedback, a PID's integral and
+    /// rate `dz`, the saturation. Nothing for computed torque.
+    #[inline]
+    pub fn track_after_feedforward(
+        &self,
+        x: &[f64],
+        r: &ReferencePoint,
+        z: &[f64],
+        u: &mut [f64],
+        dz: &mut [f64],
+    ) {
+        match &self.law {
+            ControlLaw::StateFeedback { .. } => self.subtract_feedback(x, &r.x, u),
+            ControlLaw::Pd { gains, .. } => {
                 self.subtract_feedback(x, &r.x, u);
                 gains.integrate(x, &r.x, z, self.saturation.as_deref(), u, dz);
             }
-            ControlLaw::ComputedTorque(c) => c.control(x, r, s, u),
+            ControlLaw::ComputedTorque(_) => return,
         }
+        self.saturate(u);
+    }
+
+    /// Clamps `u` to the saturation limits, if any.
+    #[inline]
+    fn saturate(&self, u: &mut [f64]) {
         if let Some(lim) = &self.saturation {
             for (ui, l) in u.iter_mut().zip(lim) {
                 *ui = ui.clamp(-l, *l);

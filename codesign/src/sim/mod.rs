@@ -13,7 +13,7 @@
 //! - **dopri5**: continuous-time feedback on a nonlinear loop, adaptive Dormand-Prince with the
 //!   pulse edges as breakpoints and the limits as stop events located in time;
 //! - **rosenbrock** (only when asked for, `method = "rosenbrock"`): continuous-time feedback on a
-//!   stiff nonlinear loop, adaptive Rosenbrock-W (ROS34PW2) with the same breakpoints and stop
+//!   stiff nonlinear loop, adaptive Rosenbrock Rodas5P with the same breakpoints and stop
 //!   events;
 //! - **rk4**: sampled-data feedback on a nonlinear loop: fixed-step RK4 sub-steps between samples
 //!   with the input held (zero-order hold).
@@ -49,8 +49,9 @@ pub enum Method {
     Exact,
     /// Adaptive Dormand-Prince 5(4).
     Dopri5,
-    /// Adaptive Rosenbrock-W ROS34PW2 (order 3, L-stable; [`solvers::ode::Rosenbrock`]) for a
-    /// stiff continuous loop: steps sized by accuracy where a fast closed-loop mode (a large
+    /// Adaptive Rosenbrock Rodas5P (order 5(4), L-stable, stiffly accurate; a fresh
+    /// finite-difference Jacobian per step; [`solvers::ode::Rosenbrock`]) for a stiff
+    /// continuous loop: steps sized by accuracy where a fast closed-loop mode (a large
     /// derivative gain on a light link) holds Dormand-Prince to its stability bound.
     Rosenbrock,
     /// Fixed-step RK4 with `substeps` steps per output interval.

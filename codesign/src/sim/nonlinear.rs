@@ -1,5 +1,5 @@
 //! The integrated path for nonlinear loops: Dormand-Prince (or, when asked for, the stiff
-//! Rosenbrock-W ROS34PW2) for continuous feedback, RK4 with a zero-order hold for sampled
+//! Rosenbrock method Rodas5P) for continuous feedback, RK4 with a zero-order hold for sampled
 //! feedback.
 //!
 //! A component force that is not a finite number (an expression outside its domain, a table
@@ -14,7 +14,7 @@ use std::cell::{Cell, RefCell};
 
 use solvers::ode::{
     Dopri5, Dopri5Settings, OdeError, OdeOutcome, OdeStatus, OdeSystem, Rk4, Rosenbrock,
-    RosenbrockSettings, StopEvents,
+    RosenbrockMethod, RosenbrockSettings, StopEvents,
 };
 
 use super::noise::NoiseSampler;
@@ -47,6 +47,9 @@ pub(crate) struct NonlinearLoop {
     /// task, or a law the regulation feedback `u* - K (x - x*)` cannot express (computed
     /// torque, a PID's integral). `None`: the regulation feedback.
     pub(super) tracking: Option<Tracking>,
+    /// Whether the tracking law's feed-forward depends on the reference alone
+    /// ([`Controller::track_feedforward`]): the right-hand side keeps it per time.
+    pub(super) separable_feedforward: bool,
     pub(super) nx: usize,
     pub(super) nu: usize,
     pub(super) nd: usize,
@@ -78,6 +81,12 @@ struct Buffers {
     dz: Vec<f64>,
     /// The reference at the evaluation's time (a tracking loop).
     r: ReferencePoint,
+    /// The time `r` and `u_ff` are of (`None`: neither is current). Both are functions of the
+    /// time alone, so evaluations at one time (an implicit method's Jacobian columns, the
+    /// stages at a step's end) reuse them: the same bits as evaluating them again.
+    r_t: Option<f64>,
+    /// The tracking law's feed-forward at `r` ([`Controller::track_feedforward`]).
+    u_ff: Vec<f64>,
     law: LawScratch,
 }
 
@@ -88,6 +97,8 @@ impl RhsScratch {
             tau: vec![0.0; l.nd],
             dz: vec![0.0; l.ni()],
             r: ReferencePoint::at_rest(&l.x_eq),
+            r_t: None,
+            u_ff: vec![0.0; l.nu],
             law: l.controller.scratch(),
         }))
     }
@@ -133,6 +144,11 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
         self.l.dim()
     }
 
+    /// The integrated cost's two states: nothing depends on them.
+    fn quadratures(&self) -> usize {
+        if self.l.cost.is_some() { 2 } else { 0 }
+    }
+
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let l = self.l;
@@ -144,15 +160,32 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
             tau,
             dz,
             r,
+            r_t,
+            u_ff,
             law,
         } = &mut *scratch;
-        if let Some(tr) = &l.tracking {
+        // a held input (sampled control) keeps nothing: its feed-forward is not computed here
+        let fresh = self.held.is_some() || *r_t != Some(t);
+        if let Some(tr) = &l.tracking
+            && fresh
+        {
             tr.reference(t, r);
+            *r_t = self.held.is_none().then_some(t);
         }
         let u: &[f64] = match (self.held, &l.tracking) {
             (Some(h), _) => h,
             (None, Some(_)) => {
-                l.controller.track(&x[..n], r, &x[n..n + ni], law, ubuf, dz);
+                let z = &x[n..n + ni];
+                if l.separable_feedforward {
+                    if fresh {
+                        l.controller.track_feedforward(r, law, u_ff);
+                    }
+                    ubuf.copy_from_slice(u_ff);
+                    l.controller
+                        .track_after_feedforward(&x[..n], r, z, ubuf, dz);
+                } else {
+                    l.controller.track(&x[..n], r, z, law, ubuf, dz);
+                }
                 ubuf
             }
             (None, None) => {
@@ -217,6 +250,8 @@ impl Adaptive {
                     rtol: s.rtol,
                     atol: s.atol,
                     max_steps: s.max_steps,
+                    method: RosenbrockMethod::Rodas5p,
+                    jacobian_age: 1,
                     ..Default::default()
                 };
                 Adaptive::Rosenbrock(Box::new(Rosenbrock::new(dim, r)?))
@@ -312,6 +347,10 @@ impl NonlinearLoop {
             check_forces: spec.forces.iter().any(|f| may_be_undefined(&f.law)),
             cost: None,
             tracking: Tracking::of(spec),
+            separable_feedforward: !matches!(
+                spec.controller.law(),
+                crate::control::ControlLaw::ComputedTorque(_)
+            ),
             nx,
             nu: spec.plant.nu(),
             nd: spec.plant.dofs().len(),
@@ -341,8 +380,12 @@ impl NonlinearLoop {
         match &self.tracking {
             Some(tr) => {
                 let mut b = s.0.borrow_mut();
-                let Buffers { dz, r, law, .. } = &mut *b;
+                let Buffers {
+                    dz, r, r_t, law, ..
+                } = &mut *b;
                 tr.reference(t, r);
+                // `r` is the output row's now, not the cached feed-forward's
+                *r_t = None;
                 let ni = dz.len();
                 self.controller.track(&x[..n], r, &x[n..n + ni], law, u, dz);
             }

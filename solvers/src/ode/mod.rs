@@ -5,8 +5,9 @@
 //! - [`dopri5`]: adaptive Dormand-Prince 5(4) (the role of MATLAB's `ode45`) with Hairer's PI
 //!   step-size control, FSAL, 4th-order dense output sampled onto a caller-given grid, stop events
 //!   located on the dense output, breakpoints where the right-hand side jumps, and a step guard.
-//! - [`rosenbrock`]: adaptive Rosenbrock-W ROS34PW2 (order 3, L-stable, lagged finite-difference
-//!   Jacobian) for stiff loops, with the same dense output, events and breakpoints.
+//! - [`rosenbrock`]: adaptive Rosenbrock methods for stiff loops: ROS34PW2 (a W-method, order 3,
+//!   lagged finite-difference Jacobian) and Rodas5P (order 5, fresh Jacobian), L-stable, with
+//!   dense output, events and breakpoints as Dormand-Prince.
 //! - [`rk4`]: fixed-step classic Runge-Kutta 4 with a reusable workspace, for sampled-data loops.
 //! - [`mod@expm`]: the matrix exponential by scaling and squaring with Pade approximants
 //!   (Higham 2005).
@@ -57,6 +58,6 @@ pub use interval_cost::{
 };
 pub use outcome::{OdeOutcome, OdeStats, OdeStatus};
 pub use rk4::Rk4;
-pub use rosenbrock::{Rosenbrock, RosenbrockSettings};
+pub use rosenbrock::{Rosenbrock, RosenbrockMethod, RosenbrockSettings};
 pub use system::{FnEvents, FnSystem, NoEvents, OdeSystem, StopEvents};
 pub use upper::UpperBlock;

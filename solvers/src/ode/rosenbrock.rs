@@ -111,6 +111,22 @@ pub struct RosenbrockSettings {
     pub jacobian_age: usize,
     /// Absolute tolerance on located event times, `> 0`. Default `1e-12`.
     pub event_tol: f64,
+    /// The method. Default [`RosenbrockMethod::Ros34pw2`].
+    pub method: RosenbrockMethod,
+}
+
+/// Which Rosenbrock method [`Rosenbrock`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RosenbrockMethod {
+    /// ROS34PW2 (Rang and Angermann 2005): 4 stages, order 3(2), a W-method (its order holds
+    /// for any `W`, so a lagged Jacobian is fine), cubic Hermite dense output.
+    #[default]
+    Ros34pw2,
+    /// Rodas5P (Steinebach 2023): 8 stages, order 5(4), stiffly accurate, L-stable, with its
+    /// own 4th-order dense output. Not a W-method: its order needs the exact Jacobian and the
+    /// time derivative `df/dt` (both by forward differences at each Jacobian update), so keep
+    /// [`RosenbrockSettings::jacobian_age`] at 1 unless measured otherwise.
+    Rodas5p,
 }
 
 impl Default for RosenbrockSettings {
@@ -126,6 +142,7 @@ impl Default for RosenbrockSettings {
             fac_max: 6.0,
             jacobian_age: 8,
             event_tol: 1e-12,
+            method: RosenbrockMethod::Ros34pw2,
         }
     }
 }
@@ -183,22 +200,199 @@ impl RosenbrockSettings {
     }
 }
 
-/// The method's coefficients in the transformed variables (module docs).
+/// Most stages of a supported method (Rodas5P's).
+const MAX_STAGES: usize = 8;
+
+/// Rodas5P's `gamma` (Steinebach 2023, in the transformed form of Hairer-Wanner IV.7).
+const RODAS5P_GAMMA: f64 = 0.211_937_563_194_290_14;
+/// Rodas5P's `a_ij` (transformed, rows 2-6; rows 7 and 8 add the previous stage).
+const RODAS5P_A: [[f64; 5]; 5] = [
+    [3.0, 0.0, 0.0, 0.0, 0.0],
+    [
+        2.849_394_379_747_939,
+        0.458_422_422_044_639_23,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        -6.954_028_509_809_101,
+        2.489_845_061_869_568,
+        -10.358_996_098_473_584,
+        0.0,
+        0.0,
+    ],
+    [
+        2.802_998_627_562_896_4,
+        0.507_246_473_622_820_6,
+        -0.398_831_254_177_052_4,
+        -0.047_211_872_304_046_41,
+        0.0,
+    ],
+    [
+        -7.502_846_399_306_121,
+        2.561_846_144_803_919,
+        -11.627_539_656_261_098,
+        -0.182_687_676_599_422_56,
+        0.030_198_172_008_377_946,
+    ],
+];
+/// Rodas5P's `C_ij` (transformed, rows 2-8).
+const RODAS5P_C: [[f64; 7]; 7] = [
+    [-14.155_112_264_123_755, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [
+        -17.972_960_358_859_52,
+        -2.859_693_295_451_294,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        147.121_502_757_117_16,
+        -1.412_214_027_182_13,
+        71.689_402_513_023_58,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        165.435_170_248_716_76,
+        -0.459_282_345_649_112_6,
+        42.909_383_369_586_03,
+        -5.961_986_721_573_306,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        24.854_864_614_690_072,
+        -3.000_922_700_283_218_6,
+        47.493_111_002_076_8,
+        5.581_419_782_155_812_5,
+        -0.661_069_182_524_947_1,
+        0.0,
+        0.0,
+    ],
+    [
+        30.912_732_140_285_99,
+        -3.120_824_334_993_797_4,
+        77.799_546_460_708_92,
+        34.286_460_282_947_83,
+        -19.097_331_116_725_623,
+        -28.087_943_162_872_662,
+        0.0,
+    ],
+    [
+        37.802_771_233_905_63,
+        -3.257_196_902_907_227_6,
+        112.269_188_494_963_27,
+        66.934_723_124_404_7,
+        -40.066_189_370_910_02,
+        -54.667_802_628_779_68,
+        -9.488_616_523_096_27,
+    ],
+];
+/// Rodas5P's stage times `c_2 .. c_5` (stages 6-8 are at the step's end).
+const RODAS5P_T: [f64; 4] = [
+    0.635_812_689_582_870_4,
+    0.409_579_839_339_753_5,
+    0.976_930_672_506_071_6,
+    0.428_840_360_955_866_4,
+];
+/// Rodas5P's `gamma_i = sum_j gamma_ij`, the weights of `h df/dt` in stages 1-5.
+const RODAS5P_D: [f64; 5] = [
+    0.211_937_563_194_290_14,
+    -0.423_875_126_388_580_27,
+    -0.338_462_712_623_592_4,
+    1.804_645_287_288_273_4,
+    2.325_825_639_765_069,
+];
+/// Rodas5P's dense output: three combinations of the stages (`h_ij`, rows 2-4 of the
+/// published table), see [`Rosenbrock::dense_at`].
+const RODAS5P_H: [[f64; 8]; 3] = [
+    [
+        25.948_786_856_663_858,
+        -2.557_972_484_584_623_5,
+        10.433_815_404_888_879,
+        -2.367_925_102_268_520_4,
+        0.524_948_541_321_073,
+        1.124_108_831_045_040_4,
+        0.427_287_619_443_187_4,
+        -0.172_022_210_701_554_93,
+    ],
+    [
+        -9.915_688_506_951_71,
+        -0.968_994_459_411_515_4,
+        3.043_803_724_297_845_3,
+        -24.495_224_566_215_796,
+        20.176_138_334_709_044,
+        15.980_663_614_246_51,
+        -6.789_040_303_419_874,
+        -6.710_236_069_923_372,
+    ],
+    [
+        11.419_903_575_922_262,
+        2.887_964_514_613_699_4,
+        72.921_379_959_960_29,
+        80.125_118_346_226_43,
+        -52.072_871_366_152_654,
+        -59.789_936_252_667_29,
+        -0.155_826_842_827_519_13,
+        4.883_087_185_713_722,
+    ],
+];
+
+/// A method's coefficients in the transformed variables (module docs).
 #[derive(Debug, Clone, Copy)]
 struct Coefficients {
+    /// Number of stages.
+    s: usize,
+    /// The diagonal `gamma`.
+    gamma: f64,
     /// `A Gamma^-1`, strictly lower triangular.
-    a: [[f64; 4]; 4],
+    a: [[f64; MAX_STAGES]; MAX_STAGES],
     /// `-(Gamma^-1)` below the diagonal.
-    c: [[f64; 4]; 4],
+    c: [[f64; MAX_STAGES]; MAX_STAGES],
+    /// Weights of `h df/dt` per stage (all zero for a W-method, which needs no `df/dt`).
+    d: [f64; MAX_STAGES],
     /// `b Gamma^-1`.
-    m: [f64; 4],
+    m: [f64; MAX_STAGES],
     /// `(b - b_hat) Gamma^-1`.
-    e: [f64; 4],
-    /// Stage times `sum_j alpha_ij`.
-    t: [f64; 4],
+    e: [f64; MAX_STAGES],
+    /// Stage times `sum_j alpha_ij` (`>= 1`: the step's end).
+    t: [f64; MAX_STAGES],
+    /// The step-size exponent `1 / (q + 1)`, `q` the embedded order.
+    expo: f64,
+    /// Rodas5P's dense-output combinations, `None`: the cubic Hermite interpolant.
+    dense: Option<[[f64; MAX_STAGES]; 3]>,
 }
 
 impl Coefficients {
+    fn of(method: RosenbrockMethod) -> Self {
+        match method {
+            RosenbrockMethod::Ros34pw2 => Self::ros34pw2(),
+            RosenbrockMethod::Rodas5p => Self::rodas5p(),
+        }
+    }
+
+    fn empty(s: usize, gamma: f64, expo: f64) -> Self {
+        Coefficients {
+            s,
+            gamma,
+            a: [[0.0; MAX_STAGES]; MAX_STAGES],
+            c: [[0.0; MAX_STAGES]; MAX_STAGES],
+            d: [0.0; MAX_STAGES],
+            m: [0.0; MAX_STAGES],
+            e: [0.0; MAX_STAGES],
+            t: [0.0; MAX_STAGES],
+            expo,
+            dense: None,
+        }
+    }
+
     fn ros34pw2() -> Self {
         // Gamma^-1 by forward substitution (lower triangular, diagonal gamma).
         let mut g = GAMMA_LOWER;
@@ -215,13 +409,7 @@ impl Coefficients {
                 inv[i][j] = s / g[i][i];
             }
         }
-        let mut co = Coefficients {
-            a: [[0.0; 4]; 4],
-            c: [[0.0; 4]; 4],
-            m: [0.0; 4],
-            e: [0.0; 4],
-            t: [0.0; 4],
-        };
+        let mut co = Coefficients::empty(4, GAMMA, 1.0 / 3.0);
         for i in 0..4 {
             co.t[i] = ALPHA[i].iter().sum();
             for j in 0..i {
@@ -231,6 +419,32 @@ impl Coefficients {
             co.m[i] = (0..4).map(|k| B[k] * inv[k][i]).sum();
             co.e[i] = (0..4).map(|k| (B[k] - B_HAT[k]) * inv[k][i]).sum();
         }
+        co
+    }
+
+    /// Rodas5P: stages 7 and 8 start from the previous stage's point plus its increment, the
+    /// solution adds the last; the error estimate is the last increment.
+    fn rodas5p() -> Self {
+        let mut co = Coefficients::empty(8, RODAS5P_GAMMA, 1.0 / 5.0);
+        for (i, row) in RODAS5P_A.iter().enumerate() {
+            co.a[i + 1][..5].copy_from_slice(row);
+        }
+        for i in 6..8 {
+            co.a[i][..5].copy_from_slice(&RODAS5P_A[4]);
+            for j in 5..i {
+                co.a[i][j] = 1.0;
+            }
+        }
+        co.m[..5].copy_from_slice(&RODAS5P_A[4]);
+        co.m[5..8].fill(1.0);
+        co.e[7] = 1.0;
+        for (i, row) in RODAS5P_C.iter().enumerate() {
+            co.c[i + 1][..7].copy_from_slice(row);
+        }
+        co.t[1..5].copy_from_slice(&RODAS5P_T);
+        co.t[5..8].fill(1.0);
+        co.d[..5].copy_from_slice(&RODAS5P_D);
+        co.dense = Some(RODAS5P_H);
         co
     }
 }
@@ -252,7 +466,12 @@ pub struct Rosenbrock {
     f1: Vec<f64>,
     y: Vec<f64>,
     rhs: Vec<f64>,
-    u: [Vec<f64>; 4],
+    /// The stages' increments (as many as the method has stages).
+    u: Vec<Vec<f64>>,
+    /// `df/dt` at the Jacobian's point (methods that use it).
+    dfdt: Vec<f64>,
+    /// Rodas5P's dense-output vectors of the last accepted step.
+    kd: [Vec<f64>; 3],
     /// `W`, row-major `n x n`.
     jac: Vec<f64>,
     /// LU factors of `I / (h gamma) - W` (row-major) and the row pivots.
@@ -288,9 +507,10 @@ impl Rosenbrock {
             return Err(OdeError::ZeroDimension);
         }
         let v = || vec![0.0; dim];
+        let co = Coefficients::of(settings.method);
         Ok(Self {
             settings,
-            co: Coefficients::ros34pw2(),
+            co,
             dim,
             x: v(),
             x_new: v(),
@@ -298,7 +518,9 @@ impl Rosenbrock {
             f1: v(),
             y: v(),
             rhs: v(),
-            u: [v(), v(), v(), v()],
+            u: (0..co.s).map(|_| v()).collect(),
+            dfdt: v(),
+            kd: [v(), v(), v()],
             jac: vec![0.0; dim * dim],
             lu: vec![0.0; dim * dim],
             piv: vec![0; dim],
@@ -406,11 +628,11 @@ impl Rosenbrock {
                 Some(age) => age >= s.jacobian_age || (last_rejected && age > 0),
             };
             if stale {
-                self.jacobian(sys, t, &mut stats);
+                self.jacobian(sys, t, t_stop, &mut stats);
                 jac_age = Some(0);
             }
             let trial = self.trial_step(sys, t, hh, t_full);
-            stats.rhs_evals += 3;
+            stats.rhs_evals += self.co.s - 1;
             let err = match trial {
                 Trial::Error(e) => e,
                 Trial::Failed => {
@@ -422,7 +644,7 @@ impl Rosenbrock {
                 }
             };
             last_failed = false;
-            let fac = (s.safety * err.max(1e-10).powf(-1.0 / 3.0)).clamp(s.fac_min, s.fac_max);
+            let fac = (s.safety * err.max(1e-10).powf(-self.co.expo)).clamp(s.fac_min, s.fac_max);
             if err > 1.0 {
                 stats.rejected += 1;
                 last_rejected = true;
@@ -442,6 +664,7 @@ impl Rosenbrock {
             }
             stats.steps += 1;
             jac_age = jac_age.map(|a| a + 1);
+            self.prepare_dense();
             if n_ev > 0 {
                 events.eval(t_new, &self.x_new, &mut self.g_new[..n_ev]);
                 if self.g_new[..n_ev].iter().any(|&g| violated(g)) {
@@ -493,14 +716,37 @@ impl Rosenbrock {
         }
     }
 
-    /// `W = df/dx` at `(t, x)` by forward differences (`f0 = f(t, x)`), into `jac`.
-    fn jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64, stats: &mut OdeStats) {
+    /// `W = df/dx` at `(t, x)` by forward differences (`f0 = f(t, x)`), into `jac`; the
+    /// columns of the system's trailing quadrature states ([`OdeSystem::quadratures`]) are
+    /// zero. For a method that uses it, also `df/dt` by a forward difference in time (backward
+    /// where the next stop point `t_stop`, a breakpoint, is within the difference).
+    fn jacobian<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        t_stop: f64,
+        stats: &mut OdeStats,
+    ) {
         let n = self.dim;
+        let coupled = n - sys.quadratures().min(n);
+        let needs_dfdt = self.co.d.iter().any(|&d| d != 0.0);
         let Self {
-            x, f0, y, rhs, jac, ..
+            x,
+            f0,
+            y,
+            rhs,
+            jac,
+            dfdt,
+            ..
         } = self;
         y.copy_from_slice(x);
         for j in 0..n {
+            if j >= coupled {
+                for i in 0..n {
+                    jac[i * n + j] = 0.0;
+                }
+                continue;
+            }
             let xj = x[j];
             let delta = (f64::EPSILON * xj.abs().max(1e-5)).sqrt();
             y[j] = xj + delta;
@@ -511,7 +757,20 @@ impl Rosenbrock {
             }
             y[j] = xj;
         }
-        stats.rhs_evals += n;
+        stats.rhs_evals += coupled;
+        if needs_dfdt {
+            let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+            let mut tt = t + delta;
+            if tt >= t_stop {
+                tt = t - delta;
+            }
+            let delta = tt - t;
+            sys.rhs(tt, x, rhs);
+            for i in 0..n {
+                dfdt[i] = (rhs[i] - f0[i]) / delta;
+            }
+            stats.rhs_evals += 1;
+        }
     }
 
     /// LU factorisation with partial pivoting of `I / (h gamma) - W` into `lu`, `piv`; `false`
@@ -519,7 +778,7 @@ impl Rosenbrock {
     fn factor(&mut self, hh: f64) -> bool {
         let n = self.dim;
         let Self { jac, lu, piv, .. } = self;
-        let d = 1.0 / (hh * GAMMA);
+        let d = 1.0 / (hh * self.co.gamma);
         for (l, &w) in lu.iter_mut().zip(jac.iter()) {
             *l = -w;
         }
@@ -602,12 +861,13 @@ impl Rosenbrock {
             y,
             rhs,
             u,
+            dfdt,
             lu,
             piv,
             settings,
             ..
         } = self;
-        for i in 0..4 {
+        for i in 0..co.s {
             let (done, rest) = u.split_at_mut(i);
             let ui = &mut rest[0];
             if i == 0 {
@@ -634,12 +894,18 @@ impl Rosenbrock {
                     ui[k] = s;
                 }
             }
+            if co.d[i] != 0.0 {
+                let dh = co.d[i] * hh;
+                for k in 0..n {
+                    ui[k] += dh * dfdt[k];
+                }
+            }
             Self::solve(lu, piv, ui);
         }
         let mut sum = 0.0;
         for k in 0..n {
             let (mut dx, mut e) = (0.0, 0.0);
-            for j in 0..4 {
+            for j in 0..co.s {
                 dx += co.m[j] * u[j][k];
                 e += co.e[j] * u[j][k];
             }
@@ -697,18 +963,53 @@ impl Rosenbrock {
         } else if der12 <= 1e-15 {
             (h * 1e-3).max(1e-6)
         } else {
-            (0.01 / der12).powf(1.0 / 3.0)
+            (0.01 / der12).powf(self.co.expo)
         };
         (100.0 * h).min(h1).min(s.h_max)
     }
 
-    /// The cubic Hermite interpolant of the step `[t, t_new]` at `tq`, into `dense`.
+    /// Rodas5P's dense-output vectors `kd_r = sum_j h_rj u_j` of the accepted step (nothing
+    /// for the Hermite interpolant).
+    fn prepare_dense(&mut self) {
+        let Some(h) = self.co.dense else {
+            return;
+        };
+        let Self { kd, u, .. } = self;
+        for (r, kr) in kd.iter_mut().enumerate() {
+            for k in 0..kr.len() {
+                let mut s = 0.0;
+                for (j, uj) in u.iter().enumerate() {
+                    s += h[r][j] * uj[k];
+                }
+                kr[k] = s;
+            }
+        }
+    }
+
+    /// The dense output of the step `[t, t_new]` at `tq`, into `dense`: the cubic Hermite
+    /// interpolant of `(x, f(x))` at both ends, or Rodas5P's
+    /// `(1 - th) x + th (x_new + (1 - th) (kd_1 + th (kd_2 + th kd_3)))`.
     fn dense_at(&mut self, tq: f64, t: f64, hh: f64, t_new: f64) {
         if tq >= t_new {
             self.dense.copy_from_slice(&self.x_new);
             return;
         }
         let th = ((tq - t) / hh).clamp(0.0, 1.0);
+        if self.co.dense.is_some() {
+            let th1 = 1.0 - th;
+            let Self {
+                x,
+                x_new,
+                kd,
+                dense,
+                ..
+            } = self;
+            for i in 0..x.len() {
+                dense[i] = th1 * x[i]
+                    + th * (x_new[i] + th1 * (kd[0][i] + th * (kd[1][i] + th * kd[2][i])));
+            }
+            return;
+        }
         let (th2, th3) = (th * th, th * th * th);
         let h00 = 2.0 * th3 - 3.0 * th2 + 1.0;
         let h10 = (th3 - 2.0 * th2 + th) * hh;
@@ -862,6 +1163,153 @@ mod tests {
                 prev = Some((err, est));
             }
         }
+    }
+
+    /// Rodas5P with the exact Jacobian and `df/dt`: the local error falls as `h^6`, the
+    /// embedded estimate as `h^5`; its dense output at mid-step as `h^5` (fourth order).
+    #[test]
+    fn rodas5p_local_errors_have_orders_five_and_four() {
+        let sys = FnSystem::new(2, test_rhs);
+        let settings = RosenbrockSettings {
+            method: RosenbrockMethod::Rodas5p,
+            ..Default::default()
+        };
+        let (t, x0) = (0.3, [0.7, -0.4]);
+        let mut prev: Option<(f64, f64, f64)> = None;
+        for h in [0.08, 0.04, 0.02] {
+            let mut r = Rosenbrock::new(2, settings).unwrap();
+            r.x.copy_from_slice(&x0);
+            sys.rhs(t, &x0, &mut r.f0);
+            let (x1, x2) = (x0[0], x0[1]);
+            r.jac
+                .copy_from_slice(&[-3.0 * x1 * x1, 0.0, -2.0 * x1 * x2, -(1.0 + x1 * x1)]);
+            r.dfdt.copy_from_slice(&[-t.sin(), 2.0 * (2.0 * t).cos()]);
+            assert!(matches!(r.trial_step(&sys, t, h, t + h), Trial::Error(_)));
+            r.prepare_dense();
+            let e = (r.u[7][0].powi(2) + r.u[7][1].powi(2)).sqrt();
+            let rf = reference(h);
+            let err = ((r.x_new[0] - rf[0]).powi(2) + (r.x_new[1] - rf[1]).powi(2)).sqrt();
+            r.dense_at(t + 0.5 * h, t, h, t + h);
+            let rm = reference(0.5 * h);
+            let em = ((r.dense[0] - rm[0]).powi(2) + (r.dense[1] - rm[1]).powi(2)).sqrt();
+            if let Some((pe, pest, pm)) = prev {
+                let (p, q, d) = ((pe / err).log2(), (pest / e).log2(), (pm / em).log2());
+                assert!((5.4..6.8).contains(&p), "local order {p} ({err:e})");
+                assert!((4.4..5.8).contains(&q), "estimate order {q}");
+                assert!((4.4..6.8).contains(&d), "dense order {d} ({em:e})");
+            }
+            prev = Some((err, e, em));
+        }
+    }
+
+    /// Rodas5P on a whole run: the Prothero-Robinson problem in a few dozen steps, and a smooth
+    /// problem at rtol 1e-8 within the tolerance's scale of a tight Dormand-Prince reference,
+    /// on the output grid (its dense output), in fewer steps than ROS34PW2.
+    #[test]
+    fn rodas5p_runs_stiff_and_smooth_problems() {
+        let rodas = RosenbrockSettings {
+            method: RosenbrockMethod::Rodas5p,
+            jacobian_age: 1,
+            ..Default::default()
+        };
+        let lambda = -1e6;
+        let stiff = FnSystem::new(1, move |t: f64, x: &[f64], dx: &mut [f64]| {
+            dx[0] = lambda * (x[0] - t.sin()) + t.cos();
+        });
+        let grid: Vec<f64> = (0..=40).map(|i| i as f64 * 0.1).collect();
+        let mut out = vec![0.0; grid.len()];
+        // steps of at most 0.1 s: the error control alone lets them grow to ~0.5 s here (the
+        // step ends are exact to 1e-9, the fourth-order dense output between them to 4e-3)
+        let pr = RosenbrockSettings {
+            h_max: 0.1,
+            ..rodas
+        };
+        let mut r = Rosenbrock::new(1, pr.with_tolerances(1e-6, 1e-9)).unwrap();
+        let o = r
+            .integrate(&stiff, 0.0, &[0.0], &grid, &mut out, &NoEvents, &[])
+            .unwrap();
+        assert_eq!(o.status, OdeStatus::Completed);
+        assert!(o.stats.steps < 100, "{:?}", o.stats);
+        let worst = grid
+            .iter()
+            .zip(&out)
+            .map(|(t, x)| (x - t.sin()).abs())
+            .fold(0.0, f64::max);
+        println!("Prothero-Robinson: {:?}, worst {worst:e}", o.stats);
+        assert!(worst < 1e-6, "worst {worst}");
+        let sys = FnSystem::new(2, test_rhs);
+        let grid: Vec<f64> = (0..=50).map(|i| i as f64 * 0.1).collect();
+        let mut reference = vec![0.0; 2 * grid.len()];
+        let tight = Dopri5Settings::default().with_tolerances(1e-12, 1e-14);
+        let x0 = [0.7, -0.4];
+        Dopri5::new(2, tight)
+            .unwrap()
+            .integrate(&sys, 0.0, &x0, &grid, &mut reference, &NoEvents, &[])
+            .unwrap();
+        let mut steps = [0; 2];
+        for (k, s) in [rodas, RosenbrockSettings::default()]
+            .into_iter()
+            .enumerate()
+        {
+            let mut out = vec![0.0; 2 * grid.len()];
+            let mut r = Rosenbrock::new(2, s.with_tolerances(1e-8, 1e-10)).unwrap();
+            let o = r
+                .integrate(&sys, 0.0, &x0, &grid, &mut out, &NoEvents, &[])
+                .unwrap();
+            assert_eq!(o.status, OdeStatus::Completed);
+            let worst = out
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-6 && worst > 0.0, "{k}: worst {worst}");
+            steps[k] = o.stats.steps;
+        }
+        assert!(
+            steps[0] * 2 < steps[1],
+            "Rodas5P {} vs ROS34PW2 {}",
+            steps[0],
+            steps[1]
+        );
+    }
+
+    /// Trailing quadrature states get zero Jacobian columns without evaluations.
+    #[test]
+    fn quadrature_columns_cost_nothing() {
+        struct Quad;
+        impl OdeSystem for Quad {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+                dx[0] = -x[0];
+                dx[1] = x[0] * x[0];
+            }
+            fn quadratures(&self) -> usize {
+                1
+            }
+        }
+        let mut r = Rosenbrock::new(2, RosenbrockSettings::default()).unwrap();
+        r.x.copy_from_slice(&[2.0, 5.0]);
+        Quad.rhs(0.0, &[2.0, 5.0], &mut r.f0);
+        let mut stats = OdeStats::default();
+        r.jacobian(&Quad, 0.0, 1.0, &mut stats);
+        assert_eq!(stats.rhs_evals, 1);
+        assert_eq!(r.jac[1], 0.0);
+        assert_eq!(r.jac[3], 0.0);
+        assert!((r.jac[0] + 1.0).abs() < 1e-7 && (r.jac[2] - 4.0).abs() < 1e-6);
+        // the full integral of x^2 = 4 e^-2t over [0, 1]: 2 (1 - e^-2)
+        let s = RosenbrockSettings {
+            method: RosenbrockMethod::Rodas5p,
+            jacobian_age: 1,
+            ..Default::default()
+        };
+        let mut r = Rosenbrock::new(2, s.with_tolerances(1e-10, 1e-12)).unwrap();
+        let mut out = [0.0; 2];
+        r.integrate(&Quad, 0.0, &[2.0, 0.0], &[1.0], &mut out, &NoEvents, &[])
+            .unwrap();
+        let exact = 2.0 * (1.0 - (-2.0f64).exp());
+        assert!((out[1] - exact).abs() < 1e-8, "{} vs {exact}", out[1]);
     }
 
     /// Prothero-Robinson `x' = lambda (x - g(t)) + g'(t)`, `x = g(t) = sin t`, with

@@ -12,6 +12,11 @@ pub trait OdeSystem {
     fn dim(&self) -> usize;
     /// Writes `f(t, x)` into `dx` (`x.len() == dx.len() == dim()`).
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
+    /// How many trailing states are quadratures: no component of `f` depends on them (an
+    /// integrated cost). An implicit method's Jacobian skips their (zero) columns. Default 0.
+    fn quadratures(&self) -> usize {
+        0
+    }
 }
 
 /// Stop events: functions `g_i(t, x)` whose sign change ends a run.
