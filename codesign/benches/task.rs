@@ -4,8 +4,8 @@
 //! (one RNEA at the measured state), through `Task::point_at` and `Controller::track`, and an
 //! expression reference on Taylor2 numbers: the per-step costs. And the whole thing: one 3 s UR5
 //! task trial (PD + inverse-dynamics feed-forward, the study's simulator `sim::Prepared`,
-//! Dormand-Prince at rtol 1e-6, 10 ms output grid, the running cost integrated about
-//! `x_ref(t)`), whose target (issue 24) is <= 10 ms on one core.
+//! Dormand-Prince, and Rodas5P (`method = "rosenbrock"`), at rtol 1e-6, 10 ms output grid, the
+//! running cost integrated about `x_ref(t)`), whose target (issue 26) is <= 10 ms on one core.
 
 use std::path::PathBuf;
 
@@ -27,13 +27,16 @@ CONTROLLER
 horizon = 3.0
 dt = 0.01
 rtol = 1e-6
+METHOD
 
 [task]
 reference = { shoulder_lift_joint = { waypoints = [[0.0, -1.0], [0.8, -0.4], [1.4, -0.4], [2.4, -1.2], [3.0, -1.0]] }, elbow_joint = { waypoints = [[0.0, 1.0], [0.8, 0.3], [1.4, 0.3], [2.4, 1.3], [3.0, 1.0]] }, wrist_3_joint = "0.2*sin(2*pi*0.5*t)" }
 "#;
 
-fn load(controller: &str) -> Problem {
-    let text = UR5.replace("CONTROLLER", controller);
+fn load(controller: &str, method: &str) -> Problem {
+    let text = UR5
+        .replace("CONTROLLER", controller)
+        .replace("METHOD", method);
     let src = Source {
         name: "bench.toml",
         text: &text,
@@ -43,8 +46,9 @@ fn load(controller: &str) -> Problem {
 }
 
 fn bench(c: &mut Criterion) {
-    let pd = load("kind = \"pd\"\nkp = 2000.0\nkd = 100.0\nfeedforward = \"inverse_dynamics\"");
-    let ct = load("kind = \"computed_torque\"\nkp = 400.0\nkd = 40.0");
+    let pd_law = "kind = \"pd\"\nkp = 2000.0\nkd = 100.0\nfeedforward = \"inverse_dynamics\"";
+    let pd = load(pd_law, "");
+    let ct = load("kind = \"computed_torque\"\nkp = 400.0\nkd = 40.0", "");
     let task = pd.task.clone().expect("a task");
     let mut r = ReferencePoint::at_rest(&pd.x_eq);
     let mut x = pd.x_eq.clone();
@@ -76,11 +80,22 @@ fn bench(c: &mut Criterion) {
             u[1]
         })
     });
-    trial(c, &pd);
+    let mut g = c.benchmark_group("task_ur5");
+    g.sample_size(20);
+    trial(&mut g, "trial_3s_pd_inverse_dynamics", &pd);
+    let rodas = load(pd_law, "method = \"rosenbrock\"");
+    trial(&mut g, "trial_3s_pd_inverse_dynamics_rodas5p", &rodas);
+    g.finish();
 }
 
-/// One 3 s task trial of the UR5 under PD + inverse-dynamics feed-forward.
-fn trial(c: &mut Criterion, pd: &Problem) {
+/// One 3 s task trial of the UR5 under PD + inverse-dynamics feed-forward, on the problem's
+/// integrator: Dormand-Prince (held to its stability bound by the wrists' pole near -5,900 1/s:
+/// ~9,500 steps) or `method = "rosenbrock"` (Rodas5P, steps sized by accuracy).
+fn trial(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    pd: &Problem,
+) {
     let spec = LoopSpec {
         plant: &pd.plant,
         controller: &pd.controller,
@@ -96,12 +111,7 @@ fn trial(c: &mut Criterion, pd: &Problem) {
         .integrating_cost(&pd.cost.running());
     let noise = NoiseModel::default();
     let d = &pd.disturbances[0].0;
-    let mut g = c.benchmark_group("task_ur5");
-    g.sample_size(20);
-    g.bench_function("trial_3s_pd_inverse_dynamics", |b| {
-        b.iter(|| prepared.run(d, &noise, 1))
-    });
-    g.finish();
+    g.bench_function(name, |b| b.iter(|| prepared.run(d, &noise, 1)));
 }
 
 criterion_group!(benches, bench);
