@@ -140,8 +140,8 @@ fn one_pair_equals_its_study() {
         "[[study]]\ndof = \"m2\"\ncomponent = \"linear_spring\"\n\
          parameter = { name = \"k\", bounds = [0.0, 80.0] }\n",
     );
-    let v = run_file_json(&write("pair", &ex), &[]);
-    let w = run_file_json(&write("pair_study", &st), &[]);
+    let v = run_file_json(write("pair", &ex), &[]);
+    let w = run_file_json(write("pair_study", &st), &[]);
     let ds = designs(&v);
     assert_eq!(ds.len(), 1);
     assert_eq!(
@@ -375,7 +375,7 @@ fn bad_explore_keys_exit_2_naming_the_key() {
 #[test]
 fn shipped_physical_pivot_exploration_puts_an_elastic_rotational_component_first() {
     let v = run_file_json(
-        &root().join("problems/paper-simulation-physical-explore.toml"),
+        root().join("problems/paper-simulation-physical-explore.toml"),
         &[],
     );
     let best = &designs(&v)[0];
@@ -464,7 +464,7 @@ fn operating_point_holds_a_fixed_parameter_at_each_joints_pose() {
              {{ name = \"t0\", grid = [0.0, 80.0], bounds = [0.0, 80.0] }}, \
              {{ name = \"k\", grid = [0.0, 100.0], bounds = [0.0, 100.0] }}]\n{search}\n"
         );
-        let s = run_file_json(&write(&format!("ur5_study_{dof}"), &ur5(&study)), &[]);
+        let s = run_file_json(write(&format!("ur5_study_{dof}"), &ur5(&study)), &[]);
         let opt = &s["studies"][0]["optimum"];
         assert_eq!(d["values"], opt["values"], "{dof}");
         assert_eq!(f(&d["J"]), f(&opt["J"]), "{dof}");
