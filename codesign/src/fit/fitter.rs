@@ -11,10 +11,18 @@
 //! Marquardt runs from the best few. On long records this runs on a decimated copy of the
 //! window (every `s`-th sample, at least 16 per period of the crossing frequency), and the best
 //! coarse fit is then polished on all samples.
+//!
+//! Every fit ends with a Newton refinement ([`NewtonRefinement`]) on all samples: the exact
+//! Gauss-Newton matrix plus the residual curvature it misses, measured by finite differences
+//! of the gradient on the coarse stage ([`curvature_correction`]), to a step of `1e-10`
+//! relative, so the reported minimum does not depend on the path the iteration took (the
+//! Levenberg-Marquardt cost-decrease stop alone leaves `C` up to ~1e-9 relative above it).
+//! Where the refinement fails (an indefinite matrix, a step that raises the cost) the damped
+//! driver finishes from the refinement's best point.
 
 use solvers::lsq::{
-    GaussNewtonModel, LevenbergMarquardt, LmSettings, LmStatus, SeparableData, SeparableModel,
-    VarPro,
+    GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus, NewtonRefinement,
+    SeparableData, SeparableModel, VarPro, curvature_correction,
 };
 
 use super::basis::Grid;
@@ -338,7 +346,7 @@ pub(crate) fn fit_variant(
         .enumerate()
         .min_by(|a, b| a.1.0.total_cmp(&b.1.0).then(a.0.cmp(&b.0)))
         .map(|(i, _)| i);
-    let (_, mut theta, mut status, _) = match best {
+    let (_, mut theta, mut status, j_best) = match best {
         Some(i) => runs[i].clone(),
         None => (
             f64::INFINITY,
@@ -347,26 +355,37 @@ pub(crate) fn fit_variant(
             usize::MAX,
         ),
     };
+    let typical = vec![1.0 / scales.span; lo.len()];
+    let polish = Polish {
+        solver: &solver,
+        picks: &picks,
+        lo: &lo,
+        hi: &hi,
+        typical: &typical,
+    };
     // Whether the model's current point is `theta` (the polish leaves it there).
     let mut at_theta = false;
     let mut fine_vp = match coarse {
         Some(_) => {
             let mut f = VarPro::with_data(Columns::new(template, fine), &fine.data)
                 .expect("stage data are validated");
-            let polish = Polish {
-                solver: &solver,
-                picks: &picks,
-                lo: &lo,
-                hi: &hi,
-            };
             at_theta = if scan && runs.len() > 1 {
-                polish.best_two(&mut f, &runs, &mut theta, &mut status, &mut spent)
+                polish.best_two(&mut vp, &mut f, &runs, &mut theta, &mut status, &mut spent)
             } else {
-                polish.winner(&mut f, &mut theta, &mut status, &mut spent)
+                polish.winner(&mut vp, &mut f, &mut theta, &mut status, &mut spent)
             };
             f
         }
-        None => vp,
+        None => {
+            if best.is_some() {
+                let (a, b) = match picks.get(j_best) {
+                    Some((_, a, b)) if scan => (a.as_slice(), b.as_slice()),
+                    _ => (lo.as_slice(), hi.as_slice()),
+                };
+                at_theta = polish.in_place(&mut vp, a, b, &mut theta, &mut status, &mut spent);
+            }
+            vp
+        }
     };
     let finite = at_theta || {
         spent.evaluations += 1;
@@ -414,14 +433,59 @@ struct Polish<'a> {
     picks: &'a [(usize, Vec<f64>, Vec<f64>)],
     lo: &'a [f64],
     hi: &'a [f64],
+    /// Typical magnitudes of the parameters (finite-difference steps of the correction).
+    typical: &'a [f64],
 }
 
 impl Polish<'_> {
+    /// The curvature correction measured on `model` at `x` inside `[a, b]`.
+    fn correction<M: SeparableModel>(
+        &self,
+        model: &mut VarPro<'_, M>,
+        x: &[f64],
+        a: &[f64],
+        b: &[f64],
+        spent: &mut Spent,
+    ) -> Option<Vec<f64>> {
+        spent.evaluations += x.len() + 2;
+        curvature_correction(model, x, a, b, self.typical)
+    }
+
+    /// Finishes the fit on `f` from `x0` inside `[a, b]`: the Newton refinement with the
+    /// correction `s`, or the damped driver from the refinement's best point where it stops
+    /// early (or without a correction).
+    fn finish<M: SeparableModel>(
+        &self,
+        s: Option<&[f64]>,
+        f: &mut VarPro<'_, M>,
+        x0: &[f64],
+        a: &[f64],
+        b: &[f64],
+        spent: &mut Spent,
+    ) -> Option<LmOutcome> {
+        let mut from = x0.to_vec();
+        if let Some(s) = s
+            && let Ok(out) = NewtonRefinement::default().refine(f, x0, a, b, s)
+        {
+            spent.add(&out);
+            if out.status.is_converged() {
+                return Some(out);
+            }
+            if out.status != LmStatus::NotFinite {
+                from = out.x;
+            }
+        }
+        let out = self.solver.minimise(f, &from, a, b).ok()?;
+        spent.add(&out);
+        Some(out)
+    }
+
     /// The coarse samples may rank two basins the wrong way round, and their optimum lies off
     /// the fine one: polish the two runs best on all samples, each inside its basin, and keep
     /// the better. Returns whether the model is left at the winner.
-    fn best_two<M: SeparableModel>(
+    fn best_two<C: SeparableModel, M: SeparableModel>(
         &self,
+        coarse: &mut VarPro<'_, C>,
         f: &mut VarPro<'_, M>,
         runs: &[Run],
         theta: &mut Vec<f64>,
@@ -441,13 +505,13 @@ impl Polish<'_> {
         for &(_, i) in order.iter().take(2) {
             let (_, x0, _, j) = &runs[i];
             let (_, a, b) = &self.picks[*j];
-            if let Ok(out) = self.solver.minimise(f, x0, a, b) {
-                spent.add(&out);
-                if out.cost < best_fine {
-                    best_fine = out.cost;
-                    *theta = out.x;
-                    *status = out.status;
-                }
+            let s = self.correction(coarse, x0, a, b, spent);
+            if let Some(out) = self.finish(s.as_deref(), f, x0, a, b, spent)
+                && out.cost < best_fine
+            {
+                best_fine = out.cost;
+                *theta = out.x;
+                *status = out.status;
             }
         }
         // Leave the model at the winner.
@@ -458,21 +522,52 @@ impl Polish<'_> {
     }
 
     /// Polishes `theta` inside the box. Returns whether the model is left at the result.
-    fn winner<M: SeparableModel>(
+    fn winner<C: SeparableModel, M: SeparableModel>(
         &self,
+        coarse: &mut VarPro<'_, C>,
         f: &mut VarPro<'_, M>,
         theta: &mut Vec<f64>,
         status: &mut LmStatus,
         spent: &mut Spent,
     ) -> bool {
-        let Ok(out) = self.solver.minimise(f, theta, self.lo, self.hi) else {
+        let s = self.correction(coarse, theta, self.lo, self.hi, spent);
+        let Some(out) = self.finish(s.as_deref(), f, theta, self.lo, self.hi, spent) else {
             return false;
         };
-        spent.add(&out);
         let at = out.cost.is_finite();
         *theta = out.x;
         *status = out.status;
         at
+    }
+
+    /// Without a coarse stage: refines the winner of the runs on their own samples inside
+    /// `[a, b]` (the runs' own result stands where the refinement cannot start). Returns
+    /// whether the model is left at `theta`.
+    fn in_place<M: SeparableModel>(
+        &self,
+        vp: &mut VarPro<'_, M>,
+        a: &[f64],
+        b: &[f64],
+        theta: &mut Vec<f64>,
+        status: &mut LmStatus,
+        spent: &mut Spent,
+    ) -> bool {
+        let Some(s) = self.correction(vp, theta, a, b, spent) else {
+            return false;
+        };
+        let Ok(out) = NewtonRefinement::default().refine(vp, theta, a, b, &s) else {
+            return false;
+        };
+        spent.add(&out);
+        if out.status == LmStatus::NotFinite {
+            return false;
+        }
+        // Not above the runs' cost: keep the refined point, and its status when it converged.
+        if out.status.is_converged() {
+            *status = out.status;
+        }
+        *theta = out.x;
+        true
     }
 }
 

@@ -241,27 +241,7 @@ impl LevenbergMarquardt {
         upper: &[f64],
     ) -> Result<LmOutcome, LsqError> {
         let n = model.dim();
-        for (what, v) in [("x0", x0), ("lower", lower), ("upper", upper)] {
-            if v.len() != n {
-                return Err(LsqError::Dimension {
-                    what,
-                    expected: n,
-                    found: v.len(),
-                });
-            }
-        }
-        for i in 0..n {
-            if lower[i].is_nan() || upper[i].is_nan() || lower[i] > upper[i] {
-                return Err(LsqError::Bounds {
-                    index: i,
-                    lower: lower[i],
-                    upper: upper[i],
-                });
-            }
-            if !x0[i].is_finite() {
-                return Err(LsqError::NonFiniteStart { index: i });
-            }
-        }
+        check_start(n, x0, lower, upper)?;
         let s = &self.settings;
         let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lower[i], upper[i])).collect();
         let mut evaluations = 1;
@@ -403,10 +383,48 @@ impl LevenbergMarquardt {
     }
 }
 
+/// Checks the lengths of a start and its box, the bounds and the start's finiteness.
+pub(crate) fn check_start(
+    n: usize,
+    x0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+) -> Result<(), LsqError> {
+    for (what, v) in [("x0", x0), ("lower", lower), ("upper", upper)] {
+        if v.len() != n {
+            return Err(LsqError::Dimension {
+                what,
+                expected: n,
+                found: v.len(),
+            });
+        }
+    }
+    for i in 0..n {
+        if lower[i].is_nan() || upper[i].is_nan() || lower[i] > upper[i] {
+            return Err(LsqError::Bounds {
+                index: i,
+                lower: lower[i],
+                upper: upper[i],
+            });
+        }
+        if !x0[i].is_finite() {
+            return Err(LsqError::NonFiniteStart { index: i });
+        }
+    }
+    Ok(())
+}
+
 /// Dennis-Gay-Welsch update of the secant term `S` (row-major `n x n`) after the step `s`, with
 /// the new Gauss-Newton matrix `h` and the gradients before and after the step. The target is
 /// `(h + S) s = g_new - g_old`; `S` is first shrunk by `min(1, |s^T y#| / |s^T S s|)`.
-fn secant_update(sec: &mut [f64], h: &[f64], s: &[f64], g_new: &[f64], g_old: &[f64], n: usize) {
+pub(crate) fn secant_update(
+    sec: &mut [f64],
+    h: &[f64],
+    s: &[f64],
+    g_new: &[f64],
+    g_old: &[f64],
+    n: usize,
+) {
     let ss: f64 = s.iter().map(|v| v * v).sum();
     if ss.is_nan() || ss <= 0.0 {
         return;

@@ -12,6 +12,10 @@
 //!   caller fills the columns of `Phi` and their derivatives ([`SeparableModel`]); the driver
 //!   works on their weighted inner products, so one evaluation costs a handful of dot products.
 //!
+//! - [`newton`]: Newton refinement of a minimum to full precision ([`NewtonRefinement`]), with
+//!   the Gauss-Newton matrix plus a fixed correction of the residual curvature
+//!   ([`curvature_correction`]), e.g. measured on a decimated copy of the problem.
+//!
 //! Non-convergence is a [`LmStatus`] in the returned [`LmOutcome`]; bad input (wrong sizes,
 //! inverted bounds, a non-finite start) is an [`LsqError`].
 //!
@@ -40,12 +44,14 @@
 //! ```
 
 pub mod lm;
+pub mod newton;
 pub mod varpro;
 
 pub use lm::{
     DenseResiduals, GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus,
     ResidualProblem,
 };
+pub use newton::{NewtonRefinement, curvature_correction};
 pub use varpro::{SeparableData, SeparableModel, VarPro, solve_linear_spd};
 
 /// Errors of the least-squares solvers: bad input, detected before any iteration.
