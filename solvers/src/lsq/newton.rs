@@ -188,7 +188,7 @@ impl NewtonRefinement {
                 || (last_step.is_finite()
                     && step < 0.5 * last_step
                     && step * step <= self.xtol * last_step);
-            if converged && !(releasable && !release) {
+            if converged && (release || !releasable) {
                 break LmStatus::StepTolerance;
             }
             release = converged;
@@ -382,9 +382,17 @@ mod tests {
         // The unconstrained minimum has k > -0.1: the bound k <= -0.5 is active.
         let (lo, hi) = ([-5.0, -inf], [-0.5, inf]);
         let mut m = model();
-        let s = curvature_correction(&mut m, &[-0.6, 0.0], &lo, &hi, &[1.0, 1.0]).unwrap();
+        // As the fits use it: a loose LM stop inside the box first, then the refinement (at
+        // the raw point (-0.6, 0) the Newton matrix is indefinite and no step is taken).
+        let loose = LevenbergMarquardt::new(LmSettings {
+            ftol: 1e-4,
+            ..LmSettings::default()
+        })
+        .unwrap();
+        let start = loose.minimise(&mut m, &[-0.6, 0.0], &lo, &hi).unwrap();
+        let s = curvature_correction(&mut m, &start.x, &lo, &hi, &[1.0, 1.0]).unwrap();
         let out = NewtonRefinement::default()
-            .refine(&mut m, &[-0.6, 0.0], &lo, &hi, &s)
+            .refine(&mut m, &start.x, &lo, &hi, &s)
             .unwrap();
         assert!(out.status.is_converged(), "{out:?}");
         assert_eq!(out.x[0], -0.5);
