@@ -1097,6 +1097,14 @@ mod tests {
     use super::*;
     use crate::ode::{Dopri5, Dopri5Settings, FnEvents, FnSystem, NoEvents};
 
+    /// The largest `|a_i - b_i|`.
+    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
     /// `x1' = cos t - x1^3`, `x2' = sin(2 t) - (1 + x1^2) x2`: nonlinear, non-autonomous,
     /// bounded.
     fn test_rhs(t: f64, x: &[f64], dx: &mut [f64]) {
@@ -1257,11 +1265,7 @@ mod tests {
                 .integrate(&sys, 0.0, &x0, &grid, &mut out, &NoEvents, &[])
                 .unwrap();
             assert_eq!(o.status, OdeStatus::Completed);
-            let worst = out
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let worst = max_abs_diff(&out, &reference);
             assert!(worst < 1e-6 && worst > 0.0, "{k}: worst {worst}");
             steps[k] = o.stats.steps;
         }
@@ -1364,11 +1368,7 @@ mod tests {
                 &[],
             )
             .unwrap();
-        let worst = out
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let worst = max_abs_diff(&out, &reference);
         assert!(worst < 1e-6 && worst > 0.0, "worst {worst}");
     }
 
