@@ -106,3 +106,31 @@ fn init_writes_a_starter_that_runs() {
     assert!(out.join("report.md").exists());
     assert!(out.join("result.json").exists());
 }
+
+/// `simulation.method = "rosenbrock"` (Rodas5P) runs a whole URDF study through the binary and
+/// agrees with the default Dormand-Prince run; an unknown method exits 2 naming the key.
+#[test]
+fn the_rosenbrock_method_runs_a_study_and_agrees_with_dormand_prince() {
+    let urdf = root().join("problems/robots/leg/leg.urdf");
+    let urdf = format!("file = \"{}\"", urdf.to_str().unwrap());
+    let edits = [
+        ("[simulation]\n", "[simulation]\nmethod = \"rosenbrock\"\n"),
+        ("file = \"robots/leg/leg.urdf\"", urdf.as_str()),
+    ];
+    let p = variant("rosenbrock_leg", "swinging-leg.toml", &edits);
+    let ros = run_file_json(&p, &[]);
+    let dp = run_file_json(root().join("problems/swinging-leg.toml"), &[]);
+    let (a, b) = (&ros["studies"][0], &dp["studies"][0]);
+    for key in [["baseline", "J"], ["optimum", "J"], ["optimum", "value"]] {
+        let (x, y) = (f(&a[key[0]][key[1]]), f(&b[key[0]][key[1]]));
+        assert!((x - y).abs() <= 1e-5 * y.abs(), "{key:?}: {x} vs {y}");
+    }
+    assert_eq!(a["optimum"]["class"], b["optimum"]["class"]);
+    let bad = variant(
+        "rosenbrock_bad",
+        "swinging-leg.toml",
+        &[("[simulation]\n", "[simulation]\nmethod = \"rodas\"\n")],
+    );
+    let o = run(&["check", bad.to_str().unwrap()]);
+    assert_input_error(&o, &["simulation.method", "rosenbrock"]);
+}
