@@ -6,8 +6,8 @@ use num_complex::Complex64;
 use super::basis::Grid;
 use super::family::{Family, Hints, Scales, Template, Variant};
 use super::spiral::{
-    frequency_candidates, oscillation_columns, oscillation_derivatives,
-    oscillation_position_columns, oscillation_position_derivatives,
+    frequency_candidates, oscillation_columns, oscillation_combined, oscillation_derivatives,
+    oscillation_position_columns, oscillation_position_combined, oscillation_position_derivatives,
 };
 
 /// The centre template.
@@ -47,6 +47,21 @@ impl Template for Centre {
     }
     fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
         oscillation_position_derivatives(false, grid, phi, dphi);
+    }
+    fn combined(&self, _theta: &[f64], grid: &Grid, phi: &[f64], c: &[f64], u: &mut [f64]) -> bool {
+        oscillation_combined(false, grid, phi, c, u);
+        true
+    }
+    fn position_combined(
+        &self,
+        _theta: &[f64],
+        grid: &Grid,
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        oscillation_position_combined(false, grid, phi, c, u);
+        true
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("w", theta[0]), ("a", c[0]), ("b", c[1])]

@@ -370,12 +370,17 @@ pub fn noise_aware_half_width(
     if candidates.last() != Some(&h_max) {
         candidates.push(h_max);
     }
+    // sinh(s (j + 1) dt) for every offset of the widest window, shared by all candidates.
+    let widest = candidates.last().copied().unwrap_or(2);
+    let sinh: Vec<Complex64> = (0..widest)
+        .map(|j| (s * ((j + 1) as f64 * dt)).sinh())
+        .collect();
     let mse = |h: usize| {
         let c = center_weights(h, degree);
         let gain: f64 = c.iter().map(|v| v * v).sum::<f64>() * 2.0 / (dt * dt);
         let mut est = Complex64::new(0.0, 0.0);
         for (j, cj) in c.iter().enumerate() {
-            est += 2.0 * cj * (s * ((j + 1) as f64 * dt)).sinh();
+            est += 2.0 * cj * sinh[j];
         }
         let bias = (est / dt - s).norm() * amplitude;
         sigma * sigma * gain + bias * bias

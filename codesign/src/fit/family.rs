@@ -143,6 +143,32 @@ pub trait Template: Send + Sync {
     /// The position rows of [`Self::derivatives`] (`n` per column), given `phi` from
     /// [`Self::position_columns`] at the same `theta`.
     fn position_derivatives(&self, theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]);
+    /// Fills the combinations `u_j = sum_l c_l d phi_l / d theta_j` of the derivative columns
+    /// directly (`u[j m + i]`, `m = 2n` rows), with the very numbers of summing
+    /// [`Self::derivatives`] by [`solvers::lsq::combine`], and returns `true`; `false` (the
+    /// default): not provided, the fitter uses [`Self::derivatives`].
+    fn combined(
+        &self,
+        _theta: &[f64],
+        _grid: &Grid,
+        _phi: &[f64],
+        _c: &[f64],
+        _u: &mut [f64],
+    ) -> bool {
+        false
+    }
+    /// The position rows of [`Self::combined`] (`m = n`), given `phi` from
+    /// [`Self::position_columns`].
+    fn position_combined(
+        &self,
+        _theta: &[f64],
+        _grid: &Grid,
+        _phi: &[f64],
+        _c: &[f64],
+        _u: &mut [f64],
+    ) -> bool {
+        false
+    }
     /// Named parameters in the paper's form (nonlinear first, then amplitudes `a`, `b`).
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)>;
     /// The two eigenvalues the template encodes.
@@ -221,6 +247,66 @@ impl std::str::FromStr for Family {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The combined derivative rows of every family are the very numbers the solver forms from
+    /// the derivative columns (full and position rows, uniform and uneven grids), so the fits
+    /// do not depend on the route.
+    #[test]
+    fn combined_derivatives_are_the_combined_columns_bit_for_bit() {
+        let uniform: Vec<f64> = (0..301).map(|i| 0.01 * i as f64).collect();
+        let uneven: Vec<f64> = (0..150)
+            .map(|i| 0.02 * i as f64 + 1e-4 * (i % 7) as f64)
+            .collect();
+        let thetas: [(Family, &[f64]); 10] = [
+            (Family::Spiral, &[-0.7, 6.3]),
+            (Family::Spiral, &[0.2, 2.0]),
+            (Family::Centre, &[4.1]),
+            (Family::Star, &[-3.0]),
+            (Family::Improper, &[-1.5]),
+            (Family::Improper, &[0.4]),
+            (Family::Node, &[-0.5, 2.0]),
+            (Family::Node, &[0.3, 1.0]),
+            (Family::Saddle, &[-2.0, 0.8]),
+            (Family::Saddle, &[-0.3, 0.1]),
+        ];
+        let c = [-1.3, 0.7];
+        for t in [&uniform, &uneven] {
+            let grid = Grid::new(t);
+            let n = grid.len();
+            for (f, theta) in thetas {
+                let tpl = template(f);
+                let (k, p) = (tpl.n_linear(), tpl.n_nonlinear());
+                for rows in [2 * n, n] {
+                    let mut phi = vec![f64::NAN; rows * k];
+                    let mut dphi = vec![f64::NAN; rows * k * p];
+                    let mut u = vec![f64::NAN; rows * p];
+                    let provided = if rows == n {
+                        tpl.position_columns(theta, &grid, &mut phi);
+                        tpl.position_derivatives(theta, &grid, &phi, &mut dphi);
+                        tpl.position_combined(theta, &grid, &phi, &c[..k], &mut u)
+                    } else {
+                        tpl.columns(theta, &grid, &mut phi);
+                        tpl.derivatives(theta, &grid, &phi, &mut dphi);
+                        tpl.combined(theta, &grid, &phi, &c[..k], &mut u)
+                    };
+                    assert!(provided, "{f}");
+                    for j in 0..p {
+                        for i in 0..rows {
+                            let mut want = 0.0;
+                            for l in 0..k {
+                                want += c[l] * dphi[(j * k + l) * rows + i];
+                            }
+                            assert_eq!(
+                                u[j * rows + i].to_bits(),
+                                want.to_bits(),
+                                "{f} rows {rows} j {j} i {i}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     /// Position-only fits use `position_columns` and `position_derivatives`: they must give the
     /// very numbers of the first `n` rows of the full columns (the fits do not change).

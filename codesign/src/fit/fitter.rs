@@ -170,6 +170,19 @@ impl SeparableModel for Columns<'_> {
             self.template.derivatives(theta, self.grid, phi, dphi);
         }
     }
+    fn combined_derivatives(
+        &mut self,
+        theta: &[f64],
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        if self.position_only {
+            self.template.position_combined(theta, self.grid, phi, c, u)
+        } else {
+            self.template.combined(theta, self.grid, phi, c, u)
+        }
+    }
 }
 
 /// Result of fitting one variant of one family.

@@ -2,6 +2,7 @@
 //! `theta = (l)`, `l <= 0` (stable) or `l >= 0` (unstable).
 
 use num_complex::Complex64;
+use solvers::lsq::combine;
 
 use super::basis::{Grid, exp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_box};
@@ -73,6 +74,30 @@ impl Template for Improper {
             d1[i] = t * e;
             d2[i] = t * t * e;
         }
+    }
+    fn combined(&self, theta: &[f64], grid: &Grid, phi: &[f64], c: &[f64], u: &mut [f64]) -> bool {
+        let (l, n, cc) = (theta[0], grid.len(), [c[0], c[1]]);
+        for (i, &t) in grid.t.iter().enumerate() {
+            let e = phi[i];
+            u[i] = combine(cc, [t * e, t * t * e]);
+            u[n + i] = combine(cc, [(1.0 + l * t) * e, (2.0 * t + l * t * t) * e]);
+        }
+        true
+    }
+    fn position_combined(
+        &self,
+        _theta: &[f64],
+        grid: &Grid,
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        let cc = [c[0], c[1]];
+        for (i, &t) in grid.t.iter().enumerate() {
+            let e = phi[i];
+            u[i] = combine(cc, [t * e, t * t * e]);
+        }
+        true
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("l", theta[0]), ("a", c[0]), ("b", c[1])]

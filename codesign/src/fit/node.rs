@@ -6,10 +6,11 @@
 //! (its `l1 -> l2` limit).
 
 use num_complex::Complex64;
+use solvers::lsq::combine;
 
 use super::basis::{Grid, exp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_box, rate_candidates, signed};
-use super::star::{exp_column, exp_derivative, exp_position_derivative};
+use super::star::{exp_column, exp_derivative, exp_derivative_rows, exp_position_derivative};
 
 /// The node template.
 #[derive(Debug, Clone, Copy)]
@@ -142,6 +143,52 @@ impl Template for Node {
                 d11[..n].fill(0.0);
             }
         }
+    }
+    fn combined(&self, theta: &[f64], grid: &Grid, phi: &[f64], c: &[f64], u: &mut [f64]) -> bool {
+        let v = variant_of(theta);
+        let (l1, l2) = rates(theta, v);
+        let n = grid.len();
+        let m = 2 * n;
+        let cc = [c[0], c[1]];
+        let (p1, p2) = phi.split_at(m);
+        let (u0, u1) = u.split_at_mut(m);
+        for (i, &t) in grid.t.iter().enumerate() {
+            let (a, ad) = exp_derivative_rows(l1, t, p1[i]);
+            let (b, bd) = exp_derivative_rows(l2, t, p2[i]);
+            u0[i] = combine(cc, [a, b]);
+            u0[n + i] = combine(cc, [ad, bd]);
+            // The derivative columns of theta[1] (see `derivatives`).
+            let (x, xd) = match v {
+                Variant::Stable => ([0.0, -b], [0.0, -bd]),
+                Variant::Unstable => ([a, 0.0], [ad, 0.0]),
+            };
+            u1[i] = combine(cc, x);
+            u1[n + i] = combine(cc, xd);
+        }
+        true
+    }
+    fn position_combined(
+        &self,
+        theta: &[f64],
+        grid: &Grid,
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        let v = variant_of(theta);
+        let n = grid.len();
+        let cc = [c[0], c[1]];
+        let (p1, p2) = phi.split_at(n);
+        let (u0, u1) = u.split_at_mut(n);
+        for (i, &t) in grid.t.iter().enumerate() {
+            let (a, b) = (t * p1[i], t * p2[i]);
+            u0[i] = combine(cc, [a, b]);
+            u1[i] = match v {
+                Variant::Stable => combine(cc, [0.0, -b]),
+                Variant::Unstable => combine(cc, [a, 0.0]),
+            };
+        }
+        true
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         let (l1, l2) = rates(theta, variant_of(theta));

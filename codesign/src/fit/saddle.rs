@@ -3,10 +3,11 @@
 //! the signs stay opposite and `|l1 - l2| >= delta`. One variant (a saddle is never stable).
 
 use num_complex::Complex64;
+use solvers::lsq::combine;
 
 use super::basis::{Grid, exp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_candidates};
-use super::star::{exp_column, exp_derivative, exp_position_derivative};
+use super::star::{exp_column, exp_derivative, exp_derivative_rows, exp_position_derivative};
 
 /// The saddle template.
 #[derive(Debug, Clone, Copy)]
@@ -81,6 +82,40 @@ impl Template for Saddle {
         exp_position_derivative(grid, &p2[..n], &mut d11[..n]);
         d01.fill(0.0);
         d10.fill(0.0);
+    }
+    fn combined(&self, theta: &[f64], grid: &Grid, phi: &[f64], c: &[f64], u: &mut [f64]) -> bool {
+        let n = grid.len();
+        let m = 2 * n;
+        let cc = [c[0], c[1]];
+        let (p1, p2) = phi.split_at(m);
+        let (u0, u1) = u.split_at_mut(m);
+        for (i, &t) in grid.t.iter().enumerate() {
+            let (a, ad) = exp_derivative_rows(theta[0], t, p1[i]);
+            let (b, bd) = exp_derivative_rows(theta[1], t, p2[i]);
+            u0[i] = combine(cc, [a, 0.0]);
+            u0[n + i] = combine(cc, [ad, 0.0]);
+            u1[i] = combine(cc, [0.0, b]);
+            u1[n + i] = combine(cc, [0.0, bd]);
+        }
+        true
+    }
+    fn position_combined(
+        &self,
+        _theta: &[f64],
+        grid: &Grid,
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        let n = grid.len();
+        let cc = [c[0], c[1]];
+        let (p1, p2) = phi.split_at(n);
+        let (u0, u1) = u.split_at_mut(n);
+        for (i, &t) in grid.t.iter().enumerate() {
+            u0[i] = combine(cc, [t * p1[i], 0.0]);
+            u1[i] = combine(cc, [0.0, t * p2[i]]);
+        }
+        true
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("l1", theta[0]), ("l2", theta[1]), ("a", c[0]), ("b", c[1])]

@@ -6,6 +6,7 @@
 //! rule charges it one more parameter for that.
 
 use num_complex::Complex64;
+use solvers::lsq::combine;
 
 use super::basis::{Grid, cexp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_box, signed};
@@ -57,6 +58,64 @@ pub(crate) fn oscillation_derivatives(with_chi: bool, grid: &Grid, phi: &[f64], 
             dc1[n + i] = a + t * ad;
             dc2[i] = t * b;
             dc2[n + i] = b + t * bd;
+        }
+    }
+}
+
+/// [`oscillation_derivatives`] combined with the amplitudes `c` ([`combine`]): the rows of
+/// `u_chi` (when `with_chi`, first) and `u_w`.
+pub(crate) fn oscillation_combined(
+    with_chi: bool,
+    grid: &Grid,
+    phi: &[f64],
+    c: &[f64],
+    u: &mut [f64],
+) {
+    let n = grid.len();
+    let m = 2 * n;
+    let (p1, p2) = phi.split_at(m);
+    let cc = [c[0], c[1]];
+    let (uchi, uw) = if with_chi {
+        u.split_at_mut(m)
+    } else {
+        u.split_at_mut(0)
+    };
+    for (i, &t) in grid.t.iter().enumerate() {
+        let (a, b, ad, bd) = (p1[i], p2[i], p1[n + i], p2[n + i]);
+        uw[i] = combine(cc, [-t * b, t * a]);
+        uw[n + i] = combine(cc, [-b - t * bd, a + t * ad]);
+    }
+    if with_chi {
+        for (i, &t) in grid.t.iter().enumerate() {
+            let (a, b, ad, bd) = (p1[i], p2[i], p1[n + i], p2[n + i]);
+            uchi[i] = combine(cc, [t * a, t * b]);
+            uchi[n + i] = combine(cc, [a + t * ad, b + t * bd]);
+        }
+    }
+}
+
+/// The position rows of [`oscillation_combined`], given the position columns `phi`.
+pub(crate) fn oscillation_position_combined(
+    with_chi: bool,
+    grid: &Grid,
+    phi: &[f64],
+    c: &[f64],
+    u: &mut [f64],
+) {
+    let n = grid.len();
+    let (p1, p2) = phi.split_at(n);
+    let cc = [c[0], c[1]];
+    let (uchi, uw) = if with_chi {
+        u.split_at_mut(n)
+    } else {
+        u.split_at_mut(0)
+    };
+    for (i, &t) in grid.t.iter().enumerate() {
+        uw[i] = combine(cc, [-t * p2[i], t * p1[i]]);
+    }
+    if with_chi {
+        for (i, &t) in grid.t.iter().enumerate() {
+            uchi[i] = combine(cc, [t * p1[i], t * p2[i]]);
         }
     }
 }
@@ -160,6 +219,21 @@ impl Template for Spiral {
     }
     fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
         oscillation_position_derivatives(true, grid, phi, dphi);
+    }
+    fn combined(&self, _theta: &[f64], grid: &Grid, phi: &[f64], c: &[f64], u: &mut [f64]) -> bool {
+        oscillation_combined(true, grid, phi, c, u);
+        true
+    }
+    fn position_combined(
+        &self,
+        _theta: &[f64],
+        grid: &Grid,
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        oscillation_position_combined(true, grid, phi, c, u);
+        true
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("chi", theta[0]), ("w", theta[1]), ("a", c[0]), ("b", c[1])]

@@ -2,6 +2,7 @@
 //! `l <= 0` (stable) or `l >= 0` (unstable).
 
 use num_complex::Complex64;
+use solvers::lsq::combine;
 
 use super::basis::{Grid, exp_series};
 use super::family::{Family, Hints, Scales, Template, Variant, rate_box, rate_candidates, signed};
@@ -27,6 +28,12 @@ pub(crate) fn exp_derivative(l: f64, grid: &Grid, col: &[f64], dcol: &mut [f64])
         dcol[i] = t * e;
         dcol[n + i] = e + l * t * e;
     }
+}
+
+/// The rows `(t e, e + l t e)` of [`exp_derivative`] at time `t` for the column value `e`.
+#[inline(always)]
+pub(crate) fn exp_derivative_rows(l: f64, t: f64, e: f64) -> (f64, f64) {
+    (t * e, e + l * t * e)
 }
 
 /// The position rows of [`exp_derivative`]: `t e^{l t}`.
@@ -76,6 +83,28 @@ impl Template for Star {
     }
     fn position_derivatives(&self, _theta: &[f64], grid: &Grid, phi: &[f64], dphi: &mut [f64]) {
         exp_position_derivative(grid, phi, dphi);
+    }
+    fn combined(&self, theta: &[f64], grid: &Grid, phi: &[f64], c: &[f64], u: &mut [f64]) -> bool {
+        let (l, n, cc) = (theta[0], grid.len(), [c[0]]);
+        for (i, &t) in grid.t.iter().enumerate() {
+            let (d, dd) = exp_derivative_rows(l, t, phi[i]);
+            u[i] = combine(cc, [d]);
+            u[n + i] = combine(cc, [dd]);
+        }
+        true
+    }
+    fn position_combined(
+        &self,
+        _theta: &[f64],
+        grid: &Grid,
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        for ((o, &e), &t) in u.iter_mut().zip(phi).zip(&grid.t) {
+            *o = combine([c[0]], [t * e]);
+        }
+        true
     }
     fn params(&self, theta: &[f64], c: &[f64]) -> Vec<(&'static str, f64)> {
         vec![("l", theta[0]), ("a", c[0])]

@@ -33,6 +33,32 @@ pub trait SeparableModel {
     /// Fills the derivatives `dPhi_l / dtheta_j` into `dphi` (`dphi[(j * k + l) * m + i]`,
     /// length `p k m`), given `phi` as filled by [`Self::columns`] at the same `theta`.
     fn derivatives(&mut self, theta: &[f64], phi: &[f64], dphi: &mut [f64]);
+    /// Fills the combinations `u_j = sum_l c_l dPhi_l / dtheta_j` directly (`u[j * m + i]`,
+    /// length `p m`), given `phi` at `theta` and the coefficients `c`, and returns `true`; or
+    /// returns `false` (the default) and the driver forms them from [`Self::derivatives`].
+    /// A model that fills them must give the very numbers of that sum, taken from `0.0` in the
+    /// order `l = 0, 1, ...` ([`combine`]), so that the result does not depend on the route.
+    /// It saves writing and reading the `p k m` derivative rows.
+    fn combined_derivatives(
+        &mut self,
+        _theta: &[f64],
+        _phi: &[f64],
+        _c: &[f64],
+        _u: &mut [f64],
+    ) -> bool {
+        false
+    }
+}
+
+/// `sum_l c_l d_l` from `0.0` in the order `l = 0, 1, ...`: the combination of derivative
+/// rows that [`VarPro`] forms, for [`SeparableModel::combined_derivatives`].
+#[inline(always)]
+pub fn combine<const K: usize>(c: [f64; K], d: [f64; K]) -> f64 {
+    let mut s = 0.0;
+    for l in 0..K {
+        s += c[l] * d[l];
+    }
+    s
 }
 
 /// Fused normal equations `A = Phi^T W Phi`, `b = Phi^T W y` for `K` columns: one pass over
@@ -96,16 +122,16 @@ fn gram_fused<const K: usize>(
 }
 
 /// Fused linearisation sums for `K` columns and `P` nonlinear parameters: with
-/// `u_j = sum_l c_l dPhi_l/dtheta_j`, returns `V[a][j] = phi_a^T W u_j`, `uy[j] = u_j^T W y` and
-/// `UU[j][l] = u_j^T W u_l`, in one pass over the rows.
+/// `u_j = sum_l c_l dPhi_l/dtheta_j` (row `i` from `u_at(i)`), returns `V[a][j] = phi_a^T W u_j`,
+/// `uy[j] = u_j^T W y` and `UU[j][l] = u_j^T W u_l`, in one pass over the rows.
 #[allow(clippy::type_complexity)]
-fn linearise_fused<const K: usize, const P: usize>(
+#[inline(always)]
+fn linearise_rows<const K: usize, const P: usize>(
     phi: &[f64],
-    dphi: &[f64],
-    c: &[f64],
     m: usize,
     w: &[f64],
     wy: &[f64],
+    u_at: impl Fn(usize) -> [f64; P],
 ) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
     struct Acc<const K: usize, const P: usize> {
         v: [[f64; P]; K],
@@ -132,10 +158,6 @@ fn linearise_fused<const K: usize, const P: usize>(
         }
     }
     let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let d: [[&[f64]; K]; P] = std::array::from_fn(|j| {
-        std::array::from_fn(|l| &dphi[(j * K + l) * m..(j * K + l + 1) * m])
-    });
-    let cc: [f64; K] = std::array::from_fn(|l| c[l]);
     let zero = || Acc::<K, P> {
         v: [[0.0; P]; K],
         uy: [0.0; P],
@@ -145,14 +167,7 @@ fn linearise_fused<const K: usize, const P: usize>(
     let (w, wy) = (&w[..m], &wy[..m]);
     let at = |i: usize| -> ([f64; K], [f64; P]) {
         let x = std::array::from_fn(|a| cols[a][i]);
-        let u = std::array::from_fn(|j| {
-            let mut s = 0.0;
-            for l in 0..K {
-                s += cc[l] * d[j][l][i];
-            }
-            s
-        });
-        (x, u)
+        (x, u_at(i))
     };
     for s in 0..m / 2 {
         let i = 2 * s;
@@ -176,6 +191,38 @@ fn linearise_fused<const K: usize, const P: usize>(
         }
     }
     (s0.v, s0.uy, s0.uu)
+}
+
+/// [`linearise_rows`] with `u_j` formed from the derivative rows `dphi` ([`combine`]).
+#[allow(clippy::type_complexity)]
+fn linearise_fused<const K: usize, const P: usize>(
+    phi: &[f64],
+    dphi: &[f64],
+    c: &[f64],
+    m: usize,
+    w: &[f64],
+    wy: &[f64],
+) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
+    let d: [[&[f64]; K]; P] = std::array::from_fn(|j| {
+        std::array::from_fn(|l| &dphi[(j * K + l) * m..(j * K + l + 1) * m])
+    });
+    let cc: [f64; K] = std::array::from_fn(|l| c[l]);
+    linearise_rows::<K, P>(phi, m, w, wy, |i| {
+        std::array::from_fn(|j| combine(cc, std::array::from_fn(|l| d[j][l][i])))
+    })
+}
+
+/// [`linearise_rows`] with `u_j` given (`u[j * m + i]`).
+#[allow(clippy::type_complexity)]
+fn linearise_combined<const K: usize, const P: usize>(
+    phi: &[f64],
+    u: &[f64],
+    m: usize,
+    w: &[f64],
+    wy: &[f64],
+) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
+    let uj: [&[f64]; P] = std::array::from_fn(|j| &u[j * m..(j + 1) * m]);
+    linearise_rows::<K, P>(phi, m, w, wy, |i| std::array::from_fn(|j| uj[j][i]))
 }
 
 /// Weighted sum `sum_i w_i a_i b_i`, four lanes.
@@ -427,7 +474,7 @@ impl<'d, M: SeparableModel> VarPro<'d, M> {
             data,
             floor: 1e-16 * 0.5 * yty,
             phi: vec![0.0; k * m],
-            dphi: vec![0.0; p * k * m],
+            dphi: Vec::new(),
             u: Vec::new(),
             factor: vec![0.0; k * k],
             scale: vec![0.0; k],
@@ -536,7 +583,14 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
         let k = self.c.len();
         let p = self.model.n_nonlinear();
         let theta = std::mem::take(&mut self.theta);
-        self.model.derivatives(&theta, &self.phi, &mut self.dphi);
+        self.u.resize(p * m, 0.0);
+        let combined = self
+            .model
+            .combined_derivatives(&theta, &self.phi, &self.c, &mut self.u);
+        if !combined {
+            self.dphi.resize(p * k * m, 0.0);
+            self.model.derivatives(&theta, &self.phi, &mut self.dphi);
+        }
         self.theta = theta;
         // V[a][j] = phi_a^T W u_j (row-major k x p), uy[j] = u_j^T W y, uu = U^T W U (p x p).
         let mut v = [0.0; 64];
@@ -544,14 +598,12 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
         let mut uu = [0.0; 64];
         macro_rules! fused {
             ($k:literal, $p:literal) => {{
-                let (vv, yy, qq) = linearise_fused::<$k, $p>(
-                    &self.phi,
-                    &self.dphi,
-                    &self.c,
-                    m,
-                    &self.data.w,
-                    &self.data.wy,
-                );
+                let (w, wy) = (&self.data.w, &self.data.wy);
+                let (vv, yy, qq) = if combined {
+                    linearise_combined::<$k, $p>(&self.phi, &self.u, m, w, wy)
+                } else {
+                    linearise_fused::<$k, $p>(&self.phi, &self.dphi, &self.c, m, w, wy)
+                };
                 for a in 0..$k {
                     for j in 0..$p {
                         v[a * p + j] = vv[a][j];
@@ -571,15 +623,16 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
             (1, 2) => fused!(1, 2),
             (2, 2) => fused!(2, 2),
             _ => {
-                self.u.resize(p * m, 0.0);
-                for j in 0..p {
-                    let u = &mut self.u[j * m..(j + 1) * m];
-                    u.fill(0.0);
-                    for l in 0..k {
-                        let cl = self.c[l];
-                        let d = &self.dphi[(j * k + l) * m..(j * k + l + 1) * m];
-                        for (ui, di) in u.iter_mut().zip(d) {
-                            *ui += cl * di;
+                if !combined {
+                    for j in 0..p {
+                        let u = &mut self.u[j * m..(j + 1) * m];
+                        u.fill(0.0);
+                        for l in 0..k {
+                            let cl = self.c[l];
+                            let d = &self.dphi[(j * k + l) * m..(j * k + l + 1) * m];
+                            for (ui, di) in u.iter_mut().zip(d) {
+                                *ui += cl * di;
+                            }
                         }
                     }
                 }
