@@ -86,13 +86,13 @@ pub fn exp_series(l: f64, grid: &Grid, out: &mut [f64]) {
     match grid.step {
         Some(h) => {
             let r = (l * h).exp();
-            let mut v = 1.0;
-            for (i, o) in out.iter_mut().enumerate().take(grid.t.len()) {
-                if i % ANCHOR == 0 {
-                    v = (l * grid.t[i]).exp();
+            let n = out.len().min(grid.t.len());
+            for (o, t) in out[..n].chunks_mut(ANCHOR).zip(grid.t.chunks(ANCHOR)) {
+                let mut v = (l * t[0]).exp();
+                for o in o {
+                    *o = flush(v);
+                    v *= r;
                 }
-                *o = flush(v);
-                v *= r;
             }
         }
         None => {
@@ -113,14 +113,18 @@ pub fn cexp_series(chi: f64, w: f64, grid: &Grid, re: &mut [f64], im: &mut [f64]
     match grid.step {
         Some(h) => {
             let (rr, ri) = direct(h);
-            let (mut vr, mut vi) = (1.0, 0.0);
-            for i in 0..grid.t.len() {
-                if i % ANCHOR == 0 {
-                    (vr, vi) = direct(grid.t[i]);
+            let n = grid.t.len();
+            let chunks = re[..n]
+                .chunks_mut(ANCHOR)
+                .zip(im[..n].chunks_mut(ANCHOR))
+                .zip(grid.t.chunks(ANCHOR));
+            for ((re, im), t) in chunks {
+                let (mut vr, mut vi) = direct(t[0]);
+                for (a, b) in re.iter_mut().zip(im.iter_mut()) {
+                    *a = flush(vr);
+                    *b = flush(vi);
+                    (vr, vi) = (vr * rr - vi * ri, vr * ri + vi * rr);
                 }
-                re[i] = flush(vr);
-                im[i] = flush(vi);
-                (vr, vi) = (vr * rr - vi * ri, vr * ri + vi * rr);
             }
         }
         None => {

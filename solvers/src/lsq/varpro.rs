@@ -61,8 +61,29 @@ pub fn combine<const K: usize>(c: [f64; K], d: [f64; K]) -> f64 {
     s
 }
 
+/// Two lanes: the even and the odd row of a pair, kept apart (two independent sums that the
+/// compiler can hold in one SIMD register; the arithmetic is that of two scalar chains).
+type Lanes = [f64; 2];
+
+#[inline(always)]
+fn lanes(v: &[f64], i: usize) -> Lanes {
+    [v[i], v[i + 1]]
+}
+
+#[inline(always)]
+fn mul(a: Lanes, b: Lanes) -> Lanes {
+    [a[0] * b[0], a[1] * b[1]]
+}
+
+#[inline(always)]
+fn add_to(acc: &mut Lanes, x: Lanes) {
+    acc[0] += x[0];
+    acc[1] += x[1];
+}
+
 /// Fused normal equations `A = Phi^T W Phi`, `b = Phi^T W y` for `K` columns: one pass over
-/// the rows, two rows per step into two sets of accumulators (independent chains).
+/// the rows, two rows per step, the even rows into one set of accumulators and the odd rows
+/// into another (independent chains, summed at the end).
 fn gram_fused<const K: usize>(
     phi: &[f64],
     m: usize,
@@ -70,51 +91,53 @@ fn gram_fused<const K: usize>(
     wy: &[f64],
 ) -> ([[f64; K]; K], [f64; K]) {
     #[inline(always)]
-    fn row<const K: usize>(v: [f64; K], wi: f64, yi: f64, a: &mut [[f64; K]; K], b: &mut [f64; K]) {
+    fn row<const K: usize>(
+        v: [Lanes; K],
+        wi: Lanes,
+        yi: Lanes,
+        a: &mut [[Lanes; K]; K],
+        b: &mut [Lanes; K],
+    ) {
         for p in 0..K {
-            b[p] += yi * v[p];
-            let wv = wi * v[p];
+            add_to(&mut b[p], mul(yi, v[p]));
+            let wv = mul(wi, v[p]);
             for q in p..K {
-                a[p][q] += wv * v[q];
+                add_to(&mut a[p][q], mul(wv, v[q]));
             }
         }
     }
     let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let (mut a0, mut a1) = ([[0.0; K]; K], [[0.0; K]; K]);
-    let (mut b0, mut b1) = ([0.0; K], [0.0; K]);
+    let mut a = [[[0.0; 2]; K]; K];
+    let mut b = [[0.0; 2]; K];
     let (w, wy) = (&w[..m], &wy[..m]);
-    let pairs = m / 2;
-    for s in 0..pairs {
+    for s in 0..m / 2 {
         let i = 2 * s;
         row(
-            std::array::from_fn(|l| cols[l][i]),
-            w[i],
-            wy[i],
-            &mut a0,
-            &mut b0,
-        );
-        row(
-            std::array::from_fn(|l| cols[l][i + 1]),
-            w[i + 1],
-            wy[i + 1],
-            &mut a1,
-            &mut b1,
+            std::array::from_fn(|l| lanes(cols[l], i)),
+            lanes(w, i),
+            lanes(wy, i),
+            &mut a,
+            &mut b,
         );
     }
     if m % 2 == 1 {
+        // The last row joins the even chain.
         let i = m - 1;
-        row(
-            std::array::from_fn(|l| cols[l][i]),
-            w[i],
-            wy[i],
-            &mut a0,
-            &mut b0,
-        );
+        for p in 0..K {
+            let vp = cols[p][i];
+            b[p][0] += wy[i] * vp;
+            let wv = w[i] * vp;
+            for q in p..K {
+                a[p][q][0] += wv * cols[q][i];
+            }
+        }
     }
+    let mut a0 = [[0.0; K]; K];
+    let mut b0 = [0.0; K];
     for p in 0..K {
-        b0[p] += b1[p];
+        b0[p] = b[p][0] + b[p][1];
         for q in p..K {
-            a0[p][q] += a1[p][q];
+            a0[p][q] = a[p][q][0] + a[p][q][1];
             a0[q][p] = a0[p][q];
         }
     }
@@ -122,8 +145,9 @@ fn gram_fused<const K: usize>(
 }
 
 /// Fused linearisation sums for `K` columns and `P` nonlinear parameters: with
-/// `u_j = sum_l c_l dPhi_l/dtheta_j` (row `i` from `u_at(i)`), returns `V[a][j] = phi_a^T W u_j`,
-/// `uy[j] = u_j^T W y` and `UU[j][l] = u_j^T W u_l`, in one pass over the rows.
+/// `u_j = sum_l c_l dPhi_l/dtheta_j` (rows `i, i + 1` from `u_at(i)`), returns
+/// `V[a][j] = phi_a^T W u_j`, `uy[j] = u_j^T W y` and `UU[j][l] = u_j^T W u_l`, in one pass
+/// over the rows (even and odd rows in two lanes, as [`gram_fused`]).
 #[allow(clippy::type_complexity)]
 #[inline(always)]
 fn linearise_rows<const K: usize, const P: usize>(
@@ -134,63 +158,94 @@ fn linearise_rows<const K: usize, const P: usize>(
     u_at: impl Fn(usize) -> [f64; P],
 ) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
     struct Acc<const K: usize, const P: usize> {
-        v: [[f64; P]; K],
-        uy: [f64; P],
-        uu: [[f64; P]; P],
+        v: [[Lanes; P]; K],
+        uy: [Lanes; P],
+        uu: [[Lanes; P]; P],
     }
     #[inline(always)]
     fn row<const K: usize, const P: usize>(
-        x: [f64; K],
-        u: [f64; P],
-        wi: f64,
-        yi: f64,
+        x: [Lanes; K],
+        u: [Lanes; P],
+        wi: Lanes,
+        yi: Lanes,
         acc: &mut Acc<K, P>,
     ) {
         for j in 0..P {
-            acc.uy[j] += yi * u[j];
-            let wu = wi * u[j];
+            add_to(&mut acc.uy[j], mul(yi, u[j]));
+            let wu = mul(wi, u[j]);
             for a in 0..K {
-                acc.v[a][j] += wu * x[a];
+                add_to(&mut acc.v[a][j], mul(wu, x[a]));
             }
             for l in j..P {
-                acc.uu[j][l] += wu * u[l];
+                add_to(&mut acc.uu[j][l], mul(wu, u[l]));
             }
         }
     }
     let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let zero = || Acc::<K, P> {
-        v: [[0.0; P]; K],
-        uy: [0.0; P],
-        uu: [[0.0; P]; P],
+    let mut acc = Acc::<K, P> {
+        v: [[[0.0; 2]; P]; K],
+        uy: [[0.0; 2]; P],
+        uu: [[[0.0; 2]; P]; P],
     };
-    let (mut s0, mut s1) = (zero(), zero());
     let (w, wy) = (&w[..m], &wy[..m]);
-    let at = |i: usize| -> ([f64; K], [f64; P]) {
-        let x = std::array::from_fn(|a| cols[a][i]);
-        (x, u_at(i))
-    };
     for s in 0..m / 2 {
         let i = 2 * s;
-        let (x, u) = at(i);
-        row(x, u, w[i], wy[i], &mut s0);
-        let (x, u) = at(i + 1);
-        row(x, u, w[i + 1], wy[i + 1], &mut s1);
+        let (u0, u1) = (u_at(i), u_at(i + 1));
+        row(
+            std::array::from_fn(|a| lanes(cols[a], i)),
+            std::array::from_fn(|j| [u0[j], u1[j]]),
+            lanes(w, i),
+            lanes(wy, i),
+            &mut acc,
+        );
     }
+    let mut last = None;
     if m % 2 == 1 {
-        let (x, u) = at(m - 1);
-        row(x, u, w[m - 1], wy[m - 1], &mut s0);
+        let i = m - 1;
+        last = Some((
+            std::array::from_fn::<f64, K, _>(|a| cols[a][i]),
+            u_at(i),
+            w[i],
+            wy[i],
+        ));
     }
+    // Lane sums: the even rows (and the last odd-count row, added to the even chain last) plus
+    // the odd rows.
+    let mut v = [[0.0; P]; K];
+    let mut uy = [0.0; P];
+    let mut uu = [[0.0; P]; P];
     for j in 0..P {
-        s0.uy[j] += s1.uy[j];
+        uy[j] = acc.uy[j][0];
         for a in 0..K {
-            s0.v[a][j] += s1.v[a][j];
+            v[a][j] = acc.v[a][j][0];
         }
         for l in j..P {
-            s0.uu[j][l] += s1.uu[j][l];
-            s0.uu[l][j] = s0.uu[j][l];
+            uu[j][l] = acc.uu[j][l][0];
         }
     }
-    (s0.v, s0.uy, s0.uu)
+    if let Some((x, u, wi, yi)) = last {
+        for j in 0..P {
+            uy[j] += yi * u[j];
+            let wu = wi * u[j];
+            for a in 0..K {
+                v[a][j] += wu * x[a];
+            }
+            for l in j..P {
+                uu[j][l] += wu * u[l];
+            }
+        }
+    }
+    for j in 0..P {
+        uy[j] += acc.uy[j][1];
+        for a in 0..K {
+            v[a][j] += acc.v[a][j][1];
+        }
+        for l in j..P {
+            uu[j][l] += acc.uu[j][l][1];
+            uu[l][j] = uu[j][l];
+        }
+    }
+    (v, uy, uu)
 }
 
 /// [`linearise_rows`] with `u_j` formed from the derivative rows `dphi` ([`combine`]).
