@@ -43,6 +43,7 @@
 //! assert!((out.x[0] + 0.7).abs() < 1e-8);
 //! ```
 
+mod lanes;
 pub mod lm;
 pub mod newton;
 pub mod varpro;

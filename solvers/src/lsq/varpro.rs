@@ -17,6 +17,7 @@
 use std::borrow::Cow;
 
 use super::LsqError;
+use super::lanes::Lanes;
 use super::lm::GaussNewtonModel;
 
 /// The columns of a separable model `y ~ Phi(theta) c`.
@@ -61,83 +62,55 @@ pub fn combine<const K: usize>(c: [f64; K], d: [f64; K]) -> f64 {
     s
 }
 
-/// Two lanes: the even and the odd row of a pair, kept apart (two independent sums that the
-/// compiler can hold in one SIMD register; the arithmetic is that of two scalar chains).
-type Lanes = [f64; 2];
-
-#[inline(always)]
-fn lanes(v: &[f64], i: usize) -> Lanes {
-    [v[i], v[i + 1]]
-}
-
-#[inline(always)]
-fn mul(a: Lanes, b: Lanes) -> Lanes {
-    [a[0] * b[0], a[1] * b[1]]
-}
-
-#[inline(always)]
-fn add_to(acc: &mut Lanes, x: Lanes) {
-    acc[0] += x[0];
-    acc[1] += x[1];
-}
-
 /// Fused normal equations `A = Phi^T W Phi`, `b = Phi^T W y` for `K` columns: one pass over
 /// the rows, two rows per step, the even rows into one set of accumulators and the odd rows
-/// into another (independent chains, summed at the end).
+/// into another ([`Lanes`]: independent chains, summed at the end).
 fn gram_fused<const K: usize>(
     phi: &[f64],
     m: usize,
     w: &[f64],
     wy: &[f64],
 ) -> ([[f64; K]; K], [f64; K]) {
-    #[inline(always)]
-    fn row<const K: usize>(
-        v: [Lanes; K],
-        wi: Lanes,
-        yi: Lanes,
-        a: &mut [[Lanes; K]; K],
-        b: &mut [Lanes; K],
-    ) {
-        for p in 0..K {
-            add_to(&mut b[p], mul(yi, v[p]));
-            let wv = mul(wi, v[p]);
-            for q in p..K {
-                add_to(&mut a[p][q], mul(wv, v[q]));
-            }
-        }
-    }
     let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let mut a = [[[0.0; 2]; K]; K];
-    let mut b = [[0.0; 2]; K];
+    let mut a = [[Lanes::zero(); K]; K];
+    let mut b = [Lanes::zero(); K];
     let (w, wy) = (&w[..m], &wy[..m]);
     for s in 0..m / 2 {
         let i = 2 * s;
-        row(
-            std::array::from_fn(|l| lanes(cols[l], i)),
-            lanes(w, i),
-            lanes(wy, i),
-            &mut a,
-            &mut b,
-        );
-    }
-    if m % 2 == 1 {
-        // The last row joins the even chain.
-        let i = m - 1;
+        let v: [Lanes; K] = std::array::from_fn(|l| Lanes::load(cols[l], i));
+        let (wi, yi) = (Lanes::load(w, i), Lanes::load(wy, i));
         for p in 0..K {
-            let vp = cols[p][i];
-            b[p][0] += wy[i] * vp;
-            let wv = w[i] * vp;
+            b[p].add_mul(yi, v[p]);
+            let wv = wi.mul(v[p]);
             for q in p..K {
-                a[p][q][0] += wv * cols[q][i];
+                a[p][q].add_mul(wv, v[q]);
             }
         }
     }
     let mut a0 = [[0.0; K]; K];
     let mut b0 = [0.0; K];
     for p in 0..K {
-        b0[p] = b[p][0] + b[p][1];
+        b0[p] = b[p].lo();
         for q in p..K {
-            a0[p][q] = a[p][q][0] + a[p][q][1];
+            a0[p][q] = a[p][q].lo();
+        }
+    }
+    if m % 2 == 1 {
+        // The last row joins the even chain.
+        let i = m - 1;
+        for p in 0..K {
+            let vp = cols[p][i];
+            b0[p] += wy[i] * vp;
+            let wv = w[i] * vp;
+            for q in p..K {
+                a0[p][q] += wv * cols[q][i];
+            }
+        }
+    }
+    for p in 0..K {
+        b0[p] += b[p].hi();
+        for q in p..K {
+            a0[p][q] += a[p][q].hi();
             a0[q][p] = a0[p][q];
         }
     }
@@ -145,9 +118,10 @@ fn gram_fused<const K: usize>(
 }
 
 /// Fused linearisation sums for `K` columns and `P` nonlinear parameters: with
-/// `u_j = sum_l c_l dPhi_l/dtheta_j` (rows `i, i + 1` from `u_at(i)`), returns
-/// `V[a][j] = phi_a^T W u_j`, `uy[j] = u_j^T W y` and `UU[j][l] = u_j^T W u_l`, in one pass
-/// over the rows (even and odd rows in two lanes, as [`gram_fused`]).
+/// `u_j = sum_l c_l dPhi_l/dtheta_j` (rows `i, i + 1` from `u_pair(i)`, a single row from
+/// `u_one(i)`), returns `V[a][j] = phi_a^T W u_j`, `uy[j] = u_j^T W y` and
+/// `UU[j][l] = u_j^T W u_l`, in one pass over the rows (even and odd rows in two chains, as
+/// [`gram_fused`]).
 #[allow(clippy::type_complexity)]
 #[inline(always)]
 fn linearise_rows<const K: usize, const P: usize>(
@@ -155,80 +129,52 @@ fn linearise_rows<const K: usize, const P: usize>(
     m: usize,
     w: &[f64],
     wy: &[f64],
-    u_at: impl Fn(usize) -> [f64; P],
+    u_pair: impl Fn(usize) -> [Lanes; P],
+    u_one: impl Fn(usize) -> [f64; P],
 ) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
-    struct Acc<const K: usize, const P: usize> {
-        v: [[Lanes; P]; K],
-        uy: [Lanes; P],
-        uu: [[Lanes; P]; P],
-    }
-    #[inline(always)]
-    fn row<const K: usize, const P: usize>(
-        x: [Lanes; K],
-        u: [Lanes; P],
-        wi: Lanes,
-        yi: Lanes,
-        acc: &mut Acc<K, P>,
-    ) {
-        for j in 0..P {
-            add_to(&mut acc.uy[j], mul(yi, u[j]));
-            let wu = mul(wi, u[j]);
-            for a in 0..K {
-                add_to(&mut acc.v[a][j], mul(wu, x[a]));
-            }
-            for l in j..P {
-                add_to(&mut acc.uu[j][l], mul(wu, u[l]));
-            }
-        }
-    }
     let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let mut acc = Acc::<K, P> {
-        v: [[[0.0; 2]; P]; K],
-        uy: [[0.0; 2]; P],
-        uu: [[[0.0; 2]; P]; P],
-    };
+    let mut av = [[Lanes::zero(); P]; K];
+    let mut auy = [Lanes::zero(); P];
+    let mut auu = [[Lanes::zero(); P]; P];
     let (w, wy) = (&w[..m], &wy[..m]);
     for s in 0..m / 2 {
         let i = 2 * s;
-        let (u0, u1) = (u_at(i), u_at(i + 1));
-        row(
-            std::array::from_fn(|a| lanes(cols[a], i)),
-            std::array::from_fn(|j| [u0[j], u1[j]]),
-            lanes(w, i),
-            lanes(wy, i),
-            &mut acc,
-        );
+        let x: [Lanes; K] = std::array::from_fn(|a| Lanes::load(cols[a], i));
+        let u = u_pair(i);
+        let (wi, yi) = (Lanes::load(w, i), Lanes::load(wy, i));
+        for j in 0..P {
+            auy[j].add_mul(yi, u[j]);
+            let wu = wi.mul(u[j]);
+            for a in 0..K {
+                av[a][j].add_mul(wu, x[a]);
+            }
+            for l in j..P {
+                auu[j][l].add_mul(wu, u[l]);
+            }
+        }
     }
-    let mut last = None;
-    if m % 2 == 1 {
-        let i = m - 1;
-        last = Some((
-            std::array::from_fn::<f64, K, _>(|a| cols[a][i]),
-            u_at(i),
-            w[i],
-            wy[i],
-        ));
-    }
-    // Lane sums: the even rows (and the last odd-count row, added to the even chain last) plus
-    // the odd rows.
     let mut v = [[0.0; P]; K];
     let mut uy = [0.0; P];
     let mut uu = [[0.0; P]; P];
     for j in 0..P {
-        uy[j] = acc.uy[j][0];
+        uy[j] = auy[j].lo();
         for a in 0..K {
-            v[a][j] = acc.v[a][j][0];
+            v[a][j] = av[a][j].lo();
         }
         for l in j..P {
-            uu[j][l] = acc.uu[j][l][0];
+            uu[j][l] = auu[j][l].lo();
         }
     }
-    if let Some((x, u, wi, yi)) = last {
+    if m % 2 == 1 {
+        // The last row joins the even chain.
+        let i = m - 1;
+        let u = u_one(i);
+        let (wi, yi) = (w[i], wy[i]);
         for j in 0..P {
             uy[j] += yi * u[j];
             let wu = wi * u[j];
             for a in 0..K {
-                v[a][j] += wu * x[a];
+                v[a][j] += wu * cols[a][i];
             }
             for l in j..P {
                 uu[j][l] += wu * u[l];
@@ -236,12 +182,12 @@ fn linearise_rows<const K: usize, const P: usize>(
         }
     }
     for j in 0..P {
-        uy[j] += acc.uy[j][1];
+        uy[j] += auy[j].hi();
         for a in 0..K {
-            v[a][j] += acc.v[a][j][1];
+            v[a][j] += av[a][j].hi();
         }
         for l in j..P {
-            uu[j][l] += acc.uu[j][l][1];
+            uu[j][l] += auu[j][l].hi();
             uu[l][j] = uu[j][l];
         }
     }
@@ -262,9 +208,23 @@ fn linearise_fused<const K: usize, const P: usize>(
         std::array::from_fn(|l| &dphi[(j * K + l) * m..(j * K + l + 1) * m])
     });
     let cc: [f64; K] = std::array::from_fn(|l| c[l]);
-    linearise_rows::<K, P>(phi, m, w, wy, |i| {
-        std::array::from_fn(|j| combine(cc, std::array::from_fn(|l| d[j][l][i])))
-    })
+    linearise_rows::<K, P>(
+        phi,
+        m,
+        w,
+        wy,
+        |i| {
+            std::array::from_fn(|j| {
+                // combine() lane by lane: from 0.0, in the order l = 0, 1, ...
+                let mut s = Lanes::zero();
+                for l in 0..K {
+                    s.add_mul(Lanes::splat(cc[l]), Lanes::load(d[j][l], i));
+                }
+                s
+            })
+        },
+        |i| std::array::from_fn(|j| combine(cc, std::array::from_fn(|l| d[j][l][i]))),
+    )
 }
 
 /// [`linearise_rows`] with `u_j` given (`u[j * m + i]`).
@@ -277,7 +237,14 @@ fn linearise_combined<const K: usize, const P: usize>(
     wy: &[f64],
 ) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
     let uj: [&[f64]; P] = std::array::from_fn(|j| &u[j * m..(j + 1) * m]);
-    linearise_rows::<K, P>(phi, m, w, wy, |i| std::array::from_fn(|j| uj[j][i]))
+    linearise_rows::<K, P>(
+        phi,
+        m,
+        w,
+        wy,
+        |i| std::array::from_fn(|j| Lanes::load(uj[j], i)),
+        |i| std::array::from_fn(|j| uj[j][i]),
+    )
 }
 
 /// Weighted sum `sum_i w_i a_i b_i`, four lanes.
