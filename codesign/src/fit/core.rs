@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use super::basis::Grid;
 use super::error::FitError;
 use super::family::{Family, Hints, Scales, Variant, template};
-use super::fitter::{Options, Stage, VariantFit, fit_variant};
+use super::fitter::{Options, Scratch, Stage, VariantFit, fit_variant};
 use super::settings::FitSettings;
 
 /// A window's grid and the scales that set the families' boxes.
@@ -162,7 +162,8 @@ pub(crate) fn fit_families(
                 .map(move |v| (f, v))
         })
         .collect();
-    let run = |&(f, v): &(Family, Variant)| {
+    // Work vectors go from one fit to the next on a thread (their contents never matter).
+    let run = |scratch: &mut Scratch, &(f, v): &(Family, Variant)| {
         fit_variant(
             template(f),
             v,
@@ -171,12 +172,14 @@ pub(crate) fn fit_families(
             fine,
             coarse.as_ref(),
             &options,
+            scratch,
         )
     };
     let results: Vec<VariantFit> = if s.parallel {
-        jobs.par_iter().map(run).collect()
+        jobs.par_iter().map_init(Scratch::default, run).collect()
     } else {
-        jobs.iter().map(run).collect()
+        let mut scratch = Scratch::default();
+        jobs.iter().map(|j| run(&mut scratch, j)).collect()
     };
     families
         .iter()

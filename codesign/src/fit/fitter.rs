@@ -21,8 +21,8 @@
 //! driver finishes from the refinement's best point.
 
 use solvers::lsq::{
-    GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus, NewtonRefinement,
-    SeparableData, SeparableModel, VarPro, curvature_correction,
+    Buffers, GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus,
+    NewtonRefinement, SeparableData, SeparableModel, VarPro, curvature_correction,
 };
 
 use super::basis::Grid;
@@ -303,8 +303,16 @@ impl Spent {
     }
 }
 
+/// Work vectors handed from one fit to the next (their contents never matter).
+#[derive(Debug, Default)]
+pub(crate) struct Scratch {
+    coarse: Buffers,
+    fine: Buffers,
+}
+
 /// Fits one variant: rank the candidate starts on `coarse` (or `fine`), run LM from the best
 /// `starts`, polish the winner on `fine`.
+#[allow(clippy::too_many_arguments)] // the family, its boxes, the two stages, the options and the work vectors
 pub(crate) fn fit_variant(
     template: &dyn Template,
     variant: Variant,
@@ -313,6 +321,7 @@ pub(crate) fn fit_variant(
     fine: &Stage,
     coarse: Option<&Stage>,
     o: &Options,
+    scratch: &mut Scratch,
 ) -> VariantFit {
     let (lo, hi) = template.bounds(scales, variant);
     let mut candidates = template.starts(scales, hints, variant);
@@ -330,8 +339,12 @@ pub(crate) fn fit_variant(
     let solver = lm(o);
     let first = coarse.unwrap_or(fine);
     let mut spent = Spent::default();
-    let mut vp = VarPro::with_data(Columns::new(template, first), &first.data)
-        .expect("stage data are validated");
+    let mut vp = VarPro::with_buffers(
+        Columns::new(template, first),
+        &first.data,
+        std::mem::take(&mut scratch.coarse),
+    )
+    .expect("stage data are validated");
     let (ranked, costs) = rank(&mut vp, &candidates, &mut spent);
     // Each start with the bounds of its run: the box, or the start's bracket in a scan.
     let picks: Vec<(usize, Vec<f64>, Vec<f64>)> = if scan {
@@ -380,13 +393,18 @@ pub(crate) fn fit_variant(
     let mut at_theta = false;
     let mut fine_vp = match coarse {
         Some(_) => {
-            let mut f = VarPro::with_data(Columns::new(template, fine), &fine.data)
-                .expect("stage data are validated");
+            let mut f = VarPro::with_buffers(
+                Columns::new(template, fine),
+                &fine.data,
+                std::mem::take(&mut scratch.fine),
+            )
+            .expect("stage data are validated");
             at_theta = if scan && runs.len() > 1 {
                 polish.best_two(&mut vp, &mut f, &runs, &mut theta, &mut status, &mut spent)
             } else {
                 polish.winner(&mut vp, &mut f, &mut theta, &mut status, &mut spent)
             };
+            scratch.coarse = vp.into_buffers();
             f
         }
         None => {
@@ -400,6 +418,7 @@ pub(crate) fn fit_variant(
             vp
         }
     };
+    let coarse_stage = coarse.is_some();
     let finite = at_theta || {
         spent.evaluations += 1;
         fine_vp.cost(&theta).is_some()
@@ -410,6 +429,11 @@ pub(crate) fn fit_variant(
         f64::INFINITY
     };
     let c = fine_vp.linear().to_vec();
+    if coarse_stage {
+        scratch.fine = fine_vp.into_buffers();
+    } else {
+        scratch.coarse = fine_vp.into_buffers();
+    }
     VariantFit {
         theta,
         c,

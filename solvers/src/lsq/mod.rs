@@ -53,7 +53,7 @@ pub use lm::{
     ResidualProblem,
 };
 pub use newton::{NewtonRefinement, curvature_correction};
-pub use varpro::{SeparableData, SeparableModel, VarPro, combine, solve_linear_spd};
+pub use varpro::{Buffers, SeparableData, SeparableModel, VarPro, combine, solve_linear_spd};
 
 /// Errors of the least-squares solvers: bad input, detected before any iteration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

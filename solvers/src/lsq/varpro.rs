@@ -455,6 +455,17 @@ pub struct VarPro<'d, M> {
     cost: f64,
 }
 
+/// The row-sized work vectors of a [`VarPro`] (the columns and the derivative rows), to be
+/// handed from one model to the next ([`VarPro::with_buffers`], [`VarPro::into_buffers`]) so
+/// that fits in a row do not allocate and zero-fill them each time. Their contents never
+/// matter: every evaluation overwrites what it reads.
+#[derive(Debug, Clone, Default)]
+pub struct Buffers {
+    phi: Vec<f64>,
+    dphi: Vec<f64>,
+    u: Vec<f64>,
+}
+
 impl<'d, M: SeparableModel> VarPro<'d, M> {
     /// Wraps `model` with data `y` and weights `w` (one non-negative finite weight per row).
     pub fn new(model: M, y: Vec<f64>, w: Vec<f64>) -> Result<Self, LsqError> {
@@ -473,7 +484,29 @@ impl<'d, M: SeparableModel> VarPro<'d, M> {
         Self::wrap(model, Cow::Borrowed(data))
     }
 
+    /// [`Self::with_data`] on the work vectors `buffers` (of any earlier model).
+    pub fn with_buffers(
+        model: M,
+        data: &'d SeparableData,
+        buffers: Buffers,
+    ) -> Result<Self, LsqError> {
+        Self::wrap_in(model, Cow::Borrowed(data), buffers)
+    }
+
+    /// The work vectors, for the next model.
+    pub fn into_buffers(self) -> Buffers {
+        Buffers {
+            phi: self.phi,
+            dphi: self.dphi,
+            u: self.u,
+        }
+    }
+
     fn wrap(model: M, data: Cow<'d, SeparableData>) -> Result<Self, LsqError> {
+        Self::wrap_in(model, data, Buffers::default())
+    }
+
+    fn wrap_in(model: M, data: Cow<'d, SeparableData>, buffers: Buffers) -> Result<Self, LsqError> {
         let m = model.n_rows();
         let k = model.n_linear();
         let p = model.n_nonlinear();
@@ -491,13 +524,15 @@ impl<'d, M: SeparableModel> VarPro<'d, M> {
             });
         }
         let yty = data.yty;
+        let Buffers { mut phi, dphi, u } = buffers;
+        phi.resize(k * m, 0.0);
         Ok(Self {
             model,
             data,
             floor: 1e-16 * 0.5 * yty,
-            phi: vec![0.0; k * m],
-            dphi: Vec::new(),
-            u: Vec::new(),
+            phi,
+            dphi,
+            u,
             factor: vec![0.0; k * k],
             scale: vec![0.0; k],
             keep: vec![false; k],
