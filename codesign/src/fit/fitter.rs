@@ -310,6 +310,20 @@ pub(crate) struct Scratch {
     fine: Buffers,
 }
 
+/// The separable model of `template` on `stage`, on the work vectors `buffers` (taken).
+fn model<'a>(
+    template: &'a dyn Template,
+    stage: &'a Stage,
+    buffers: &mut Buffers,
+) -> VarPro<'a, Columns<'a>> {
+    VarPro::with_buffers(
+        Columns::new(template, stage),
+        &stage.data,
+        std::mem::take(buffers),
+    )
+    .expect("stage data are validated")
+}
+
 /// Fits one variant: rank the candidate starts on `coarse` (or `fine`), run LM from the best
 /// `starts`, polish the winner on `fine`.
 #[allow(clippy::too_many_arguments)] // the family, its boxes, the two stages, the options and the work vectors
@@ -339,12 +353,7 @@ pub(crate) fn fit_variant(
     let solver = lm(o);
     let first = coarse.unwrap_or(fine);
     let mut spent = Spent::default();
-    let mut vp = VarPro::with_buffers(
-        Columns::new(template, first),
-        &first.data,
-        std::mem::take(&mut scratch.coarse),
-    )
-    .expect("stage data are validated");
+    let mut vp = model(template, first, &mut scratch.coarse);
     let (ranked, costs) = rank(&mut vp, &candidates, &mut spent);
     // Each start with the bounds of its run: the box, or the start's bracket in a scan.
     let picks: Vec<(usize, Vec<f64>, Vec<f64>)> = if scan {
@@ -393,12 +402,7 @@ pub(crate) fn fit_variant(
     let mut at_theta = false;
     let mut fine_vp = match coarse {
         Some(_) => {
-            let mut f = VarPro::with_buffers(
-                Columns::new(template, fine),
-                &fine.data,
-                std::mem::take(&mut scratch.fine),
-            )
-            .expect("stage data are validated");
+            let mut f = model(template, fine, &mut scratch.fine);
             at_theta = if scan && runs.len() > 1 {
                 polish.best_two(&mut vp, &mut f, &runs, &mut theta, &mut status, &mut spent)
             } else {
@@ -418,7 +422,6 @@ pub(crate) fn fit_variant(
             vp
         }
     };
-    let coarse_stage = coarse.is_some();
     let finite = at_theta || {
         spent.evaluations += 1;
         fine_vp.cost(&theta).is_some()
@@ -429,11 +432,11 @@ pub(crate) fn fit_variant(
         f64::INFINITY
     };
     let c = fine_vp.linear().to_vec();
-    if coarse_stage {
-        scratch.fine = fine_vp.into_buffers();
-    } else {
-        scratch.coarse = fine_vp.into_buffers();
-    }
+    let into = match coarse {
+        Some(_) => &mut scratch.fine,
+        None => &mut scratch.coarse,
+    };
+    *into = fine_vp.into_buffers();
     VariantFit {
         theta,
         c,
