@@ -293,8 +293,8 @@ mod tests {
                     for j in 0..p {
                         for i in 0..rows {
                             let mut want = 0.0;
-                            for l in 0..k {
-                                want += c[l] * dphi[(j * k + l) * rows + i];
+                            for (l, cl) in c.iter().enumerate().take(k) {
+                                want += cl * dphi[(j * k + l) * rows + i];
                             }
                             assert_eq!(
                                 u[j * rows + i].to_bits(),
