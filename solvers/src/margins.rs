@@ -168,12 +168,11 @@ struct Response {
     h: Vec<f64>,
     qb: Vec<f64>,
     kq: Vec<f64>,
-    /// Scratch of one evaluation: the working row of the elimination and the running sums of
-    /// the transposed solve, real and imaginary parts apart (so that the row loops vectorise).
-    scratch: std::cell::RefCell<Scratch>,
 }
 
-/// [`Response::at`]'s working set: four vectors of length `n`.
+/// [`Response::at`]'s working set, one per thread evaluating: the working row of the
+/// elimination and the running sums of the transposed solve, real and imaginary parts apart
+/// (so that the row loops vectorise), four vectors of length `n`.
 struct Scratch {
     w_re: Vec<f64>,
     w_im: Vec<f64>,
@@ -194,12 +193,17 @@ impl Response {
             h: h.transpose().as_slice().to_vec(),
             qb: qb.as_slice().to_vec(),
             kq: kq.as_slice().to_vec(),
-            scratch: std::cell::RefCell::new(Scratch {
-                w_re: vec![0.0; n],
-                w_im: vec![0.0; n],
-                acc_re: vec![0.0; n],
-                acc_im: vec![0.0; n],
-            }),
+        }
+    }
+
+    /// A scratch for [`Response::at`].
+    fn scratch(&self) -> Scratch {
+        let n = self.n;
+        Scratch {
+            w_re: vec![0.0; n],
+            w_im: vec![0.0; n],
+            acc_re: vec![0.0; n],
+            acc_im: vec![0.0; n],
         }
     }
 
@@ -211,17 +215,16 @@ impl Response {
     /// The working set is two complex vectors of length `n`, held as real and imaginary parts
     /// (the `O(n)` row updates, the whole cost at large `n`, are then plain vectorisable loops;
     /// the arithmetic is that of `Complex64`'s, term for term).
-    fn at(&self, s: Complex64) -> Complex64 {
+    fn at(&self, s: Complex64, scratch: &mut Scratch) -> Complex64 {
         let n = self.n;
         let zero = Complex64::new(0.0, 0.0);
         let inf = Complex64::new(f64::INFINITY, 0.0);
-        let mut guard = self.scratch.borrow_mut();
         let Scratch {
             w_re,
             w_im,
             acc_re,
             acc_im,
-        } = &mut *guard;
+        } = scratch;
         for ((wr, wi), hj) in w_re.iter_mut().zip(w_im.iter_mut()).zip(&self.h[..n]) {
             *wr = -hj;
             *wi = 0.0;
@@ -534,51 +537,102 @@ pub fn loop_margins_with(
     settings: &MarginSettings,
 ) -> Result<LoopMargins, MarginError> {
     check_loop(a, b, k)?;
-    let stable = closed_eigenvalues.iter().all(|e| match period {
-        None => e.re < 0.0,
-        Some(_) => e.norm() < 1.0,
-    });
-    if !stable {
+    if !closed_loop_stable(closed_eigenvalues, period) {
         return Ok(LoopMargins::undefined());
     }
-    let open = eigenvalues(a)?;
-    let resp = Response::new(a, b, k);
-    let l_at = |w: f64| -> Complex64 {
-        let s = match period {
+    OpenLoop::new(a, b, k)?.margins(period, closed_eigenvalues, settings)
+}
+
+/// Whether the closed loop with eigenvalues `ev` is stable (continuous, or sampled with
+/// `period`).
+fn closed_loop_stable(ev: &[Complex64], period: Option<f64>) -> bool {
+    ev.iter().all(|e| match period {
+        None => e.re < 0.0,
+        Some(_) => e.norm() < 1.0,
+    })
+}
+
+/// From this size on the open loop's eigenvalues and Hessenberg form are computed side by side,
+/// and the frequency grid is evaluated in parallel (each frequency is independent of the
+/// others, so the margins do not depend on the thread count).
+const PARALLEL_MIN_DIM: usize = 64;
+
+/// The part of a loop's margins that does not depend on its closed loop: the open loop's
+/// eigenvalues and its frequency response `L(s) = k (sI - A)^{-1} b` (the Hessenberg form of
+/// `A`). Formed side by side with the closed loop's eigenvalues where both are needed
+/// ([`loop_margins_with`] is [`OpenLoop::new`], then [`OpenLoop::margins`]).
+pub struct OpenLoop {
+    open: Vec<Complex64>,
+    resp: Response,
+}
+
+impl OpenLoop {
+    /// The open loop `(A, b, k)` (`A`, `b` the sampled `Ad`, `bd` for a sampled loop).
+    pub fn new(a: &DMatrix<f64>, b: &[f64], k: &[f64]) -> Result<Self, MarginError> {
+        check_loop(a, b, k)?;
+        let (open, resp) = if a.nrows() >= PARALLEL_MIN_DIM {
+            rayon::join(|| eigenvalues(a), || Response::new(a, b, k))
+        } else {
+            (eigenvalues(a), Response::new(a, b, k))
+        };
+        Ok(OpenLoop { open: open?, resp })
+    }
+
+    /// The margins, given the eigenvalues of the closed loop (undefined where it is unstable).
+    pub fn margins(
+        &self,
+        period: Option<f64>,
+        closed_eigenvalues: &[Complex64],
+        settings: &MarginSettings,
+    ) -> Result<LoopMargins, MarginError> {
+        if !closed_loop_stable(closed_eigenvalues, period) {
+            return Ok(LoopMargins::undefined());
+        }
+        let resp = &self.resp;
+        let s_of = |w: f64| match period {
             None => Complex64::new(0.0, w),
             Some(h) => Complex64::from_polar(1.0, w * h),
         };
-        resp.at(s)
-    };
-    let modes = Modes::new(&open, closed_eigenvalues, period, settings.decades);
-    let (w_lo, w_hi) = band(&modes, period, settings.decades);
-    let np = settings.points.max(16);
-    let ws: Vec<f64> = (0..np)
-        .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / (np - 1) as f64))
-        .collect();
-    let ls: Vec<Complex64> = ws.iter().map(|&w| l_at(w)).collect();
-    let dc = !modes.open_loop_integrates();
-    let mut critical = critical_gains(&ws, &ls, &l_at, &resp, period, dc, settings);
-    critical.sort_by(f64::total_cmp);
-    let gain_up = critical
-        .iter()
-        .copied()
-        .find(|&c| c > 1.0)
-        .map_or(Margin::Unbounded, Margin::Finite);
-    let gain_down = critical
-        .iter()
-        .rev()
-        .copied()
-        .find(|&c| c < 1.0)
-        .map_or(Margin::Unbounded, Margin::Finite);
-    let (phase_deg, delay_s, gain_crossover) = phase_margins(&ws, &ls, &l_at, settings);
-    Ok(LoopMargins {
-        gain_up,
-        gain_down,
-        phase_deg,
-        delay_s,
-        gain_crossover,
-    })
+        let scratch = std::cell::RefCell::new(resp.scratch());
+        let l_s = |s: Complex64| -> Complex64 { resp.at(s, &mut scratch.borrow_mut()) };
+        let l_at = |w: f64| -> Complex64 { l_s(s_of(w)) };
+        let modes = Modes::new(&self.open, closed_eigenvalues, period, settings.decades);
+        let (w_lo, w_hi) = band(&modes, period, settings.decades);
+        let np = settings.points.max(16);
+        let ws: Vec<f64> = (0..np)
+            .map(|i| w_lo * (w_hi / w_lo).powf(i as f64 / (np - 1) as f64))
+            .collect();
+        let ls: Vec<Complex64> = if resp.n >= PARALLEL_MIN_DIM {
+            use rayon::prelude::*;
+            ws.par_iter()
+                .map_init(|| resp.scratch(), |scr, &w| resp.at(s_of(w), scr))
+                .collect()
+        } else {
+            ws.iter().map(|&w| l_at(w)).collect()
+        };
+        let dc = !modes.open_loop_integrates();
+        let mut critical = critical_gains(&ws, &ls, &l_at, &l_s, period, dc, settings);
+        critical.sort_by(f64::total_cmp);
+        let gain_up = critical
+            .iter()
+            .copied()
+            .find(|&c| c > 1.0)
+            .map_or(Margin::Unbounded, Margin::Finite);
+        let gain_down = critical
+            .iter()
+            .rev()
+            .copied()
+            .find(|&c| c < 1.0)
+            .map_or(Margin::Unbounded, Margin::Finite);
+        let (phase_deg, delay_s, gain_crossover) = phase_margins(&ws, &ls, &l_at, settings);
+        Ok(LoopMargins {
+            gain_up,
+            gain_down,
+            phase_deg,
+            delay_s,
+            gain_crossover,
+        })
+    }
 }
 
 /// Shapes and finiteness of a loop `(A, b, k)`.
@@ -606,7 +660,7 @@ fn critical_gains(
     ws: &[f64],
     ls: &[Complex64],
     l_at: &dyn Fn(f64) -> Complex64,
-    resp: &Response,
+    l_s: &dyn Fn(Complex64) -> Complex64,
     period: Option<f64>,
     dc: bool,
     settings: &MarginSettings,
@@ -619,13 +673,13 @@ fn critical_gains(
     };
     // w = 0 (s = 0 or z = 1): L is real there
     if dc {
-        push(resp.at(match period {
+        push(l_s(match period {
             None => Complex64::new(0.0, 0.0),
             Some(_) => Complex64::new(1.0, 0.0),
         }));
     }
     if period.is_some() {
-        push(resp.at(Complex64::new(-1.0, 0.0)));
+        push(l_s(Complex64::new(-1.0, 0.0)));
     }
     let im = |w: f64| l_at(w).im;
     for i in 1..ws.len() {

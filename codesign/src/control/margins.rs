@@ -12,7 +12,7 @@
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use solvers::margins::{LoopMargins, Margin, MarginError, MarginSettings, loop_margins_with};
+use solvers::margins::{LoopMargins, Margin, MarginError, MarginSettings, OpenLoop};
 
 /// A margin as reported: finite, unbounded (`"inf"`), or undefined (`null`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,11 +133,33 @@ pub fn margins_given(
     abscissa: f64,
     closed: &Result<Vec<num_complex::Complex64>, solvers::eigen::EigenError>,
 ) -> Margins {
-    let settings = MarginSettings::default();
+    let stable = closed.as_ref().is_ok_and(|ev| {
+        ev.iter().all(|e| match period {
+            None => e.re < 0.0,
+            Some(_) => e.norm() < 1.0,
+        })
+    });
+    // an unstable loop's margins are undefined: its open loops are not formed
+    let opens = if stable {
+        open_loops(a, b, k)
+    } else {
+        Vec::new()
+    };
+    margins_of_open_loops(b.ncols(), &opens, period, abscissa, closed)
+}
+
+/// The open loop of each input channel of `x' = A x + B u`, `u = -K x`, broken at that input
+/// with the others closed ([`OpenLoop`]: its eigenvalues and frequency response), the part of
+/// [`margins_given`] that does not need the closed loop's eigenvalues (so that the two can be
+/// computed side by side). The channels are formed in parallel, each independently.
+pub fn open_loops(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Vec<Result<OpenLoop, MarginError>> {
+    use rayon::prelude::*;
     let m = b.ncols();
-    let mut channels = Vec::with_capacity(m);
-    let (mut gm, mut pm, mut dm) = (Margin::Unbounded, Margin::Unbounded, Margin::Unbounded);
-    for j in 0..m {
+    let channel = |j: usize| {
         // the other channels closed
         let mut aj = a.clone();
         for i in (0..m).filter(|&i| i != j) {
@@ -145,11 +167,29 @@ pub fn margins_given(
         }
         let bj: Vec<f64> = b.column(j).iter().copied().collect();
         let kj: Vec<f64> = k.row(j).iter().copied().collect();
-        let lm = match closed {
-            Ok(ev) => loop_margins_with(&aj, &bj, &kj, period, ev, &settings),
-            Err(e) => Err(MarginError::Eigen(*e)),
+        OpenLoop::new(&aj, &bj, &kj)
+    };
+    (0..m).into_par_iter().map(channel).collect()
+}
+
+/// [`margins_given`] from the channels' open loops ([`open_loops`]; any may be missing or
+/// failed, its margins are then undefined) and the closed loop's eigenvalues `closed`.
+pub fn margins_of_open_loops(
+    inputs: usize,
+    opens: &[Result<OpenLoop, MarginError>],
+    period: Option<f64>,
+    abscissa: f64,
+    closed: &Result<Vec<num_complex::Complex64>, solvers::eigen::EigenError>,
+) -> Margins {
+    let settings = MarginSettings::default();
+    let mut channels = Vec::with_capacity(inputs);
+    let (mut gm, mut pm, mut dm) = (Margin::Unbounded, Margin::Unbounded, Margin::Unbounded);
+    for j in 0..inputs {
+        let lm = match (closed, opens.get(j)) {
+            (Ok(ev), Some(Ok(open))) => open.margins(period, ev, &settings).ok(),
+            _ => None,
         }
-        .unwrap_or_else(|_| LoopMargins::undefined());
+        .unwrap_or_else(LoopMargins::undefined);
         gm = gm.min(lm.gain_db());
         pm = pm.min(lm.phase_deg);
         dm = dm.min(lm.delay_s);

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use nalgebra::{DMatrix, DVector};
 use solvers::riccati::{LyapunovOperator, lyapunov, stein};
 
-use crate::control::margins::margins_given;
+use crate::control::margins::{margins_given, margins_of_open_loops, open_loops};
 use crate::control::{Controller, LoopStability, Margins, SampledLoop, loop_stability};
 use crate::cost::{LinearLoop, Tail, TailKind, TailRefusal, WindowModel};
 use crate::problem::Problem;
@@ -81,6 +81,10 @@ pub struct LoopVerdict {
 
 /// One memoised verdict and the loop it is of.
 struct MemoEntry {
+    /// [`fingerprint`] of the loop: entries of another fingerprint are not compared entry by
+    /// entry (the loops of a study's candidates differ in a few entries of `A`, often its
+    /// last).
+    print: u64,
     a: DMatrix<f64>,
     b: DMatrix<f64>,
     k: DMatrix<f64>,
@@ -91,13 +95,29 @@ struct MemoEntry {
 impl MemoEntry {
     fn is_of(
         &self,
+        print: u64,
         a: &DMatrix<f64>,
         b: &DMatrix<f64>,
         k: &DMatrix<f64>,
         period: Option<u64>,
     ) -> bool {
-        self.period == period && self.k == *k && self.b == *b && self.a == *a
+        self.print == print && self.period == period && self.k == *k && self.b == *b && self.a == *a
     }
+}
+
+/// A hash of the loop's matrices (their shapes and bits; FNV-1a over 64-bit words): equal
+/// loops have equal fingerprints.
+fn fingerprint(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for m in [a, b, k] {
+        for w in [m.nrows() as u64, m.ncols() as u64]
+            .into_iter()
+            .chain(m.iter().map(|v| v.to_bits()))
+        {
+            h = (h ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 /// Verdicts kept (the most recent first judged; a study's search revisits the last few
@@ -119,11 +139,16 @@ fn memoised(
     period: Option<f64>,
 ) -> Option<Arc<LoopVerdict>> {
     let period = period.map(f64::to_bits);
+    let print = fingerprint(a, b, k);
     memo()
         .iter()
-        .find(|e| e.is_of(a, b, k, period))
+        .find(|e| e.is_of(print, a, b, k, period))
         .map(|e| e.verdict.clone())
 }
+
+/// From this many states on, a continuous loop's open loops are formed side by side with its
+/// closed loop's eigenvalues ([`loop_verdict`]).
+const PARALLEL_VERDICT_MIN_STATES: usize = 64;
 
 /// The stability and margins of `x' = A x + B u` under `c` (`None` where the sampled loop's
 /// discretisation fails), memoised by `(A, B, K, period)` (see the module docs).
@@ -136,11 +161,25 @@ pub fn loop_verdict(
     if let Some(v) = memoised(a, b, k, c.sample_period) {
         return Some(v);
     }
-    let st = loop_stability(a, b, k, c.sample_period).ok()?;
-    let sa = st.spectral_abscissa;
-    let margins = match &st.sampled {
-        None => margins_given(a, b, k, None, sa, &st.eigenvalues),
-        Some(s) => margins_given(&s.ad, &s.bd, k, Some(s.period), sa, &st.eigenvalues),
+    let (st, margins) = match c.sample_period {
+        // a large continuous loop: its open loops (eigenvalues, Hessenberg forms) side by side
+        // with the closed loop's eigenvalues; the same values as computed one after the other
+        None if a.nrows() >= PARALLEL_VERDICT_MIN_STATES => {
+            let (st, opens) = rayon::join(|| loop_stability(a, b, k, None), || open_loops(a, b, k));
+            let st = st.ok()?;
+            let sa = st.spectral_abscissa;
+            let margins = margins_of_open_loops(b.ncols(), &opens, None, sa, &st.eigenvalues);
+            (st, margins)
+        }
+        _ => {
+            let st = loop_stability(a, b, k, c.sample_period).ok()?;
+            let sa = st.spectral_abscissa;
+            let margins = match &st.sampled {
+                None => margins_given(a, b, k, None, sa, &st.eigenvalues),
+                Some(s) => margins_given(&s.ad, &s.bd, k, Some(s.period), sa, &st.eigenvalues),
+            };
+            (st, margins)
+        }
     };
     let verdict = Arc::new(LoopVerdict {
         stability: st,
@@ -151,6 +190,7 @@ pub fn loop_verdict(
         m.pop_front();
     }
     m.push_back(MemoEntry {
+        print: fingerprint(a, b, k),
         a: a.clone(),
         b: b.clone(),
         k: k.clone(),
