@@ -14,7 +14,8 @@ use std::time::Instant;
 pub enum StageClock {
     /// Simulating trials (cache misses only).
     Simulate,
-    /// The linear analysis of a candidate loop: stability, margins, tail and window models.
+    /// The linear analysis of a candidate loop: stability, margins, tail and window models, the
+    /// search's margin screening of its candidates and the stability-boundary scan.
     Margins,
     /// The cost J of every trial (the exact window cost included).
     Cost,

@@ -909,4 +909,41 @@ mod tests {
         // and down to kappa k = p - 1 < 0: no positive lower limit
         assert_eq!(r.gain_down, Margin::Unbounded);
     }
+
+    #[test]
+    fn a_large_loop_has_the_same_margins_on_one_thread_and_on_several() {
+        // a 40-mass chain (80 states) under a PD-like gain on the first mass: past
+        // PARALLEL_MIN_DIM the open loop and the frequency grid are computed in parallel
+        let m = 40;
+        let n = 2 * m;
+        let mut a = DMatrix::zeros(n, n);
+        for i in 0..m {
+            a[(i, m + i)] = 1.0;
+            let kk =
+                if i == 0 || i == m - 1 { 40.0 } else { 80.0 } + if i == 0 { 40.0 } else { 0.0 };
+            a[(m + i, i)] = -kk;
+            a[(m + i, m + i)] = -0.2;
+            if i + 1 < m {
+                a[(m + i, i + 1)] = 40.0;
+                a[(m + i + 1, i)] = 40.0;
+            }
+        }
+        let mut b = vec![0.0; n];
+        b[m] = 1.0;
+        let mut k = vec![0.0; n];
+        (k[0], k[m]) = (20.0, 8.0);
+        assert!(n >= PARALLEL_MIN_DIM);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| loop_margins(&a, &b, &k, None, &MarginSettings::default()))
+                .unwrap()
+        };
+        let one = run(1);
+        assert_eq!(one, run(2));
+        assert_eq!(one, run(3));
+        assert!(one.phase_deg.finite().is_some(), "{one:?}");
+    }
 }

@@ -7,6 +7,7 @@ use solvers::optim::bisect_sign;
 
 use super::STABILITY_TOL;
 use super::evaluate::StudyRunner;
+use crate::stage_times::StageClock;
 
 /// Scan resolution over the bounds, for plants of up to [`SCAN_FULL_STATES`] states.
 pub const SCAN_POINTS: usize = 400;
@@ -38,7 +39,9 @@ pub fn boundaries(r: &StudyRunner<'_>, min_decay: f64) -> (Vec<f64>, Vec<f64>) {
         return (Vec::new(), Vec::new());
     }
     let (lo, hi) = study.params[0].bounds;
-    let sa = |x: f64| r.abscissa_at(&[x]);
+    // timed as the margins stage, point by point (summed over the threads)
+    let clock = r.cache.times();
+    let sa = |x: f64| clock.time(StageClock::Margins, || r.abscissa_at(&[x]));
     let points = scan_points(r.problem.plant.nx());
     let at = |i: usize| lo + (hi - lo) * i as f64 / points as f64;
     let samples: Vec<f64> = (0..=points).into_par_iter().map(|i| sa(at(i))).collect();

@@ -82,16 +82,20 @@ impl<'a> StudyRunner<'a> {
     }
 
     /// The margins of the linearised loop at `p` under `c`: the worst over environments.
+    /// Timed as the margins stage (`stage_margins_s`).
     pub fn margins_at(&self, p: &[f64], c: &Controller) -> Margins {
-        if !self.has_environments() {
-            return self.adapted().margins(p, c);
-        }
-        let all: Vec<Margins> = self
-            .environment_runners()
-            .iter()
-            .map(|r| r.adapted().margins(p, c))
-            .collect();
-        worst_margins(&all)
+        let clock = self.cache.times();
+        clock.time(crate::stage_times::StageClock::Margins, || {
+            if !self.has_environments() {
+                return self.adapted().margins(p, c);
+            }
+            let all: Vec<Margins> = self
+                .environment_runners()
+                .iter()
+                .map(|r| r.adapted().margins(p, c))
+                .collect();
+            worst_margins(&all)
+        })
     }
 }
 
