@@ -20,6 +20,7 @@
 mod settle;
 mod window;
 mod window_gradient;
+mod window_rows;
 
 pub use window::{LinearLoop, Weights, WindowCost, WindowModel, generator};
 pub use window_gradient::{HeldInput, WindowDirection, WindowGradient};

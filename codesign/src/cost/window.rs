@@ -17,6 +17,7 @@
 use nalgebra::{DMatrix, DVector};
 use solvers::ode::{OdeError, expm, interval_costs};
 
+use super::window_rows::{Block, Run, frobenius, runs};
 use crate::sim::Disturbance;
 
 /// The loop matrices a window model is built from: `x' = A x + B u + c0 + E tau` with
@@ -206,40 +207,46 @@ impl WindowModel {
     ) -> Result<WindowCost, OdeError> {
         let mut js = 0.0;
         let mut ju = 0.0;
-        // one augmented state for every interval without a pulse edge inside (the common case:
-        // no allocation per row; the same numbers as the split path's first piece)
-        let mut xi = DVector::zeros(self.dim());
-        for k in 0..rows.saturating_sub(1) {
-            let t0 = k as f64 * self.dt;
-            if !has_interior_edge(d, t0, self.dt) {
-                self.fill_xi(&mut xi, x, u, k, d, t0 + 0.5 * self.dt);
-                js += quad(&self.full.qs, &xi);
-                ju += quad(&self.full.qu, &xi);
-                continue;
-            }
-            let pieces = self.pieces(d, k);
-            let (t0, h0) = pieces[0];
-            let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
-            for (i, &(t, h)) in pieces.iter().enumerate() {
-                self.set_forces_at(&mut xi, d, t + 0.5 * h);
-                let iv = self.interval(h)?;
-                js += quad(&iv.qs, &xi);
-                ju += quad(&iv.qu, &xi);
-                if i + 1 < pieces.len() {
-                    xi = &iv.phi * xi;
+        // the intervals without a pulse edge inside through their Gram matrix, in blocks
+        // (`window_rows`); each interval with one, piece by piece
+        let p = self.dim();
+        let mut gram = DMatrix::zeros(p, p);
+        let mut block = Block::new(p);
+        for run in runs(self, d, rows) {
+            match run {
+                Run::Full { start, len } => {
+                    block.fill(self, x, u, d, start, len);
+                    block.add_gram(&mut gram);
+                }
+                Run::Split(k) => {
+                    let pieces = self.pieces(d, k);
+                    let (t0, h0) = pieces[0];
+                    let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
+                    for (i, &(t, h)) in pieces.iter().enumerate() {
+                        self.set_forces_at(&mut xi, d, t + 0.5 * h);
+                        let iv = self.interval(h)?;
+                        js += quad(&iv.qs, &xi);
+                        ju += quad(&iv.qu, &xi);
+                        if i + 1 < pieces.len() {
+                            xi = &iv.phi * xi;
+                        }
+                    }
                 }
             }
         }
+        js += frobenius(&self.full.qs, &gram);
+        ju += frobenius(&self.full.qu, &gram);
         Ok(WindowCost {
             state: js,
             input: ju,
         })
     }
 
-    /// [`WindowModel::xi`] into `xi` (of length [`WindowModel::dim`]), without allocating.
+    /// [`WindowModel::xi`] into the slice `v` (of length [`WindowModel::dim`]), without
+    /// allocating.
     pub(super) fn fill_xi(
         &self,
-        xi: &mut DVector<f64>,
+        v: &mut [f64],
         x: &[f64],
         u: &[f64],
         k: usize,
@@ -247,7 +254,6 @@ impl WindowModel {
         t: f64,
     ) {
         let (n, m) = (self.n, self.nu);
-        let v = xi.as_mut_slice();
         v.fill(0.0);
         v[..n].copy_from_slice(&x[k * n..(k + 1) * n]);
         let mut off = n;
@@ -397,6 +403,40 @@ mod tests {
             assert!(
                 (got - want).abs() <= 1e-13 * want.abs().max(1.0),
                 "p {p}: {got} vs {want}"
+            );
+        }
+    }
+
+    /// The cost row by row, each interval's two quadratic forms (the Gram-matrix route's
+    /// reference).
+    fn cost_by_rows(m: &WindowModel, x: &[f64], u: &[f64], rows: usize, d: &Disturbance) -> f64 {
+        let mut j = 0.0;
+        for k in 0..rows - 1 {
+            let pieces = m.pieces(d, k);
+            let (t0, h0) = pieces[0];
+            let mut xi = m.xi(x, u, k, d, t0 + 0.5 * h0);
+            for &(t, h) in &pieces {
+                m.set_forces_at(&mut xi, d, t + 0.5 * h);
+                let iv = m.interval(h).unwrap();
+                j += quad(&iv.qs, &xi) + quad(&iv.qu, &xi);
+                xi = &iv.phi * xi;
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn the_gram_matrix_cost_equals_the_cost_row_by_row() {
+        // augmented sizes 4, 8 (fixed kernels), 12, 24 (plain loop), 32 (gemm)
+        for (n, sampled) in [(2, false), (6, false), (10, false), (20, true), (30, false)] {
+            let rows = 101;
+            let (m, d, x, u, _) = super::super::window_rows::fixture::model(n, sampled, rows);
+            let c = m.cost(&x, &u, rows, &d).unwrap();
+            let want = cost_by_rows(&m, &x, &u, rows, &d);
+            let got = c.state + c.input;
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs(),
+                "n {n}: {got} vs {want}"
             );
         }
     }

@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector};
 use solvers::ode::{OdeError, interval_cost_derivatives};
 
 use super::WindowModel;
+use super::window_rows::{BLOCK, Block, Run, frobenius, gemv, runs};
 use crate::sim::Disturbance;
 
 /// One parameter direction of the augmented generator and the two weights.
@@ -101,30 +102,64 @@ impl WindowModel {
         let mut dxi: Vec<DVector<f64>> = vec![DVector::zeros(dim); np];
         let mut dj = vec![0.0; np];
         let mut s = Scratch::new(dim, n, held.map_or(0, |h| h.k.nrows()));
-        // one augmented state for every interval without a pulse edge inside (the common case:
-        // no allocation per row; the same numbers as the split path's first piece)
-        let mut xi = DVector::zeros(dim);
-        for k in 0..rows.saturating_sub(1) {
-            if let Some(h) = &held
-                && k % h.ratio == 0
-            {
-                reset_held(h, k, n, &mut dxi, &mut s);
+        // the intervals without a pulse edge inside in blocks (`window_rows`): their Gram
+        // matrix, each direction's forcing `dPhi xi_k` as one product and the cross Gram
+        // matrix `sum_k dxi_k xi_k^T`; each interval with an edge inside, piece by piece
+        let mut gram = DMatrix::zeros(dim, dim);
+        let mut cross = vec![DMatrix::zeros(dim, dim); np];
+        let mut block = Block::new(dim);
+        let mut forcing = vec![DMatrix::zeros(dim, BLOCK); np];
+        let mut before = vec![DMatrix::zeros(dim, BLOCK); np];
+        for run in runs(self, d, rows) {
+            match run {
+                Run::Full { start, len } => {
+                    block.fill(self, x, u, d, start, len);
+                    for (f, dphi) in forcing.iter_mut().zip(&full.dphi) {
+                        block.times(dphi, f);
+                    }
+                    for j in 0..len {
+                        if let Some(h) = &held
+                            && (start + j) % h.ratio == 0
+                        {
+                            reset_held(h, start + j, n, &mut dxi, &mut s);
+                        }
+                        let col = j * dim..(j + 1) * dim;
+                        for i in 0..np {
+                            let d = dxi[i].as_mut_slice();
+                            before[i].as_mut_slice()[col.clone()].copy_from_slice(d);
+                            let phi_d = s.phi_dxi.as_mut_slice();
+                            gemv(phi_d, &full.phi, d);
+                            let f = &forcing[i].as_slice()[col.clone()];
+                            for ((v, a), b) in d.iter_mut().zip(&*phi_d).zip(f) {
+                                *v = a + b;
+                            }
+                        }
+                    }
+                    block.add_gram(&mut gram);
+                    for (c, b) in cross.iter_mut().zip(&before) {
+                        block.add_outer(c, b);
+                    }
+                }
+                Run::Split(k) => {
+                    if let Some(h) = &held
+                        && k % h.ratio == 0
+                    {
+                        reset_held(h, k, n, &mut dxi, &mut s);
+                    }
+                    let pieces = self.pieces(d, k);
+                    let (t0, h0) = pieces[0];
+                    let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
+                    for &(t, h) in &pieces {
+                        self.set_forces_at(&mut xi, d, t + 0.5 * h);
+                        let pd = self.piece_derivative(dirs, h)?;
+                        step(&pd, &xi, &mut dxi, &mut dj, &mut s);
+                        xi = &pd.phi * xi;
+                    }
+                }
             }
-            let t0 = k as f64 * self.dt();
-            if !super::window::has_interior_edge(d, t0, self.dt()) {
-                self.fill_xi(&mut xi, x, u, k, d, t0 + 0.5 * self.dt());
-                step(&full, &xi, &mut dxi, &mut dj, &mut s);
-                continue;
-            }
-            let pieces = self.pieces(d, k);
-            let (t0, h0) = pieces[0];
-            let mut xi = self.xi(x, u, k, d, t0 + 0.5 * h0);
-            for &(t, h) in &pieces {
-                self.set_forces_at(&mut xi, d, t + 0.5 * h);
-                let pd = self.piece_derivative(dirs, h)?;
-                step(&pd, &xi, &mut dxi, &mut dj, &mut s);
-                xi = &pd.phi * xi;
-            }
+        }
+        for i in 0..np {
+            dj[i] += frobenius(&full.dq[i], &gram) + 2.0 * frobenius(&full.q, &cross[i]);
         }
         Ok(WindowGradient {
             dj,
@@ -207,6 +242,89 @@ fn reset_held(h: &HeldInput<'_>, k: usize, n: usize, dxi: &mut [DVector<f64>], s
         for j in 0..m {
             let saturated = h.saturation.is_some_and(|lim| s.v[j].abs() > lim[j]);
             dx[n + j] = if saturated { 0.0 } else { -s.dke[j] - s.kdx[j] };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cost::window_rows::fixture;
+
+    /// The gradient row by row ([`step`] for every interval: the blocked route's reference).
+    fn gradient_by_rows(
+        m: &WindowModel,
+        (x, u, rows): (&[f64], &[f64], usize),
+        d: &Disturbance,
+        dirs: &[WindowDirection],
+        held: Option<HeldInput<'_>>,
+    ) -> Vec<f64> {
+        let n = x.len() / rows;
+        let dim = m.dim();
+        let mut dxi = vec![DVector::zeros(dim); dirs.len()];
+        let mut dj = vec![0.0; dirs.len()];
+        let mut s = Scratch::new(dim, n, held.map_or(0, |h| h.k.nrows()));
+        for k in 0..rows - 1 {
+            if let Some(h) = &held
+                && k % h.ratio == 0
+            {
+                reset_held(h, k, n, &mut dxi, &mut s);
+            }
+            let pieces = m.pieces(d, k);
+            let (t0, h0) = pieces[0];
+            let mut xi = m.xi(x, u, k, d, t0 + 0.5 * h0);
+            for &(t, h) in &pieces {
+                m.set_forces_at(&mut xi, d, t + 0.5 * h);
+                let pd = m.piece_derivative(dirs, h).unwrap();
+                step(&pd, &xi, &mut dxi, &mut dj, &mut s);
+                xi = &pd.phi * xi;
+            }
+        }
+        dj
+    }
+
+    #[test]
+    fn the_blocked_gradient_equals_the_gradient_row_by_row() {
+        // augmented sizes 4, 8 (fixed kernels), 12, 23 (plain loop), 32 (gemm); the sampled
+        // case resets the held input every third row, inside and across blocks
+        for (n, sampled) in [(2, false), (6, true), (10, false), (20, true), (30, false)] {
+            let rows = 101;
+            let (m, d, x, u, k) = fixture::model(n, sampled, rows);
+            let p = m.dim();
+            let dirs: Vec<WindowDirection> = (0..2)
+                .map(|r| WindowDirection {
+                    dm: DMatrix::from_fn(p, p, |i, j| {
+                        if i < n {
+                            0.01 * ((i + 2 * j + r) % 5) as f64
+                        } else {
+                            0.0
+                        }
+                    }),
+                    dws: DMatrix::from_fn(p, p, |i, j| 0.001 * (i + j + r) as f64),
+                    dwu: DMatrix::from_fn(p, p, |i, j| if i == j { 0.002 } else { 0.0 }),
+                })
+                .collect();
+            let dk: Vec<DMatrix<f64>> = (0..2)
+                .map(|r| DMatrix::from_fn(1, n, |_, j| 0.01 * (j + r) as f64))
+                .collect();
+            let (x_ref, u_ref) = (vec![0.02; n], vec![0.1]);
+            let held = sampled.then(|| HeldInput {
+                ratio: 3,
+                k: &k,
+                dk: &dk,
+                x_ref: &x_ref,
+                u_ref: &u_ref,
+                saturation: None,
+                y: &x,
+            });
+            let g = m.cost_gradient(&x, &u, rows, &d, &dirs, held).unwrap();
+            let want = gradient_by_rows(&m, (&x, &u, rows), &d, &dirs, held);
+            for (a, b) in g.dj.iter().zip(&want) {
+                assert!(
+                    (a - b).abs() <= 1e-11 * b.abs().max(1e-300),
+                    "n {n}: {a} vs {b}"
+                );
+            }
         }
     }
 }
