@@ -20,6 +20,7 @@
 
 mod disturbance;
 mod exact;
+mod loop_jacobian;
 pub use exact::effective_linear;
 pub(crate) use exact::interior_edges;
 mod noise;

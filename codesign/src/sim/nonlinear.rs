@@ -27,6 +27,7 @@ use crate::component_law::{AppliedForce, ForceLaw, TableExtrapolation};
 use crate::control::{Controller, LawScratch};
 use crate::plant::Plant;
 use crate::task::ReferencePoint;
+use solvers::rbd::ForwardJacobian;
 
 /// A nonlinear loop, ready to integrate.
 #[derive(Debug, Clone)]
@@ -88,6 +89,10 @@ struct Buffers {
     /// The tracking law's feed-forward at `r` ([`Controller::track_feedforward`]).
     u_ff: Vec<f64>,
     law: LawScratch,
+    /// The analytic Jacobian's buffers (loops that have one,
+    /// [`NonlinearLoop::has_analytic_jacobian`]): forward dynamics' partials, `qdd` and
+    /// `d tau / dx`.
+    jac: Option<(ForwardJacobian, Vec<f64>)>,
 }
 
 impl RhsScratch {
@@ -100,6 +105,10 @@ impl RhsScratch {
             r_t: None,
             u_ff: vec![0.0; l.nu],
             law: l.controller.scratch(),
+            jac: l.has_analytic_jacobian().then(|| {
+                let nv = l.nx / 2;
+                (ForwardJacobian::new(nv), vec![0.0; nv * (l.nx + 1)])
+            }),
         }))
     }
 }
@@ -149,6 +158,49 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
         if self.l.cost.is_some() { 2 } else { 0 }
     }
 
+    /// The analytic Jacobian where the loop has one (continuous feedback,
+    /// [`NonlinearLoop::has_analytic_jacobian`]).
+    fn jacobian(&self, t: f64, x: &[f64], f: &[f64], jac: &mut [f64]) -> bool {
+        if self.held.is_some() {
+            return false;
+        }
+        let l = self.l;
+        let n = l.nx;
+        let mut scratch = self.scratch.0.borrow_mut();
+        let Buffers {
+            u,
+            dz,
+            r,
+            r_t,
+            u_ff,
+            law,
+            jac: Some((fj, work)),
+            ..
+        } = &mut *scratch
+        else {
+            return false;
+        };
+        // the input at `x`, as `rhs` computes it
+        match &l.tracking {
+            Some(tr) => {
+                if *r_t != Some(t) {
+                    tr.reference(t, r);
+                    l.controller.track_feedforward(r, law, u_ff);
+                    *r_t = Some(t);
+                }
+                u.copy_from_slice(u_ff);
+                l.controller.track_after_feedforward(&x[..n], r, &[], u, dz);
+            }
+            None => l.controller.control(&x[..n], u),
+        }
+        let e_ref = match (&l.tracking, &l.cost) {
+            (Some(tr), _) if tr.has_task() => r.x.as_slice(),
+            (_, Some(c)) => c.reference.as_slice(),
+            _ => &[],
+        };
+        l.analytic_jacobian(x, f, u, e_ref, fj, work, jac)
+    }
+
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let l = self.l;
@@ -163,6 +215,7 @@ impl<const CHECK: bool> OdeSystem for LoopRhs<'_, CHECK> {
             r_t,
             u_ff,
             law,
+            ..
         } = &mut *scratch;
         // a held input (sampled control) keeps nothing: its feed-forward is not computed here
         let fresh = self.held.is_some() || *r_t != Some(t);
@@ -370,7 +423,7 @@ impl NonlinearLoop {
     }
 
     /// The integrated state's size: the plant's states, the integrators', then the cost's two.
-    fn dim(&self) -> usize {
+    pub(super) fn dim(&self) -> usize {
         self.nx + self.ni() + if self.cost.is_some() { 2 } else { 0 }
     }
 

@@ -10,7 +10,8 @@
 //! integrated with steps sized by accuracy, not by the explicit stability bound `|h lambda| < 3.3`
 //! of Dormand-Prince.
 //!
-//! - `W` is the forward-difference Jacobian `df/dx` (one right-hand side per state), taken at a
+//! - `W` is the system's analytic Jacobian where it has one ([`OdeSystem::jacobian`]), else the
+//!   forward-difference Jacobian `df/dx` (one right-hand side per state), taken at a
 //!   step's start and kept for up to [`RosenbrockSettings::jacobian_age`] accepted steps: since
 //!   the order does not depend on `W`, a lagged Jacobian costs stability margin only. It is
 //!   refreshed at once after a rejected step taken with an older one. The time dependence is
@@ -716,9 +717,9 @@ impl Rosenbrock {
         }
     }
 
-    /// `W = df/dx` at `(t, x)` by forward differences (`f0 = f(t, x)`), into `jac`; the
-    /// columns of the system's trailing quadrature states ([`OdeSystem::quadratures`]) are
-    /// zero. For a method that uses it, also `df/dt` by a forward difference in time (backward
+    /// `W = df/dx` at `(t, x)` (`f0 = f(t, x)`), into `jac`: the system's own
+    /// ([`OdeSystem::jacobian`]) where it has one, else by forward differences, with the
+    /// columns of the system's trailing quadrature states ([`OdeSystem::quadratures`]) zero. For a method that uses it, also `df/dt` by a forward difference in time (backward
     /// where the next stop point `t_stop`, a breakpoint, is within the difference).
     fn jacobian<S: OdeSystem + ?Sized>(
         &mut self,
@@ -739,8 +740,12 @@ impl Rosenbrock {
             dfdt,
             ..
         } = self;
+        let analytic = sys.jacobian(t, x, f0, jac);
         y.copy_from_slice(x);
         for j in 0..n {
+            if analytic {
+                break;
+            }
             if j >= coupled {
                 for i in 0..n {
                     jac[i * n + j] = 0.0;
@@ -757,7 +762,9 @@ impl Rosenbrock {
             }
             y[j] = xj;
         }
-        stats.rhs_evals += coupled;
+        if !analytic {
+            stats.rhs_evals += coupled;
+        }
         if needs_dfdt {
             let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
             let mut tt = t + delta;

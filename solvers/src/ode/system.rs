@@ -17,6 +17,13 @@ pub trait OdeSystem {
     fn quadratures(&self) -> usize {
         0
     }
+    /// Writes the Jacobian `df/dx` at `(t, x)` into `jac` (row-major `dim x dim`), given
+    /// `f = f(t, x)`, and returns `true`; or returns `false` (the default: no analytic
+    /// Jacobian), and an implicit method takes it by finite differences instead. The columns of
+    /// the trailing quadrature states must be zero.
+    fn jacobian(&self, _t: f64, _x: &[f64], _f: &[f64], _jac: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// Stop events: functions `g_i(t, x)` whose sign change ends a run.

@@ -13,6 +13,8 @@
 //!   (viscous `-d qdot`, smooth Coulomb `-f tanh(qdot / eps)`);
 //! - [`aba_derivatives`]: exact `d qdd / d(q, v, tau)` by forward-mode automatic
 //!   differentiation of `rnea` on [`Dual`] numbers (the algorithms are generic over [`Real`]);
+//!   [`ForwardJacobian`]: the same `d qdd / d(q, v)` without allocation, for an implicit
+//!   integrator's Jacobian;
 //! - [`kinetic_energy`], [`potential_energy`].
 //!
 //! The in-place kernels take a [`Workspace`] and do not allocate once it has grown to the model.
@@ -46,6 +48,7 @@ mod crba;
 mod derivatives;
 mod dual;
 mod energy;
+mod forward_jacobian;
 mod model;
 mod rnea;
 mod scalar;
@@ -60,6 +63,7 @@ pub use crba::crba;
 pub use derivatives::{AbaDerivatives, aba_derivatives, inverse_dynamics_jacobians};
 pub use dual::Dual;
 pub use energy::{kinetic_energy, potential_energy};
+pub use forward_jacobian::ForwardJacobian;
 pub use model::{
     DEFAULT_COULOMB_SMOOTHING, Frame, Joint, JointFriction, JointKind, Model, ModelBuilder,
 };

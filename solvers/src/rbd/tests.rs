@@ -9,7 +9,7 @@ use super::*;
 
 /// A random tree of `n` joints: mixed revolute/prismatic, random axes, placements, inertias
 /// and friction (parents drawn among earlier bodies or the base).
-fn random_tree(n: usize, seed: u64, friction: bool) -> Model {
+pub(super) fn random_tree(n: usize, seed: u64, friction: bool) -> Model {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut u = |a: f64, b: f64| a + (b - a) * rng.random::<f64>();
     let mut b = ModelBuilder::new().with_gravity(Vector3::new(0.3, -0.2, -9.81));
@@ -51,7 +51,7 @@ fn random_tree(n: usize, seed: u64, friction: bool) -> Model {
     b.build().unwrap()
 }
 
-fn random_state(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+pub(super) fn random_state(n: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut r = |s: f64| {
         (0..n)
