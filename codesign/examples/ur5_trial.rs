@@ -103,6 +103,9 @@ fn main() {
     if args.get(3).map(String::as_str) == Some("check") {
         let r = trial("rtol = 1e-11\natol = 1e-13", 1);
         let e = errors(&t, &r);
-        println!("errors: positions {:.2e} velocities {:.2e} inputs {:.2e} cost {:.2e}", e[0], e[1], e[2], e[3]);
+        println!(
+            "errors: positions {:.2e} velocities {:.2e} inputs {:.2e} cost {:.2e}",
+            e[0], e[1], e[2], e[3]
+        );
     }
 }

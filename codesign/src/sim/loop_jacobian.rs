@@ -1,6 +1,8 @@
-//! The analytic Jacobian of a continuous URDF loop's right-hand side, for the Rosenbrock route
-//! (Rodas5P's order needs the exact Jacobian; finite differences cost one right-hand side per
-//! state).
+//! The structured Jacobian of a continuous URDF loop's right-hand side, for the Rosenbrock
+//! route: finite differences of the whole right-hand side cost one forward dynamics (and the
+//! law) per state; this costs one inverse dynamics per state (about half as much), a mass
+//! matrix and its Cholesky factor. Measured on the 3 s UR5 task trial (`examples/ur5_trial.rs`):
+//! 107 k instructions per Jacobian against about 150 k, the trial 670 M against 787 M.
 //!
 //! With `x = (q, v)`, `x' = (v, qdd)` and `qdd = fd(q, v, tau(x, t))`, where the joints are
 //! driven by the feedback `u = u_ff(t) - K (x - x_ref(t))` on the actuated joints and the
@@ -10,8 +12,9 @@
 //! d qdd / dx = [d fd/dq, d fd/dv] + M^-1 (S (-K) + d tau_components / dx)
 //! ```
 //!
-//! (`fd`'s partials from [`ForwardJacobian`], exact; the components' by a forward difference
-//! of each scalar law, two evaluations each). A plant matrix adaptation `delta` adds itself;
+//! (`fd`'s partials from [`ForwardJacobian`], by forward differences of the inverse dynamics
+//! at the step of the finite-difference Jacobian they replace; the feedback's exact; the
+//! components' by a forward difference of each scalar law, two evaluations each). A plant matrix adaptation `delta` adds itself;
 //! the integrated cost's rows are `2 Gamma_s e` and `2 gamma_s u (-K)` (`_s`: the symmetric
 //! part), its columns zero. Loops this does not cover (another plant kind, a saturated or
 //! integrating law, computed torque, a held input) keep the finite-difference Jacobian.
@@ -142,5 +145,115 @@ impl NonlinearLoop {
             }
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use super::super::{LoopSpec, Path, Prepared};
+    use crate::component_law::{AppliedForce, ForceLaw};
+    use crate::problem::{Problem, Source};
+
+    const UR5: &str = r#"
+[plant]
+kind = "urdf"
+file = "robots/ur5/ur5_robot.urdf"
+operating_point = { shoulder_lift_joint = -1.0, elbow_joint = 1.0, wrist_1_joint = -1.5708 }
+
+[controller]
+CONTROLLER
+
+[simulation]
+horizon = 3.0
+dt = 0.01
+method = "rosenbrock"
+
+TASK
+
+[cost]
+state_weight = [1.0, 2.0, 0.5, 1.0, 1.0, 1.0, 0.1, 0.0, 0.2, 0.0, 0.0, 0.3]
+input_weight = [0.1, 0.01, 0.0, 0.2, 0.0, 0.0]
+settle_weight = 0.0
+"#;
+
+    const TASK: &str = r#"[task]
+reference = { shoulder_lift_joint = { waypoints = [[0.0, -1.0], [0.8, -0.4], [3.0, -1.0]] }, wrist_3_joint = "0.2*sin(2*pi*0.5*t)" }"#;
+
+    /// The analytic Jacobian against central differences of the right-hand side, at a state
+    /// off the reference with the joints moving, along a task (PD + inverse dynamics) and
+    /// regulating (LQR), with a spring-damper at the shoulder; `None` for computed torque.
+    fn check(controller: &str, task: &str) -> Option<f64> {
+        let text = UR5.replace("CONTROLLER", controller).replace("TASK", task);
+        let src = Source {
+            name: "jac.toml",
+            text: &text,
+        };
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems");
+        let p = Problem::from_source(&src, "jac", Some(&dir)).unwrap();
+        let forces = [AppliedForce {
+            dof: 1,
+            position: 1,
+            velocity: 7,
+            law: ForceLaw::Linear {
+                k: 40.0,
+                c: 3.0,
+                q0: -1.0,
+            },
+        }];
+        let spec = LoopSpec {
+            plant: &p.plant,
+            controller: &p.controller,
+            delta_a: None,
+            forces: &forces,
+            limits: &p.limits,
+            x_eq: &p.x_eq,
+            task: p.task.as_ref(),
+            pushed: &p.pushed,
+        };
+        let prepared = Prepared::new(&spec, &p.sim)
+            .unwrap()
+            .integrating_cost(&p.cost.running());
+        let Path::Nonlinear(l) = &prepared.path else {
+            panic!("a nonlinear loop");
+        };
+        let mut x = vec![0.0; l.dim()];
+        let offsets = [
+            0.1, -0.9, 1.2, -1.4, -1.5, 0.3, 0.5, -0.7, 0.4, 1.1, -0.6, 0.8,
+        ];
+        x[..12].copy_from_slice(&offsets);
+        let (analytic, fd) = l.jacobians(&p.disturbances[0].0, 0.37, &x);
+        let analytic = analytic?;
+        let scale = fd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let n = l.dim();
+        for j in n - 2..n {
+            assert!(
+                (0..n).all(|i| analytic[i * n + j] == 0.0),
+                "cost column {j}"
+            );
+        }
+        Some(
+            analytic
+                .iter()
+                .zip(&fd)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+                / scale,
+        )
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_central_differences() {
+        let pd = "kind = \"pd\"\nkp = 2000.0\nkd = 100.0\nfeedforward = \"inverse_dynamics\"";
+        let lqr = "kind = \"lqr\"\nq = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\nr = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01]";
+        for (law, task) in [(pd, TASK), (lqr, "")] {
+            let e = check(law, task).expect("an analytic Jacobian");
+            assert!(
+                e < 1e-6,
+                "{law}: largest difference {e:e} of the largest entry"
+            );
+        }
+        let ct = "kind = \"computed_torque\"\nkp = 400.0\nkd = 40.0";
+        assert!(check(ct, TASK).is_none());
     }
 }

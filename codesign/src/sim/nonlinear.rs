@@ -410,6 +410,38 @@ impl NonlinearLoop {
         })
     }
 
+    /// The right-hand side's Jacobian at `(t, x)` under `d`, analytic
+    /// ([`OdeSystem::jacobian`]; `None` where the loop has none) and by central differences.
+    #[cfg(test)]
+    pub(super) fn jacobians(
+        &self,
+        d: &Disturbance,
+        t: f64,
+        x: &[f64],
+    ) -> (Option<Vec<f64>>, Vec<f64>) {
+        let (bad, scratch) = (BadForce::new(None), RhsScratch::new(self));
+        let sys = LoopRhs::<false>::new(self, d, None, &bad, &scratch);
+        let n = self.dim();
+        let (mut f, mut fp, mut fm) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        sys.rhs(t, x, &mut f);
+        let mut analytic = vec![0.0; n * n];
+        let analytic = sys.jacobian(t, x, &f, &mut analytic).then_some(analytic);
+        let mut fd = vec![0.0; n * n];
+        let mut y = x.to_vec();
+        for j in 0..n {
+            let h = 1e-6 * x[j].abs().max(1e-2);
+            y[j] = x[j] + h;
+            sys.rhs(t, &y, &mut fp);
+            y[j] = x[j] - h;
+            sys.rhs(t, &y, &mut fm);
+            y[j] = x[j];
+            for i in 0..n {
+                fd[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        (analytic, fd)
+    }
+
     /// Integrates `cost` with the state from now on.
     pub(crate) fn set_cost(&mut self, cost: &RunningCost) {
         self.cost = Some(cost.clone());

@@ -1323,6 +1323,56 @@ mod tests {
         assert!((out[1] - exact).abs() < 1e-8, "{} vs {exact}", out[1]);
     }
 
+    /// A system's own Jacobian replaces the difference columns: Van der Pol (mu = 1000) on
+    /// Rodas5P with the exact Jacobian takes no right-hand side per column, and ends where the
+    /// finite-difference run ends, to the tolerance's scale.
+    #[test]
+    fn a_systems_jacobian_replaces_the_difference_columns() {
+        struct Vdp(bool);
+        impl OdeSystem for Vdp {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+                dx[0] = x[1];
+                dx[1] = 1000.0 * ((1.0 - x[0] * x[0]) * x[1] - x[0]);
+            }
+            fn jacobian(&self, _t: f64, x: &[f64], _f: &[f64], jac: &mut [f64]) -> bool {
+                if self.0 {
+                    jac.copy_from_slice(&[
+                        0.0,
+                        1.0,
+                        1000.0 * (-2.0 * x[0] * x[1] - 1.0),
+                        1000.0 * (1.0 - x[0] * x[0]),
+                    ]);
+                }
+                self.0
+            }
+        }
+        let s = RosenbrockSettings {
+            method: RosenbrockMethod::Rodas5p,
+            jacobian_age: 1,
+            ..Default::default()
+        }
+        .with_tolerances(1e-8, 1e-10);
+        let run = |sys: &Vdp| {
+            let mut r = Rosenbrock::new(2, s).unwrap();
+            let mut out = [0.0; 2];
+            let o = r
+                .integrate(sys, 0.0, &[2.0, 0.0], &[1.0], &mut out, &NoEvents, &[])
+                .unwrap();
+            assert_eq!(o.status, OdeStatus::Completed);
+            (out, o.stats)
+        };
+        let (exact, se) = run(&Vdp(true));
+        let (fd, sf) = run(&Vdp(false));
+        // per attempted step at most 7 stages, f(x_new) and df/dt: no columns
+        let attempts = se.steps + se.rejected;
+        assert!(se.rhs_evals <= 9 * attempts + 4, "{se:?}");
+        assert!(se.rhs_evals < sf.rhs_evals, "{se:?} vs {sf:?}");
+        assert!(max_abs_diff(&exact, &fd) < 1e-6, "{exact:?} vs {fd:?}");
+    }
+
     /// Prothero-Robinson `x' = lambda (x - g(t)) + g'(t)`, `x = g(t) = sin t`, with
     /// `lambda = -1e6`: the solution stays within the tolerance's scale of `sin t` in a few
     /// dozen steps, where Dormand-Prince needs its stability bound `|h lambda| < 3.3` (about a

@@ -234,10 +234,17 @@ mod tests {
     fn bad_lengths_are_refused() {
         let model = random_tree(3, 1, false);
         let mut fj = ForwardJacobian::new(3);
-        let e = fj.compute(&model, &[0.0; 2], &[0.0; 3], &[0.0; 3]).unwrap_err();
+        let e = fj
+            .compute(&model, &[0.0; 2], &[0.0; 3], &[0.0; 3])
+            .unwrap_err();
         assert!(matches!(e, RbdError::DimensionMismatch { what: "q", .. }));
         let mut small = ForwardJacobian::new(2);
-        let e = small.compute(&model, &[0.0; 3], &[0.0; 3], &[0.0; 3]).unwrap_err();
-        assert!(matches!(e, RbdError::DimensionMismatch { what: "model", .. }));
+        let e = small
+            .compute(&model, &[0.0; 3], &[0.0; 3], &[0.0; 3])
+            .unwrap_err();
+        assert!(matches!(
+            e,
+            RbdError::DimensionMismatch { what: "model", .. }
+        ));
     }
 }
