@@ -90,7 +90,8 @@ fn bench(c: &mut Criterion) {
 
 /// One 3 s task trial of the UR5 under PD + inverse-dynamics feed-forward, on the problem's
 /// integrator: Dormand-Prince (held to its stability bound by the wrists' pole near -5,900 1/s:
-/// ~9,500 steps) or `method = "rosenbrock"` (Rodas5P, steps sized by accuracy).
+/// ~9,500 steps) or `method = "rosenbrock"` (Rodas5P, steps sized by accuracy, the loop's
+/// structured Jacobian). `examples/ur5_trial.rs` runs the same trial for callgrind.
 fn trial(
     g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     name: &str,

@@ -2,9 +2,11 @@
 //! the PD's kd = 100 N m s/rad on the light wrist links gives a closed-loop pole near
 //! -5,900 1/s. Its trajectory at rtol 1e-6 is compared with Dormand-Prince's at the same rtol,
 //! both against a Dormand-Prince reference at rtol 1e-11: the Rodas5P trial is within the
-//! tolerance's scale too. (Measured: Rodas5P 1,991 steps, 41,988 right-hand sides, against
-//! Dormand-Prince's stability-limited 9,505 steps, 57,080; its steps are sized by the error of
-//! wrist_1's velocity, which is ~0 and weighted by atol 1e-10 alone.)
+//! tolerance's scale too. (Measured: Rodas5P about 2,000 steps, with the loop's structured
+//! Jacobian (`sim/loop_jacobian.rs`) 18,268 right-hand sides and 2,003 Jacobians, against
+//! 41,988 right-hand sides with finite-difference Jacobians and Dormand-Prince's
+//! stability-limited 9,505 steps, 57,080; its steps are sized by the error of wrist_1's
+//! velocity, which is ~0 and weighted by atol 1e-10 alone.)
 
 use std::path::PathBuf;
 
@@ -91,8 +93,9 @@ fn rosenbrock_trial_is_as_accurate_as_dormand_prince() {
     assert_eq!(ros.rows, 301);
     let (ed, er) = (errors(&dopri, &reference), errors(&ros, &reference));
     println!("dopri5 errors {ed:?}\nrosenbrock errors {er:?}");
-    // measured: dopri5 [7.3e-11, 3.5e-8, 3.5e-6, 6.1e-13], Rodas5P [3.1e-10, 3.7e-8, 3.9e-6,
-    // 9.4e-13]: both at the tolerance's scale (rtol 1e-6, atol 1e-10)
+    // measured: dopri5 [7.3e-11, 3.5e-8, 3.5e-6, 6.1e-13], Rodas5P [2.7e-10, 3.6e-8, 3.8e-6,
+    // 6.3e-13] (with finite-difference Jacobians [3.1e-10, 3.7e-8, 3.9e-6, 9.4e-13]): both at
+    // the tolerance's scale (rtol 1e-6, atol 1e-10)
     for (k, bound) in [(0, 1e-8), (1, 1e-6), (2, 1e-4), (3, 1e-10)] {
         assert!(
             er[k] < bound,
