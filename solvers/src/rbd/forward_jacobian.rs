@@ -223,8 +223,8 @@ mod tests {
                 let mut e = vec![0.0; n];
                 e[i] = 1.0;
                 fj.solve_mass(&mut e);
-                for k in 0..n {
-                    assert!((e[k] - d.minv[(k, i)]).abs() < 1e-12 * d.minv.amax());
+                for (k, ek) in e.iter().enumerate() {
+                    assert!((ek - d.minv[(k, i)]).abs() < 1e-12 * d.minv.amax());
                 }
             }
         }
