@@ -105,7 +105,7 @@ impl RhsScratch {
             r_t: None,
             u_ff: vec![0.0; l.nu],
             law: l.controller.scratch(),
-            jac: l.has_analytic_jacobian().then(|| {
+            jac: (l.method == Method::Rosenbrock && l.has_analytic_jacobian()).then(|| {
                 let nv = l.nx / 2;
                 (ForwardJacobian::new(nv), vec![0.0; nv * (l.nx + 1)])
             }),
