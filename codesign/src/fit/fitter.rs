@@ -21,8 +21,8 @@
 //! driver finishes from the refinement's best point.
 
 use solvers::lsq::{
-    GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus, NewtonRefinement,
-    SeparableData, SeparableModel, VarPro, curvature_correction,
+    Buffers, GaussNewtonModel, LevenbergMarquardt, LmOutcome, LmSettings, LmStatus,
+    NewtonRefinement, SeparableData, SeparableModel, VarPro, curvature_correction,
 };
 
 use super::basis::Grid;
@@ -170,6 +170,19 @@ impl SeparableModel for Columns<'_> {
             self.template.derivatives(theta, self.grid, phi, dphi);
         }
     }
+    fn combined_derivatives(
+        &mut self,
+        theta: &[f64],
+        phi: &[f64],
+        c: &[f64],
+        u: &mut [f64],
+    ) -> bool {
+        if self.position_only {
+            self.template.position_combined(theta, self.grid, phi, c, u)
+        } else {
+            self.template.combined(theta, self.grid, phi, c, u)
+        }
+    }
 }
 
 /// Result of fitting one variant of one family.
@@ -290,8 +303,30 @@ impl Spent {
     }
 }
 
+/// Work vectors handed from one fit to the next (their contents never matter).
+#[derive(Debug, Default)]
+pub(crate) struct Scratch {
+    coarse: Buffers,
+    fine: Buffers,
+}
+
+/// The separable model of `template` on `stage`, on the work vectors `buffers` (taken).
+fn model<'a>(
+    template: &'a dyn Template,
+    stage: &'a Stage,
+    buffers: &mut Buffers,
+) -> VarPro<'a, Columns<'a>> {
+    VarPro::with_buffers(
+        Columns::new(template, stage),
+        &stage.data,
+        std::mem::take(buffers),
+    )
+    .expect("stage data are validated")
+}
+
 /// Fits one variant: rank the candidate starts on `coarse` (or `fine`), run LM from the best
 /// `starts`, polish the winner on `fine`.
+#[allow(clippy::too_many_arguments)] // the family, its boxes, the two stages, the options and the work vectors
 pub(crate) fn fit_variant(
     template: &dyn Template,
     variant: Variant,
@@ -300,6 +335,7 @@ pub(crate) fn fit_variant(
     fine: &Stage,
     coarse: Option<&Stage>,
     o: &Options,
+    scratch: &mut Scratch,
 ) -> VariantFit {
     let (lo, hi) = template.bounds(scales, variant);
     let mut candidates = template.starts(scales, hints, variant);
@@ -317,8 +353,7 @@ pub(crate) fn fit_variant(
     let solver = lm(o);
     let first = coarse.unwrap_or(fine);
     let mut spent = Spent::default();
-    let mut vp = VarPro::with_data(Columns::new(template, first), &first.data)
-        .expect("stage data are validated");
+    let mut vp = model(template, first, &mut scratch.coarse);
     let (ranked, costs) = rank(&mut vp, &candidates, &mut spent);
     // Each start with the bounds of its run: the box, or the start's bracket in a scan.
     let picks: Vec<(usize, Vec<f64>, Vec<f64>)> = if scan {
@@ -367,13 +402,13 @@ pub(crate) fn fit_variant(
     let mut at_theta = false;
     let mut fine_vp = match coarse {
         Some(_) => {
-            let mut f = VarPro::with_data(Columns::new(template, fine), &fine.data)
-                .expect("stage data are validated");
+            let mut f = model(template, fine, &mut scratch.fine);
             at_theta = if scan && runs.len() > 1 {
                 polish.best_two(&mut vp, &mut f, &runs, &mut theta, &mut status, &mut spent)
             } else {
                 polish.winner(&mut vp, &mut f, &mut theta, &mut status, &mut spent)
             };
+            scratch.coarse = vp.into_buffers();
             f
         }
         None => {
@@ -397,6 +432,11 @@ pub(crate) fn fit_variant(
         f64::INFINITY
     };
     let c = fine_vp.linear().to_vec();
+    let into = match coarse {
+        Some(_) => &mut scratch.fine,
+        None => &mut scratch.coarse,
+    };
+    *into = fine_vp.into_buffers();
     VariantFit {
         theta,
         c,

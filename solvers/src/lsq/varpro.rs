@@ -17,6 +17,7 @@
 use std::borrow::Cow;
 
 use super::LsqError;
+use super::lanes::Lanes;
 use super::lm::GaussNewtonModel;
 
 /// The columns of a separable model `y ~ Phi(theta) c`.
@@ -33,62 +34,83 @@ pub trait SeparableModel {
     /// Fills the derivatives `dPhi_l / dtheta_j` into `dphi` (`dphi[(j * k + l) * m + i]`,
     /// length `p k m`), given `phi` as filled by [`Self::columns`] at the same `theta`.
     fn derivatives(&mut self, theta: &[f64], phi: &[f64], dphi: &mut [f64]);
+    /// Fills the combinations `u_j = sum_l c_l dPhi_l / dtheta_j` directly (`u[j * m + i]`,
+    /// length `p m`), given `phi` at `theta` and the coefficients `c`, and returns `true`; or
+    /// returns `false` (the default) and the driver forms them from [`Self::derivatives`].
+    /// A model that fills them must give the very numbers of that sum, taken from `0.0` in the
+    /// order `l = 0, 1, ...` ([`combine`]), so that the result does not depend on the route.
+    /// It saves writing and reading the `p k m` derivative rows.
+    fn combined_derivatives(
+        &mut self,
+        _theta: &[f64],
+        _phi: &[f64],
+        _c: &[f64],
+        _u: &mut [f64],
+    ) -> bool {
+        false
+    }
+}
+
+/// `sum_l c_l d_l` from `0.0` in the order `l = 0, 1, ...`: the combination of derivative
+/// rows that [`VarPro`] forms, for [`SeparableModel::combined_derivatives`].
+#[inline(always)]
+pub fn combine<const K: usize>(c: [f64; K], d: [f64; K]) -> f64 {
+    let mut s = 0.0;
+    for l in 0..K {
+        s += c[l] * d[l];
+    }
+    s
 }
 
 /// Fused normal equations `A = Phi^T W Phi`, `b = Phi^T W y` for `K` columns: one pass over
-/// the rows, two rows per step into two sets of accumulators (independent chains).
+/// the rows, two rows per step, the even rows into one set of accumulators and the odd rows
+/// into another ([`Lanes`]: independent chains, summed at the end).
 fn gram_fused<const K: usize>(
     phi: &[f64],
     m: usize,
     w: &[f64],
     wy: &[f64],
 ) -> ([[f64; K]; K], [f64; K]) {
-    #[inline(always)]
-    fn row<const K: usize>(v: [f64; K], wi: f64, yi: f64, a: &mut [[f64; K]; K], b: &mut [f64; K]) {
+    let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
+    let mut a = [[Lanes::zero(); K]; K];
+    let mut b = [Lanes::zero(); K];
+    let (w, wy) = (&w[..m], &wy[..m]);
+    for s in 0..m / 2 {
+        let i = 2 * s;
+        let v: [Lanes; K] = std::array::from_fn(|l| Lanes::load(cols[l], i));
+        let (wi, yi) = (Lanes::load(w, i), Lanes::load(wy, i));
         for p in 0..K {
-            b[p] += yi * v[p];
-            let wv = wi * v[p];
+            b[p].add_mul(yi, v[p]);
+            let wv = wi.mul(v[p]);
             for q in p..K {
-                a[p][q] += wv * v[q];
+                a[p][q].add_mul(wv, v[q]);
             }
         }
     }
-    let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
-    let (mut a0, mut a1) = ([[0.0; K]; K], [[0.0; K]; K]);
-    let (mut b0, mut b1) = ([0.0; K], [0.0; K]);
-    let (w, wy) = (&w[..m], &wy[..m]);
-    let pairs = m / 2;
-    for s in 0..pairs {
-        let i = 2 * s;
-        row(
-            std::array::from_fn(|l| cols[l][i]),
-            w[i],
-            wy[i],
-            &mut a0,
-            &mut b0,
-        );
-        row(
-            std::array::from_fn(|l| cols[l][i + 1]),
-            w[i + 1],
-            wy[i + 1],
-            &mut a1,
-            &mut b1,
-        );
+    let mut a0 = [[0.0; K]; K];
+    let mut b0 = [0.0; K];
+    for p in 0..K {
+        b0[p] = b[p].lo();
+        for q in p..K {
+            a0[p][q] = a[p][q].lo();
+        }
     }
     if m % 2 == 1 {
+        // The last row joins the even chain.
         let i = m - 1;
-        row(
-            std::array::from_fn(|l| cols[l][i]),
-            w[i],
-            wy[i],
-            &mut a0,
-            &mut b0,
-        );
+        for p in 0..K {
+            let vp = cols[p][i];
+            b0[p] += wy[i] * vp;
+            let wv = w[i] * vp;
+            for q in p..K {
+                a0[p][q] += wv * cols[q][i];
+            }
+        }
     }
     for p in 0..K {
-        b0[p] += b1[p];
+        b0[p] += b[p].hi();
         for q in p..K {
-            a0[p][q] += a1[p][q];
+            a0[p][q] += a[p][q].hi();
             a0[q][p] = a0[p][q];
         }
     }
@@ -96,8 +118,83 @@ fn gram_fused<const K: usize>(
 }
 
 /// Fused linearisation sums for `K` columns and `P` nonlinear parameters: with
-/// `u_j = sum_l c_l dPhi_l/dtheta_j`, returns `V[a][j] = phi_a^T W u_j`, `uy[j] = u_j^T W y` and
-/// `UU[j][l] = u_j^T W u_l`, in one pass over the rows.
+/// `u_j = sum_l c_l dPhi_l/dtheta_j` (rows `i, i + 1` from `u_pair(i)`, a single row from
+/// `u_one(i)`), returns `V[a][j] = phi_a^T W u_j`, `uy[j] = u_j^T W y` and
+/// `UU[j][l] = u_j^T W u_l`, in one pass over the rows (even and odd rows in two chains, as
+/// [`gram_fused`]).
+#[allow(clippy::type_complexity)]
+#[inline(always)]
+fn linearise_rows<const K: usize, const P: usize>(
+    phi: &[f64],
+    m: usize,
+    w: &[f64],
+    wy: &[f64],
+    u_pair: impl Fn(usize) -> [Lanes; P],
+    u_one: impl Fn(usize) -> [f64; P],
+) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
+    let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
+    let mut av = [[Lanes::zero(); P]; K];
+    let mut auy = [Lanes::zero(); P];
+    let mut auu = [[Lanes::zero(); P]; P];
+    let (w, wy) = (&w[..m], &wy[..m]);
+    for s in 0..m / 2 {
+        let i = 2 * s;
+        let x: [Lanes; K] = std::array::from_fn(|a| Lanes::load(cols[a], i));
+        let u = u_pair(i);
+        let (wi, yi) = (Lanes::load(w, i), Lanes::load(wy, i));
+        for j in 0..P {
+            auy[j].add_mul(yi, u[j]);
+            let wu = wi.mul(u[j]);
+            for a in 0..K {
+                av[a][j].add_mul(wu, x[a]);
+            }
+            for l in j..P {
+                auu[j][l].add_mul(wu, u[l]);
+            }
+        }
+    }
+    let mut v = [[0.0; P]; K];
+    let mut uy = [0.0; P];
+    let mut uu = [[0.0; P]; P];
+    for j in 0..P {
+        uy[j] = auy[j].lo();
+        for a in 0..K {
+            v[a][j] = av[a][j].lo();
+        }
+        for l in j..P {
+            uu[j][l] = auu[j][l].lo();
+        }
+    }
+    if m % 2 == 1 {
+        // The last row joins the even chain.
+        let i = m - 1;
+        let u = u_one(i);
+        let (wi, yi) = (w[i], wy[i]);
+        for j in 0..P {
+            uy[j] += yi * u[j];
+            let wu = wi * u[j];
+            for a in 0..K {
+                v[a][j] += wu * cols[a][i];
+            }
+            for l in j..P {
+                uu[j][l] += wu * u[l];
+            }
+        }
+    }
+    for j in 0..P {
+        uy[j] += auy[j].hi();
+        for a in 0..K {
+            v[a][j] += av[a][j].hi();
+        }
+        for l in j..P {
+            uu[j][l] += auu[j][l].hi();
+            uu[l][j] = uu[j][l];
+        }
+    }
+    (v, uy, uu)
+}
+
+/// [`linearise_rows`] with `u_j` formed from the derivative rows `dphi` ([`combine`]).
 #[allow(clippy::type_complexity)]
 fn linearise_fused<const K: usize, const P: usize>(
     phi: &[f64],
@@ -107,75 +204,47 @@ fn linearise_fused<const K: usize, const P: usize>(
     w: &[f64],
     wy: &[f64],
 ) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
-    struct Acc<const K: usize, const P: usize> {
-        v: [[f64; P]; K],
-        uy: [f64; P],
-        uu: [[f64; P]; P],
-    }
-    #[inline(always)]
-    fn row<const K: usize, const P: usize>(
-        x: [f64; K],
-        u: [f64; P],
-        wi: f64,
-        yi: f64,
-        acc: &mut Acc<K, P>,
-    ) {
-        for j in 0..P {
-            acc.uy[j] += yi * u[j];
-            let wu = wi * u[j];
-            for a in 0..K {
-                acc.v[a][j] += wu * x[a];
-            }
-            for l in j..P {
-                acc.uu[j][l] += wu * u[l];
-            }
-        }
-    }
-    let cols: [&[f64]; K] = std::array::from_fn(|l| &phi[l * m..(l + 1) * m]);
     let d: [[&[f64]; K]; P] = std::array::from_fn(|j| {
         std::array::from_fn(|l| &dphi[(j * K + l) * m..(j * K + l + 1) * m])
     });
     let cc: [f64; K] = std::array::from_fn(|l| c[l]);
-    let zero = || Acc::<K, P> {
-        v: [[0.0; P]; K],
-        uy: [0.0; P],
-        uu: [[0.0; P]; P],
-    };
-    let (mut s0, mut s1) = (zero(), zero());
-    let (w, wy) = (&w[..m], &wy[..m]);
-    let at = |i: usize| -> ([f64; K], [f64; P]) {
-        let x = std::array::from_fn(|a| cols[a][i]);
-        let u = std::array::from_fn(|j| {
-            let mut s = 0.0;
-            for l in 0..K {
-                s += cc[l] * d[j][l][i];
-            }
-            s
-        });
-        (x, u)
-    };
-    for s in 0..m / 2 {
-        let i = 2 * s;
-        let (x, u) = at(i);
-        row(x, u, w[i], wy[i], &mut s0);
-        let (x, u) = at(i + 1);
-        row(x, u, w[i + 1], wy[i + 1], &mut s1);
-    }
-    if m % 2 == 1 {
-        let (x, u) = at(m - 1);
-        row(x, u, w[m - 1], wy[m - 1], &mut s0);
-    }
-    for j in 0..P {
-        s0.uy[j] += s1.uy[j];
-        for a in 0..K {
-            s0.v[a][j] += s1.v[a][j];
-        }
-        for l in j..P {
-            s0.uu[j][l] += s1.uu[j][l];
-            s0.uu[l][j] = s0.uu[j][l];
-        }
-    }
-    (s0.v, s0.uy, s0.uu)
+    linearise_rows::<K, P>(
+        phi,
+        m,
+        w,
+        wy,
+        |i| {
+            std::array::from_fn(|j| {
+                // combine() lane by lane: from 0.0, in the order l = 0, 1, ...
+                let mut s = Lanes::zero();
+                for l in 0..K {
+                    s.add_mul(Lanes::splat(cc[l]), Lanes::load(d[j][l], i));
+                }
+                s
+            })
+        },
+        |i| std::array::from_fn(|j| combine(cc, std::array::from_fn(|l| d[j][l][i]))),
+    )
+}
+
+/// [`linearise_rows`] with `u_j` given (`u[j * m + i]`).
+#[allow(clippy::type_complexity)]
+fn linearise_combined<const K: usize, const P: usize>(
+    phi: &[f64],
+    u: &[f64],
+    m: usize,
+    w: &[f64],
+    wy: &[f64],
+) -> ([[f64; P]; K], [f64; P], [[f64; P]; P]) {
+    let uj: [&[f64]; P] = std::array::from_fn(|j| &u[j * m..(j + 1) * m]);
+    linearise_rows::<K, P>(
+        phi,
+        m,
+        w,
+        wy,
+        |i| std::array::from_fn(|j| Lanes::load(uj[j], i)),
+        |i| std::array::from_fn(|j| uj[j][i]),
+    )
 }
 
 /// Weighted sum `sum_i w_i a_i b_i`, four lanes.
@@ -386,6 +455,17 @@ pub struct VarPro<'d, M> {
     cost: f64,
 }
 
+/// The row-sized work vectors of a [`VarPro`] (the columns and the derivative rows), to be
+/// handed from one model to the next ([`VarPro::with_buffers`], [`VarPro::into_buffers`]) so
+/// that fits in a row do not allocate and zero-fill them each time. Their contents never
+/// matter: every evaluation overwrites what it reads.
+#[derive(Debug, Clone, Default)]
+pub struct Buffers {
+    phi: Vec<f64>,
+    dphi: Vec<f64>,
+    u: Vec<f64>,
+}
+
 impl<'d, M: SeparableModel> VarPro<'d, M> {
     /// Wraps `model` with data `y` and weights `w` (one non-negative finite weight per row).
     pub fn new(model: M, y: Vec<f64>, w: Vec<f64>) -> Result<Self, LsqError> {
@@ -404,7 +484,29 @@ impl<'d, M: SeparableModel> VarPro<'d, M> {
         Self::wrap(model, Cow::Borrowed(data))
     }
 
+    /// [`Self::with_data`] on the work vectors `buffers` (of any earlier model).
+    pub fn with_buffers(
+        model: M,
+        data: &'d SeparableData,
+        buffers: Buffers,
+    ) -> Result<Self, LsqError> {
+        Self::wrap_in(model, Cow::Borrowed(data), buffers)
+    }
+
+    /// The work vectors, for the next model.
+    pub fn into_buffers(self) -> Buffers {
+        Buffers {
+            phi: self.phi,
+            dphi: self.dphi,
+            u: self.u,
+        }
+    }
+
     fn wrap(model: M, data: Cow<'d, SeparableData>) -> Result<Self, LsqError> {
+        Self::wrap_in(model, data, Buffers::default())
+    }
+
+    fn wrap_in(model: M, data: Cow<'d, SeparableData>, buffers: Buffers) -> Result<Self, LsqError> {
         let m = model.n_rows();
         let k = model.n_linear();
         let p = model.n_nonlinear();
@@ -422,13 +524,15 @@ impl<'d, M: SeparableModel> VarPro<'d, M> {
             });
         }
         let yty = data.yty;
+        let Buffers { mut phi, dphi, u } = buffers;
+        phi.resize(k * m, 0.0);
         Ok(Self {
             model,
             data,
             floor: 1e-16 * 0.5 * yty,
-            phi: vec![0.0; k * m],
-            dphi: vec![0.0; p * k * m],
-            u: Vec::new(),
+            phi,
+            dphi,
+            u,
             factor: vec![0.0; k * k],
             scale: vec![0.0; k],
             keep: vec![false; k],
@@ -536,7 +640,14 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
         let k = self.c.len();
         let p = self.model.n_nonlinear();
         let theta = std::mem::take(&mut self.theta);
-        self.model.derivatives(&theta, &self.phi, &mut self.dphi);
+        self.u.resize(p * m, 0.0);
+        let combined = self
+            .model
+            .combined_derivatives(&theta, &self.phi, &self.c, &mut self.u);
+        if !combined {
+            self.dphi.resize(p * k * m, 0.0);
+            self.model.derivatives(&theta, &self.phi, &mut self.dphi);
+        }
         self.theta = theta;
         // V[a][j] = phi_a^T W u_j (row-major k x p), uy[j] = u_j^T W y, uu = U^T W U (p x p).
         let mut v = [0.0; 64];
@@ -544,14 +655,12 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
         let mut uu = [0.0; 64];
         macro_rules! fused {
             ($k:literal, $p:literal) => {{
-                let (vv, yy, qq) = linearise_fused::<$k, $p>(
-                    &self.phi,
-                    &self.dphi,
-                    &self.c,
-                    m,
-                    &self.data.w,
-                    &self.data.wy,
-                );
+                let (w, wy) = (&self.data.w, &self.data.wy);
+                let (vv, yy, qq) = if combined {
+                    linearise_combined::<$k, $p>(&self.phi, &self.u, m, w, wy)
+                } else {
+                    linearise_fused::<$k, $p>(&self.phi, &self.dphi, &self.c, m, w, wy)
+                };
                 for a in 0..$k {
                     for j in 0..$p {
                         v[a * p + j] = vv[a][j];
@@ -571,15 +680,16 @@ impl<M: SeparableModel> GaussNewtonModel for VarPro<'_, M> {
             (1, 2) => fused!(1, 2),
             (2, 2) => fused!(2, 2),
             _ => {
-                self.u.resize(p * m, 0.0);
-                for j in 0..p {
-                    let u = &mut self.u[j * m..(j + 1) * m];
-                    u.fill(0.0);
-                    for l in 0..k {
-                        let cl = self.c[l];
-                        let d = &self.dphi[(j * k + l) * m..(j * k + l + 1) * m];
-                        for (ui, di) in u.iter_mut().zip(d) {
-                            *ui += cl * di;
+                if !combined {
+                    for j in 0..p {
+                        let u = &mut self.u[j * m..(j + 1) * m];
+                        u.fill(0.0);
+                        for l in 0..k {
+                            let cl = self.c[l];
+                            let d = &self.dphi[(j * k + l) * m..(j * k + l + 1) * m];
+                            for (ui, di) in u.iter_mut().zip(d) {
+                                *ui += cl * di;
+                            }
                         }
                     }
                 }
