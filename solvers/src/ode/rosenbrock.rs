@@ -10,7 +10,8 @@
 //! integrated with steps sized by accuracy, not by the explicit stability bound `|h lambda| < 3.3`
 //! of Dormand-Prince.
 //!
-//! - `W` is the forward-difference Jacobian `df/dx` (one right-hand side per state), taken at a
+//! - `W` is the system's analytic Jacobian where it has one ([`OdeSystem::jacobian`]), else the
+//!   forward-difference Jacobian `df/dx` (one right-hand side per state), taken at a
 //!   step's start and kept for up to [`RosenbrockSettings::jacobian_age`] accepted steps: since
 //!   the order does not depend on `W`, a lagged Jacobian costs stability margin only. It is
 //!   refreshed at once after a rejected step taken with an older one. The time dependence is
@@ -716,9 +717,9 @@ impl Rosenbrock {
         }
     }
 
-    /// `W = df/dx` at `(t, x)` by forward differences (`f0 = f(t, x)`), into `jac`; the
-    /// columns of the system's trailing quadrature states ([`OdeSystem::quadratures`]) are
-    /// zero. For a method that uses it, also `df/dt` by a forward difference in time (backward
+    /// `W = df/dx` at `(t, x)` (`f0 = f(t, x)`), into `jac`: the system's own
+    /// ([`OdeSystem::jacobian`]) where it has one, else by forward differences, with the
+    /// columns of the system's trailing quadrature states ([`OdeSystem::quadratures`]) zero. For a method that uses it, also `df/dt` by a forward difference in time (backward
     /// where the next stop point `t_stop`, a breakpoint, is within the difference).
     fn jacobian<S: OdeSystem + ?Sized>(
         &mut self,
@@ -739,8 +740,12 @@ impl Rosenbrock {
             dfdt,
             ..
         } = self;
+        let analytic = sys.jacobian(t, x, f0, jac);
         y.copy_from_slice(x);
         for j in 0..n {
+            if analytic {
+                break;
+            }
             if j >= coupled {
                 for i in 0..n {
                     jac[i * n + j] = 0.0;
@@ -757,7 +762,9 @@ impl Rosenbrock {
             }
             y[j] = xj;
         }
-        stats.rhs_evals += coupled;
+        if !analytic {
+            stats.rhs_evals += coupled;
+        }
         if needs_dfdt {
             let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
             let mut tt = t + delta;
@@ -1314,6 +1321,56 @@ mod tests {
             .unwrap();
         let exact = 2.0 * (1.0 - (-2.0f64).exp());
         assert!((out[1] - exact).abs() < 1e-8, "{} vs {exact}", out[1]);
+    }
+
+    /// A system's own Jacobian replaces the difference columns: Van der Pol (mu = 1000) on
+    /// Rodas5P with the exact Jacobian takes no right-hand side per column, and ends where the
+    /// finite-difference run ends, to the tolerance's scale.
+    #[test]
+    fn a_systems_jacobian_replaces_the_difference_columns() {
+        struct Vdp(bool);
+        impl OdeSystem for Vdp {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+                dx[0] = x[1];
+                dx[1] = 1000.0 * ((1.0 - x[0] * x[0]) * x[1] - x[0]);
+            }
+            fn jacobian(&self, _t: f64, x: &[f64], _f: &[f64], jac: &mut [f64]) -> bool {
+                if self.0 {
+                    jac.copy_from_slice(&[
+                        0.0,
+                        1.0,
+                        1000.0 * (-2.0 * x[0] * x[1] - 1.0),
+                        1000.0 * (1.0 - x[0] * x[0]),
+                    ]);
+                }
+                self.0
+            }
+        }
+        let s = RosenbrockSettings {
+            method: RosenbrockMethod::Rodas5p,
+            jacobian_age: 1,
+            ..Default::default()
+        }
+        .with_tolerances(1e-8, 1e-10);
+        let run = |sys: &Vdp| {
+            let mut r = Rosenbrock::new(2, s).unwrap();
+            let mut out = [0.0; 2];
+            let o = r
+                .integrate(sys, 0.0, &[2.0, 0.0], &[1.0], &mut out, &NoEvents, &[])
+                .unwrap();
+            assert_eq!(o.status, OdeStatus::Completed);
+            (out, o.stats)
+        };
+        let (exact, se) = run(&Vdp(true));
+        let (fd, sf) = run(&Vdp(false));
+        // per attempted step at most 7 stages, f(x_new) and df/dt: no columns
+        let attempts = se.steps + se.rejected;
+        assert!(se.rhs_evals <= 9 * attempts + 4, "{se:?}");
+        assert!(se.rhs_evals < sf.rhs_evals, "{se:?} vs {sf:?}");
+        assert!(max_abs_diff(&exact, &fd) < 1e-6, "{exact:?} vs {fd:?}");
     }
 
     /// Prothero-Robinson `x' = lambda (x - g(t)) + g'(t)`, `x = g(t) = sin t`, with
