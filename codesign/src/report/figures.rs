@@ -11,6 +11,8 @@
 //!
 //! `<tag>` is [`super::study_tag`]. A figure is produced only when its data exists.
 
+use rayon::prelude::*;
+
 use super::svg::{Band, Marker, Plot, Series, Style, VLine, palette, ramp, render_grid};
 use super::{num, study_tag};
 use crate::fit::Classification;
@@ -77,49 +79,47 @@ fn figures_tagged(tag: &str, study: &StudyResult, output: Option<&StudyOutput>) 
             .map(|o| dof_portraits(tag, study, o))
             .unwrap_or_default();
     }
-    let mut v = Vec::new();
-    if let Some(svg) = output.and_then(|o| portrait_fit(study, o)) {
-        v.push(Figure {
-            file: format!("portrait_fit_{tag}.svg"),
-            caption:
-                "Baseline trial-averaged portrait with every family's fitted template (cf. Fig. 2a)"
-                    .into(),
-            svg,
-        });
-    }
-    if let Some(svg) = output.and_then(|o| recorded_fit(study, o)) {
-        v.push(Figure {
-            file: format!("recorded_fit_{tag}.svg"),
-            caption: "Recorded baseline portrait with every family's fitted template, and the \
-                      model's simulated baseline (dashed grey)"
-                .into(),
-            svg,
-        });
-    }
-    if let Some(svg) = cost_vs_p(study) {
-        v.push(Figure {
-            file: format!("cost_vs_p_{tag}.svg"),
-            caption: "J and RMS u against the parameter; N/A points omitted (cf. Fig. 3)".into(),
-            svg,
-        });
-    }
-    if let Some(svg) = output.and_then(|o| torque_over_time(study, o)) {
-        v.push(Figure {
-            file: format!("torque_{tag}.svg"),
-            caption: "Each joint's input over the undisturbed task: baseline (dashed) and \
-                      optimum (solid)"
-                .into(),
-            svg,
-        });
-    }
-    if let Some(svg) = output.and_then(|o| portraits_by_p(study, o)) {
-        v.push(Figure {
-            file: format!("portraits_by_p_{tag}.svg"),
-            caption: "Trial-averaged portraits for each sweep value (cf. Fig. 4b)".into(),
-            svg,
-        });
-    }
-    v
+    // the figures are independent: rendered side by side (the SVG of each is the same for any
+    // thread count), kept in this order
+    type Builder = fn(&StudyResult, Option<&StudyOutput>) -> Option<String>;
+    let builders: [(&str, &str, Builder); 5] = [
+        (
+            "portrait_fit",
+            "Baseline trial-averaged portrait with every family's fitted template (cf. Fig. 2a)",
+            |s, o| o.and_then(|o| portrait_fit(s, o)),
+        ),
+        (
+            "recorded_fit",
+            "Recorded baseline portrait with every family's fitted template, and the \
+             model's simulated baseline (dashed grey)",
+            |s, o| o.and_then(|o| recorded_fit(s, o)),
+        ),
+        (
+            "cost_vs_p",
+            "J and RMS u against the parameter; N/A points omitted (cf. Fig. 3)",
+            |s, _| cost_vs_p(s),
+        ),
+        (
+            "torque",
+            "Each joint's input over the undisturbed task: baseline (dashed) and optimum (solid)",
+            |s, o| o.and_then(|o| torque_over_time(s, o)),
+        ),
+        (
+            "portraits_by_p",
+            "Trial-averaged portraits for each sweep value (cf. Fig. 4b)",
+            |s, o| o.and_then(|o| portraits_by_p(s, o)),
+        ),
+    ];
+    builders
+        .par_iter()
+        .filter_map(|(name, caption, build)| {
+            Some(Figure {
+                file: format!("{name}_{tag}.svg"),
+                caption: (*caption).into(),
+                svg: build(study, output)?,
+            })
+        })
+        .collect()
 }
 
 /// A multi-component study: at every adapted DoF, the baseline's and the optimum's averaged
