@@ -13,31 +13,8 @@ use std::path::PathBuf;
 use codesign::problem::{Problem, Source};
 use codesign::sim::{LoopSpec, NoiseModel, Prepared, Trial};
 
-const UR5: &str = r#"
-[plant]
-kind = "urdf"
-file = "robots/ur5/ur5_robot.urdf"
-operating_point = { shoulder_lift_joint = -1.0, elbow_joint = 1.0, wrist_1_joint = -1.5708, wrist_2_joint = -1.5708 }
-
-[controller]
-kind = "pd"
-kp = 2000.0
-kd = 100.0
-feedforward = "inverse_dynamics"
-
-[simulation]
-horizon = 3.0
-dt = 0.01
-SETTINGS
-
-[task]
-reference = { shoulder_lift_joint = { waypoints = [[0.0, -1.0], [0.8, -0.4], [1.4, -0.4], [2.4, -1.2], [3.0, -1.0]] }, elbow_joint = { waypoints = [[0.0, 1.0], [0.8, 0.3], [1.4, 0.3], [2.4, 1.3], [3.0, 1.0]] }, wrist_3_joint = "0.2*sin(2*pi*0.5*t)" }
-
-[cost]
-state_weight = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-input_weight = [0.0, 0.01, 0.0, 0.0, 0.0, 0.0]
-settle_weight = 0.0
-"#;
+/// The trial's problem, shared with `examples/ur5_trial.rs` (`SETTINGS`: extra `[simulation]` keys).
+const UR5: &str = include_str!("data/ur5_task_trial.tmpl");
 
 fn trial(settings: &str) -> Trial {
     let text = UR5.replace("SETTINGS", settings);
